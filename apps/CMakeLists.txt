@@ -1,0 +1,10 @@
+# colibri::apps: the command-line front (thin: flags, files, library calls) and the `colibri` executable.
+add_library(colibri_apps src/cli.cpp)
+add_library(colibri::apps ALIAS colibri_apps)
+target_include_directories(colibri_apps PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(colibri_apps PRIVATE colibri::sim colibri::core CLI11::CLI11 opencv_imgcodecs)
+colibri_target_defaults(colibri_apps)
+
+add_executable(colibri src/main.cpp)
+target_link_libraries(colibri PRIVATE colibri::apps)
+colibri_target_defaults(colibri)

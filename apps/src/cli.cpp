@@ -1,0 +1,258 @@
+// Subcommand definitions: parse flags, load files, call a library function, write the result.
+#include "colibri/apps/cli.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "colibri/core/error.hpp"
+#include "colibri/core/files.hpp"
+#include "colibri/core/flight_log.hpp"
+#include "colibri/core/params.hpp"
+#include "colibri/sim/excite.hpp"
+#include "colibri/sim/simulator.hpp"
+
+namespace colibri::apps {
+namespace {
+
+std::string command_line(int argc, char** argv) {
+  std::string s = "colibri";
+  for (int i = 1; i < argc; ++i) {
+    s += ' ';
+    s += argv[i];
+  }
+  return s;
+}
+
+Params load_params(const std::string& path) { return path.empty() ? default_params() : read_params(path); }
+
+void ensure_parent_dir(const std::filesystem::path& out) {
+  if (out.has_parent_path() && !std::filesystem::exists(out.parent_path()))
+    throw InputError(out.string() + ": directory " + out.parent_path().string() + " does not exist");
+}
+
+std::string fmt(double v, int prec = 3) {
+  std::ostringstream s;
+  s.setf(std::ios::fixed);
+  s.precision(prec);
+  s << v;
+  return s.str();
+}
+
+std::string excite_summary_text(const sim::ExciteSummary& s, const std::string& out, const char* plant) {
+  std::ostringstream o;
+  o << "flight           " << out << " (plant " << plant << ")\n";
+  o << "duration         " << fmt(s.duration_s, 2) << " s, " << s.rows << " navdata rows\n";
+  o << "navdata lost     " << s.packets_lost << " of " << s.packets_sent << " packets ("
+    << fmt(100.0 * static_cast<double>(s.packets_lost) / static_cast<double>(std::max<std::uint64_t>(1, s.packets_sent)), 2)
+    << " %)\n";
+  o << "visual fixes     " << s.fixes << " (" << fmt(static_cast<double>(s.fixes) / std::max(1e-9, s.duration_s), 1)
+    << " per s)\n";
+  o << "true x range     " << fmt(s.min_w(0), 2) << " .. " << fmt(s.max_w(0), 2) << " m\n";
+  o << "true y range     " << fmt(s.min_w(1), 2) << " .. " << fmt(s.max_w(1), 2) << " m\n";
+  o << "true z range     " << fmt(s.min_w(2), 2) << " .. " << fmt(s.max_w(2), 2) << " m\n";
+  o << "command rms      u_vx " << fmt(s.u_rms(0)) << "  u_vy " << fmt(s.u_rms(1)) << "  u_z " << fmt(s.u_rms(2))
+    << "  u_yaw " << fmt(s.u_rms(3)) << "\n";
+  o << "dead reckoning   " << fmt(s.dead_reckoning_error_m, 3) << " m off the truth at the end\n";
+  return o.str();
+}
+
+struct ExciteArgs {
+  std::string plant = "ardrone";
+  double duration = 180.0;
+  std::uint64_t seed = 1;
+  std::string out;
+  std::string params;
+  double amplitude = 0.4;
+  bool no_wind = false;
+  double navdata_rate = 0.0;
+};
+
+sim::ExciteSummary run_excite(const ExciteArgs& a, const std::string& cmdline) {
+  (void)cmdline;
+  const sim::PlantKind kind = sim::parse_plant(a.plant);
+  Params p = load_params(a.params);
+  require_section(p.sim, p, "sim", "simulate excite");
+  if (a.navdata_rate > 0.0) p.sim->navdata.rate = a.navdata_rate;
+  sim::ExciteOptions eo;
+  eo.duration_s = a.duration;
+  eo.amplitude = a.amplitude;
+  eo.validate();
+  sim::SimOptions so;
+  so.plant = kind;
+  so.seed = a.seed;
+  so.wind = !a.no_wind;
+  sim::Simulator simulator(p, so);
+  ensure_parent_dir(a.out);
+  LogWriter w(a.out, sim::excitation_log_groups());
+  const auto sum = sim::fly_excitation(simulator, eo, a.seed, w);
+  w.close();
+  return sum;
+}
+
+void add_excite_flags(CLI::App* c, ExciteArgs& a, bool out_required) {
+  c->add_option("--plant", a.plant, "linear (eq. (3) exactly) or ardrone (firmware loops)")
+      ->capture_default_str();
+  c->add_option("--duration", a.duration, "flight length, s")->capture_default_str();
+  c->add_option("--seed", a.seed, "master seed of every noise source")->capture_default_str();
+  auto* o = c->add_option("--out", a.out, "flight log to write (CSV, docs/formats.md)");
+  if (out_required) o->required();
+  c->add_option("--params", a.params, "parameter file (default: colibri params defaults)");
+  c->add_option("--amplitude", a.amplitude, "peak excitation per command channel, in (0, 1]")->capture_default_str();
+  c->add_flag("--no-wind", a.no_wind, "still air (no mean wind, no gusts)");
+  c->add_option("--navdata-rate", a.navdata_rate, "override sim.navdata.rate, Hz (200 full mode, 15 demo mode)");
+}
+
+}  // namespace
+
+int run(int argc, char** argv) {
+  CLI::App app{"colibri: identify, tune and fly velocity-commanded quadrotors (AR.Drone 2.0)", "colibri"};
+  app.require_subcommand(1);
+  app.set_help_all_flag("--help-all", "Print help for every subcommand");
+  const std::string cmdline = command_line(argc, argv);
+
+  // params
+  auto* params = app.add_subcommand("params", "Parameter files (docs/formats.md)");
+  params->require_subcommand(1);
+  std::string defaults_out;
+  auto* defaults = params->add_subcommand("defaults", "Print (or write) a complete default parameter file");
+  defaults->add_option("--out", defaults_out, "write here (atomically) instead of printing");
+  defaults->callback([&] {
+    Params p = default_params();
+    p.meta.created = utc_timestamp_now();
+    p.meta.command = cmdline;
+    if (defaults_out.empty()) std::cout << emit_params(p);
+    else write_params(defaults_out, p);
+  });
+  std::string check_file;
+  auto* pcheck = params->add_subcommand("check", "Validate a parameter file and list its sections");
+  pcheck->add_option("FILE", check_file, "parameter file")->required();
+  pcheck->callback([&] {
+    const Params p = read_params(check_file);
+    std::cout << check_file << ": valid " << p.meta.schema << "; sections:";
+    if (p.model) std::cout << " model";
+    if (p.filter) std::cout << " filter";
+    if (p.controller) std::cout << " controller";
+    if (p.camera) std::cout << " camera";
+    if (p.marker) std::cout << " marker";
+    if (p.sim) std::cout << " sim";
+    std::cout << " meta\n";
+  });
+
+  // log
+  auto* log = app.add_subcommand("log", "Flight logs (docs/formats.md)");
+  log->require_subcommand(1);
+  std::vector<std::string> log_files;
+  auto* lcheck = log->add_subcommand("check", "Validate flight logs and print a summary of each");
+  lcheck->add_option("FILE", log_files, "flight log(s)")->required();
+  lcheck->callback([&] {
+    for (const auto& f : log_files) {
+      LogReader r(f);
+      LogRow row;
+      std::size_t n = 0;
+      double t0 = 0, t1 = 0, max_gap = 0, prev = 0;
+      std::size_t fixes = 0;
+      while (r.next(row)) {
+        if (n == 0) t0 = row.t;
+        else max_gap = std::max(max_gap, row.t - prev);
+        prev = t1 = row.t;
+        fixes += row.has_vis ? 1 : 0;
+        ++n;
+      }
+      const auto& g = r.groups();
+      std::cout << f << ": " << n << " rows, " << fmt(t1 - t0, 3) << " s, "
+                << fmt(n > 1 ? static_cast<double>(n - 1) / (t1 - t0) : 0.0, 1) << " Hz mean, largest gap "
+                << fmt(max_gap, 3) << " s, " << fixes << " visual fixes; groups:" << (g.vis ? " vis" : "")
+                << (g.est ? " est" : "") << (g.ref ? " ref" : "") << (g.gt ? " gt" : "") << (g.event ? " event" : "")
+                << "\n";
+    }
+  });
+
+  // simulate
+  auto* simulate = app.add_subcommand("simulate", "Fly the bundled simulator (docs/simulator.md)");
+  simulate->require_subcommand(1);
+  ExciteArgs ex;
+  auto* excite = simulate->add_subcommand("excite", "Identification flight: a pilot holds the room, excitation on all four commands");
+  add_excite_flags(excite, ex, true);
+  excite->callback([&] {
+    const auto sum = run_excite(ex, cmdline);
+    std::cout << excite_summary_text(sum, ex.out, ex.plant.c_str());
+  });
+
+  std::vector<double> pose;
+  std::string render_out, render_params;
+  std::uint64_t render_seed = 1;
+  auto* render = simulate->add_subcommand("render", "Render one front-camera image of the mark from a pose");
+  render->add_option("--pose", pose, "x,y,z,roll,pitch,yaw of the drone (m, rad, world frame)")
+      ->required()
+      ->delimiter(',')
+      ->expected(6);
+  render->add_option("--out", render_out, "image to write (PNG)")->required();
+  render->add_option("--params", render_params, "parameter file (default: colibri params defaults)");
+  render->add_option("--seed", render_seed, "seed of the image noise")->capture_default_str();
+  render->callback([&] {
+    Params p = load_params(render_params);
+    const auto& cam = require_section(p.camera, p, "camera", "simulate render");
+    const auto& mark = require_section(p.marker, p, "marker", "simulate render");
+    const auto& s = require_section(p.sim, p, "sim", "simulate render");
+    TruthState t;
+    t.s << pose[0], pose[1], pose[2], pose[5], 0, 0, 0, 0;
+    t.roll = pose[3];
+    t.pitch = pose[4];
+    sim::MarkRenderer r(cam, mark, s.camera, sim::derive_seed(render_seed, sim::Source::kCameraImage));
+    const auto f = r.render(0.0, t);
+    ensure_parent_dir(render_out);
+    std::vector<uchar> png;
+    if (!cv::imencode(".png", f.bgr, png)) throw std::runtime_error("PNG encoding failed");
+    write_file_atomic(render_out, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+    std::cout << render_out << ": " << f.visibility.count << " of 4 blobs in view";
+    for (std::size_t i = 0; i < 4; ++i)
+      if (f.visibility.seen[i])
+        std::cout << "; blob " << i << " at (" << fmt(f.visibility.centre_px[i](0), 1) << ", "
+                  << fmt(f.visibility.centre_px[i](1), 1) << ") px";
+    std::cout << "\n";
+  });
+
+  // demo
+  ExciteArgs demo_args;
+  demo_args.duration = 60.0;
+  std::string demo_dir = "out/demo";
+  auto* demo = app.add_subcommand("demo", "The main job: simulate an identification flight and print its summary");
+  demo->add_option("--dir", demo_dir, "where the outputs go")->capture_default_str();
+  demo->add_option("--duration", demo_args.duration, "flight length, s")->capture_default_str();
+  demo->add_option("--seed", demo_args.seed, "master seed")->capture_default_str();
+  demo->callback([&] {
+    std::filesystem::create_directories(demo_dir);
+    demo_args.out = (std::filesystem::path(demo_dir) / "excite.csv").string();
+    std::cerr << "demo: flying a " << fmt(demo_args.duration, 0) << " s identification flight on the ardrone plant...\n";
+    const auto sum = run_excite(demo_args, cmdline);
+    std::cout << excite_summary_text(sum, demo_args.out, demo_args.plant.c_str());
+  });
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "colibri: " << e.what() << " (see --help)\n";
+    return 2;
+  } catch (const InputError& e) {
+    std::cerr << "colibri: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "colibri: failed: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace colibri::apps

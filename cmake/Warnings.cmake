@@ -1,0 +1,14 @@
+# Compiler warnings and sanitizers applied to every colibri target through colibri_target_defaults().
+function(colibri_target_defaults target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
+                                           -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual
+                                           -Wnull-dereference -Wdouble-promotion -Wformat=2)
+  if(COLIBRI_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+  if(COLIBRI_SANITIZE)
+    target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
+                                             -fno-sanitize-recover=undefined)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+  endif()
+endfunction()

@@ -1,0 +1,28 @@
+// File helpers: atomic replacement of an output file and SHA-256 of an input file.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+namespace colibri {
+
+/// Writes `contents` to `path` atomically: a temporary file in the same directory, flushed and
+/// renamed over the target, so an interrupted run leaves the previous file intact.
+/// Throws InputError when the directory cannot be written.
+void write_file_atomic(const std::filesystem::path& path, std::string_view contents);
+
+/// Lower-case hex SHA-256 of a file's bytes (OpenSSL's EVP interface). Throws InputError if the
+/// file cannot be read.
+std::string sha256_file(const std::filesystem::path& path);
+
+/// Lower-case hex SHA-256 of a byte string.
+std::string sha256_bytes(std::string_view bytes);
+
+/// UTC time now as ISO 8601 (e.g. 2026-12-13T05:43:53Z), for the `meta` section.
+std::string utc_timestamp_now();
+
+/// Shortest decimal text that reads back to exactly `v` (std::to_chars), e.g. 0.1 -> "0.1".
+std::string format_double(double v);
+
+}  // namespace colibri

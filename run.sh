@@ -1,0 +1,68 @@
+#!/usr/bin/env bash
+# colibri's one entry point on a fresh Debian 12 machine (as root):
+#   ./run.sh demo   installs what is missing, builds (Release), runs the main job
+#   ./run.sh test   installs what is missing, builds with warnings as errors, runs the whole test
+#                   suite, then again under AddressSanitizer + UndefinedBehaviorSanitizer
+# Safe to rerun: packages already installed are skipped, builds are incremental.
+set -euo pipefail
+cd "$(dirname "$0")"
+
+PACKAGES=(build-essential cmake ninja-build pkg-config
+          libeigen3-dev libceres-dev libnlopt-cxx-dev libopencv-dev libgtest-dev libgmock-dev
+          libyaml-cpp-dev libcli11-dev libbenchmark-dev libssl-dev)
+JOBS=$(nproc)
+
+log() { printf '[run.sh] %s\n' "$*" >&2; }
+
+install_packages() {
+  local missing=()
+  for p in "${PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  if ((${#missing[@]})); then
+    log "installing: ${missing[*]}"
+    local sudo=""
+    [ "$(id -u)" -eq 0 ] || sudo="sudo"
+    $sudo apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  fi
+}
+
+# configure DIR [cmake args...]
+configure() {
+  local dir=$1
+  shift
+  cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+}
+
+build_release() {
+  configure build/release -DCOLIBRI_WERROR=ON
+  log "building build/release"
+  cmake --build build/release -j "$JOBS"
+}
+
+case "${1:-}" in
+  demo)
+    shift
+    install_packages
+    build_release
+    exec build/release/apps/colibri demo "$@"
+    ;;
+  test)
+    install_packages
+    build_release
+    log "running the test suite (Release, warnings as errors)"
+    ctest --test-dir build/release --output-on-failure -j "$JOBS"
+    configure build/asan -DCOLIBRI_WERROR=ON -DCOLIBRI_SANITIZE=ON -DCOLIBRI_BENCH=OFF
+    log "building build/asan (AddressSanitizer + UndefinedBehaviorSanitizer)"
+    cmake --build build/asan -j "$JOBS"
+    log "running the test suite under the sanitizers"
+    ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+      ctest --test-dir build/asan --output-on-failure -j "$JOBS" -LE no-sanitizer
+    log "all tests passed"
+    ;;
+  *)
+    echo "usage: ./run.sh demo [demo flags] | ./run.sh test" >&2
+    exit 2
+    ;;
+esac

@@ -1,0 +1,205 @@
+// The `linear` and `ardrone` plants and the exact per-axis delay line.
+#include "colibri/sim/plant.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "colibri/core/angles.hpp"
+#include "colibri/core/error.hpp"
+#include "colibri/core/model.hpp"
+
+namespace colibri::sim {
+
+DelayLine::DelayLine(const Vec4& delay_s, double dt) {
+  int longest = 0;
+  for (int i = 0; i < 4; ++i) {
+    const double steps = delay_s(i) / dt;
+    int n = static_cast<int>(std::floor(steps));
+    double f = steps - n;
+    // Delays meant as whole steps come out of the division a rounding error away from them.
+    if (f < 1e-9) f = 0.0;
+    if (f > 1.0 - 1e-9) {
+      f = 0.0;
+      ++n;
+    }
+    whole_[static_cast<std::size_t>(i)] = n;
+    frac_[static_cast<std::size_t>(i)] = f;
+    longest = std::max(longest, n + 1);
+  }
+  ring_.assign(static_cast<std::size_t>(longest + 1), Vec4::Zero());
+}
+
+void DelayLine::push(const Vec4& u) {
+  head_ = (head_ + 1) % ring_.size();
+  ring_[head_] = u;
+  count_ = std::min(count_ + 1, ring_.size());
+}
+
+double DelayLine::command_steps_ago(int axis, int n) const {
+  if (static_cast<std::size_t>(n) >= count_) return 0.0;
+  const std::size_t idx = (head_ + ring_.size() - static_cast<std::size_t>(n)) % ring_.size();
+  return ring_[idx](axis);
+}
+
+int DelayLine::pieces(std::array<double, 5>& frac, std::array<Vec4, 5>& u) const {
+  // Break points of the step (fractions in (0, 1)) where some axis's delayed command changes.
+  std::array<double, 6> cuts{};
+  int nc = 0;
+  cuts[static_cast<std::size_t>(nc++)] = 0.0;
+  for (double f : frac_)
+    if (f > 0.0) cuts[static_cast<std::size_t>(nc++)] = f;
+  cuts[static_cast<std::size_t>(nc++)] = 1.0;
+  // Insertion sort of at most six values (std::sort on a partial std::array trips GCC 12's
+  // -Warray-bounds).
+  for (int i = 1; i < nc; ++i)
+    for (int j = i; j > 0 && cuts[static_cast<std::size_t>(j)] < cuts[static_cast<std::size_t>(j - 1)]; --j)
+      std::swap(cuts[static_cast<std::size_t>(j)], cuts[static_cast<std::size_t>(j - 1)]);
+  int n = 0;
+  for (int c = 0; c + 1 < nc; ++c) {
+    const double a = cuts[static_cast<std::size_t>(c)], b = cuts[static_cast<std::size_t>(c + 1)];
+    if (b - a <= 0.0) continue;
+    const double mid = 0.5 * (a + b);
+    Vec4 cmd;
+    for (int i = 0; i < 4; ++i) {
+      const std::size_t si = static_cast<std::size_t>(i);
+      // Within the step, before the axis's fraction the command one step older is in force.
+      const int ago = whole_[si] + (mid < frac_[si] ? 1 : 0);
+      cmd(i) = command_steps_ago(i, ago);
+    }
+    frac[static_cast<std::size_t>(n)] = b - a;
+    u[static_cast<std::size_t>(n)] = cmd;
+    ++n;
+  }
+  return n;
+}
+
+PlantKind parse_plant(const std::string& name) {
+  if (name == "linear") return PlantKind::kLinear;
+  if (name == "ardrone") return PlantKind::kArdrone;
+  throw InputError("--plant: unknown plant \"" + name + "\" (expected linear or ardrone)");
+}
+
+const char* plant_name(PlantKind k) { return k == PlantKind::kLinear ? "linear" : "ardrone"; }
+
+namespace {
+
+class LinearPlant final : public Plant {
+ public:
+  LinearPlant(const ModelParams& m, double dt) : k_(m.K), delay_s_(m.delay_s), dt_(dt), delay_(m.delay_s, dt) {}
+  void reset(const TruthState& s) override {
+    s_ = s.s;
+    delay_ = DelayLine(delay_s_, dt_);
+  }
+  void step(const Vec4& u, const Vec2& wind_w) override {
+    delay_.push(u);
+    std::array<double, 5> frac{};
+    std::array<Vec4, 5> cmd{};
+    const int n = delay_.pieces(frac, cmd);
+    for (int i = 0; i < n; ++i)
+      s_ = model_step<double>(s_, cmd[static_cast<std::size_t>(i)], k_, frac[static_cast<std::size_t>(i)] * dt_, wind_w);
+    s_(kPsi) = wrap_angle(s_(kPsi));
+  }
+  void push(const Vec3& dv_w) override { s_.segment<3>(kXDot) += dv_w; }
+  TruthState truth() const override { return TruthState{s_, 0.0, 0.0}; }
+  Vec4 authority() const override { return Vec4(k_(0), k_(2), k_(4), k_(6)); }
+
+ private:
+  ModelGains<double> k_;
+  Vec4 delay_s_;
+  double dt_;
+  DelayLine delay_;
+  Vec8 s_ = Vec8::Zero();
+};
+
+// State of the ardrone plant: position (3), yaw, world velocity (3), yaw rate, pitch and its rate,
+// roll and its rate.
+using State12 = Eigen::Matrix<double, 12, 1>;
+enum : int { kTheta = 8, kThetaDot = 9, kPhi = 10, kPhiDot = 11 };
+
+class ArdronePlant final : public Plant {
+ public:
+  ArdronePlant(const ArdronePlantParams& a, double dt)
+      : a_(a), dt_(dt), delay_(Vec4::Constant(a.command_delay), dt) {}
+  void reset(const TruthState& s) override {
+    x_.setZero();
+    x_.head<8>() = s.s;
+    x_(kTheta) = s.pitch;
+    x_(kPhi) = s.roll;
+    delay_ = DelayLine(Vec4::Constant(a_.command_delay), dt_);
+  }
+  void step(const Vec4& u, const Vec2& wind_w) override {
+    delay_.push(u.cwiseMax(-1.0).cwiseMin(1.0));
+    std::array<double, 5> frac{};
+    std::array<Vec4, 5> cmd{};
+    const int n = delay_.pieces(frac, cmd);
+    for (int i = 0; i < n; ++i) {
+      const Vec4& c = cmd[static_cast<std::size_t>(i)];
+      x_ = rk4_step<double>([&](const State12& x) { return derivative(x, c, wind_w); }, x_,
+                            frac[static_cast<std::size_t>(i)] * dt_);
+    }
+    x_(kPsi) = wrap_angle(x_(kPsi));
+    if (x_(kZ) < 0.0) {  // the ground
+      x_(kZ) = 0.0;
+      x_(kZDot) = std::max(0.0, x_(kZDot));
+    }
+  }
+  void push(const Vec3& dv_w) override { x_.segment<3>(kXDot) += dv_w; }
+  TruthState truth() const override { return TruthState{x_.head<8>(), x_(kPhi), x_(kTheta)}; }
+  Vec4 authority() const override {
+    const double g = 9.81;
+    return Vec4(g * std::tan(a_.euler_angle_max), g * std::tan(a_.euler_angle_max),
+                a_.control_vz_max / a_.vz_time_constant, a_.control_yaw / a_.yaw_rate_time_constant);
+  }
+
+ private:
+  State12 derivative(const State12& x, const Vec4& u, const Vec2& wind_w) const {
+    constexpr double g = 9.81;  // m/s^2
+    // Firmware set-points from the normalized command (docs/conventions.md for the signs).
+    const double theta_sp = u(0) * a_.euler_angle_max;   // nose down: accelerate forward
+    const double phi_sp = -u(1) * a_.euler_angle_max;    // right side down: accelerate right
+    double vz_sp = u(2) * a_.control_vz_max;
+    if (x(kZ) >= a_.altitude_max && vz_sp > 0.0) vz_sp = 0.0;
+    const double r_sp = u(3) * a_.control_yaw;
+    const double wn = a_.attitude_frequency, zeta = a_.attitude_damping;
+    State12 d;
+    d.segment<3>(0) = x.segment<3>(kXDot);
+    d(kPsi) = x(kPsiDot);
+    // Thrust tilted by pitch and roll with the vertical loop holding the weight:
+    // a_h = g [tan(theta), -tan(phi) / cos(theta)] in the heading frame.
+    const double th = x(kTheta), ph = x(kPhi);
+    const Vec2 a_head(g * std::tan(th), -g * std::tan(ph) / std::cos(th));
+    const Vec2 a_thrust = rotate_yaw<double>(x(kPsi), a_head);
+    const Vec2 v_air = x.segment<2>(kXDot) - wind_w;
+    const Vec2 a_drag = -(a_.drag_linear + a_.drag_quadratic * v_air.norm()) * v_air;
+    d.segment<2>(kXDot) = a_thrust + a_drag;
+    d(kZDot) = (vz_sp - x(kZDot)) / a_.vz_time_constant;
+    d(kPsiDot) = (r_sp - x(kPsiDot)) / a_.yaw_rate_time_constant;
+    d(kTheta) = x(kThetaDot);
+    d(kThetaDot) = wn * wn * (theta_sp - th) - 2.0 * zeta * wn * x(kThetaDot);
+    d(kPhi) = x(kPhiDot);
+    d(kPhiDot) = wn * wn * (phi_sp - ph) - 2.0 * zeta * wn * x(kPhiDot);
+    return d;
+  }
+
+  ArdronePlantParams a_;
+  double dt_;
+  DelayLine delay_;
+  State12 x_ = State12::Zero();
+};
+
+}  // namespace
+
+std::unique_ptr<Plant> make_linear_plant(const ModelParams& m, double dt) {
+  return std::make_unique<LinearPlant>(m, dt);
+}
+
+std::unique_ptr<Plant> make_ardrone_plant(const ArdronePlantParams& a, double dt) {
+  return std::make_unique<ArdronePlant>(a, dt);
+}
+
+std::unique_ptr<Plant> make_plant(PlantKind kind, const Params& p, double dt) {
+  if (kind == PlantKind::kLinear) return make_linear_plant(require_section(p.model, p, "model", "the linear plant"), dt);
+  return make_ardrone_plant(require_section(p.sim, p, "sim", "the ardrone plant").ardrone, dt);
+}
+
+}  // namespace colibri::sim

@@ -1,0 +1,89 @@
+// Navdata noise, bias, drift, outliers and loss; wind gusts.
+#include "colibri/sim/sensors.hpp"
+
+#include <cmath>
+
+#include "colibri/core/angles.hpp"
+
+namespace colibri::sim {
+
+NavdataSensor::NavdataSensor(const NavdataSimParams& p, std::uint64_t noise_seed, std::uint64_t loss_seed)
+    : p_(p), noise_(noise_seed), loss_(loss_seed), period_(1.0 / p.rate) {
+  // The bias starts from its stationary distribution, so dead reckoning drifts from the first second.
+  bias_b_ = Vec2(noise_.normal(), noise_.normal()) * p_.velocity_bias;
+}
+
+std::optional<NavSample> NavdataSensor::sample(double t, const TruthState& truth) {
+  // Due packets: one per period, on a grid anchored at the first call. A tolerance of a
+  // microsecond keeps the grid from slipping a step through rounding.
+  if (!started_) {
+    started_ = true;
+    next_due_ = t;
+    last_due_ = t;
+  }
+  if (t < next_due_ - 1e-6) return std::nullopt;
+  const double dt = t - last_due_;
+  last_due_ = t;
+  next_due_ += period_;
+  ++stats_.scheduled;
+
+  // Error processes: exact discretization of the bias (Gauss-Markov) and the yaw random walk.
+  if (dt > 0.0) {
+    const double a = std::exp(-dt / p_.velocity_bias_time);
+    const double b = p_.velocity_bias * std::sqrt(1.0 - a * a);
+    bias_b_ = a * bias_b_ + b * Vec2(noise_.normal(), noise_.normal());
+    yaw_drift_ += p_.yaw_drift * std::sqrt(dt) * noise_.normal();
+  }
+  const Vec8& s = truth.s;
+  const double psi = s(kPsi);
+  // The drone reports its horizontal velocity in the heading frame: v_b = R(-psi) v_w.
+  const Vec2 v_b = rotate_yaw<double>(-psi, Vec2(s(kXDot), s(kYDot)));
+  NavSample n;
+  n.t = t;
+  n.vx_b = v_b(0) + bias_b_(0) + p_.velocity_noise * noise_.normal();
+  n.vy_b = v_b(1) + bias_b_(1) + p_.velocity_noise * noise_.normal();
+  n.z = s(kZ) + p_.altitude_noise * noise_.normal();
+  // Outliers of the ultrasound altimeter: draw both numbers every sample (fixed consumption).
+  const double outlier_u = noise_.uniform();
+  const double outlier_v = noise_.uniform(-1.0, 1.0);
+  if (outlier_u < p_.altitude_outlier_probability) n.z = s(kZ) + p_.altitude_outlier_size * outlier_v;
+  n.roll = truth.roll + p_.attitude_noise * noise_.normal();
+  n.pitch = truth.pitch + p_.attitude_noise * noise_.normal();
+  n.yaw = wrap_angle(psi + yaw_drift_ + p_.yaw_noise * noise_.normal());
+
+  // Loss: independent drops plus bursts during which only burst_packet_rate packets arrive.
+  const double u_loss = loss_.uniform();
+  const double u_burst = loss_.uniform();
+  if (t >= burst_until_ && u_burst < p_.burst_rate * period_) {
+    burst_until_ = t + p_.burst_duration;
+    next_burst_delivery_ = t;
+  }
+  bool delivered = u_loss >= p_.loss_probability;
+  if (t < burst_until_) {
+    ++stats_.in_burst;
+    if (t + 1e-6 >= next_burst_delivery_)
+      next_burst_delivery_ += 1.0 / p_.burst_packet_rate;
+    else
+      delivered = false;
+  }
+  if (!delivered) return std::nullopt;
+  ++stats_.delivered;
+  return n;
+}
+
+Wind::Wind(const WindParams& p, std::uint64_t seed, bool enabled) : p_(p), rng_(seed), enabled_(enabled) {
+  if (!enabled_) {
+    p_.mean_w.setZero();
+    p_.gust_std = 0.0;
+  }
+  gust_ = Vec2(rng_.normal(), rng_.normal()) * p_.gust_std;
+}
+
+Vec2 Wind::advance(double dt) {
+  const double a = std::exp(-dt / p_.gust_time);
+  const double b = p_.gust_std * std::sqrt(1.0 - a * a);
+  gust_ = a * gust_ + b * Vec2(rng_.normal(), rng_.normal());
+  return current();
+}
+
+}  // namespace colibri::sim

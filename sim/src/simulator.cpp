@@ -1,0 +1,85 @@
+// One clock for the plant, the sensors, the wind, the pushes and the camera.
+#include "colibri/sim/simulator.hpp"
+
+#include "colibri/core/error.hpp"
+
+namespace colibri::sim {
+namespace {
+const SimParams& sim_section(const Params& p) { return require_section(p.sim, p, "sim", "the simulator"); }
+}  // namespace
+
+Simulator::Simulator(const Params& p, const SimOptions& o)
+    : params_(p),
+      opt_(o),
+      dt_(sim_section(p).step),
+      plant_(make_plant(o.plant, p, dt_)),
+      nav_(p.sim->navdata, derive_seed(o.seed, Source::kNavdataNoise), derive_seed(o.seed, Source::kNavdataLoss)),
+      wind_(p.sim->wind, derive_seed(o.seed, Source::kWind), o.wind),
+      fix_model_(require_section(p.camera, p, "camera", "the simulator"),
+                 require_section(p.marker, p, "marker", "the simulator"), p.sim->camera,
+                 derive_seed(o.seed, Source::kCameraFix)) {
+  if (1.0 / p.sim->camera.rate < dt_)
+    throw InputError(p.source + ": sim.camera.rate: the camera cannot be faster than the physics step");
+  if (1.0 / p.sim->navdata.rate < dt_ * (1.0 - 1e-9))
+    throw InputError(p.source + ": sim.navdata.rate: navdata cannot be faster than the physics step");
+  if (o.render) renderer_.emplace(*p.camera, *p.marker, p.sim->camera, derive_seed(o.seed, Source::kCameraImage));
+}
+
+SimOutput Simulator::reset(const TruthState& s0) {
+  plant_->reset(s0);
+  k_ = 0;
+  next_capture_ = 0.0;
+  next_push_ = 0;
+  fix_queue_.clear();
+  frame_queue_.clear();
+  wind_now_ = wind_.current();
+  return sense();
+}
+
+SimOutput Simulator::step(const Vec4& u) {
+  plant_->step(u, wind_now_);
+  ++k_;
+  wind_now_ = wind_.advance(dt_);
+  const auto& pushes = params_.sim->pushes;
+  pushed_ = false;
+  while (next_push_ < pushes.size() && pushes[next_push_].t <= time() + 1e-9) {
+    plant_->push(pushes[next_push_].dv_w);
+    ++next_push_;
+    pushed_ = true;
+  }
+  return sense();
+}
+
+SimOutput Simulator::sense() {
+  SimOutput out;
+  out.t = time();
+  out.pushed = pushed_;
+  const TruthState truth = plant_->truth();
+  out.nav = nav_.sample(out.t, truth);
+  const double latency = params_.sim->camera.latency;
+  if (out.t + 1e-6 >= next_capture_) {
+    next_capture_ += 1.0 / params_.sim->camera.rate;
+    ++captures_;
+    if (opt_.geometric_fixes) {
+      if (auto fix = fix_model_.capture(out.t, truth)) {
+        ++fixes_seen_;
+        fix_queue_.push_back(*fix);
+      }
+    }
+    if (renderer_) {
+      RenderedFrame f = renderer_->render(out.t, truth);
+      frame_queue_.push_back(CameraFrame{f.t_capture, std::move(f.bgr)});
+    }
+  }
+  if (!fix_queue_.empty() && fix_queue_.front().t_capture + latency <= out.t + 1e-9) {
+    out.fix = fix_queue_.front();
+    fix_queue_.pop_front();
+  }
+  if (!frame_queue_.empty() && frame_queue_.front().t_capture + latency <= out.t + 1e-9) {
+    out.frame = std::move(frame_queue_.front());
+    frame_queue_.pop_front();
+  }
+  return out;
+}
+
+}  // namespace colibri::sim

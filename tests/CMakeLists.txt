@@ -1,0 +1,26 @@
+# The test suite: GoogleTest, one executable per library, registered with CTest.
+include(GoogleTest)
+
+# Real AR.Drone captures live beside the checkout; tests that need them skip (and say so) without them.
+set(COLIBRI_FIXTURES_DIR "${PROJECT_SOURCE_DIR}/../shared/fixtures" CACHE PATH "Third-party AR.Drone captures")
+
+function(colibri_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    COLIBRI_FIXTURES_DIR="${COLIBRI_FIXTURES_DIR}"
+    COLIBRI_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    COLIBRI_BINARY="$<TARGET_FILE:colibri>")
+  colibri_target_defaults(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+colibri_test(test_core test_model.cpp test_angles.cpp test_flight_log.cpp test_params.cpp)
+target_link_libraries(test_core PRIVATE colibri::core yaml-cpp)
+
+colibri_test(test_sim test_plant.cpp test_sensors.cpp test_render.cpp test_excite.cpp)
+target_link_libraries(test_sim PRIVATE colibri::sim colibri::core opencv_imgproc)
+
+colibri_test(test_cli test_cli.cpp)
+target_link_libraries(test_cli PRIVATE colibri::core)
+add_dependencies(test_cli colibri)

@@ -1,0 +1,112 @@
+// The `colibri` executable: exit statuses, one-line errors, and no half-written outputs.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <string>
+
+#include "test_helpers.hpp"
+
+namespace {
+
+using colibri::testing::read_text;
+using colibri::testing::TempDir;
+using colibri::testing::write_text;
+
+struct Result {
+  int status;
+  std::string out;
+  std::string err;
+};
+
+Result run(const std::string& args, const TempDir& dir) {
+  const auto out = dir / "stdout.txt", err = dir / "stderr.txt";
+  const std::string cmd = std::string(COLIBRI_BINARY) + " " + args + " >" + out.string() + " 2>" + err.string();
+  const int rc = std::system(cmd.c_str());
+  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, read_text(out), read_text(err)};
+}
+
+int lines(const std::string& s) {
+  int n = 0;
+  for (char c : s) n += c == '\n';
+  return n;
+}
+
+TEST(Cli, HelpAtEveryLevelExitsZero) {
+  TempDir dir;
+  for (const char* a : {"--help", "params --help", "params defaults --help", "params check --help", "log --help",
+                        "log check --help", "simulate --help", "simulate excite --help", "simulate render --help",
+                        "demo --help"}) {
+    const auto r = run(a, dir);
+    EXPECT_EQ(r.status, 0) << a;
+    EXPECT_NE(r.out.find("Usage"), std::string::npos) << a;
+  }
+}
+
+TEST(Cli, BadUsageExitsTwoWithOneLine) {
+  TempDir dir;
+  for (const char* a : {"", "fly-to-the-moon", "simulate excite", "simulate excite --out x.csv --duration abc",
+                        "simulate excite --out x.csv --plant rocket", "params check", "simulate render --pose 1,2 --out a.png"}) {
+    const auto r = run(a, dir);
+    EXPECT_EQ(r.status, 2) << a;
+    EXPECT_EQ(lines(r.err), 1) << a << ": " << r.err;
+  }
+}
+
+TEST(Cli, MalformedLogExitsTwoNamingThePlace) {
+  TempDir dir;
+  write_text(dir / "bad.csv", "t,u_vx,u_vy,u_z,u_yaw,vx,vy,z,roll,pitch,yaw\n0,0,0,0,0,0,0,1,0,0,zz\n");
+  const auto r = run("log check " + (dir / "bad.csv").string(), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("bad.csv:2:11: column 'yaw': not a number"), std::string::npos) << r.err;
+  EXPECT_EQ(lines(r.err), 1);
+}
+
+TEST(Cli, MalformedParamsExitTwoAndLeaveNoOutput) {
+  TempDir dir;
+  ASSERT_EQ(run("params defaults --out " + (dir / "p.yaml").string(), dir).status, 0);
+  std::string text = read_text(dir / "p.yaml");
+  text.replace(text.find("K2: 0.28"), 8, "K2: -1");
+  write_text(dir / "bad.yaml", text);
+  const auto out = dir / "flight.csv";
+  const auto r = run("simulate excite --plant linear --duration 5 --out " + out.string() + " --params " +
+                         (dir / "bad.yaml").string(), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("bad.yaml:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("model.K2: must be > 0"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  EXPECT_FALSE(std::filesystem::exists(out.string() + ".partial"));
+}
+
+TEST(Cli, OutputIntoAMissingDirectoryIsBadInput) {
+  TempDir dir;
+  const auto r = run("simulate excite --duration 1 --out " + (dir / "no" / "f.csv").string(), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("does not exist"), std::string::npos) << r.err;
+}
+
+TEST(Cli, ExciteWritesAValidLogAndParamsDefaultsReadBack) {
+  TempDir dir;
+  const auto out = dir / "f.csv";
+  const auto r = run("simulate excite --plant ardrone --duration 3 --seed 3 --out " + out.string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("dead reckoning"), std::string::npos);
+  const auto c = run("log check " + out.string(), dir);
+  EXPECT_EQ(c.status, 0) << c.err;
+  EXPECT_NE(c.out.find("groups: vis ref gt event"), std::string::npos) << c.out;
+  ASSERT_EQ(run("params defaults --out " + (dir / "p.yaml").string(), dir).status, 0);
+  const auto pc = run("params check " + (dir / "p.yaml").string(), dir);
+  EXPECT_EQ(pc.status, 0) << pc.err;
+  EXPECT_NE(pc.out.find("sections: model filter controller camera marker sim meta"), std::string::npos) << pc.out;
+}
+
+TEST(Cli, RenderWritesAnImage) {
+  TempDir dir;
+  const auto r = run("simulate render --pose 0,0,1.2,0,0,0 --out " + (dir / "img.png").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("4 of 4 blobs in view"), std::string::npos) << r.out;
+  EXPECT_GT(std::filesystem::file_size(dir / "img.png"), 1000u);
+}
+
+}  // namespace
