@@ -1,5 +1,5 @@
 # colibri::apps: the command-line front (thin: flags, files, library calls) and the `colibri` executable.
-add_library(colibri_apps src/cli.cpp)
+add_library(colibri_apps src/cli.cpp src/marker_svg.cpp)
 add_library(colibri::apps ALIAS colibri_apps)
 target_include_directories(colibri_apps PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(colibri_apps PRIVATE colibri::sim colibri::core CLI11::CLI11 opencv_imgcodecs)

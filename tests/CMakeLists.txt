@@ -17,6 +17,7 @@ endfunction()
 
 colibri_test(test_core test_model.cpp test_angles.cpp test_flight_log.cpp test_params.cpp)
 target_link_libraries(test_core PRIVATE colibri::core yaml-cpp)
+add_dependencies(test_core colibri)
 
 colibri_test(test_sim test_plant.cpp test_sensors.cpp test_render.cpp test_excite.cpp)
 target_link_libraries(test_sim PRIVATE colibri::sim colibri::core opencv_imgproc)

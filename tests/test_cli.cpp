@@ -1,8 +1,6 @@
 // The `colibri` executable: exit statuses, one-line errors, and no half-written outputs.
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
-
 #include <cstdio>
 #include <string>
 
@@ -14,17 +12,8 @@ using colibri::testing::read_text;
 using colibri::testing::TempDir;
 using colibri::testing::write_text;
 
-struct Result {
-  int status;
-  std::string out;
-  std::string err;
-};
-
-Result run(const std::string& args, const TempDir& dir) {
-  const auto out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd = std::string(COLIBRI_BINARY) + " " + args + " >" + out.string() + " 2>" + err.string();
-  const int rc = std::system(cmd.c_str());
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, read_text(out), read_text(err)};
+colibri::testing::CliResult run(const std::string& args, const TempDir& dir) {
+  return colibri::testing::run_colibri(args, dir.path());
 }
 
 int lines(const std::string& s) {
@@ -36,7 +25,7 @@ int lines(const std::string& s) {
 TEST(Cli, HelpAtEveryLevelExitsZero) {
   TempDir dir;
   for (const char* a : {"--help", "params --help", "params defaults --help", "params check --help", "log --help",
-                        "log check --help", "simulate --help", "simulate excite --help", "simulate render --help",
+                        "log check --help", "simulate --help", "simulate excite --help", "simulate render --help", "vision --help", "vision marker --help",
                         "demo --help"}) {
     const auto r = run(a, dir);
     EXPECT_EQ(r.status, 0) << a;
@@ -107,6 +96,41 @@ TEST(Cli, RenderWritesAnImage) {
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_NE(r.out.find("4 of 4 blobs in view"), std::string::npos) << r.out;
   EXPECT_GT(std::filesystem::file_size(dir / "img.png"), 1000u);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(Datasets, RegenerateByteForByte) {
+  // GIVEN the committed flights and the script that made them
+  TempDir dir;
+  const std::filesystem::path src(COLIBRI_SOURCE_DIR);
+  const std::string cmd = (src / "datasets" / "make.sh").string() + " " + COLIBRI_BINARY + " " + dir.path().string() +
+                          " >" + (dir / "log.txt").string() + " 2>&1";
+  // WHEN it runs again
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << read_text(dir / "log.txt");
+  // THEN every flight comes out identical
+  int compared = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir.path())) {
+    if (e.path().extension() != ".csv") continue;
+    const auto committed = src / "datasets" / e.path().filename();
+    ASSERT_TRUE(std::filesystem::exists(committed)) << committed << " is made by make.sh but not committed";
+    EXPECT_TRUE(read_text(e.path()) == read_text(committed))
+        << e.path().filename() << " differs from the committed file: run datasets/make.sh";
+    ++compared;
+  }
+  EXPECT_EQ(compared, 3);
+}
+
+TEST(Docs, MarkerDrawingIsTheOneTheCommandDraws) {
+  TempDir dir;
+  const auto r = run("vision marker --out " + (dir / "m.svg").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::filesystem::path src(COLIBRI_SOURCE_DIR);
+  EXPECT_TRUE(read_text(dir / "m.svg") == read_text(src / "docs" / "marker.svg"))
+      << "docs/marker.svg is stale: run colibri vision marker --out docs/marker.svg";
+  EXPECT_NE(read_text(dir / "m.svg").find("width=\"380.00mm\" height=\"280.00mm\""), std::string::npos);
 }
 
 }  // namespace

@@ -132,6 +132,10 @@ TEST_P(MalformedLog, GivesOneClearErrorNamingThePlace) {
     EXPECT_NE(msg.find("bad.csv"), std::string::npos) << msg;
     EXPECT_NE(msg.find(GetParam().expect), std::string::npos) << "message: " << msg;
     EXPECT_EQ(msg.find('\n'), std::string::npos) << "one line: " << msg;
+    // The command line gives the same message as one line on stderr, and exit status 2.
+    const auto r = colibri::testing::run_colibri("log check " + path.string(), dir.path());
+    EXPECT_EQ(r.status, 2);
+    EXPECT_EQ(r.err, "colibri: " + msg + "\n");
   }
 }
 

@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -42,10 +45,26 @@ inline std::string read_text(const std::filesystem::path& p) {
   return s.str();
 }
 
+/// Exit status and output of the `colibri` executable run with `args` (stdout and stderr go to
+/// files in `dir`).
+struct CliResult {
+  int status = -1;
+  std::string out;
+  std::string err;
+};
+CliResult run_colibri(const std::string& args, const std::filesystem::path& dir);
+
 /// The fixtures directory, or empty when absent.
 inline std::filesystem::path fixtures_dir() {
   const std::filesystem::path p(COLIBRI_FIXTURES_DIR);
   return std::filesystem::exists(p / "ardrone") ? p / "ardrone" : std::filesystem::path();
+}
+
+inline CliResult run_colibri(const std::string& args, const std::filesystem::path& dir) {
+  const auto out = dir / "stdout.txt", err = dir / "stderr.txt";
+  const std::string cmd = std::string(COLIBRI_BINARY) + " " + args + " >" + out.string() + " 2>" + err.string();
+  const int rc = std::system(cmd.c_str());
+  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, read_text(out), read_text(err)};
 }
 
 }  // namespace colibri::testing

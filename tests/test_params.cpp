@@ -4,7 +4,6 @@
 
 #include <yaml-cpp/yaml.h>
 
-#include <regex>
 
 #include "colibri/core/error.hpp"
 #include "colibri/core/params.hpp"
@@ -98,7 +97,18 @@ TEST_P(MalformedParams, GivesAnErrorNamingTheKeyPath) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("bad.yaml:"), std::string::npos) << msg;
     EXPECT_NE(msg.find(c.expect), std::string::npos) << "message: " << msg;
-    EXPECT_TRUE(std::regex_search(msg, std::regex("bad\\.yaml:[0-9]+: "))) << "names the line: " << msg;
+    const auto colon = msg.find("bad.yaml:") + 9;
+    EXPECT_TRUE(colon < msg.size() && std::isdigit(static_cast<unsigned char>(msg[colon])) &&
+                msg.find(": ", colon) != std::string::npos)
+        << "names the line: " << msg;
+    // A command given the file exits with status 2, says the same in one line, and writes nothing.
+    const auto out = dir / "flight.csv";
+    const auto r = colibri::testing::run_colibri(
+        "simulate excite --duration 1 --params " + (dir / "bad.yaml").string() + " --out " + out.string(), dir.path());
+    EXPECT_EQ(r.status, 2);
+    EXPECT_EQ(r.err, "colibri: " + msg + "\n");
+    EXPECT_FALSE(std::filesystem::exists(out));
+    EXPECT_FALSE(std::filesystem::exists(out.string() + ".partial"));
   }
 }
 

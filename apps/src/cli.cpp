@@ -12,6 +12,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "colibri/apps/marker_svg.hpp"
 #include "colibri/core/error.hpp"
 #include "colibri/core/files.hpp"
 #include "colibri/core/flight_log.hpp"
@@ -218,6 +219,19 @@ int run(int argc, char** argv) {
         std::cout << "; blob " << i << " at (" << fmt(f.visibility.centre_px[i](0), 1) << ", "
                   << fmt(f.visibility.centre_px[i](1), 1) << ") px";
     std::cout << "\n";
+  });
+
+  // vision
+  auto* vision = app.add_subcommand("vision", "The visual mark (docs/marker.md)");
+  vision->require_subcommand(1);
+  std::string svg_out, svg_params;
+  auto* marker = vision->add_subcommand("marker", "Write a printable drawing of the mark, to scale (SVG)");
+  marker->add_option("--out", svg_out, "SVG file to write")->required();
+  marker->add_option("--params", svg_params, "parameter file (default: colibri params defaults)");
+  marker->callback([&] {
+    const Params p = load_params(svg_params);
+    ensure_parent_dir(svg_out);
+    write_file_atomic(svg_out, marker_svg(require_section(p.marker, p, "marker", "vision marker")));
   });
 
   // demo

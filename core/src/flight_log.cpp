@@ -288,8 +288,21 @@ FlightLog read_log(const std::filesystem::path& path) {
   FlightLog log;
   log.source = path.string();
   log.groups = reader.groups();
-  LogRow row;
-  while (reader.next(row)) log.rows.push_back(row);
+  // Rows are read in place at the back of the vector, which is sized once from the file's length
+  // over the first row's: no copy per row, and no regrowth for logs of regular rows.
+  log.rows.emplace_back();
+  bool more = reader.next(log.rows.back());
+  if (more) {
+    std::error_code ec;
+    const auto bytes = std::filesystem::file_size(path, ec);
+    if (!ec) log.rows.reserve(static_cast<std::size_t>(1.05 * static_cast<double>(bytes) /
+                                                       static_cast<double>(reader.line_bytes())) + 16);
+  }
+  while (more) {
+    log.rows.emplace_back();
+    more = reader.next(log.rows.back());
+  }
+  log.rows.pop_back();
   return log;
 }
 

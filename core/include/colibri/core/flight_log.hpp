@@ -57,6 +57,8 @@ class LogReader {
   bool next(LogRow& row);
   /// 1-based number of the last line read.
   std::size_t line() const { return line_no_; }
+  /// Length in bytes of the last line read, with its line break.
+  std::size_t line_bytes() const { return line_.size() + 1; }
 
  private:
   [[noreturn]] void fail(std::size_t field, const std::string& msg) const;

@@ -1,0 +1,12 @@
+# Google Benchmark programs; figures and targets in docs/performance.md (bench/run_all.sh runs them all).
+function(colibri_bench name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE benchmark::benchmark benchmark::benchmark_main)
+  colibri_target_defaults(${name})
+endfunction()
+
+colibri_bench(bench_sim bench_sim.cpp)
+target_link_libraries(bench_sim PRIVATE colibri::sim colibri::core)
+
+colibri_bench(bench_log bench_log.cpp)
+target_link_libraries(bench_log PRIVATE colibri::core)
