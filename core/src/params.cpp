@@ -136,6 +136,66 @@ const Range kFraction{0.0, 1.0, true, false, "must be in (0, 1]"};
 const Range kDelay{0.0, 1.0, false, false, "must be in [0, 1] s"};
 const Range kHsv{0.0, 255.0, false, false, "must be in [0, 255]"};
 
+// Flat sections: one table per struct serves the reader and the writer, so a key is spelled,
+// ranged and documented once.
+template <class S>
+struct Scalar {
+  const char* key;
+  double S::*member;
+  Range range;
+  const char* unit;  // comment in the written file, or nullptr
+};
+
+const Scalar<FilterParams> kMeasurementKeys[] = {
+    {"z", &FilterParams::meas_z, kPositive, "m"},
+    {"yaw", &FilterParams::meas_yaw, kPositive, "rad"},
+    {"vx", &FilterParams::meas_vx, kPositive, "m/s, body frame"},
+    {"vy", &FilterParams::meas_vy, kPositive, "m/s, body frame"},
+    {"vis_x", &FilterParams::meas_vis_x, kPositive, "m, world frame"},
+    {"vis_y", &FilterParams::meas_vis_y, kPositive, "m, world frame"},
+};
+
+const Scalar<ArdronePlantParams> kArdroneKeys[] = {
+    {"euler_angle_max", &ArdronePlantParams::euler_angle_max, Range{0.0, 0.6, true, false, "must be in (0, 0.6] rad"}, "rad"},
+    {"control_vz_max", &ArdronePlantParams::control_vz_max, kPositive, "m/s"},
+    {"control_yaw", &ArdronePlantParams::control_yaw, kPositive, "rad/s"},
+    {"attitude_frequency", &ArdronePlantParams::attitude_frequency, kPositive, "rad/s"},
+    {"attitude_damping", &ArdronePlantParams::attitude_damping, kPositive, nullptr},
+    {"drag_linear", &ArdronePlantParams::drag_linear, kNonNeg, "1/s"},
+    {"drag_quadratic", &ArdronePlantParams::drag_quadratic, kNonNeg, "1/m"},
+    {"vz_time_constant", &ArdronePlantParams::vz_time_constant, kPositive, "s"},
+    {"yaw_rate_time_constant", &ArdronePlantParams::yaw_rate_time_constant, kPositive, "s"},
+    {"command_delay", &ArdronePlantParams::command_delay, kDelay, "s"},
+    {"altitude_max", &ArdronePlantParams::altitude_max, kPositive, "m"},
+};
+
+const Scalar<NavdataSimParams> kNavdataKeys[] = {
+    {"rate", &NavdataSimParams::rate, Range{0.0, 2000.0, true, false, "must be in (0, 2000] Hz"}, "Hz"},
+    {"altitude_noise", &NavdataSimParams::altitude_noise, kNonNeg, "m"},
+    {"altitude_outlier_probability", &NavdataSimParams::altitude_outlier_probability, kProb, nullptr},
+    {"altitude_outlier_size", &NavdataSimParams::altitude_outlier_size, kNonNeg, "m"},
+    {"velocity_noise", &NavdataSimParams::velocity_noise, kNonNeg, "m/s"},
+    {"velocity_bias", &NavdataSimParams::velocity_bias, kNonNeg, "m/s"},
+    {"velocity_bias_time", &NavdataSimParams::velocity_bias_time, kPositive, "s"},
+    {"yaw_noise", &NavdataSimParams::yaw_noise, kNonNeg, "rad"},
+    {"yaw_drift", &NavdataSimParams::yaw_drift, kNonNeg, "rad/sqrt(s)"},
+    {"attitude_noise", &NavdataSimParams::attitude_noise, kNonNeg, "rad"},
+    {"loss_probability", &NavdataSimParams::loss_probability, kProb, nullptr},
+    {"burst_rate", &NavdataSimParams::burst_rate, kNonNeg, "1/s"},
+    {"burst_duration", &NavdataSimParams::burst_duration, kNonNeg, "s"},
+    {"burst_packet_rate", &NavdataSimParams::burst_packet_rate, kPositive, "Hz"},
+};
+
+const Scalar<CameraSimParams> kCameraSimKeys[] = {
+    {"rate", &CameraSimParams::rate, Range{0.0, 240.0, true, false, "must be in (0, 240] Hz"}, "Hz"},
+    {"latency", &CameraSimParams::latency, kDelay, "s"},
+    {"max_range", &CameraSimParams::max_range, kPositive, "m"},
+    {"fix_noise", &CameraSimParams::fix_noise, kNonNeg, "m"},
+    {"blur_sigma", &CameraSimParams::blur_sigma, kNonNeg, "px"},
+    {"pixel_noise", &CameraSimParams::pixel_noise, kNonNeg, "grey levels"},
+    {"illumination_std", &CameraSimParams::illumination_std, Range{0.0, 0.5, false, false, "must be in [0, 0.5]"}, nullptr},
+};
+
 // A YAML mapping being read: remembers which keys were used so the rest are reported as unknown.
 class Map {
  public:
@@ -241,6 +301,11 @@ class Map {
   std::set<std::string> used_;
 };
 
+template <class S, std::size_t N>
+void read_scalars(Map& m, S& out, const Scalar<S> (&keys)[N]) {
+  for (const auto& k : keys) out.*k.member = m.num(k.key, k.range);
+}
+
 constexpr const char* kXyz[4] = {"x", "y", "z", "yaw"};
 constexpr const char* kUAxes[4] = {"vx", "vy", "z", "yaw"};
 
@@ -257,12 +322,7 @@ FilterParams read_filter(Map m) {
   FilterParams f;
   f.process_accel = m.axes("process_accel", kXyz, kPositive);
   Map r = m.sub("measurement");
-  f.meas_z = r.num("z", kPositive);
-  f.meas_yaw = r.num("yaw", kPositive);
-  f.meas_vx = r.num("vx", kPositive);
-  f.meas_vy = r.num("vy", kPositive);
-  f.meas_vis_x = r.num("vis_x", kPositive);
-  f.meas_vis_y = r.num("vis_y", kPositive);
+  read_scalars(r, f, kMeasurementKeys);
   r.done();
   m.done();
   return f;
@@ -320,37 +380,12 @@ SimParams read_sim(Map m) {
   s.step = m.num("step", Range{0.0, 0.1, true, false, "must be in (0, 0.1] s"});
   {
     Map a = m.sub("ardrone");
-    auto& p = s.ardrone;
-    p.euler_angle_max = a.num("euler_angle_max", Range{0.0, 0.6, true, false, "must be in (0, 0.6] rad"});
-    p.control_vz_max = a.num("control_vz_max", kPositive);
-    p.control_yaw = a.num("control_yaw", kPositive);
-    p.attitude_frequency = a.num("attitude_frequency", kPositive);
-    p.attitude_damping = a.num("attitude_damping", kPositive);
-    p.drag_linear = a.num("drag_linear", kNonNeg);
-    p.drag_quadratic = a.num("drag_quadratic", kNonNeg);
-    p.vz_time_constant = a.num("vz_time_constant", kPositive);
-    p.yaw_rate_time_constant = a.num("yaw_rate_time_constant", kPositive);
-    p.command_delay = a.num("command_delay", kDelay);
-    p.altitude_max = a.num("altitude_max", kPositive);
+    read_scalars(a, s.ardrone, kArdroneKeys);
     a.done();
   }
   {
     Map n = m.sub("navdata");
-    auto& p = s.navdata;
-    p.rate = n.num("rate", Range{0.0, 2000.0, true, false, "must be in (0, 2000] Hz"});
-    p.altitude_noise = n.num("altitude_noise", kNonNeg);
-    p.altitude_outlier_probability = n.num("altitude_outlier_probability", kProb);
-    p.altitude_outlier_size = n.num("altitude_outlier_size", kNonNeg);
-    p.velocity_noise = n.num("velocity_noise", kNonNeg);
-    p.velocity_bias = n.num("velocity_bias", kNonNeg);
-    p.velocity_bias_time = n.num("velocity_bias_time", kPositive);
-    p.yaw_noise = n.num("yaw_noise", kNonNeg);
-    p.yaw_drift = n.num("yaw_drift", kNonNeg);
-    p.attitude_noise = n.num("attitude_noise", kNonNeg);
-    p.loss_probability = n.num("loss_probability", kProb);
-    p.burst_rate = n.num("burst_rate", kNonNeg);
-    p.burst_duration = n.num("burst_duration", kNonNeg);
-    p.burst_packet_rate = n.num("burst_packet_rate", kPositive);
+    read_scalars(n, s.navdata, kNavdataKeys);
     n.done();
   }
   {
@@ -363,13 +398,7 @@ SimParams read_sim(Map m) {
   {
     Map c = m.sub("camera");
     auto& p = s.camera;
-    p.rate = c.num("rate", Range{0.0, 240.0, true, false, "must be in (0, 240] Hz"});
-    p.latency = c.num("latency", kDelay);
-    p.max_range = c.num("max_range", kPositive);
-    p.fix_noise = c.num("fix_noise", kNonNeg);
-    p.blur_sigma = c.num("blur_sigma", kNonNeg);
-    p.pixel_noise = c.num("pixel_noise", kNonNeg);
-    p.illumination_std = c.num("illumination_std", Range{0.0, 0.5, false, false, "must be in [0, 0.5]"});
+    read_scalars(c, p, kCameraSimKeys);
     YAML::Node occ = c.get("occluder");
     if (!occ.IsSequence() || (occ.size() != 0 && occ.size() != 4))
       c.throw_at(occ, c.join("occluder"), "expected [] or a list of 4 corners [x, y, z]");
@@ -481,6 +510,11 @@ void list(YAML::Emitter& e, const char* key, const Eigen::Matrix<double, N, 1>& 
   if (unit) e << YAML::Comment(unit);
 }
 
+template <class S, std::size_t N>
+void emit_scalars(YAML::Emitter& e, const S& in, const Scalar<S> (&keys)[N]) {
+  for (const auto& k : keys) kv(e, k.key, in.*k.member, k.unit);
+}
+
 void axes(YAML::Emitter& e, const char* key, const Vec4& v, const char* const names[4], const char* unit) {
   e << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginMap;
   for (int i = 0; i < 4; ++i) e << YAML::Key << names[i] << YAML::Value << num(v(i));
@@ -523,12 +557,7 @@ std::string emit_params(const Params& p) {
     e << YAML::Key << "filter" << YAML::Value << YAML::BeginMap;
     axes(e, "process_accel", f.process_accel, kXyz, "white-noise acceleration, m/s^2/sqrt(Hz) (yaw: rad/s^2/sqrt(Hz))");
     e << YAML::Key << "measurement" << YAML::Value << YAML::BeginMap;
-    kv(e, "z", f.meas_z, "m");
-    kv(e, "yaw", f.meas_yaw, "rad");
-    kv(e, "vx", f.meas_vx, "m/s, body frame");
-    kv(e, "vy", f.meas_vy, "m/s, body frame");
-    kv(e, "vis_x", f.meas_vis_x, "m, world frame");
-    kv(e, "vis_y", f.meas_vis_y, "m, world frame");
+    emit_scalars(e, f, kMeasurementKeys);
     e << YAML::EndMap << YAML::EndMap;
   }
   if (p.controller) {
@@ -577,36 +606,11 @@ std::string emit_params(const Params& p) {
     const auto& s = *p.sim;
     e << YAML::Key << "sim" << YAML::Value << YAML::BeginMap;
     kv(e, "step", s.step, "s, physics step");
-    const auto& a = s.ardrone;
     e << YAML::Key << "ardrone" << YAML::Value << YAML::BeginMap;
-    kv(e, "euler_angle_max", a.euler_angle_max, "rad");
-    kv(e, "control_vz_max", a.control_vz_max, "m/s");
-    kv(e, "control_yaw", a.control_yaw, "rad/s");
-    kv(e, "attitude_frequency", a.attitude_frequency, "rad/s");
-    kv(e, "attitude_damping", a.attitude_damping);
-    kv(e, "drag_linear", a.drag_linear, "1/s");
-    kv(e, "drag_quadratic", a.drag_quadratic, "1/m");
-    kv(e, "vz_time_constant", a.vz_time_constant, "s");
-    kv(e, "yaw_rate_time_constant", a.yaw_rate_time_constant, "s");
-    kv(e, "command_delay", a.command_delay, "s");
-    kv(e, "altitude_max", a.altitude_max, "m");
+    emit_scalars(e, s.ardrone, kArdroneKeys);
     e << YAML::EndMap;
-    const auto& n = s.navdata;
     e << YAML::Key << "navdata" << YAML::Value << YAML::BeginMap;
-    kv(e, "rate", n.rate, "Hz");
-    kv(e, "altitude_noise", n.altitude_noise, "m");
-    kv(e, "altitude_outlier_probability", n.altitude_outlier_probability);
-    kv(e, "altitude_outlier_size", n.altitude_outlier_size, "m");
-    kv(e, "velocity_noise", n.velocity_noise, "m/s");
-    kv(e, "velocity_bias", n.velocity_bias, "m/s");
-    kv(e, "velocity_bias_time", n.velocity_bias_time, "s");
-    kv(e, "yaw_noise", n.yaw_noise, "rad");
-    kv(e, "yaw_drift", n.yaw_drift, "rad/sqrt(s)");
-    kv(e, "attitude_noise", n.attitude_noise, "rad");
-    kv(e, "loss_probability", n.loss_probability);
-    kv(e, "burst_rate", n.burst_rate, "1/s");
-    kv(e, "burst_duration", n.burst_duration, "s");
-    kv(e, "burst_packet_rate", n.burst_packet_rate, "Hz");
+    emit_scalars(e, s.navdata, kNavdataKeys);
     e << YAML::EndMap;
     e << YAML::Key << "wind" << YAML::Value << YAML::BeginMap;
     list<2>(e, "mean_w", s.wind.mean_w, "m/s, world frame");
@@ -615,13 +619,7 @@ std::string emit_params(const Params& p) {
     e << YAML::EndMap;
     const auto& c = s.camera;
     e << YAML::Key << "camera" << YAML::Value << YAML::BeginMap;
-    kv(e, "rate", c.rate, "Hz");
-    kv(e, "latency", c.latency, "s");
-    kv(e, "max_range", c.max_range, "m");
-    kv(e, "fix_noise", c.fix_noise, "m");
-    kv(e, "blur_sigma", c.blur_sigma, "px");
-    kv(e, "pixel_noise", c.pixel_noise, "grey levels");
-    kv(e, "illumination_std", c.illumination_std);
+    emit_scalars(e, c, kCameraSimKeys);
     e << YAML::Key << "occluder" << YAML::Value << YAML::BeginSeq;
     for (const auto& pt : c.occluder_w) {
       e << YAML::Flow << YAML::BeginSeq;
