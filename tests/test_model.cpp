@@ -81,6 +81,21 @@ TEST(Model, WorldVelocityPersistsWhileTheBodyYaws) {
   EXPECT_NEAR(s(kYDot), 0.0, 1e-9);
 }
 
+TEST(Model, DiscreteStepAgreesWithTheContinuousModelWhileYawing) {
+  // The exact-per-axis step with the mid-step heading against a fine Runge-Kutta integration of
+  // the derivative of eq. (3), for a flight that turns while it moves with unequal drags.
+  const auto k = paper_k();
+  State8<double> a, b;
+  a << 0, 0, 1, 0.3, 0.8, -0.4, 0, 0.5;
+  b = a;
+  const Input4<double> u(0.5, 0.3, -0.2, 0.4);
+  for (int i = 0; i < 1000; ++i) a = model_step<double>(a, u, k, 0.005);
+  for (int i = 0; i < 50000; ++i)
+    b = rk4_step<double>([&](const State8<double>& x) { return model_derivative<double>(x, u, k); }, b, 1e-4);
+  EXPECT_LT((a - b).norm(), 1e-4);
+  EXPECT_GT(std::abs(b(kPsi) - 0.3), 1.0);  // it did turn
+}
+
 TEST(Model, WindActsThroughTheDrag) {
   // In steady wind with no command the drone drifts at the wind's velocity.
   const auto k = paper_k();

@@ -1,6 +1,6 @@
 // The AR.Drone's linear model: paper eq. (2) with its world-frame form eq. (3).
-// One templated function serves the simulator's `linear` plant, the runtime filter's model-based
-// prediction and Ceres' automatic differentiation in identification (docs/math.md).
+// The templated step functions serve the simulator's `linear` plant, the runtime filter's
+// model-based prediction and Ceres' automatic differentiation in identification (docs/math.md).
 #pragma once
 
 #include <cmath>
@@ -59,7 +59,7 @@ State8<T> model_derivative(const State8<T>& s, const Input4<T>& u, const ModelGa
 }
 
 /// One classical Runge-Kutta step of ds/dt = f(s) over dt (T is the scalar, S a fixed-size Eigen
-/// vector). Shared by every plant so that each integrates the same way.
+/// vector), for plants without a closed-form step (the `ardrone` plant).
 template <class T, class S, class F>
 S rk4_step(const F& f, const S& s, const T& dt) {
   const T half = T(0.5) * dt;
@@ -70,12 +70,61 @@ S rk4_step(const F& f, const S& s, const T& dt) {
   return s + (dt / T(6.0)) * (k1 + T(2.0) * k2 + T(2.0) * k3 + k4);
 }
 
-/// One Runge-Kutta step of eq. (3) over dt seconds with the command and wind held constant.
-/// Local error O((K dt)^5); at dt = 5 ms and the paper's constants it is below 1e-12.
+/// Exact step of one axis of eq. (2), p'' = k u - d p', over dt with u held: the position and
+/// velocity of a first-order velocity loop (k > 0 the gain, d > 0 the damping). This is the
+/// discretization the simulator's `linear` plant and identification share.
+template <class T>
+struct AxisStep {
+  T p;  ///< position (m or rad)
+  T v;  ///< velocity (m/s or rad/s)
+};
+
+template <class T>
+AxisStep<T> axis_step(const T& p, const T& v, const T& u, const T& k, const T& d, const T& dt) {
+  using std::exp;
+  const T a = exp(-d * dt);
+  const T v_inf = k * u / d;  // steady velocity under u
+  return {p + v_inf * dt + (v - v_inf) * (T(1.0) - a) / d, v_inf + (v - v_inf) * a};
+}
+
+/// Horizontal part of eq. (3) over dt with the commands held: the world-frame velocity v_w (m/s)
+/// is carried into the body frame at heading psi_mid (rad), each body axis takes its exact
+/// axis_step (K1, K2 along x_b; K3, K4 along y_b), and the result is turned back to the world.
+/// Exact while the heading is constant; with a yaw rate, psi_mid is the heading at mid-step and
+/// the error per step is of order (yaw rate * dt)^2 (docs/math.md). The drag acts on the velocity
+/// relative to the air (wind_w, m/s). Returns [dx, dy, vx, vy] in the world frame.
+template <class T>
+Eigen::Matrix<T, 4, 1> horizontal_step(const Eigen::Matrix<T, 2, 1>& v_w, const T& psi_mid, const T& u_vx,
+                                       const T& u_vy, const ModelGains<T>& k, const T& dt,
+                                       const Eigen::Matrix<T, 2, 1>& wind_w) {
+  using std::cos;
+  using std::sin;
+  const T c = cos(psi_mid), s = sin(psi_mid);
+  const T ax = v_w(0) - wind_w(0), ay = v_w(1) - wind_w(1);
+  // Air-relative velocity in the body frame: R(-psi) (v_w - wind_w).
+  const AxisStep<T> bx = axis_step<T>(T(0.0), c * ax + s * ay, u_vx, k(0), k(1), dt);
+  const AxisStep<T> by = axis_step<T>(T(0.0), -s * ax + c * ay, u_vy, k(2), k(3), dt);
+  Eigen::Matrix<T, 4, 1> out;
+  out(0) = c * bx.p - s * by.p + wind_w(0) * dt;
+  out(1) = s * bx.p + c * by.p + wind_w(1) * dt;
+  out(2) = c * bx.v - s * by.v + wind_w(0);
+  out(3) = s * bx.v + c * by.v + wind_w(1);
+  return out;
+}
+
+/// One step of eq. (3) over dt with the command and wind held: z and yaw exactly, the horizontal
+/// axes by horizontal_step at the mid-step heading of the exact yaw solution.
 template <class T>
 State8<T> model_step(const State8<T>& s, const Input4<T>& u, const ModelGains<T>& k, const T& dt,
                      const Eigen::Matrix<T, 2, 1>& wind_w) {
-  return rk4_step<T>([&](const State8<T>& x) { return model_derivative<T>(x, u, k, wind_w); }, s, dt);
+  const AxisStep<T> z = axis_step<T>(s(2), s(6), u(2), k(4), k(5), dt);
+  const AxisStep<T> yaw = axis_step<T>(s(3), s(7), u(3), k(6), k(7), dt);
+  const AxisStep<T> yaw_half = axis_step<T>(s(3), s(7), u(3), k(6), k(7), T(0.5) * dt);
+  const Eigen::Matrix<T, 4, 1> h =
+      horizontal_step<T>(Eigen::Matrix<T, 2, 1>(s(4), s(5)), yaw_half.p, u(0), u(1), k, dt, wind_w);
+  State8<T> out;
+  out << s(0) + h(0), s(1) + h(1), z.p, yaw.p, h(2), h(3), z.v, yaw.v;
+  return out;
 }
 
 template <class T>
