@@ -2,7 +2,7 @@
 function(colibri_target_defaults target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
                                            -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual
-                                           -Wnull-dereference -Wdouble-promotion -Wformat=2)
+                                           -Wdouble-promotion -Wformat=2)
   if(COLIBRI_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

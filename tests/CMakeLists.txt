@@ -25,3 +25,6 @@ target_link_libraries(test_sim PRIVATE colibri::sim colibri::core opencv_imgproc
 colibri_test(test_cli test_cli.cpp)
 target_link_libraries(test_cli PRIVATE colibri::core)
 add_dependencies(test_cli colibri)
+
+colibri_test(test_ident test_ident.cpp)
+target_link_libraries(test_ident PRIVATE colibri::ident colibri::sim colibri::core)

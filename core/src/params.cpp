@@ -88,7 +88,8 @@ Params default_params() {
   n.velocity_bias = 0.007;
   n.velocity_bias_time = 60.0;
   n.yaw_noise = 0.003;
-  n.yaw_drift = 0.005;
+  n.yaw_drift = 6e-4;
+  n.yaw_drift_time = 120.0;
   n.attitude_noise = 0.003;
   n.loss_probability = 0.005;
   n.burst_rate = 0.0;
@@ -178,7 +179,8 @@ const Scalar<NavdataSimParams> kNavdataKeys[] = {
     {"velocity_bias", &NavdataSimParams::velocity_bias, kNonNeg, "m/s"},
     {"velocity_bias_time", &NavdataSimParams::velocity_bias_time, kPositive, "s"},
     {"yaw_noise", &NavdataSimParams::yaw_noise, kNonNeg, "rad"},
-    {"yaw_drift", &NavdataSimParams::yaw_drift, kNonNeg, "rad/sqrt(s)"},
+    {"yaw_drift", &NavdataSimParams::yaw_drift, kNonNeg, "rad/s"},
+    {"yaw_drift_time", &NavdataSimParams::yaw_drift_time, kPositive, "s"},
     {"attitude_noise", &NavdataSimParams::attitude_noise, kNonNeg, "rad"},
     {"loss_probability", &NavdataSimParams::loss_probability, kProb, nullptr},
     {"burst_rate", &NavdataSimParams::burst_rate, kNonNeg, "1/s"},

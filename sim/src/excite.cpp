@@ -27,16 +27,25 @@ ExcitationPilot::ExcitationPilot(const ExciteOptions& o, const Vec4& authority, 
 }
 
 Vec4 ExcitationPilot::command(double t, const TruthState& truth) {
-  // PD on the truth: natural frequency ~1.7 rad/s, damping ~1, stiff enough that a held
-  // excitation level displaces the drone by well under the room's half-width.
-  constexpr double kp = 3.0, kd = 3.5, kp_yaw = 1.0, kd_yaw = 1.5;
+  // PD on the truth: natural frequency ~1.2 rad/s, damping ~0.9: stiff enough that a held
+  // excitation level displaces the drone by well under the room's half-width, loose enough that
+  // the excitation, not the pilot, dominates the commands.
+  constexpr double kp = 1.5, kd = 2.2, kp_yaw = 1.0, kd_yaw = 1.5;
   const Vec8& s = truth.s;
-  const Vec2 a_w(kp * (setpoint_(0) - s(kX)) - kd * s(kXDot), kp * (setpoint_(1) - s(kY)) - kd * s(kYDot));
+  // Near the walls the pilot stiffens: the spring grows with the cube of the offset, so a strong
+  // plant (large K1, weak drag) is held in the room as well as a gentle one.
+  const Vec3 half = 0.5 * (o_.room_max_w - o_.room_min_w);
+  auto spring = [&](int i) {
+    const double e = setpoint_(i) - s(i);
+    const double r = e / half(i);
+    return kp * e * (1.0 + 3.0 * r * r);
+  };
+  const Vec2 a_w(spring(0) - kd * s(kXDot), spring(1) - kd * s(kYDot));
   const Vec2 a_b = rotate_yaw<double>(-s(kPsi), a_w);
   Vec4 u;
   u(0) = a_b(0) / authority_(0);
   u(1) = a_b(1) / authority_(1);
-  u(2) = (kp * (setpoint_(2) - s(kZ)) - kd * s(kZDot)) / authority_(2);
+  u(2) = (spring(2) - kd * s(kZDot)) / authority_(2);
   u(3) = (kp_yaw * wrap_angle(setpoint_(3) - s(kPsi)) - kd_yaw * s(kPsiDot)) / authority_(3);
   // Multi-level random steps: levels +-1 and +-0.5 of the amplitude, random holds.
   static constexpr double kLevels[4] = {-1.0, -0.5, 0.5, 1.0};

@@ -11,6 +11,7 @@ NavdataSensor::NavdataSensor(const NavdataSimParams& p, std::uint64_t noise_seed
     : p_(p), noise_(noise_seed), loss_(loss_seed), period_(1.0 / p.rate) {
   // The bias starts from its stationary distribution, so dead reckoning drifts from the first second.
   bias_b_ = Vec2(noise_.normal(), noise_.normal()) * p_.velocity_bias;
+  yaw_rate_bias_ = noise_.normal() * p_.yaw_drift;
 }
 
 std::optional<NavSample> NavdataSensor::sample(double t, const TruthState& truth) {
@@ -27,12 +28,15 @@ std::optional<NavSample> NavdataSensor::sample(double t, const TruthState& truth
   next_due_ += period_;
   ++stats_.scheduled;
 
-  // Error processes: exact discretization of the bias (Gauss-Markov) and the yaw random walk.
+  // Error processes: exact discretization of the velocity bias and of the yaw-rate bias (both
+  // Gauss-Markov); the yaw error integrates the latter, a gyro's bias instability.
   if (dt > 0.0) {
     const double a = std::exp(-dt / p_.velocity_bias_time);
     const double b = p_.velocity_bias * std::sqrt(1.0 - a * a);
     bias_b_ = a * bias_b_ + b * Vec2(noise_.normal(), noise_.normal());
-    yaw_drift_ += p_.yaw_drift * std::sqrt(dt) * noise_.normal();
+    yaw_drift_ += yaw_rate_bias_ * dt;
+    const double ay = std::exp(-dt / p_.yaw_drift_time);
+    yaw_rate_bias_ = ay * yaw_rate_bias_ + p_.yaw_drift * std::sqrt(1.0 - ay * ay) * noise_.normal();
   }
   const Vec8& s = truth.s;
   const double psi = s(kPsi);

@@ -92,7 +92,8 @@ struct NavdataSimParams {
   double velocity_bias = 0.0;            ///< m/s, stationary std of the wandering bias per axis
   double velocity_bias_time = 0.0;       ///< s, correlation time of that bias
   double yaw_noise = 0.0;                ///< rad, white
-  double yaw_drift = 0.0;                ///< rad/sqrt(s), random-walk density of the yaw error
+  double yaw_drift = 0.0;                ///< rad/s, stationary std of the slowly wandering yaw-rate bias
+  double yaw_drift_time = 0.0;           ///< s, correlation time of that bias
   double attitude_noise = 0.0;           ///< rad, white, roll and pitch
   double loss_probability = 0.0;         ///< each packet lost independently with this probability
   double burst_rate = 0.0;               ///< 1/s, rate of degraded-link bursts (Wi-Fi scans)

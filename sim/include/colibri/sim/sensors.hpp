@@ -41,7 +41,8 @@ class NavdataSensor {
   double last_due_ = 0.0;
   bool started_ = false;
   Vec2 bias_b_ = Vec2::Zero();
-  double yaw_drift_ = 0.0;
+  double yaw_drift_ = 0.0;       // rad, accumulated yaw error
+  double yaw_rate_bias_ = 0.0;   // rad/s
   double burst_until_ = -1.0;
   double next_burst_delivery_ = 0.0;
   NavdataStats stats_;

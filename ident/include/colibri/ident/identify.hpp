@@ -1,0 +1,80 @@
+// Identification of model (2)/(3): K1..K8 and per-axis input delays from logged flights, by output
+// error with multiple shooting, fitted with Ceres over the same step functions the simulator flies
+// (docs/ident.md).
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "colibri/core/flight_log.hpp"
+#include "colibri/core/params.hpp"
+
+namespace colibri::ident {
+
+enum class Loss { kNone, kHuber, kCauchy };
+/// Parses none, huber or cauchy; throws InputError naming the flag otherwise.
+Loss parse_loss(const std::string& name);
+
+struct IdentOptions {
+  double window_s = 2.0;       ///< s, multiple-shooting window (0.5 to 2 s)
+  double delay_max_s = 0.3;    ///< s, delays are searched over [0, delay_max_s] at the sample period
+  Loss loss = Loss::kHuber;    ///< robust loss on each sample's normalized residual
+  double loss_scale = 3.0;     ///< in standard deviations of the channel's noise
+  double min_command_std = 0.02;  ///< excitation check: std of the command over all logs
+  int min_sign_changes = 10;      ///< excitation check: sign changes of the command over all logs
+  double gap_factor = 1.5;     ///< a step longer than gap_factor x the median period is a gap
+  void validate() const;       ///< throws InputError naming the bad option
+};
+
+/// One uninterrupted stretch of a log (no lost navdata inside).
+struct Segment {
+  std::string source;          ///< log file it comes from
+  std::vector<double> t;       ///< s
+  std::vector<Vec4> u;         ///< command in force from t
+  std::vector<Vec2> v_b;       ///< m/s, reported body-frame velocity
+  std::vector<Vec2> v_w;       ///< m/s, the same rotated by the reported yaw (eq. (7))
+  std::vector<double> z;       ///< m
+  std::vector<double> yaw;     ///< rad, unwrapped
+};
+
+/// Cuts logs into segments at gaps; segments shorter than `min_samples` are dropped.
+std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, double gap_factor, std::size_t min_samples);
+
+/// Fit figures of one channel on a set of flights.
+struct ChannelFigures {
+  double nrmse_fit_pct = 0.0;  ///< 100 (1 - |y - y_hat| / |y - mean(y)|), free run over each segment
+  double vaf_pct = 0.0;        ///< 100 (1 - var(y - y_hat) / var(y)), same free run
+  double vaf_10s_pct = 0.0;    ///< VAF over 10 s windows restarted from the measured state (z, yaw)
+  bool has_vaf_10s = false;
+};
+
+/// Channels in order vx, vy (body frame), z, yaw.
+using Figures = std::array<ChannelFigures, 4>;
+
+struct IdentResult {
+  ModelParams model;                     ///< K1..K8 and delays
+  std::array<double, 8> sigma_K{};       ///< one-sigma uncertainty of each K, from Ceres' covariance
+  Figures train;                         ///< figures on the training flights
+  std::vector<std::string> warnings;     ///< ill-conditioning and similar, one line each
+  std::size_t samples = 0;               ///< samples used
+  std::size_t windows = 0;               ///< multiple-shooting windows per axis
+};
+
+/// Fits the model to the logs. Throws InputError when an axis is not excited (naming it and what is
+/// missing) or the logs hold too little data.
+IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt);
+
+/// Free-run simulation of the identified model driven by a segment's commands, from its first
+/// measured state: body-frame vx, vy, z and unwrapped yaw per sample (for figures and plots).
+struct Simulated {
+  std::vector<Vec2> v_b;
+  std::vector<double> z;
+  std::vector<double> yaw;
+};
+Simulated simulate_segment(const Segment& s, const ModelParams& m);
+
+/// Figures of a model on flights (for `--validate`).
+Figures evaluate(const std::vector<Segment>& segments, const ModelParams& m);
+
+}  // namespace colibri::ident
