@@ -4,15 +4,17 @@ include(GoogleTest)
 # Real AR.Drone captures live beside the checkout; tests that need them skip (and say so) without them.
 set(COLIBRI_FIXTURES_DIR "${PROJECT_SOURCE_DIR}/../shared/fixtures" CACHE PATH "Third-party AR.Drone captures")
 
+# colibri_test(name sources... [LABELS label...])
 function(colibri_test name)
-  add_executable(${name} ${ARGN})
+  cmake_parse_arguments(T "" "" "LABELS" ${ARGN})
+  add_executable(${name} ${T_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE GTest::gtest GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE
     COLIBRI_FIXTURES_DIR="${COLIBRI_FIXTURES_DIR}"
     COLIBRI_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     COLIBRI_BINARY="$<TARGET_FILE:colibri>")
   colibri_target_defaults(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS "${T_LABELS}")
 endfunction()
 
 colibri_test(test_core test_model.cpp test_angles.cpp test_flight_log.cpp test_params.cpp)
@@ -26,5 +28,7 @@ colibri_test(test_cli test_cli.cpp)
 target_link_libraries(test_cli PRIVATE colibri::core)
 add_dependencies(test_cli colibri)
 
-colibri_test(test_ident test_ident.cpp)
+# Identification round trips fit 180 s flights; under the sanitizers they would take most of the
+# CI budget, so the sanitizer pass runs the rest of the suite (run.sh: ctest -LE no-sanitizer).
+colibri_test(test_ident test_ident.cpp LABELS no-sanitizer)
 target_link_libraries(test_ident PRIVATE colibri::ident colibri::sim colibri::core)

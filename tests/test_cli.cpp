@@ -25,7 +25,7 @@ int lines(const std::string& s) {
 TEST(Cli, HelpAtEveryLevelExitsZero) {
   TempDir dir;
   for (const char* a : {"--help", "params --help", "params defaults --help", "params check --help", "log --help",
-                        "log check --help", "simulate --help", "simulate excite --help", "simulate render --help", "vision --help", "vision marker --help",
+                        "log check --help", "simulate --help", "simulate excite --help", "simulate render --help", "vision --help", "vision marker --help", "ident --help",
                         "demo --help"}) {
     const auto r = run(a, dir);
     EXPECT_EQ(r.status, 0) << a;
@@ -131,6 +131,50 @@ TEST(Docs, MarkerDrawingIsTheOneTheCommandDraws) {
   EXPECT_TRUE(read_text(dir / "m.svg") == read_text(src / "docs" / "marker.svg"))
       << "docs/marker.svg is stale: run colibri vision marker --out docs/marker.svg";
   EXPECT_NE(read_text(dir / "m.svg").find("width=\"380.00mm\" height=\"280.00mm\""), std::string::npos);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(CliIdent, WritesTheModelWithProvenanceAndTheReport) {
+  // GIVEN a shipped identification flight and a held-out one
+  TempDir dir;
+  const std::filesystem::path src(COLIBRI_SOURCE_DIR);
+  const auto train = src / "datasets" / "excite_ardrone_seed2_60s.csv";
+  const auto valid = src / "datasets" / "excite_ardrone_demo15hz_seed3_120s.csv";
+  const auto out = dir / "model.yaml";
+  // WHEN ident runs with a report
+  const auto r = run("ident " + train.string() + " --validate " + valid.string() + " --out " + out.string() +
+                         " --report " + (dir / "rep").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  // THEN the parameter file has the model, its uncertainties and the inputs' hashes
+  const std::string yaml = read_text(out);
+  EXPECT_NE(yaml.find("sigma: {K1:"), std::string::npos) << yaml;
+  EXPECT_NE(yaml.find("sha256: "), std::string::npos);
+  EXPECT_NE(yaml.find("fit_pct_validate_vx"), std::string::npos);
+  EXPECT_EQ(run("params check " + out.string(), dir).status, 0);
+  // the ardrone plant's firmware loop constants come out near their first-order values
+  EXPECT_NE(r.out.find("axis  gain K"), std::string::npos) << r.out;
+  for (const char* f : {"report.md", "fig2_vx.png", "fig2_vy.svg", "fig2_z.png", "fig2_yaw.svg"})
+    EXPECT_TRUE(std::filesystem::exists(dir / "rep" / f)) << f;
+}
+
+TEST(CliIdent, BadInputExitsTwoAndWritesNothing) {
+  TempDir dir;
+  const std::filesystem::path src(COLIBRI_SOURCE_DIR);
+  const auto log = src / "datasets" / "excite_ardrone_seed2_60s.csv";
+  const auto out = dir / "model.yaml";
+  write_text(dir / "bad.csv", "t,u_vx\n0,0\n");
+  for (const std::string& args : {"ident " + (dir / "bad.csv").string() + " --out " + out.string(),
+                                  "ident " + log.string() + " --loss square --out " + out.string(),
+                                  "ident " + log.string() + " --window 0.01 --out " + out.string(),
+                                  "ident " + log.string() + " --validate " + (dir / "none.csv").string() + " --out " + out.string()}) {
+    const auto r = run(args, dir);
+    EXPECT_EQ(r.status, 2) << args << ": " << r.err;
+    EXPECT_EQ(lines(r.err), 1) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(out)) << args;
+  }
 }
 
 }  // namespace

@@ -101,7 +101,7 @@ TEST(Ident, SegmentsNeverSpanAGap) {
     r.nav.yaw = wrap_angle(r.nav.yaw);
     log.rows.push_back(r);
   }
-  const auto segs = ident::make_segments({log}, 1.5, 10);
+  const auto segs = ident::make_segments({log}, 0.0, 1.5, 10);
   ASSERT_EQ(segs.size(), 2u);
   EXPECT_EQ(segs[0].t.size(), 50u);
   EXPECT_NEAR(segs[1].yaw.back() - segs[1].yaw.front(), 0.002 * 49, 1e-9);

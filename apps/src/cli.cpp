@@ -17,6 +17,8 @@
 #include "colibri/core/files.hpp"
 #include "colibri/core/flight_log.hpp"
 #include "colibri/core/params.hpp"
+#include "colibri/ident/identify.hpp"
+#include "colibri/ident/report.hpp"
 #include "colibri/sim/excite.hpp"
 #include "colibri/sim/simulator.hpp"
 
@@ -219,6 +221,72 @@ int run(int argc, char** argv) {
         std::cout << "; blob " << i << " at (" << fmt(f.visibility.centre_px[i](0), 1) << ", "
                   << fmt(f.visibility.centre_px[i](1), 1) << ") px";
     std::cout << "\n";
+  });
+
+  // ident
+  std::vector<std::string> ident_logs, validate_logs;
+  std::string ident_out, ident_params, ident_report, ident_loss = "huber";
+  ident::IdentOptions io;
+  auto* idc = app.add_subcommand("ident", "Identify K1..K8 and the input delays of model (2)/(3) from flight logs (docs/ident.md)");
+  idc->add_option("LOG", ident_logs, "training flight logs (fitted jointly)")->required();
+  idc->add_option("--out", ident_out, "parameter file to write (atomically): --params with its model section replaced")->required();
+  idc->add_option("--params", ident_params, "base parameter file (default: colibri params defaults)");
+  idc->add_option("--validate", validate_logs, "held-out flight logs to compute the figures on");
+  idc->add_option("--report", ident_report, "directory for report.md and the Fig. 2 plots (PNG, SVG; needs gnuplot)");
+  idc->add_option("--loss", ident_loss, "robust loss on each sample: huber, cauchy or none")->capture_default_str();
+  idc->add_option("--loss-scale", io.loss_scale, "robust loss scale, in noise standard deviations")->capture_default_str();
+  idc->add_option("--window", io.window_s, "multiple-shooting window, s")->capture_default_str();
+  idc->add_option("--delay-max", io.delay_max_s, "largest input delay searched, s")->capture_default_str();
+  idc->callback([&] {
+    io.loss = ident::parse_loss(ident_loss);
+    io.validate();
+    Params p = load_params(ident_params);
+    // Read and hash every input before any work, so bad input fails before anything is written.
+    std::vector<FlightLog> train, valid;
+    std::vector<InputRecord> inputs;
+    for (const auto& f : ident_logs) {
+      train.push_back(read_log(f));
+      inputs.push_back({f, sha256_file(f)});
+    }
+    for (const auto& f : validate_logs) {
+      valid.push_back(read_log(f));
+      inputs.push_back({f, sha256_file(f)});
+    }
+    ensure_parent_dir(ident_out);
+    const auto r = ident::identify(train, io);
+    std::optional<ident::Figures> vf;
+    std::vector<ident::Segment> vsegs;
+    if (!valid.empty()) {
+      vsegs = ident::make_segments(valid, io.eval_gap_s, 0.0, 10);
+      vf = ident::evaluate(vsegs, r.model);
+    }
+    for (const auto& w : r.warnings) std::cerr << "colibri: warning: " << w << "\n";
+    ModelParams m = r.model;
+    ModelGains<double> sg;
+    for (int i = 0; i < 8; ++i) sg(i) = r.sigma_K[static_cast<std::size_t>(i)];
+    m.sigma_K = sg;
+    p.model = m;
+    p.meta = MetaParams{};
+    p.meta.created = utc_timestamp_now();
+    p.meta.command = cmdline;
+    p.meta.inputs = inputs;
+    static const char* ch[4] = {"vx", "vy", "z", "yaw"};
+    for (std::size_t a = 0; a < 4; ++a) {
+      p.meta.figures.emplace_back(std::string("fit_pct_train_") + ch[a], r.train[a].nrmse_fit_pct);
+      if (vf) p.meta.figures.emplace_back(std::string("fit_pct_validate_") + ch[a], (*vf)[a].nrmse_fit_pct);
+    }
+    if (!ident_report.empty()) {
+      const auto segs = vsegs.empty() ? ident::make_segments(train, io.eval_gap_s, 0.0, 10) : vsegs;
+      std::size_t longest = 0;
+      for (std::size_t i = 1; i < segs.size(); ++i)
+        if (segs[i].t.size() > segs[longest].t.size()) longest = i;
+      const std::string label = std::string(vsegs.empty() ? "training flight " : "validation flight ") +
+                                std::filesystem::path(segs[longest].source).filename().string();
+      ident::write_report(ident_report, r, vf, segs[longest], label, cmdline);
+    }
+    write_params(ident_out, p);
+    std::cout << ident::figures_table(r, vf);
+    std::cout << "wrote " << ident_out << (ident_report.empty() ? "" : " and " + ident_report + "/report.md") << "\n";
   });
 
   // vision

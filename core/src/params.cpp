@@ -122,6 +122,13 @@ void throw_missing_section(const Params& p, const char* section, std::string_vie
 
 namespace {
 
+// "K1" .. "K8" (built by appending: GCC 12 warns falsely on "K" + std::string).
+std::string k_name(int i) {
+  std::string s(1, 'K');
+  s += static_cast<char>('1' + i);
+  return s;
+}
+
 struct Range {
   double lo = -std::numeric_limits<double>::infinity();
   double hi = std::numeric_limits<double>::infinity();
@@ -313,9 +320,16 @@ constexpr const char* kUAxes[4] = {"vx", "vy", "z", "yaw"};
 
 ModelParams read_model(Map m) {
   ModelParams out;
-  for (int i = 0; i < 8; ++i) out.K(i) = m.num(("K" + std::to_string(i + 1)).c_str(), kPositive);
+  for (int i = 0; i < 8; ++i) out.K(i) = m.num(k_name(i).c_str(), kPositive);
   const char* d[4] = {"delay_vx", "delay_vy", "delay_z", "delay_yaw"};
   for (int i = 0; i < 4; ++i) out.delay_s(i) = m.num(d[i], kDelay);
+  if (m.has("sigma")) {
+    Map sm = m.sub("sigma");
+    ModelGains<double> sg;
+    for (int i = 0; i < 8; ++i) sg(i) = sm.num(k_name(i).c_str(), kNonNeg);
+    sm.done();
+    out.sigma_K = sg;
+  }
   m.done();
   return out;
 }
@@ -547,11 +561,16 @@ std::string emit_params(const Params& p) {
     e << YAML::Key << "model" << YAML::Value << YAML::BeginMap;
     const char* units[8] = {"m/s^2 per unit u_vx", "1/s", "m/s^2 per unit u_vy", "1/s",
                             "m/s^2 per unit u_z",  "1/s", "rad/s^2 per unit u_yaw", "1/s"};
-    for (int i = 0; i < 8; ++i) kv(e, ("K" + std::to_string(i + 1)).c_str(), m.K(i), units[i]);
+    for (int i = 0; i < 8; ++i) kv(e, k_name(i).c_str(), m.K(i), units[i]);
     kv(e, "delay_vx", m.delay_s(0), "s");
     kv(e, "delay_vy", m.delay_s(1), "s");
     kv(e, "delay_z", m.delay_s(2), "s");
     kv(e, "delay_yaw", m.delay_s(3), "s");
+    if (m.sigma_K) {
+      e << YAML::Key << "sigma" << YAML::Value << YAML::Flow << YAML::BeginMap;
+      for (int i = 0; i < 8; ++i) e << YAML::Key << k_name(i) << YAML::Value << num((*m.sigma_K)(i));
+      e << YAML::EndMap << YAML::Comment("one-sigma uncertainty of each K, from identification");
+    }
     e << YAML::EndMap;
   }
   if (p.filter) {

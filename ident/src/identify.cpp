@@ -40,13 +40,24 @@ double median(std::vector<double> v) {
 
 }  // namespace
 
-std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, double gap_factor, std::size_t min_samples) {
+std::size_t CommandTimeline::at(double time) const {
+  const auto it = std::upper_bound(t.begin(), t.end(), time + 1e-9);
+  return it == t.begin() ? 0 : static_cast<std::size_t>(it - t.begin() - 1);
+}
+
+std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, double max_gap_s, double gap_factor,
+                                   std::size_t min_samples) {
   std::vector<Segment> out;
   for (const auto& log : logs) {
     if (log.rows.size() < 2) continue;
     std::vector<double> dts;
     for (std::size_t i = 1; i < log.rows.size(); ++i) dts.push_back(log.rows[i].t - log.rows[i - 1].t);
-    const double period = median(dts);
+    const double gap = max_gap_s > 0.0 ? max_gap_s : gap_factor * median(dts);
+    auto timeline = std::make_shared<CommandTimeline>();
+    for (const auto& r : log.rows) {
+      timeline->t.push_back(r.t);
+      timeline->u.push_back(r.u);
+    }
     Segment seg;
     double yaw_prev = 0.0, yaw_unwrapped = 0.0;
     auto flush = [&] {
@@ -55,9 +66,10 @@ std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, double ga
     };
     for (std::size_t i = 0; i < log.rows.size(); ++i) {
       const auto& r = log.rows[i];
-      if (!seg.t.empty() && r.t - seg.t.back() > gap_factor * period) flush();
+      if (!seg.t.empty() && r.t - seg.t.back() > gap) flush();
       if (seg.t.empty()) {
         seg.source = log.source;
+        seg.commands = timeline;
         yaw_unwrapped = r.nav.yaw;
       } else {
         yaw_unwrapped += wrap_angle(r.nav.yaw - yaw_prev);
@@ -93,16 +105,17 @@ struct Window {
 template <Group G>
 struct WindowCost {
   Window w;
-  std::array<int, 2> delay;     // samples: [u_vx, u_vy] for the horizontal group, [d, -] otherwise
+  // Row (in the log's command timeline) of the delayed command in force at each sample of the
+  // window: [u_vx, u_vy] for the horizontal group, [the group's axis, unused] otherwise.
+  std::array<std::vector<std::uint32_t>, 2> cmd;
   const std::vector<double>* weight;  // per-sample robust weights (IRLS), one vector per segment sample
   double inv_sigma;
 
   template <class T>
   bool operator()(const T* k, const T* x0, T* r) const {
     const Segment& s = *w.seg;
-    auto u_at = [&](std::size_t i, int axis, int d) {
-      const std::size_t j = i >= static_cast<std::size_t>(d) ? i - static_cast<std::size_t>(d) : 0;
-      return T(s.u[j](axis));
+    auto u_at = [&](std::size_t i, int axis, int which) {
+      return T(s.commands->u[cmd[static_cast<std::size_t>(which)][i - w.i0]](axis));
     };
     if constexpr (G == Group::kHorizontal) {
       ModelGains<T> kk = ModelGains<T>::Constant(T(1.0));
@@ -122,7 +135,7 @@ struct WindowCost {
         if (j + 1 == w.n) break;
         const T dt = T(s.t[i + 1] - s.t[i]);
         const T psi_mid = T(0.5 * (s.yaw[i] + s.yaw[i + 1]));
-        const auto h = horizontal_step<T>(v, psi_mid, u_at(i, 0, delay[0]), u_at(i, 1, delay[1]), kk, dt, still);
+        const auto h = horizontal_step<T>(v, psi_mid, u_at(i, 0, 0), u_at(i, 1, 1), kk, dt, still);
         v = Eigen::Matrix<T, 2, 1>(h(2), h(3));
       }
     } else {
@@ -136,7 +149,7 @@ struct WindowCost {
         if constexpr (G == Group::kYaw) drift = x0[2] * T(s.t[i] - s.t[w.i0]);
         r[j] = (p + drift - T(y[i])) * T(std::sqrt((*weight)[i]) * inv_sigma);
         if (j + 1 == w.n) break;
-        const AxisStep<T> a = axis_step<T>(p, v, u_at(i, axis, delay[0]), k[0], k[1], T(s.t[i + 1] - s.t[i]));
+        const AxisStep<T> a = axis_step<T>(p, v, u_at(i, axis, 0), k[0], k[1], T(s.t[i + 1] - s.t[i]));
         p = a.p;
         v = a.v;
       }
@@ -186,11 +199,15 @@ struct Fit {
 
 class GroupFitter {
  public:
-  GroupFitter(Group g, const std::vector<Segment>& segs, const IdentOptions& opt, std::size_t start, std::size_t n_win)
-      : g_(g), opt_(opt), sigma_(noise_level(segs, g)) {
+  GroupFitter(Group g, const std::vector<Segment>& segs, const IdentOptions& opt, double period, std::size_t n_win)
+      : g_(g), opt_(opt), sigma_(noise_level(segs, g)), period_(period) {
+    // Windows of n_win samples cut from each segment; a remainder of at least a quarter window is
+    // a shorter window of its own.
+    const std::size_t min_len = std::max<std::size_t>(10, n_win / 4);
     for (const auto& s : segs) {
       weights_.emplace_back(s.t.size(), 1.0);
-      for (std::size_t i0 = start; i0 + n_win <= s.t.size(); i0 += n_win) windows_.push_back({&s, i0, n_win});
+      for (std::size_t i0 = 0; i0 + min_len <= s.t.size(); i0 += n_win)
+        windows_.push_back({&s, i0, std::min(n_win, s.t.size() - i0)});
     }
   }
   std::size_t windows() const { return windows_.size(); }
@@ -280,22 +297,29 @@ class GroupFitter {
 
   ceres::CostFunction* make_cost(const Window& w, const std::array<int, 2>& delay, const std::vector<double>* weight) const {
     const int nr = static_cast<int>(w.n) * (g_ == Group::kHorizontal ? 2 : 1);
+    std::array<std::vector<std::uint32_t>, 2> cmd;
+    for (std::size_t which = 0; which < 2; ++which) {
+      cmd[which].resize(w.n);
+      for (std::size_t j = 0; j < w.n; ++j)
+        cmd[which][j] = static_cast<std::uint32_t>(w.seg->commands->at(w.seg->t[w.i0 + j] - delay[which] * period_));
+    }
     switch (g_) {
       case Group::kHorizontal:
         return new ceres::AutoDiffCostFunction<WindowCost<Group::kHorizontal>, ceres::DYNAMIC, 4, 4>(
-            new WindowCost<Group::kHorizontal>{w, delay, weight, 1.0 / sigma_}, nr);
+            new WindowCost<Group::kHorizontal>{w, std::move(cmd), weight, 1.0 / sigma_}, nr);
       case Group::kZ:
         return new ceres::AutoDiffCostFunction<WindowCost<Group::kZ>, ceres::DYNAMIC, 2, 2>(
-            new WindowCost<Group::kZ>{w, delay, weight, 1.0 / sigma_}, nr);
+            new WindowCost<Group::kZ>{w, std::move(cmd), weight, 1.0 / sigma_}, nr);
       default:
         return new ceres::AutoDiffCostFunction<WindowCost<Group::kYaw>, ceres::DYNAMIC, 2, 3>(
-            new WindowCost<Group::kYaw>{w, delay, weight, 1.0 / sigma_}, nr);
+            new WindowCost<Group::kYaw>{w, std::move(cmd), weight, 1.0 / sigma_}, nr);
     }
   }
 
   Group g_;
   const IdentOptions& opt_;
   double sigma_;
+  double period_;
   std::vector<std::vector<double>> weights_;
   std::vector<Window> windows_;
   const Segment* base_ = nullptr;
@@ -341,7 +365,7 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
   opt.validate();
   check_excitation(logs, opt);
   // All segments in one vector so that windows can name their segment by address.
-  std::vector<Segment> segs = make_segments(logs, opt.gap_factor, 10);
+  std::vector<Segment> segs = make_segments(logs, 0.0, opt.gap_factor, 10);
   std::vector<double> dts;
   for (const auto& s : segs)
     for (std::size_t i = 1; i < s.t.size(); ++i) dts.push_back(s.t[i] - s.t[i - 1]);
@@ -349,14 +373,13 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
   const double period = median(dts);
   const std::size_t n_win = std::max<std::size_t>(5, static_cast<std::size_t>(std::lround(opt.window_s / period)));
   const int max_delay = static_cast<int>(std::floor(opt.delay_max_s / period + 1e-9));
-  const std::size_t start = static_cast<std::size_t>(max_delay);
 
   IdentResult res;
   for (const auto& s : segs) res.samples += s.t.size();
   const ModelParams nominal = *default_params().model;
 
   for (Group g : {Group::kHorizontal, Group::kZ, Group::kYaw}) {
-    GroupFitter fitter(g, segs, opt, start, n_win);
+    GroupFitter fitter(g, segs, opt, period, n_win);
     fitter.set_base(segs.data());
     if (fitter.windows() < 3)
       throw InputError("ident: the logs hold fewer than 3 windows of " + std::to_string(opt.window_s) + " s without gaps");
@@ -457,7 +480,7 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
       }
     }
   }
-  res.train = evaluate(segs, res.model);
+  res.train = evaluate(make_segments(logs, opt.eval_gap_s, 0.0, 10), res.model);
   return res;
 }
 
@@ -466,24 +489,13 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
 
 namespace {
 
-struct Delays {
-  std::array<int, 4> n{};
-};
-Delays sample_delays(const Segment& s, const ModelParams& m) {
-  std::vector<double> dts;
-  for (std::size_t i = 1; i < s.t.size(); ++i) dts.push_back(s.t[i] - s.t[i - 1]);
-  const double period = dts.empty() ? 1.0 : median(dts);
-  Delays d;
-  for (int a = 0; a < 4; ++a) d.n[static_cast<std::size_t>(a)] = static_cast<int>(std::lround(m.delay_s(a) / period));
-  return d;
-}
-
-double u_delayed(const Segment& s, std::size_t i, int axis, int d) {
-  return s.u[i >= static_cast<std::size_t>(d) ? i - static_cast<std::size_t>(d) : 0](axis);
+// The command of `axis` in force at sample i's time minus the axis's delay (s).
+double u_delayed(const Segment& s, std::size_t i, int axis, const ModelParams& m) {
+  return s.commands->u[s.commands->at(s.t[i] - m.delay_s(axis))](axis);
 }
 
 // Simulates samples i0 .. i1 - 1 from the measured state at i0 into `out` (same indices).
-void simulate_range(const Segment& s, const ModelParams& m, const Delays& d, std::size_t i0, std::size_t i1,
+void simulate_range(const Segment& s, const ModelParams& m, std::size_t i0, std::size_t i1,
                     Simulated& out) {
   Vec2 v = s.v_w[i0];
   double z = s.z[i0], zd = slope(s, s.z, i0, 20);
@@ -495,12 +507,12 @@ void simulate_range(const Segment& s, const ModelParams& m, const Delays& d, std
     out.yaw[i] = y;
     if (i + 1 == i1) break;
     const double dt = s.t[i + 1] - s.t[i];
-    const auto h = horizontal_step<double>(v, 0.5 * (s.yaw[i] + s.yaw[i + 1]), u_delayed(s, i, 0, d.n[0]),
-                                           u_delayed(s, i, 1, d.n[1]), k, dt, Vec2::Zero());
+    const auto h = horizontal_step<double>(v, 0.5 * (s.yaw[i] + s.yaw[i + 1]), u_delayed(s, i, 0, m),
+                                           u_delayed(s, i, 1, m), k, dt, Vec2::Zero());
     v = Vec2(h(2), h(3));
-    const auto az = axis_step<double>(z, zd, u_delayed(s, i, 2, d.n[2]), k(4), k(5), dt);
+    const auto az = axis_step<double>(z, zd, u_delayed(s, i, 2, m), k(4), k(5), dt);
     z = az.p, zd = az.v;
-    const auto ay = axis_step<double>(y, r, u_delayed(s, i, 3, d.n[3]), k(6), k(7), dt);
+    const auto ay = axis_step<double>(y, r, u_delayed(s, i, 3, m), k(6), k(7), dt);
     y = ay.p, r = ay.v;
   }
 }
@@ -536,7 +548,7 @@ Simulated simulate_segment(const Segment& s, const ModelParams& m) {
   out.v_b.resize(s.t.size());
   out.z.resize(s.t.size());
   out.yaw.resize(s.t.size());
-  if (!s.t.empty()) simulate_range(s, m, sample_delays(s, m), 0, s.t.size(), out);
+  if (!s.t.empty()) simulate_range(s, m, 0, s.t.size(), out);
   return out;
 }
 
@@ -555,12 +567,11 @@ Figures evaluate(const std::vector<Segment>& segments, const ModelParams& m) {
     w.v_b.resize(s.t.size());
     w.z.resize(s.t.size());
     w.yaw.resize(s.t.size());
-    const Delays d = sample_delays(s, m);
     std::size_t i0 = 0;
     while (i0 < s.t.size()) {
       std::size_t i1 = i0;
       while (i1 < s.t.size() && s.t[i1] - s.t[i0] < 10.0) ++i1;
-      simulate_range(s, m, d, i0, i1, w);
+      simulate_range(s, m, i0, i1, w);
       i0 = i1;
     }
     for (std::size_t i = 0; i < s.t.size(); ++i) {

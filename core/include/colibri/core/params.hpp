@@ -21,6 +21,8 @@ inline constexpr const char* kParamsSchema = "colibri-params/1";
 struct ModelParams {
   ModelGains<double> K = ModelGains<double>::Zero();  ///< K1..K8, all > 0 (units in model.hpp)
   Vec4 delay_s = Vec4::Zero();  ///< s, input delay of u_vx, u_vy, u_z, u_yaw, each in [0, 1]
+  /// One-sigma uncertainty of K1..K8 (key `sigma`, optional): written by identification.
+  std::optional<ModelGains<double>> sigma_K;
 };
 
 /// `filter`: noise levels of the Kalman filter (paper section III), as standard deviations.

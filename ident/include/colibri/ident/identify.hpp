@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -23,13 +24,24 @@ struct IdentOptions {
   double loss_scale = 3.0;     ///< in standard deviations of the channel's noise
   double min_command_std = 0.02;  ///< excitation check: std of the command over all logs
   int min_sign_changes = 10;      ///< excitation check: sign changes of the command over all logs
-  double gap_factor = 1.5;     ///< a step longer than gap_factor x the median period is a gap
+  double gap_factor = 1.5;     ///< fitting: a step longer than gap_factor x the median period is a gap
+  double eval_gap_s = 0.5;     ///< figures and plots: the free run steps across gaps up to this long
   void validate() const;       ///< throws InputError naming the bad option
 };
 
-/// One uninterrupted stretch of a log (no lost navdata inside).
+/// Every command of a log with its time: the delayed command in force at any time is looked up
+/// here, so a window can start right after a gap.
+struct CommandTimeline {
+  std::vector<double> t;
+  std::vector<Vec4> u;
+  /// Index of the row whose command is in force at time `time` (the first row before the log starts).
+  std::size_t at(double time) const;
+};
+
+/// One uninterrupted stretch of a log (no gap longer than asked for inside).
 struct Segment {
   std::string source;          ///< log file it comes from
+  std::shared_ptr<const CommandTimeline> commands;  ///< the whole log's commands
   std::vector<double> t;       ///< s
   std::vector<Vec4> u;         ///< command in force from t
   std::vector<Vec2> v_b;       ///< m/s, reported body-frame velocity
@@ -38,8 +50,10 @@ struct Segment {
   std::vector<double> yaw;     ///< rad, unwrapped
 };
 
-/// Cuts logs into segments at gaps; segments shorter than `min_samples` are dropped.
-std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, double gap_factor, std::size_t min_samples);
+/// Cuts logs into segments where two rows are more than `max_gap_s` apart (or, when max_gap_s is
+/// zero, more than gap_factor median periods); segments shorter than `min_samples` are dropped.
+std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, double max_gap_s, double gap_factor,
+                                   std::size_t min_samples);
 
 /// Fit figures of one channel on a set of flights.
 struct ChannelFigures {
@@ -74,7 +88,7 @@ struct Simulated {
 };
 Simulated simulate_segment(const Segment& s, const ModelParams& m);
 
-/// Figures of a model on flights (for `--validate`).
+/// Figures of a model on flights (for `--validate`); segments as made with eval_gap_s.
 Figures evaluate(const std::vector<Segment>& segments, const ModelParams& m);
 
 }  // namespace colibri::ident

@@ -1,0 +1,22 @@
+// The identification report: a table of the figures and plots like the paper's Fig. 2 (measured
+// against simulated response and residuals per axis), drawn by gnuplot (PNG and SVG).
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "colibri/ident/identify.hpp"
+
+namespace colibri::ident {
+
+/// The figures as a plain-text table (one row per channel), for the terminal.
+std::string figures_table(const IdentResult& r, const std::optional<Figures>& validation);
+
+/// Writes DIR/report.md and DIR/fig2_<axis>.png/.svg for the flight `shown` (a validation flight
+/// when there is one). Throws std::runtime_error when gnuplot cannot be run.
+void write_report(const std::filesystem::path& dir, const IdentResult& r, const std::optional<Figures>& validation,
+                  const Segment& shown, const std::string& shown_label, const std::string& command);
+
+}  // namespace colibri::ident
