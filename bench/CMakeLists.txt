@@ -10,3 +10,6 @@ target_link_libraries(bench_sim PRIVATE colibri::sim colibri::core)
 
 colibri_bench(bench_log bench_log.cpp)
 target_link_libraries(bench_log PRIVATE colibri::core)
+
+colibri_bench(bench_ident bench_ident.cpp)
+target_link_libraries(bench_ident PRIVATE colibri::ident colibri::sim colibri::core)

@@ -1,0 +1,43 @@
+// Identification speed: a 10-minute 200 Hz log (120,000 samples, all four axes, delay search
+// included) fitted on one core (target <= 1 s).
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+
+#include "colibri/ident/identify.hpp"
+#include "colibri/sim/excite.hpp"
+
+namespace {
+
+using namespace colibri;
+
+const FlightLog& ten_minutes() {
+  static const FlightLog log = [] {
+    Params p = default_params();
+    p.model->delay_s = Vec4(0.10, 0.08, 0.05, 0.12);
+    sim::SimOptions o;
+    o.plant = sim::PlantKind::kLinear;
+    o.seed = 11;
+    sim::Simulator s(p, o);
+    sim::ExciteOptions eo;
+    eo.duration_s = 600.0;
+    const auto path = std::filesystem::temp_directory_path() / "colibri_bench_ident.csv";
+    LogWriter w(path, sim::excitation_log_groups());
+    sim::fly_excitation(s, eo, 11, w);
+    w.close();
+    return read_log(path);
+  }();
+  return log;
+}
+
+void BM_Identify10MinuteLog(benchmark::State& state) {
+  const FlightLog& log = ten_minutes();
+  for (auto _ : state) {
+    const auto r = ident::identify({log}, ident::IdentOptions{});
+    benchmark::DoNotOptimize(r.model.K.data());
+  }
+  state.counters["samples"] = static_cast<double>(log.rows.size());
+}
+BENCHMARK(BM_Identify10MinuteLog)->Unit(benchmark::kSecond)->Iterations(1);
+
+}  // namespace
