@@ -96,6 +96,7 @@ constexpr int kFirstK[3] = {0, 4, 6};
 // A multiple-shooting window: samples i0 .. i0 + n - 1 of one segment.
 struct Window {
   const Segment* seg;
+  std::size_t seg_index;  // position of seg in the fitter's segments (for its weights)
   std::size_t i0;
   std::size_t n;
 };
@@ -204,11 +205,15 @@ class GroupFitter {
     // Windows of n_win samples cut from each segment; a remainder of at least a quarter window is
     // a shorter window of its own.
     const std::size_t min_len = std::max<std::size_t>(10, n_win / 4);
-    for (const auto& s : segs) {
+    std::size_t longest = 0;
+    for (std::size_t si = 0; si < segs.size(); ++si) {
+      const Segment& s = segs[si];
       weights_.emplace_back(s.t.size(), 1.0);
+      longest = std::max(longest, s.t.size());
       for (std::size_t i0 = 0; i0 + min_len <= s.t.size(); i0 += n_win)
-        windows_.push_back({&s, i0, std::min(n_win, s.t.size() - i0)});
+        windows_.push_back({&s, si, i0, std::min(n_win, s.t.size() - i0)});
     }
+    ones_.assign(longest, 1.0);
   }
   std::size_t windows() const { return windows_.size(); }
 
@@ -231,8 +236,7 @@ class GroupFitter {
       if (g_ == Group::kHorizontal) x0 = {s.v_w[w.i0](0), s.v_w[w.i0](1), 0.0, 0.0};
       else if (g_ == Group::kZ) x0 = {s.z[w.i0], slope(s, s.z, w.i0, 20), 0.0, 0.0};
       else x0 = {s.yaw[w.i0], slope(s, s.yaw, w.i0, 20), 0.0, 0.0};
-      const std::size_t seg_index = static_cast<std::size_t>(&s - base_segment(s));
-      ceres::CostFunction* cf = make_cost(w, delay, &weights_[seg_index]);
+      ceres::CostFunction* cf = make_cost(w, delay, &weights_[w.seg_index]);
       problem.AddResidualBlock(cf, nullptr, f.k.data(), x0.data());
       f.residuals += w.n * (g_ == Group::kHorizontal ? 2 : 1);
     }
@@ -271,11 +275,9 @@ class GroupFitter {
     if (opt_.loss == Loss::kNone) return;
     for (std::size_t wi = 0; wi < windows_.size(); ++wi) {
       const Window& w = windows_[wi];
-      const std::size_t seg_index = static_cast<std::size_t>(w.seg - base_segment(*w.seg));
-      std::vector<double> ones(w.seg->t.size(), 1.0);
       const int nr = static_cast<int>(w.n) * (g_ == Group::kHorizontal ? 2 : 1);
       std::vector<double> r(static_cast<std::size_t>(nr));
-      std::unique_ptr<ceres::CostFunction> cf(make_cost(w, delay, &ones));
+      std::unique_ptr<ceres::CostFunction> cf(make_cost(w, delay, &ones_));
       const double* params[2] = {f.k.data(), f.x0[wi].data()};
       cf->Evaluate(params, r.data(), nullptr);
       for (std::size_t j = 0; j < w.n; ++j) {
@@ -285,16 +287,13 @@ class GroupFitter {
         double wgt = 1.0;
         if (opt_.loss == Loss::kHuber) wgt = e <= c ? 1.0 : c / e;
         else if (opt_.loss == Loss::kCauchy) wgt = 1.0 / (1.0 + (e / c) * (e / c));
-        weights_[seg_index][w.i0 + j] = wgt;
+        weights_[w.seg_index][w.i0 + j] = wgt;
       }
     }
   }
 
-  void set_base(const Segment* base) { base_ = base; }
 
  private:
-  const Segment* base_segment(const Segment&) const { return base_; }
-
   ceres::CostFunction* make_cost(const Window& w, const std::array<int, 2>& delay, const std::vector<double>* weight) const {
     const int nr = static_cast<int>(w.n) * (g_ == Group::kHorizontal ? 2 : 1);
     std::array<std::vector<std::uint32_t>, 2> cmd;
@@ -322,7 +321,7 @@ class GroupFitter {
   double period_;
   std::vector<std::vector<double>> weights_;
   std::vector<Window> windows_;
-  const Segment* base_ = nullptr;
+  std::vector<double> ones_;  // unit weights, as long as the longest segment
 };
 
 void check_excitation(const std::vector<FlightLog>& logs, const IdentOptions& opt) {
@@ -364,7 +363,6 @@ void check_excitation(const std::vector<FlightLog>& logs, const IdentOptions& op
 IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt) {
   opt.validate();
   check_excitation(logs, opt);
-  // All segments in one vector so that windows can name their segment by address.
   std::vector<Segment> segs = make_segments(logs, 0.0, opt.gap_factor, 10);
   std::vector<double> dts;
   for (const auto& s : segs)
@@ -380,7 +378,6 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
 
   for (Group g : {Group::kHorizontal, Group::kZ, Group::kYaw}) {
     GroupFitter fitter(g, segs, opt, period, n_win);
-    fitter.set_base(segs.data());
     if (fitter.windows() < 3)
       throw InputError("ident: the logs hold fewer than 3 windows of " + std::to_string(opt.window_s) + " s without gaps");
     res.windows = fitter.windows();
