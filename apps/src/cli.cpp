@@ -78,8 +78,7 @@ struct ExciteArgs {
   double navdata_rate = 0.0;
 };
 
-sim::ExciteSummary run_excite(const ExciteArgs& a, const std::string& cmdline) {
-  (void)cmdline;
+sim::ExciteSummary run_excite(const ExciteArgs& a) {
   const sim::PlantKind kind = sim::parse_plant(a.plant);
   Params p = load_params(a.params);
   require_section(p.sim, p, "sim", "simulate excite");
@@ -185,7 +184,7 @@ int run(int argc, char** argv) {
   auto* excite = simulate->add_subcommand("excite", "Identification flight: a pilot holds the room, excitation on all four commands");
   add_excite_flags(excite, ex, true);
   excite->callback([&] {
-    const auto sum = run_excite(ex, cmdline);
+    const auto sum = run_excite(ex);
     std::cout << excite_summary_text(sum, ex.out, ex.plant.c_str());
   });
 
@@ -314,7 +313,7 @@ int run(int argc, char** argv) {
     std::filesystem::create_directories(demo_dir);
     demo_args.out = (std::filesystem::path(demo_dir) / "excite.csv").string();
     std::cerr << "demo: flying a " << fmt(demo_args.duration, 0) << " s identification flight on the ardrone plant...\n";
-    const auto sum = run_excite(demo_args, cmdline);
+    const auto sum = run_excite(demo_args);
     std::cout << excite_summary_text(sum, demo_args.out, demo_args.plant.c_str());
   });
 

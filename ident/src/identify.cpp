@@ -514,9 +514,8 @@ void simulate_range(const Segment& s, const ModelParams& m, std::size_t i0, std:
   }
 }
 
+// Measured values and errors of one channel, for its figures.
 struct Acc {
-  double se = 0, sy = 0, syy = 0, se_sum = 0;
-  std::size_t n = 0;
   std::vector<double> y, e;
   void add(double meas, double sim) {
     y.push_back(meas);
