@@ -224,7 +224,7 @@ int run(int argc, char** argv) {
 
   // ident
   std::vector<std::string> ident_logs, validate_logs;
-  std::string ident_out, ident_params, ident_report, ident_loss = "huber";
+  std::string ident_out, ident_params, ident_report, ident_loss = "huber", ident_start = "paper";
   ident::IdentOptions io;
   auto* idc = app.add_subcommand("ident", "Identify K1..K8 and the input delays of model (2)/(3) from flight logs (docs/ident.md)");
   idc->add_option("LOG", ident_logs, "training flight logs (fitted jointly)")->required();
@@ -236,10 +236,19 @@ int run(int argc, char** argv) {
   idc->add_option("--loss-scale", io.loss_scale, "robust loss scale, in noise standard deviations")->capture_default_str();
   idc->add_option("--window", io.window_s, "multiple-shooting window, s")->capture_default_str();
   idc->add_option("--delay-max", io.delay_max_s, "largest input delay searched, s")->capture_default_str();
+  idc->add_option("--start", ident_start, "where K1..K8 start: paper (its values), ones (all 1) or params (the --params file's)")
+      ->capture_default_str();
   idc->callback([&] {
     io.loss = ident::parse_loss(ident_loss);
-    io.validate();
     Params p = load_params(ident_params);
+    if (ident_start == "ones") io.k_start = Vec8::Ones();
+    else if (ident_start == "params") {
+      if (!p.model) throw InputError(ident_params + ": --start params needs a model section");
+      io.k_start = p.model->K;
+    }
+    else if (ident_start != "paper")
+      throw InputError("--start: unknown start \"" + ident_start + "\" (expected paper, ones or params)");
+    io.validate();
     // Read and hash every input before any work, so bad input fails before anything is written.
     std::vector<FlightLog> train, valid;
     std::vector<InputRecord> inputs;

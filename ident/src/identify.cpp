@@ -4,6 +4,8 @@
 
 #include <ceres/ceres.h>
 
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -27,6 +29,9 @@ void IdentOptions::validate() const {
   if (!(window_s >= 0.2 && window_s <= 10.0)) throw InputError("--window: must be in [0.2, 10] s");
   if (!(delay_max_s >= 0.0 && delay_max_s <= 1.0)) throw InputError("--delay-max: must be in [0, 1] s");
   if (!(loss_scale > 0.0)) throw InputError("--loss-scale: must be > 0");
+  for (int i = 0; i < 8; ++i)
+    if (!(k_start(i) > 0.0 && k_start(i) < 1e3))
+      throw InputError("ident: starting value of K" + std::to_string(i + 1) + " must be in (0, 1000)");
 }
 
 namespace {
@@ -44,6 +49,24 @@ std::size_t CommandTimeline::at(double time) const {
   const auto it = std::upper_bound(t.begin(), t.end(), time + 1e-9);
   return it == t.begin() ? 0 : static_cast<std::size_t>(it - t.begin() - 1);
 }
+
+namespace {
+
+// The command of `axis` in force at each of a segment's samples shifted back by `shift_s` (s),
+// the rule of CommandTimeline::at, found by one walk along the log's timeline.
+void delayed_commands(const Segment& s, double shift_s, int axis, std::vector<double>& out) {
+  const CommandTimeline& tl = *s.commands;
+  out.resize(s.t.size());
+  if (s.t.empty()) return;
+  std::size_t row = tl.at(s.t.front() - shift_s);
+  for (std::size_t i = 0; i < s.t.size(); ++i) {
+    const double when = s.t[i] - shift_s + 1e-9;
+    while (row + 1 < tl.t.size() && tl.t[row + 1] <= when) ++row;
+    out[i] = tl.u[row](axis);
+  }
+}
+
+}  // namespace
 
 std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, double max_gap_s, double gap_factor,
                                    std::size_t min_samples) {
@@ -90,13 +113,29 @@ std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, double ma
 namespace {
 
 enum class Group { kHorizontal, kZ, kYaw };
+// Windows the delay search fits (the whole logs when they hold fewer): 30 windows of 2 s are a
+// minute of flight, enough to place a delay within a few samples; the choice is then checked
+// on many more.
+constexpr std::size_t kSearchWindows = 30;
 constexpr int kParams[3] = {4, 2, 2};
 constexpr int kFirstK[3] = {0, 4, 6};
 
+// One segment's data in the form the residuals read, computed once per group: everything that
+// does not depend on the parameters is plain doubles, so that under autodiff only the
+// parameters' arithmetic is paid for.
+struct SegmentData {
+  std::vector<double> dt;            // s, step i to i + 1
+  std::vector<double> y0, y1;        // measurement: body vx, vy (m/s), or z (m) / unwrapped yaw (rad)
+  std::vector<double> c_yaw, s_yaw;  // reported heading at each sample (horizontal)
+  std::vector<double> c_mid, s_mid;  // heading at mid-step (horizontal)
+  std::vector<double> sw;            // sqrt(robust weight) / channel sigma, per sample
+  std::array<std::vector<double>, 2> u;  // delayed commands in force over step i, refilled per delay
+  std::array<int, 2> u_delay{-1, -1};    // samples of delay u was filled for
+};
+
 // A multiple-shooting window: samples i0 .. i0 + n - 1 of one segment.
 struct Window {
-  const Segment* seg;
-  std::size_t seg_index;  // position of seg in the fitter's segments (for its weights)
+  std::size_t seg;  // index into the fitter's segments
   std::size_t i0;
   std::size_t n;
 };
@@ -105,52 +144,56 @@ struct Window {
 // `k` holds the group's constants, `x0` the window's free initial state.
 template <Group G>
 struct WindowCost {
-  Window w;
-  // Row (in the log's command timeline) of the delayed command in force at each sample of the
-  // window: [u_vx, u_vy] for the horizontal group, [the group's axis, unused] otherwise.
-  std::array<std::vector<std::uint32_t>, 2> cmd;
-  const std::vector<double>* weight;  // per-sample robust weights (IRLS), one vector per segment sample
-  double inv_sigma;
+  const SegmentData* d;
+  std::size_t i0, n;
+  double t0;           // s, the window's first time stamp
+  const double* t;     // s, the segment's time stamps
+  double unit_weight;  // when > 0: every sample weighs this (reweighting reads raw residuals)
 
+  // Flattened: GCC otherwise leaves the Jets' small Eigen loops as calls (measured 2x slower).
   template <class T>
-  bool operator()(const T* k, const T* x0, T* r) const {
-    const Segment& s = *w.seg;
-    auto u_at = [&](std::size_t i, int axis, int which) {
-      return T(s.commands->u[cmd[static_cast<std::size_t>(which)][i - w.i0]](axis));
-    };
+  [[gnu::flatten]] bool operator()(const T* k, const T* x0, T* r) const {
+    const double* dt = d->dt.data() + i0;
+    const double* y0 = d->y0.data() + i0;
+    const double* u0 = d->u[0].data() + i0;
+    const double dt0 = dt[0];
+    auto weight = [&](std::size_t j) { return unit_weight > 0.0 ? unit_weight : d->sw[i0 + j]; };
     if constexpr (G == Group::kHorizontal) {
-      ModelGains<T> kk = ModelGains<T>::Constant(T(1.0));
-      for (int i = 0; i < 4; ++i) kk(i) = k[i];
-      Eigen::Matrix<T, 2, 1> v(x0[0], x0[1]);
+      const double* y1 = d->y1.data() + i0;
+      const double* u1 = d->u[1].data() + i0;
+      const T gx = k[0] / k[1], gy = k[2] / k[3];
+      const AxisDiscretization<T> qx0 = axis_discretization<T>(k[1], T(dt0));
+      const AxisDiscretization<T> qy0 = axis_discretization<T>(k[3], T(dt0));
       const Eigen::Matrix<T, 2, 1> still = Eigen::Matrix<T, 2, 1>::Zero();
-      for (std::size_t j = 0; j < w.n; ++j) {
-        const std::size_t i = w.i0 + j;
-        const T sw = T(std::sqrt((*weight)[i]) * inv_sigma);
-        // Reported body velocities carry a slowly wandering bias: within a window a constant
-        // body-frame offset x0[2], x0[3] (m/s), seen in the world frame through the reported yaw.
-        const double c = std::cos(s.yaw[i]), sn = std::sin(s.yaw[i]);
-        const T bx = T(c) * x0[2] - T(sn) * x0[3];
-        const T by = T(sn) * x0[2] + T(c) * x0[3];
-        r[2 * j] = (v(0) + bx - T(s.v_w[i](0))) * sw;
-        r[2 * j + 1] = (v(1) + by - T(s.v_w[i](1))) * sw;
-        if (j + 1 == w.n) break;
-        const T dt = T(s.t[i + 1] - s.t[i]);
-        const T psi_mid = T(0.5 * (s.yaw[i] + s.yaw[i + 1]));
-        const auto h = horizontal_step<T>(v, psi_mid, u_at(i, 0, 0), u_at(i, 1, 1), kk, dt, still);
+      Eigen::Matrix<T, 2, 1> v(x0[0], x0[1]);  // world frame, m/s
+      for (std::size_t j = 0; j < n; ++j) {
+        const std::size_t i = i0 + j;
+        // Residual in the body frame (its norm is the world frame's): the model's velocity turned
+        // by the reported heading, plus the reported velocities' slowly wandering bias, within a
+        // window a constant body-frame offset x0[2], x0[3] (m/s).
+        const double c = d->c_yaw[i], sn = d->s_yaw[i], w = weight(j);
+        r[2 * j] = (c * v(0) + sn * v(1) + x0[2] - y0[j]) * w;
+        r[2 * j + 1] = (-sn * v(0) + c * v(1) + x0[3] - y1[j]) * w;
+        if (j + 1 == n) break;
+        const double cm = d->c_mid[i], sm = d->s_mid[i];
+        const Eigen::Matrix<T, 4, 1> h =
+            dt[j] == dt0 ? horizontal_step<T, double, double>(v, cm, sm, u0[j], u1[j], gx, gy, qx0, qy0, still)
+                         : horizontal_step<T, double, double>(v, cm, sm, u0[j], u1[j], gx, gy,
+                                                              axis_discretization<T>(k[1], T(dt[j])),
+                                                              axis_discretization<T>(k[3], T(dt[j])), still);
         v = Eigen::Matrix<T, 2, 1>(h(2), h(3));
       }
     } else {
-      constexpr int axis = G == Group::kZ ? 2 : 3;
-      const std::vector<double>& y = G == Group::kZ ? s.z : s.yaw;
+      const T g = k[0] / k[1];
+      const AxisDiscretization<T> q0 = axis_discretization<T>(k[1], T(dt0));
       T p = x0[0], v = x0[1];
-      for (std::size_t j = 0; j < w.n; ++j) {
-        const std::size_t i = w.i0 + j;
+      for (std::size_t j = 0; j < n; ++j) {
         // Reported yaw drifts (a random walk): within a window that is a ramp, x0[2] rad/s.
-        T drift = T(0.0);
-        if constexpr (G == Group::kYaw) drift = x0[2] * T(s.t[i] - s.t[w.i0]);
-        r[j] = (p + drift - T(y[i])) * T(std::sqrt((*weight)[i]) * inv_sigma);
-        if (j + 1 == w.n) break;
-        const AxisStep<T> a = axis_step<T>(p, v, u_at(i, axis, 0), k[0], k[1], T(s.t[i + 1] - s.t[i]));
+        if constexpr (G == Group::kYaw) r[j] = (p + x0[2] * (t[i0 + j] - t0) - y0[j]) * weight(j);
+        else r[j] = (p - y0[j]) * weight(j);
+        if (j + 1 == n) break;
+        const AxisStep<T> a = dt[j] == dt0 ? axis_step<T, double>(p, v, u0[j], g, q0)
+                                           : axis_step<T, double>(p, v, u0[j], g, axis_discretization<T>(k[1], T(dt[j])));
         p = a.p;
         v = a.v;
       }
@@ -192,7 +235,7 @@ double noise_level(const std::vector<Segment>& segs, Group g) {
 struct Fit {
   std::array<double, 4> k{};
   double cost = 0.0;
-  std::vector<std::array<double, 4>> x0;  // per window: initial state and sensor-bias terms
+  std::array<double, 2> axis_cost{};  // the cost's share of each axis (horizontal: body x, y)
   std::array<double, 16> cov{};  // row-major covariance of k (size kParams^2)
   bool cov_ok = false;
   std::size_t residuals = 0;
@@ -201,44 +244,41 @@ struct Fit {
 class GroupFitter {
  public:
   GroupFitter(Group g, const std::vector<Segment>& segs, const IdentOptions& opt, double period, std::size_t n_win)
-      : g_(g), opt_(opt), sigma_(noise_level(segs, g)), period_(period) {
+      : g_(g), opt_(opt), segs_(segs), sigma_(noise_level(segs, g)), period_(period) {
     // Windows of n_win samples cut from each segment; a remainder of at least a quarter window is
     // a shorter window of its own.
     const std::size_t min_len = std::max<std::size_t>(10, n_win / 4);
-    std::size_t longest = 0;
     for (std::size_t si = 0; si < segs.size(); ++si) {
       const Segment& s = segs[si];
-      weights_.emplace_back(s.t.size(), 1.0);
-      longest = std::max(longest, s.t.size());
-      for (std::size_t i0 = 0; i0 + min_len <= s.t.size(); i0 += n_win)
-        windows_.push_back({&s, si, i0, std::min(n_win, s.t.size() - i0)});
+      data_.push_back(segment_data(s));
+      if (opt_.loss != Loss::kNone) prefilter_weights(data_.back());
+      for (std::size_t i0 = 0; i0 + min_len <= s.t.size(); i0 += n_win) {
+        windows_.push_back({si, i0, std::min(n_win, s.t.size() - i0)});
+        // Each window starts from its measured state; later solves start from the last one's.
+        if (g_ == Group::kHorizontal) x0_.push_back({s.v_w[i0](0), s.v_w[i0](1), 0.0, 0.0});
+        else if (g_ == Group::kZ) x0_.push_back({s.z[i0], slope(s, s.z, i0, 20), 0.0, 0.0});
+        else x0_.push_back({s.yaw[i0], slope(s, s.yaw, i0, 20), 0.0, 0.0});
+      }
     }
-    ones_.assign(longest, 1.0);
   }
   std::size_t windows() const { return windows_.size(); }
 
-  // One Ceres solve with the given delays over every `stride`-th window.
+  // One Ceres solve with the given delays (samples) over every `stride`-th window, from constants
+  // k0 and each window's last initial state. With `covariance`, also the constants' covariance.
   Fit solve(const std::array<int, 2>& delay, const std::array<double, 4>& k0, std::size_t stride, int max_iter,
             bool covariance) {
+    set_delay(delay);
     Fit f;
     f.k = k0;
     const int np = kParams[static_cast<int>(g_)];
     ceres::Problem::Options po;
     po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
     ceres::Problem problem(po);
-    std::vector<const Window*> used;
-    for (std::size_t i = 0; i < windows_.size(); i += stride) used.push_back(&windows_[i]);
-    f.x0.resize(used.size());
-    for (std::size_t wi = 0; wi < used.size(); ++wi) {
-      const Window& w = *used[wi];
-      const Segment& s = *w.seg;
-      auto& x0 = f.x0[wi];
-      if (g_ == Group::kHorizontal) x0 = {s.v_w[w.i0](0), s.v_w[w.i0](1), 0.0, 0.0};
-      else if (g_ == Group::kZ) x0 = {s.z[w.i0], slope(s, s.z, w.i0, 20), 0.0, 0.0};
-      else x0 = {s.yaw[w.i0], slope(s, s.yaw, w.i0, 20), 0.0, 0.0};
-      ceres::CostFunction* cf = make_cost(w, delay, &weights_[w.seg_index]);
-      problem.AddResidualBlock(cf, nullptr, f.k.data(), x0.data());
-      f.residuals += w.n * (g_ == Group::kHorizontal ? 2 : 1);
+    std::vector<std::size_t> used;
+    for (std::size_t wi = 0; wi < windows_.size(); wi += stride) {
+      used.push_back(wi);
+      problem.AddResidualBlock(make_cost(windows_[wi], 0.0), nullptr, f.k.data(), x0_[wi].data());
+      f.residuals += windows_[wi].n * (g_ == Group::kHorizontal ? 2 : 1);
     }
     for (int i = 0; i < np; ++i) {
       problem.SetParameterLowerBound(f.k.data(), i, 1e-4);
@@ -249,79 +289,170 @@ class GroupFitter {
     so.max_num_iterations = max_iter;
     so.num_threads = 1;
     so.logging_type = ceres::SILENT;
-    so.function_tolerance = 1e-8;
+    // Tight where constants are reported or neighbouring delays compared, loose for ranking the
+    // search's candidates.
+    so.function_tolerance = covariance ? 1e-10 : stride == 1 ? 1e-8 : 1e-6;
     ceres::Solver::Summary sum;
     ceres::Solve(so, &problem, &sum);
     f.cost = sum.final_cost;
-    if (covariance) {
-      ceres::Covariance::Options co;
-      co.num_threads = 1;
-      ceres::Covariance cov(co);
-      std::vector<std::pair<const double*, const double*>> blocks = {{f.k.data(), f.k.data()}};
-      if (cov.Compute(blocks, &problem)) {
-        cov.GetCovarianceBlock(f.k.data(), f.k.data(), f.cov.data());
-        const double per_window = g_ == Group::kHorizontal ? 4.0 : g_ == Group::kYaw ? 3.0 : 2.0;
-        const double dof = std::max(1.0, static_cast<double>(f.residuals) - np - per_window * static_cast<double>(used.size()));
-        const double s2 = 2.0 * f.cost / dof;
-        for (double& c : f.cov) c *= s2;
-        f.cov_ok = true;
-      }
+    f.axis_cost = {f.cost, 0.0};
+    if (g_ == Group::kHorizontal) {
+      // Residuals alternate body x, body y: split the cost between the axes for the delay search.
+      std::vector<double> r;
+      double unused = 0.0;
+      problem.Evaluate(ceres::Problem::EvaluateOptions(), &unused, &r, nullptr, nullptr);
+      f.axis_cost = {0.0, 0.0};
+      for (std::size_t i = 0; i < r.size(); ++i) f.axis_cost[i % 2] += 0.5 * r[i] * r[i];
     }
+    if (covariance) covariance_of_k(used, f);
     return f;
   }
 
-  // Robust weights from the residuals of a fit over all windows (iteratively reweighted least squares).
+  // Robust weights from the residuals of the last fit at `delay` over all windows (iteratively
+  // reweighted least squares: Ceres' LossFunction would act on a whole window's block).
   void reweight(const Fit& f, const std::array<int, 2>& delay) {
     if (opt_.loss == Loss::kNone) return;
+    set_delay(delay);
+    std::vector<double> r;
     for (std::size_t wi = 0; wi < windows_.size(); ++wi) {
       const Window& w = windows_[wi];
-      const int nr = static_cast<int>(w.n) * (g_ == Group::kHorizontal ? 2 : 1);
-      std::vector<double> r(static_cast<std::size_t>(nr));
-      std::unique_ptr<ceres::CostFunction> cf(make_cost(w, delay, &ones_));
-      const double* params[2] = {f.k.data(), f.x0[wi].data()};
+      r.resize(w.n * (g_ == Group::kHorizontal ? 2 : 1));
+      std::unique_ptr<ceres::CostFunction> cf(make_cost(w, 1.0 / sigma_));
+      const double* params[2] = {f.k.data(), x0_[wi].data()};
       cf->Evaluate(params, r.data(), nullptr);
       for (std::size_t j = 0; j < w.n; ++j) {
-        double e = std::abs(r[j]);
-        if (g_ == Group::kHorizontal) e = std::hypot(r[2 * j], r[2 * j + 1]);
-        const double c = opt_.loss_scale;
-        double wgt = 1.0;
-        if (opt_.loss == Loss::kHuber) wgt = e <= c ? 1.0 : c / e;
-        else if (opt_.loss == Loss::kCauchy) wgt = 1.0 / (1.0 + (e / c) * (e / c));
-        weights_[w.seg_index][w.i0 + j] = wgt;
+        const double e = g_ == Group::kHorizontal ? std::hypot(r[2 * j], r[2 * j + 1]) : std::abs(r[j]);
+        data_[w.seg].sw[w.i0 + j] = std::sqrt(robust_weight(e)) / sigma_;
       }
     }
   }
 
-
  private:
-  ceres::CostFunction* make_cost(const Window& w, const std::array<int, 2>& delay, const std::vector<double>* weight) const {
-    const int nr = static_cast<int>(w.n) * (g_ == Group::kHorizontal ? 2 : 1);
-    std::array<std::vector<std::uint32_t>, 2> cmd;
-    for (std::size_t which = 0; which < 2; ++which) {
-      cmd[which].resize(w.n);
-      for (std::size_t j = 0; j < w.n; ++j)
-        cmd[which][j] = static_cast<std::uint32_t>(w.seg->commands->at(w.seg->t[w.i0 + j] - delay[which] * period_));
+  // IRLS weight of a residual of e standard deviations.
+  double robust_weight(double e) const {
+    const double c = opt_.loss_scale;
+    if (opt_.loss == Loss::kHuber) return e <= c ? 1.0 : c / e;
+    if (opt_.loss == Loss::kCauchy) return 1.0 / (1.0 + (e / c) * (e / c));
+    return 1.0;
+  }
+
+  // First robust weights, before any fit, so that outliers cannot steer the delay search: each
+  // sample's distance from the median of its neighbourhood (a Hampel identifier, 11 samples),
+  // in standard deviations of the channel's noise. Smooth motion barely moves a running median;
+  // an isolated outlier does not move it at all.
+  void prefilter_weights(SegmentData& d) const {
+    constexpr std::size_t kHalf = 5;
+    const std::size_t n = d.y0.size();
+    std::array<double, 2 * kHalf + 1> buf{};
+    auto local_median = [&](const std::vector<double>& y, std::size_t i) {
+      const std::size_t lo = i >= kHalf ? i - kHalf : 0, hi = std::min(n, i + kHalf + 1);
+      std::size_t m = 0;
+      for (std::size_t j = lo; j < hi; ++j) buf[m++] = y[j];
+      const auto mid = buf.begin() + static_cast<std::ptrdiff_t>(m / 2);
+      std::nth_element(buf.begin(), mid, buf.begin() + static_cast<std::ptrdiff_t>(m));
+      return *mid;
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+      double e = std::abs(d.y0[i] - local_median(d.y0, i));
+      if (g_ == Group::kHorizontal) e = std::hypot(e, d.y1[i] - local_median(d.y1, i));
+      d.sw[i] = std::sqrt(robust_weight(e / sigma_)) / sigma_;
     }
+  }
+
+  SegmentData segment_data(const Segment& s) const {
+    SegmentData d;
+    const std::size_t n = s.t.size();
+    d.sw.assign(n, 1.0 / sigma_);
+    for (std::size_t i = 0; i < n; ++i) {
+      d.dt.push_back(i + 1 < n ? s.t[i + 1] - s.t[i] : 0.0);
+      if (g_ == Group::kHorizontal) {
+        d.y0.push_back(s.v_b[i](0));
+        d.y1.push_back(s.v_b[i](1));
+        d.c_yaw.push_back(std::cos(s.yaw[i]));
+        d.s_yaw.push_back(std::sin(s.yaw[i]));
+        const double psi_mid = i + 1 < n ? 0.5 * (s.yaw[i] + s.yaw[i + 1]) : s.yaw[i];
+        d.c_mid.push_back(std::cos(psi_mid));
+        d.s_mid.push_back(std::sin(psi_mid));
+      } else {
+        d.y0.push_back(g_ == Group::kZ ? s.z[i] : s.yaw[i]);
+      }
+    }
+    return d;
+  }
+
+  // Fills every segment's delayed commands for `delay` (samples).
+  void set_delay(const std::array<int, 2>& delay) {
+    const int first_axis = g_ == Group::kHorizontal ? 0 : g_ == Group::kZ ? 2 : 3;
+    const std::size_t lanes = g_ == Group::kHorizontal ? 2 : 1;
+    for (std::size_t si = 0; si < segs_.size(); ++si) {
+      SegmentData& d = data_[si];
+      for (std::size_t lane = 0; lane < lanes; ++lane) {
+        if (d.u_delay[lane] == delay[lane]) continue;
+        delayed_commands(segs_[si], delay[lane] * period_, first_axis + static_cast<int>(lane), d.u[lane]);
+        d.u_delay[lane] = delay[lane];
+      }
+    }
+  }
+
+  ceres::CostFunction* make_cost(const Window& w, double unit_weight) const {
+    const int nr = static_cast<int>(w.n) * (g_ == Group::kHorizontal ? 2 : 1);
+    const Segment& s = segs_[w.seg];
+    const SegmentData* d = &data_[w.seg];
     switch (g_) {
       case Group::kHorizontal:
         return new ceres::AutoDiffCostFunction<WindowCost<Group::kHorizontal>, ceres::DYNAMIC, 4, 4>(
-            new WindowCost<Group::kHorizontal>{w, std::move(cmd), weight, 1.0 / sigma_}, nr);
+            new WindowCost<Group::kHorizontal>{d, w.i0, w.n, s.t[w.i0], s.t.data(), unit_weight}, nr);
       case Group::kZ:
         return new ceres::AutoDiffCostFunction<WindowCost<Group::kZ>, ceres::DYNAMIC, 2, 2>(
-            new WindowCost<Group::kZ>{w, std::move(cmd), weight, 1.0 / sigma_}, nr);
+            new WindowCost<Group::kZ>{d, w.i0, w.n, s.t[w.i0], s.t.data(), unit_weight}, nr);
       default:
         return new ceres::AutoDiffCostFunction<WindowCost<Group::kYaw>, ceres::DYNAMIC, 2, 3>(
-            new WindowCost<Group::kYaw>{w, std::move(cmd), weight, 1.0 / sigma_}, nr);
+            new WindowCost<Group::kYaw>{d, w.i0, w.n, s.t[w.i0], s.t.data(), unit_weight}, nr);
     }
+  }
+
+  // The constants' marginal covariance at the fit: the windows' initial states eliminated from the
+  // Gauss-Newton information by their Schur complement, window by window (the information is
+  // block-arrowhead), then scaled by the residual variance. This is what ceres::Covariance
+  // computes for the k block, without its sparse QR of the whole Jacobian (0.7 s on 10 minutes).
+  void covariance_of_k(const std::vector<std::size_t>& used, Fit& f) const {
+    const int np = kParams[static_cast<int>(g_)];
+    const int nx = g_ == Group::kHorizontal ? 4 : g_ == Group::kYaw ? 3 : 2;
+    Eigen::MatrixXd info = Eigen::MatrixXd::Zero(np, np);
+    std::vector<double> r, jk, jx;
+    for (std::size_t wi : used) {
+      const Window& w = windows_[wi];
+      const int nr = static_cast<int>(w.n) * (g_ == Group::kHorizontal ? 2 : 1);
+      r.resize(static_cast<std::size_t>(nr));
+      jk.resize(static_cast<std::size_t>(nr * np));
+      jx.resize(static_cast<std::size_t>(nr * nx));
+      std::unique_ptr<ceres::CostFunction> cf(make_cost(w, 0.0));
+      const double* params[2] = {f.k.data(), x0_[wi].data()};
+      double* jac[2] = {jk.data(), jx.data()};
+      cf->Evaluate(params, r.data(), jac);
+      using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+      const Eigen::Map<const RowMajor> Jk(jk.data(), nr, np), Jx(jx.data(), nr, nx);
+      const Eigen::MatrixXd Hxx = Jx.transpose() * Jx, Hxk = Jx.transpose() * Jk;
+      info += Jk.transpose() * Jk - Hxk.transpose() * Hxx.ldlt().solve(Hxk);
+    }
+    Eigen::FullPivLU<Eigen::MatrixXd> lu(info);
+    if (!lu.isInvertible()) return;
+    const Eigen::MatrixXd cov = lu.inverse();
+    const double dof = std::max(1.0, static_cast<double>(f.residuals) - np - nx * static_cast<double>(used.size()));
+    const double s2 = 2.0 * f.cost / dof;
+    for (int i = 0; i < np; ++i)
+      for (int j = 0; j < np; ++j) f.cov[static_cast<std::size_t>(i * np + j)] = s2 * cov(i, j);
+    f.cov_ok = true;
   }
 
   Group g_;
   const IdentOptions& opt_;
+  const std::vector<Segment>& segs_;
   double sigma_;
   double period_;
-  std::vector<std::vector<double>> weights_;
+  std::vector<SegmentData> data_;
   std::vector<Window> windows_;
-  std::vector<double> ones_;  // unit weights, as long as the longest segment
+  std::vector<std::array<double, 4>> x0_;  // per window: initial state and sensor-bias terms
 };
 
 void check_excitation(const std::vector<FlightLog>& logs, const IdentOptions& opt) {
@@ -374,7 +505,6 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
 
   IdentResult res;
   for (const auto& s : segs) res.samples += s.t.size();
-  const ModelParams nominal = *default_params().model;
 
   for (Group g : {Group::kHorizontal, Group::kZ, Group::kYaw}) {
     GroupFitter fitter(g, segs, opt, period, n_win);
@@ -383,58 +513,72 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
     res.windows = fitter.windows();
     const int gi = static_cast<int>(g);
     std::array<double, 4> k0{};
-    for (int i = 0; i < kParams[gi]; ++i) k0[static_cast<std::size_t>(i)] = nominal.K(kFirstK[gi] + i);
-    // Delay search on a subset of windows: every 4 samples, then every sample around the best;
-    // for the horizontal pair first a common delay, then each axis alone.
-    const std::size_t stride = std::max<std::size_t>(1, fitter.windows() / 60);
-    auto cost_at = [&](std::array<int, 2> d) { return fitter.solve(d, k0, stride, 15, false).cost; };
-    auto search = [&](auto make, int lo, int hi, int step) {
-      int best = lo;
-      double best_cost = 1e300;
-      for (int d = lo; d <= hi; d += step) {
-        const double c = cost_at(make(d));
-        if (c < best_cost) best_cost = c, best = d;
+    for (int i = 0; i < kParams[gi]; ++i) k0[static_cast<std::size_t>(i)] = opt.k_start(kFirstK[gi] + i);
+    // Delay search on a subset of windows (kSearchWindows of them, spread over the logs): a
+    // common delay every 4 samples, then every sample within 3 of the best; the horizontal pair
+    // shares each trial but each axis keeps the delay where its own share of the cost is least
+    // (the axes couple only through the heading).
+    const std::size_t stride = std::max<std::size_t>(1, fitter.windows() / kSearchWindows);
+    const int axes = g == Group::kHorizontal ? 2 : 1;
+    std::array<int, 2> delay{0, 0};
+    std::array<double, 2> best{1e300, 1e300};
+    std::array<double, 4> k_best = k0;
+    double best_total = 1e300;
+    // Each trial starts from the constants of the best trial so far.
+    auto trial = [&](const std::array<int, 2>& dd) {
+      const Fit f = fitter.solve(dd, k_best, stride, 10, false);
+      for (int a = 0; a < axes; ++a) {
+        const auto ua = static_cast<std::size_t>(a);
+        if (f.axis_cost[ua] < best[ua]) best[ua] = f.axis_cost[ua], delay[ua] = dd[ua];
       }
-      return best;
+      if (f.cost < best_total) best_total = f.cost, k_best = f.k;
     };
-    auto common = [](int d) { return std::array<int, 2>{d, d}; };
-    int d = search(common, 0, max_delay, 4);
-    d = search(common, std::max(0, d - 3), std::min(max_delay, d + 3), 1);
-    std::array<int, 2> delay{d, d};
-    if (g == Group::kHorizontal) {
-      // Each axis alone over the whole range, the other held at its current best.
-      for (int axis = 0; axis < 2; ++axis) {
-        auto one = [&](int x) {
-          std::array<int, 2> dd = delay;
-          dd[static_cast<std::size_t>(axis)] = x;
-          return dd;
-        };
-        int b = search(one, 0, max_delay, 4);
-        delay[static_cast<std::size_t>(axis)] = search(one, std::max(0, b - 3), std::min(max_delay, b + 3), 1);
-      }
+    for (int d = 0; d <= max_delay; d += 4) trial({d, d});
+    const std::array<int, 2> centre = delay;
+    for (int o = -3; o <= 3; ++o) {
+      if (o == 0) continue;
+      std::array<int, 2> dd{};
+      for (std::size_t a = 0; a < 2; ++a) dd[a] = std::clamp(centre[a] + o, 0, max_delay);
+      if (axes == 1) dd[1] = dd[0];
+      trial(dd);
     }
-    // The subset's choice checked on all windows against its neighbours, one sample either side
-    // (per axis for the horizontal pair).
-    Fit f = fitter.solve(delay, k0, 1, 50, false);
-    for (std::size_t axis = 0; axis < (g == Group::kHorizontal ? 2u : 1u); ++axis) {
-      for (int step : {-1, 1}) {
-        for (;;) {
-          std::array<int, 2> dd = delay;
-          dd[axis] += step;
-          if (g != Group::kHorizontal) dd[1] = dd[0];
-          if (dd[axis] < 0 || dd[axis] > max_delay) break;
-          Fit trial = fitter.solve(dd, f.k, 1, 50, false);
-          if (trial.cost >= f.cost) break;
-          f = trial;
-          delay = dd;
+    if (axes == 1) delay[1] = delay[0];
+    // The subset's choice checked against its neighbours, one sample either side, per axis, on
+    // all windows (every other one on logs of over four times the search's windows: still twice
+    // as many, at half the cost).
+    const std::size_t check_stride = fitter.windows() >= 4 * kSearchWindows ? 2 : 1;
+    Fit f = fitter.solve(delay, k_best, check_stride, 50, false);
+    for (int step : {-1, 1}) {
+      std::array<bool, 2> active{true, axes == 2};
+      for (;;) {
+        std::array<int, 2> dd = delay;
+        for (std::size_t a = 0; a < 2; ++a) {
+          if (active[a] && (dd[a] + step < 0 || dd[a] + step > max_delay)) active[a] = false;
+          if (active[a]) dd[a] += step;
         }
+        if (!active[0] && !active[1]) break;
+        if (axes == 1) dd[1] = dd[0];
+        const Fit t = fitter.solve(dd, f.k, check_stride, 50, false);
+        std::array<int, 2> accepted = delay;
+        for (std::size_t a = 0; a < static_cast<std::size_t>(axes); ++a) {
+          if (!active[a]) continue;
+          if (t.axis_cost[a] < f.axis_cost[a]) accepted[a] = dd[a];
+          else active[a] = false;
+        }
+        if (axes == 1) accepted[1] = accepted[0];
+        if (accepted == delay) break;
+        delay = accepted;
+        f = accepted == dd ? t : fitter.solve(delay, t.k, check_stride, 50, false);
       }
     }
-    // Robust reweighting (two passes), then the covariance.
-    if (opt.loss == Loss::kNone) f = fitter.solve(delay, f.k, 1, 50, true);
-    for (int pass = 0; pass < 2 && opt.loss != Loss::kNone; ++pass) {
+    // All windows at the chosen delays; with a robust loss, reweighted from that fit (iteratively
+    // reweighted least squares, one pass) and fitted again; the covariance from the last fit.
+    if (opt.loss == Loss::kNone) {
+      f = fitter.solve(delay, f.k, 1, 50, true);
+    } else {
+      f = fitter.solve(delay, f.k, 1, 50, false);
       fitter.reweight(f, delay);
-      f = fitter.solve(delay, f.k, 1, 50, pass == 1);
+      f = fitter.solve(delay, f.k, 1, 50, true);
     }
     const int np = kParams[gi];
     for (int i = 0; i < np; ++i) {
@@ -486,14 +630,16 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
 
 namespace {
 
-// The command of `axis` in force at sample i's time minus the axis's delay (s).
-double u_delayed(const Segment& s, std::size_t i, int axis, const ModelParams& m) {
-  return s.commands->u[s.commands->at(s.t[i] - m.delay_s(axis))](axis);
+// The delayed commands of all four axes at each sample of a segment.
+std::array<std::vector<double>, 4> delayed_inputs(const Segment& s, const ModelParams& m) {
+  std::array<std::vector<double>, 4> u;
+  for (int a = 0; a < 4; ++a) delayed_commands(s, m.delay_s(a), a, u[static_cast<std::size_t>(a)]);
+  return u;
 }
 
 // Simulates samples i0 .. i1 - 1 from the measured state at i0 into `out` (same indices).
-void simulate_range(const Segment& s, const ModelParams& m, std::size_t i0, std::size_t i1,
-                    Simulated& out) {
+void simulate_range(const Segment& s, const ModelParams& m, const std::array<std::vector<double>, 4>& u,
+                    std::size_t i0, std::size_t i1, Simulated& out) {
   Vec2 v = s.v_w[i0];
   double z = s.z[i0], zd = slope(s, s.z, i0, 20);
   double y = s.yaw[i0], r = slope(s, s.yaw, i0, 20);
@@ -504,12 +650,11 @@ void simulate_range(const Segment& s, const ModelParams& m, std::size_t i0, std:
     out.yaw[i] = y;
     if (i + 1 == i1) break;
     const double dt = s.t[i + 1] - s.t[i];
-    const auto h = horizontal_step<double>(v, 0.5 * (s.yaw[i] + s.yaw[i + 1]), u_delayed(s, i, 0, m),
-                                           u_delayed(s, i, 1, m), k, dt, Vec2::Zero());
+    const auto h = horizontal_step<double>(v, 0.5 * (s.yaw[i] + s.yaw[i + 1]), u[0][i], u[1][i], k, dt, Vec2::Zero());
     v = Vec2(h(2), h(3));
-    const auto az = axis_step<double>(z, zd, u_delayed(s, i, 2, m), k(4), k(5), dt);
+    const auto az = axis_step<double>(z, zd, u[2][i], k(4), k(5), dt);
     z = az.p, zd = az.v;
-    const auto ay = axis_step<double>(y, r, u_delayed(s, i, 3, m), k(6), k(7), dt);
+    const auto ay = axis_step<double>(y, r, u[3][i], k(6), k(7), dt);
     y = ay.p, r = ay.v;
   }
 }
@@ -544,14 +689,19 @@ Simulated simulate_segment(const Segment& s, const ModelParams& m) {
   out.v_b.resize(s.t.size());
   out.z.resize(s.t.size());
   out.yaw.resize(s.t.size());
-  if (!s.t.empty()) simulate_range(s, m, 0, s.t.size(), out);
+  if (!s.t.empty()) simulate_range(s, m, delayed_inputs(s, m), 0, s.t.size(), out);
   return out;
 }
 
 Figures evaluate(const std::vector<Segment>& segments, const ModelParams& m) {
   std::array<Acc, 4> free_run, restarted;
   for (const auto& s : segments) {
-    const Simulated sim = simulate_segment(s, m);
+    const auto u = delayed_inputs(s, m);
+    Simulated sim;
+    sim.v_b.resize(s.t.size());
+    sim.z.resize(s.t.size());
+    sim.yaw.resize(s.t.size());
+    if (!s.t.empty()) simulate_range(s, m, u, 0, s.t.size(), sim);
     for (std::size_t i = 0; i < s.t.size(); ++i) {
       free_run[0].add(s.v_b[i](0), sim.v_b[i](0));
       free_run[1].add(s.v_b[i](1), sim.v_b[i](1));
@@ -567,7 +717,7 @@ Figures evaluate(const std::vector<Segment>& segments, const ModelParams& m) {
     while (i0 < s.t.size()) {
       std::size_t i1 = i0;
       while (i1 < s.t.size() && s.t[i1] - s.t[i0] < 10.0) ++i1;
-      simulate_range(s, m, i0, i1, w);
+      simulate_range(s, m, u, i0, i1, w);
       i0 = i1;
     }
     for (std::size_t i = 0; i < s.t.size(); ++i) {

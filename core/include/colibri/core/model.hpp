@@ -79,37 +79,70 @@ struct AxisStep {
   T v;  ///< velocity (m/s or rad/s)
 };
 
+/// The parts of axis_step that depend only on the damping d (1/s) and the step dt (s): computed
+/// once and reused while the sample period stays the same (identification steps thousands of
+/// samples per window at one period; the exponential dominates a step's cost under autodiff).
 template <class T>
-AxisStep<T> axis_step(const T& p, const T& v, const T& u, const T& k, const T& d, const T& dt) {
+struct AxisDiscretization {
+  T dt;  ///< s
+  T a;   ///< exp(-d dt), the velocity's decay over the step
+  T b;   ///< (1 - a) / d, s: how much of the velocity error the position collects
+};
+
+template <class T>
+AxisDiscretization<T> axis_discretization(const T& d, const T& dt) {
   using std::exp;
   const T a = exp(-d * dt);
-  const T v_inf = k * u / d;  // steady velocity under u
-  return {p + v_inf * dt + (v - v_inf) * (T(1.0) - a) / d, v_inf + (v - v_inf) * a};
+  return {dt, a, (T(1.0) - a) / d};
 }
 
-/// Horizontal part of eq. (3) over dt with the commands held: the world-frame velocity v_w (m/s)
-/// is carried into the body frame at heading psi_mid (rad), each body axis takes its exact
-/// axis_step (K1, K2 along x_b; K3, K4 along y_b), and the result is turned back to the world.
-/// Exact while the heading is constant; with a yaw rate, psi_mid is the heading at mid-step and
-/// the error per step is of order (yaw rate * dt)^2 (docs/math.md). The drag acts on the velocity
-/// relative to the air (wind_w, m/s). Returns [dx, dy, vx, vy] in the world frame.
+/// axis_step with its discretization precomputed; k_over_d (m/s or rad/s per unit command) is the
+/// steady velocity per unit of command. U may be a plain double command under autodiff.
+template <class T, class U>
+AxisStep<T> axis_step(const T& p, const T& v, const U& u, const T& k_over_d, const AxisDiscretization<T>& q) {
+  const T v_inf = k_over_d * u;  // steady velocity under u
+  return {p + v_inf * q.dt + (v - v_inf) * q.b, v_inf + (v - v_inf) * q.a};
+}
+
+template <class T>
+AxisStep<T> axis_step(const T& p, const T& v, const T& u, const T& k, const T& d, const T& dt) {
+  return axis_step<T, T>(p, v, u, k / d, axis_discretization<T>(d, dt));
+}
+
+/// Horizontal part of eq. (3) over one step with the commands held, the heading given by its
+/// cosine c and sine s (A may be a plain double under autodiff), the per-axis discretizations
+/// qx (K2) and qy (K4) and steady gains K1/K2, K3/K4 precomputed: the world-frame velocity v_w
+/// (m/s) is carried into the body frame, each body axis takes its exact axis_step, and the
+/// result is turned back to the world. The drag acts on the velocity relative to the air (wind_w,
+/// m/s). Returns [dx, dy, vx, vy] in the world frame.
+template <class T, class A, class U>
+Eigen::Matrix<T, 4, 1> horizontal_step(const Eigen::Matrix<T, 2, 1>& v_w, const A& c, const A& s, const U& u_vx,
+                                       const U& u_vy, const T& gx, const T& gy, const AxisDiscretization<T>& qx,
+                                       const AxisDiscretization<T>& qy, const Eigen::Matrix<T, 2, 1>& wind_w) {
+  const T ax = v_w(0) - wind_w(0), ay = v_w(1) - wind_w(1);
+  // Air-relative velocity in the body frame: R(-psi) (v_w - wind_w).
+  const AxisStep<T> bx = axis_step<T, U>(T(0.0), c * ax + s * ay, u_vx, gx, qx);
+  const AxisStep<T> by = axis_step<T, U>(T(0.0), -s * ax + c * ay, u_vy, gy, qy);
+  Eigen::Matrix<T, 4, 1> out;
+  out(0) = c * bx.p - s * by.p + wind_w(0) * qx.dt;
+  out(1) = s * bx.p + c * by.p + wind_w(1) * qx.dt;
+  out(2) = c * bx.v - s * by.v + wind_w(0);
+  out(3) = s * bx.v + c * by.v + wind_w(1);
+  return out;
+}
+
+/// Horizontal part of eq. (3) over dt with the commands held, at heading psi_mid (rad): the
+/// step above with everything computed here. Exact while the heading is constant; with a yaw
+/// rate, psi_mid is the heading at mid-step and the error per step is of order
+/// (yaw rate * dt)^2 (docs/math.md).
 template <class T>
 Eigen::Matrix<T, 4, 1> horizontal_step(const Eigen::Matrix<T, 2, 1>& v_w, const T& psi_mid, const T& u_vx,
                                        const T& u_vy, const ModelGains<T>& k, const T& dt,
                                        const Eigen::Matrix<T, 2, 1>& wind_w) {
   using std::cos;
   using std::sin;
-  const T c = cos(psi_mid), s = sin(psi_mid);
-  const T ax = v_w(0) - wind_w(0), ay = v_w(1) - wind_w(1);
-  // Air-relative velocity in the body frame: R(-psi) (v_w - wind_w).
-  const AxisStep<T> bx = axis_step<T>(T(0.0), c * ax + s * ay, u_vx, k(0), k(1), dt);
-  const AxisStep<T> by = axis_step<T>(T(0.0), -s * ax + c * ay, u_vy, k(2), k(3), dt);
-  Eigen::Matrix<T, 4, 1> out;
-  out(0) = c * bx.p - s * by.p + wind_w(0) * dt;
-  out(1) = s * bx.p + c * by.p + wind_w(1) * dt;
-  out(2) = c * bx.v - s * by.v + wind_w(0);
-  out(3) = s * bx.v + c * by.v + wind_w(1);
-  return out;
+  return horizontal_step<T, T, T>(v_w, cos(psi_mid), sin(psi_mid), u_vx, u_vy, k(0) / k(1), k(2) / k(3),
+                                  axis_discretization<T>(k(1), dt), axis_discretization<T>(k(3), dt), wind_w);
 }
 
 /// One step of eq. (3) over dt with the command and wind held: z and yaw exactly, the horizontal
