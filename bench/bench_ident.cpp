@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
+#include <vector>
 
 #include "colibri/ident/identify.hpp"
 #include "colibri/sim/excite.hpp"
@@ -31,13 +32,14 @@ const FlightLog& ten_minutes() {
 }
 
 void BM_Identify10MinuteLog(benchmark::State& state) {
-  const FlightLog& log = ten_minutes();
+  const std::vector<FlightLog> logs{ten_minutes()};  // copied once, outside the timed loop
   for (auto _ : state) {
-    const auto r = ident::identify({log}, ident::IdentOptions{});
+    const auto r = ident::identify(logs, ident::IdentOptions{});
     benchmark::DoNotOptimize(r.model.K.data());
   }
-  state.counters["samples"] = static_cast<double>(log.rows.size());
+  state.counters["samples"] = static_cast<double>(logs[0].rows.size());
 }
-BENCHMARK(BM_Identify10MinuteLog)->Unit(benchmark::kSecond)->Iterations(1);
+// One fit per repetition; the median of five, as one run on a shared virtual core varies by 10 %.
+BENCHMARK(BM_Identify10MinuteLog)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(5)->ReportAggregatesOnly(true);
 
 }  // namespace

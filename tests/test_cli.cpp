@@ -169,6 +169,8 @@ TEST(CliIdent, BadInputExitsTwoAndWritesNothing) {
   for (const std::string& args : {"ident " + (dir / "bad.csv").string() + " --out " + out.string(),
                                   "ident " + log.string() + " --loss square --out " + out.string(),
                                   "ident " + log.string() + " --window 0.01 --out " + out.string(),
+                                  "ident " + log.string() + " --start nowhere --out " + out.string(),
+                                  "ident " + log.string() + " --start params --out " + out.string(),
                                   "ident " + log.string() + " --validate " + (dir / "none.csv").string() + " --out " + out.string()}) {
     const auto r = run(args, dir);
     EXPECT_EQ(r.status, 2) << args << ": " << r.err;

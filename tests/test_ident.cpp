@@ -14,22 +14,24 @@ namespace {
 
 using colibri::testing::TempDir;
 
-FlightLog excitation_flight(const ModelParams& truth, std::uint64_t seed, double outlier_probability, const TempDir& dir) {
-  Params p = default_params();
-  p.model = truth;
-  p.sim->navdata.altitude_outlier_probability = outlier_probability;
+FlightLog fly(const Params& p, sim::PlantKind plant, std::uint64_t seed, const sim::ExciteOptions& eo, const TempDir& dir) {
   sim::SimOptions o;
-  o.plant = sim::PlantKind::kLinear;
+  o.plant = plant;
   o.seed = seed;
   o.wind = false;
   sim::Simulator simulator(p, o);
-  sim::ExciteOptions eo;
-  eo.duration_s = 180.0;
   const auto path = dir / ("flight" + std::to_string(seed) + ".csv");
   LogWriter w(path, sim::excitation_log_groups());
   sim::fly_excitation(simulator, eo, seed, w);
   w.close();
   return read_log(path);
+}
+
+FlightLog excitation_flight(const ModelParams& truth, std::uint64_t seed, double outlier_probability, const TempDir& dir) {
+  Params p = default_params();
+  p.model = truth;
+  p.sim->navdata.altitude_outlier_probability = outlier_probability;
+  return fly(p, sim::PlantKind::kLinear, seed, sim::ExciteOptions{}, dir);
 }
 
 ModelParams default_truth() {
@@ -74,8 +76,42 @@ TEST_P(RoundTrip, AltitudeOutliersAreHandledByTheRobustLoss) {
   expect_close(r, truth, 0.05);
 }
 
+TEST_P(RoundTrip, ConvergesFromAllConstantsOne) {
+  TempDir dir;
+  const ModelParams truth = GetParam() == 0 ? default_truth() : other_truth();
+  const FlightLog log = excitation_flight(truth, 3, 0.0, dir);
+  ident::IdentOptions o;
+  o.k_start = Vec8::Ones();
+  const auto r = ident::identify({log}, o);
+  expect_close(r, truth, 0.02);
+}
+
 INSTANTIATE_TEST_SUITE_P(Sets, RoundTrip, ::testing::Values(0, 1),
                          [](const auto& i) { return i.param == 0 ? std::string("paper") : std::string("other"); });
+
+TEST(Ident, ArdronePlantPredictsAHeldOutFlight) {
+  // GIVEN identification flights of the firmware-loop plant in still air (as indoors), with
+  // commands of up to 0.8: at the default 0.05 m/s velocity noise, fit % of even a perfect model
+  // is capped at 100 (1 - 0.05 / std(v)), about 80 % at the default 0.4
+  TempDir dir;
+  sim::ExciteOptions eo;
+  eo.amplitude = 0.8;
+  const FlightLog train = fly(default_params(), sim::PlantKind::kArdrone, 5, eo, dir);
+  eo.duration_s = 120.0;
+  const FlightLog held_out = fly(default_params(), sim::PlantKind::kArdrone, 6, eo, dir);
+  // WHEN the model is identified on one and run freely on the other
+  const auto r = ident::identify({train}, ident::IdentOptions{});
+  const auto f = ident::evaluate(ident::make_segments({held_out}, ident::IdentOptions{}.eval_gap_s, 0.0, 10), r.model);
+  // THEN vx and vy fit >= 85 % over the whole flight, z and yaw over 10 s restarted windows
+  EXPECT_GE(f[0].nrmse_fit_pct, 85.0);
+  EXPECT_GE(f[1].nrmse_fit_pct, 85.0);
+  ASSERT_TRUE(f[2].has_10s && f[3].has_10s);
+  EXPECT_GE(f[2].fit_10s_pct, 85.0);
+  EXPECT_GE(f[3].fit_10s_pct, 85.0);
+  // and the firmware's tilt limit shows in the gain: g tan(12 deg) = 2.09 m/s^2 per unit
+  EXPECT_NEAR(r.model.K(0), 2.0, 0.15);
+  EXPECT_NEAR(r.model.K(2), 2.0, 0.15);
+}
 
 TEST(Ident, RefusesAnAxisThatIsNotExcited) {
   TempDir dir;

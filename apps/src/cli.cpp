@@ -243,6 +243,7 @@ int run(int argc, char** argv) {
     Params p = load_params(ident_params);
     if (ident_start == "ones") io.k_start = Vec8::Ones();
     else if (ident_start == "params") {
+      if (ident_params.empty()) throw InputError("--start params needs --params FILE (the constants to start from)");
       if (!p.model) throw InputError(ident_params + ": --start params needs a model section");
       io.k_start = p.model->K;
     }
@@ -282,6 +283,9 @@ int run(int argc, char** argv) {
     for (std::size_t a = 0; a < 4; ++a) {
       p.meta.figures.emplace_back(std::string("fit_pct_train_") + ch[a], r.train[a].nrmse_fit_pct);
       if (vf) p.meta.figures.emplace_back(std::string("fit_pct_validate_") + ch[a], (*vf)[a].nrmse_fit_pct);
+      if (r.train[a].has_10s) p.meta.figures.emplace_back(std::string("fit10s_pct_train_") + ch[a], r.train[a].fit_10s_pct);
+      if (vf && (*vf)[a].has_10s)
+        p.meta.figures.emplace_back(std::string("fit10s_pct_validate_") + ch[a], (*vf)[a].fit_10s_pct);
     }
     if (!ident_report.empty()) {
       const auto segs = vsegs.empty() ? ident::make_segments(train, io.eval_gap_s, 0.0, 10) : vsegs;

@@ -11,6 +11,7 @@
 #include <memory>
 #include <numeric>
 #include <sstream>
+#include <tuple>
 
 #include "colibri/core/angles.hpp"
 #include "colibri/core/error.hpp"
@@ -118,6 +119,13 @@ enum class Group { kHorizontal, kZ, kYaw };
 // on many more.
 constexpr std::size_t kSearchWindows = 30;
 constexpr int kParams[3] = {4, 2, 2};
+// Free initial state per window that Ceres sees (horizontal: velocity; z, yaw: rate), and the
+// per-window terms that enter the residuals linearly and additively, eliminated in closed form
+// inside each evaluation (variable projection: the same minimum and the same marginal covariance
+// of k, with narrower Jets): horizontal, a body-frame velocity offset; z, the start height; yaw,
+// the start heading and a drift rate.
+constexpr int kStates[3] = {2, 1, 1};
+constexpr int kEliminated[3] = {2, 1, 2};
 constexpr int kFirstK[3] = {0, 4, 6};
 
 // One segment's data in the form the residuals read, computed once per group: everything that
@@ -166,14 +174,19 @@ struct WindowCost {
       const AxisDiscretization<T> qy0 = axis_discretization<T>(k[3], T(dt0));
       const Eigen::Matrix<T, 2, 1> still = Eigen::Matrix<T, 2, 1>::Zero();
       Eigen::Matrix<T, 2, 1> v(x0[0], x0[1]);  // world frame, m/s
+      double sw2 = 0.0;
+      T swr[2] = {T(0.0), T(0.0)};
       for (std::size_t j = 0; j < n; ++j) {
         const std::size_t i = i0 + j;
         // Residual in the body frame (its norm is the world frame's): the model's velocity turned
         // by the reported heading, plus the reported velocities' slowly wandering bias, within a
-        // window a constant body-frame offset x0[2], x0[3] (m/s).
+        // window a constant body-frame offset, eliminated below.
         const double c = d->c_yaw[i], sn = d->s_yaw[i], w = weight(j);
-        r[2 * j] = (c * v(0) + sn * v(1) + x0[2] - y0[j]) * w;
-        r[2 * j + 1] = (-sn * v(0) + c * v(1) + x0[3] - y1[j]) * w;
+        r[2 * j] = (c * v(0) + sn * v(1) - y0[j]) * w;
+        r[2 * j + 1] = (-sn * v(0) + c * v(1) - y1[j]) * w;
+        sw2 += w * w;
+        swr[0] += w * r[2 * j];
+        swr[1] += w * r[2 * j + 1];
         if (j + 1 == n) break;
         const double cm = d->c_mid[i], sm = d->s_mid[i];
         const Eigen::Matrix<T, 4, 1> h =
@@ -183,19 +196,43 @@ struct WindowCost {
                                                               axis_discretization<T>(k[3], T(dt[j])), still);
         v = Eigen::Matrix<T, 2, 1>(h(2), h(3));
       }
+      // The offset b minimizing sum w^2 (e + b)^2 is -sum w r / sum w^2 (r = w e).
+      const T bx = -swr[0] / sw2, by = -swr[1] / sw2;
+      for (std::size_t j = 0; j < n; ++j) {
+        const double w = weight(j);
+        r[2 * j] += w * bx;
+        r[2 * j + 1] += w * by;
+      }
     } else {
       const T g = k[0] / k[1];
       const AxisDiscretization<T> q0 = axis_discretization<T>(k[1], T(dt0));
-      T p = x0[0], v = x0[1];
+      T p = T(0.0), v = x0[0];  // position from 0: the start value is eliminated below
+      // Weighted sums for the eliminated terms: start value a (z, yaw) and drift rate b (yaw).
+      double s0 = 0.0, s1 = 0.0, s2 = 0.0;
+      T sr = T(0.0), str = T(0.0);
       for (std::size_t j = 0; j < n; ++j) {
-        // Reported yaw drifts (a random walk): within a window that is a ramp, x0[2] rad/s.
-        if constexpr (G == Group::kYaw) r[j] = (p + x0[2] * (t[i0 + j] - t0) - y0[j]) * weight(j);
-        else r[j] = (p - y0[j]) * weight(j);
+        const double w = weight(j), tau = t[i0 + j] - t0;
+        r[j] = (p - y0[j]) * w;
+        s0 += w * w;
+        s1 += w * w * tau;
+        s2 += w * w * tau * tau;
+        sr += w * r[j];
+        str += w * tau * r[j];
         if (j + 1 == n) break;
         const AxisStep<T> a = dt[j] == dt0 ? axis_step<T, double>(p, v, u0[j], g, q0)
                                            : axis_step<T, double>(p, v, u0[j], g, axis_discretization<T>(k[1], T(dt[j])));
         p = a.p;
         v = a.v;
+      }
+      if constexpr (G == Group::kYaw) {
+        // Reported yaw drifts (a random walk): within a window a ramp a + b tau, by weighted
+        // least squares: [s0 s1; s1 s2] [a; b] = -[sum w r; sum w tau r].
+        const double det = s0 * s2 - s1 * s1;
+        const T a = -(s2 * sr - s1 * str) / det, b = -(s0 * str - s1 * sr) / det;
+        for (std::size_t j = 0; j < n; ++j) r[j] += weight(j) * (a + b * (t[i0 + j] - t0));
+      } else {
+        const T a = -sr / s0;
+        for (std::size_t j = 0; j < n; ++j) r[j] += weight(j) * a;
       }
     }
     return true;
@@ -255,9 +292,9 @@ class GroupFitter {
       for (std::size_t i0 = 0; i0 + min_len <= s.t.size(); i0 += n_win) {
         windows_.push_back({si, i0, std::min(n_win, s.t.size() - i0)});
         // Each window starts from its measured state; later solves start from the last one's.
-        if (g_ == Group::kHorizontal) x0_.push_back({s.v_w[i0](0), s.v_w[i0](1), 0.0, 0.0});
-        else if (g_ == Group::kZ) x0_.push_back({s.z[i0], slope(s, s.z, i0, 20), 0.0, 0.0});
-        else x0_.push_back({s.yaw[i0], slope(s, s.yaw, i0, 20), 0.0, 0.0});
+        if (g_ == Group::kHorizontal) x0_.push_back({s.v_w[i0](0), s.v_w[i0](1)});
+        else if (g_ == Group::kZ) x0_.push_back({slope(s, s.z, i0, 20), 0.0});
+        else x0_.push_back({slope(s, s.yaw, i0, 20), 0.0});
       }
     }
   }
@@ -291,7 +328,7 @@ class GroupFitter {
     so.logging_type = ceres::SILENT;
     // Tight where constants are reported or neighbouring delays compared, loose for ranking the
     // search's candidates.
-    so.function_tolerance = covariance ? 1e-10 : stride == 1 ? 1e-8 : 1e-6;
+    so.function_tolerance = stride == 1 ? 1e-8 : 1e-6;
     ceres::Solver::Summary sum;
     ceres::Solve(so, &problem, &sum);
     f.cost = sum.final_cost;
@@ -337,11 +374,12 @@ class GroupFitter {
   }
 
   // First robust weights, before any fit, so that outliers cannot steer the delay search: each
-  // sample's distance from the median of its neighbourhood (a Hampel identifier, 11 samples),
+  // sample's distance from the median of its neighbourhood (a Hampel identifier, 5 samples: runs
+  // of up to two outliers are caught),
   // in standard deviations of the channel's noise. Smooth motion barely moves a running median;
   // an isolated outlier does not move it at all.
   void prefilter_weights(SegmentData& d) const {
-    constexpr std::size_t kHalf = 5;
+    constexpr std::size_t kHalf = 2;
     const std::size_t n = d.y0.size();
     std::array<double, 2 * kHalf + 1> buf{};
     auto local_median = [&](const std::vector<double>& y, std::size_t i) {
@@ -400,13 +438,13 @@ class GroupFitter {
     const SegmentData* d = &data_[w.seg];
     switch (g_) {
       case Group::kHorizontal:
-        return new ceres::AutoDiffCostFunction<WindowCost<Group::kHorizontal>, ceres::DYNAMIC, 4, 4>(
+        return new ceres::AutoDiffCostFunction<WindowCost<Group::kHorizontal>, ceres::DYNAMIC, 4, 2>(
             new WindowCost<Group::kHorizontal>{d, w.i0, w.n, s.t[w.i0], s.t.data(), unit_weight}, nr);
       case Group::kZ:
-        return new ceres::AutoDiffCostFunction<WindowCost<Group::kZ>, ceres::DYNAMIC, 2, 2>(
+        return new ceres::AutoDiffCostFunction<WindowCost<Group::kZ>, ceres::DYNAMIC, 2, 1>(
             new WindowCost<Group::kZ>{d, w.i0, w.n, s.t[w.i0], s.t.data(), unit_weight}, nr);
       default:
-        return new ceres::AutoDiffCostFunction<WindowCost<Group::kYaw>, ceres::DYNAMIC, 2, 3>(
+        return new ceres::AutoDiffCostFunction<WindowCost<Group::kYaw>, ceres::DYNAMIC, 2, 1>(
             new WindowCost<Group::kYaw>{d, w.i0, w.n, s.t[w.i0], s.t.data(), unit_weight}, nr);
     }
   }
@@ -417,7 +455,7 @@ class GroupFitter {
   // computes for the k block, without its sparse QR of the whole Jacobian (0.7 s on 10 minutes).
   void covariance_of_k(const std::vector<std::size_t>& used, Fit& f) const {
     const int np = kParams[static_cast<int>(g_)];
-    const int nx = g_ == Group::kHorizontal ? 4 : g_ == Group::kYaw ? 3 : 2;
+    const int nx = kStates[static_cast<int>(g_)];
     Eigen::MatrixXd info = Eigen::MatrixXd::Zero(np, np);
     std::vector<double> r, jk, jx;
     for (std::size_t wi : used) {
@@ -438,7 +476,8 @@ class GroupFitter {
     Eigen::FullPivLU<Eigen::MatrixXd> lu(info);
     if (!lu.isInvertible()) return;
     const Eigen::MatrixXd cov = lu.inverse();
-    const double dof = std::max(1.0, static_cast<double>(f.residuals) - np - nx * static_cast<double>(used.size()));
+    const double per_window = kStates[static_cast<int>(g_)] + kEliminated[static_cast<int>(g_)];
+    const double dof = std::max(1.0, static_cast<double>(f.residuals) - np - per_window * static_cast<double>(used.size()));
     const double s2 = 2.0 * f.cost / dof;
     for (int i = 0; i < np; ++i)
       for (int j = 0; j < np; ++j) f.cov[static_cast<std::size_t>(i * np + j)] = s2 * cov(i, j);
@@ -452,7 +491,7 @@ class GroupFitter {
   double period_;
   std::vector<SegmentData> data_;
   std::vector<Window> windows_;
-  std::vector<std::array<double, 4>> x0_;  // per window: initial state and sensor-bias terms
+  std::vector<std::array<double, 2>> x0_;  // per window: free initial state (kStates of it)
 };
 
 void check_excitation(const std::vector<FlightLog>& logs, const IdentOptions& opt) {
@@ -515,9 +554,9 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
     std::array<double, 4> k0{};
     for (int i = 0; i < kParams[gi]; ++i) k0[static_cast<std::size_t>(i)] = opt.k_start(kFirstK[gi] + i);
     // Delay search on a subset of windows (kSearchWindows of them, spread over the logs): a
-    // common delay every 4 samples, then every sample within 3 of the best; the horizontal pair
-    // shares each trial but each axis keeps the delay where its own share of the cost is least
-    // (the axes couple only through the heading).
+    // common delay every 8 samples, then a bisection around each axis's best, 4, 2 and 1 samples
+    // either side. The horizontal pair shares each trial but each axis keeps the delay where its
+    // own share of the cost is least (the axes couple only through the heading).
     const std::size_t stride = std::max<std::size_t>(1, fitter.windows() / kSearchWindows);
     const int axes = g == Group::kHorizontal ? 2 : 1;
     std::array<int, 2> delay{0, 0};
@@ -533,20 +572,21 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
       }
       if (f.cost < best_total) best_total = f.cost, k_best = f.k;
     };
-    for (int d = 0; d <= max_delay; d += 4) trial({d, d});
-    const std::array<int, 2> centre = delay;
-    for (int o = -3; o <= 3; ++o) {
-      if (o == 0) continue;
-      std::array<int, 2> dd{};
-      for (std::size_t a = 0; a < 2; ++a) dd[a] = std::clamp(centre[a] + o, 0, max_delay);
-      if (axes == 1) dd[1] = dd[0];
-      trial(dd);
+    for (int d = 0; d <= max_delay; d += 8) trial({d, d});
+    for (int half : {4, 2, 1}) {
+      const std::array<int, 2> centre = delay;
+      for (int o : {-half, half}) {
+        std::array<int, 2> dd{};
+        for (std::size_t a = 0; a < 2; ++a) dd[a] = std::clamp(centre[a] + o, 0, max_delay);
+        if (axes == 1) dd[1] = dd[0];
+        if (dd != centre) trial(dd);
+      }
     }
     if (axes == 1) delay[1] = delay[0];
     // The subset's choice checked against its neighbours, one sample either side, per axis, on
-    // all windows (every other one on logs of over four times the search's windows: still twice
-    // as many, at half the cost).
-    const std::size_t check_stride = fitter.windows() >= 4 * kSearchWindows ? 2 : 1;
+    // all windows of logs up to three times the search's, on every n-th window of longer ones
+    // (still at least three times as many windows as the search saw).
+    const std::size_t check_stride = std::max<std::size_t>(1, fitter.windows() / (3 * kSearchWindows));
     Fit f = fitter.solve(delay, k_best, check_stride, 50, false);
     for (int step : {-1, 1}) {
       std::array<bool, 2> active{true, axes == 2};
@@ -637,12 +677,52 @@ std::array<std::vector<double>, 4> delayed_inputs(const Segment& s, const ModelP
   return u;
 }
 
+// The measured value and rate of a channel at sample i: a line in time fitted to the samples
+// within `half_s` either side (inside the segment; centred, the motion's curvature does not bias
+// the rate), refitted without those more than three robust
+// standard deviations off, so that one altitude outlier or the noise of one sample does not set
+// the start of a 10 s prediction. Returns {value, rate per s}.
+std::array<double, 2> measured_state(const Segment& s, const std::vector<double>& y, std::size_t i, double half_s) {
+  std::size_t a = i, b = i + 1;
+  while (a > 0 && s.t[i] - s.t[a - 1] <= half_s) --a;
+  while (b < s.t.size() && s.t[b] - s.t[i] <= half_s) ++b;
+  if (b - a < 3) return {y[i], 0.0};
+  std::vector<bool> use(b - a, true);
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  for (int pass = 0; pass < 2; ++pass) {
+    Eigen::Matrix2d ata = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d aty = Eigen::Vector2d::Zero();
+    for (std::size_t j = a; j < b; ++j) {
+      if (!use[j - a]) continue;
+      const double tau = s.t[j] - s.t[i];
+      const Eigen::Vector2d row(1.0, tau);
+      ata += row * row.transpose();
+      aty += row * y[j];
+    }
+    const Eigen::Vector2d next = ata.ldlt().solve(aty);
+    if (!next.allFinite()) break;
+    c = next;
+    if (pass == 1) break;
+    std::vector<double> dev;
+    for (std::size_t j = a; j < b; ++j) {
+      const double tau = s.t[j] - s.t[i];
+      dev.push_back(std::abs(y[j] - (c(0) + c(1) * tau)));
+    }
+    std::vector<double> sorted = dev;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+    const double limit = 3.0 * 1.4826 * sorted[sorted.size() / 2];
+    for (std::size_t j = 0; j < dev.size(); ++j) use[j] = dev[j] <= limit;
+  }
+  return {c(0), c(1)};
+}
+
 // Simulates samples i0 .. i1 - 1 from the measured state at i0 into `out` (same indices).
 void simulate_range(const Segment& s, const ModelParams& m, const std::array<std::vector<double>, 4>& u,
                     std::size_t i0, std::size_t i1, Simulated& out) {
   Vec2 v = s.v_w[i0];
-  double z = s.z[i0], zd = slope(s, s.z, i0, 20);
-  double y = s.yaw[i0], r = slope(s, s.yaw, i0, 20);
+  const auto [z0, zd0] = measured_state(s, s.z, i0, 0.15);
+  const auto [y0, r0] = measured_state(s, s.yaw, i0, 0.15);
+  double z = z0, zd = zd0, y = y0, r = r0;
   const ModelGains<double>& k = m.K;
   for (std::size_t i = i0; i < i1; ++i) {
     out.v_b[i] = rotate_yaw<double>(-s.yaw[i], v);
@@ -731,8 +811,8 @@ Figures evaluate(const std::vector<Segment>& segments, const ModelParams& m) {
     f[a].nrmse_fit_pct = fit;
     f[a].vaf_pct = vaf;
     if (a >= 2) {
-      f[a].vaf_10s_pct = restarted[a].figures().second;
-      f[a].has_vaf_10s = true;
+      std::tie(f[a].fit_10s_pct, f[a].vaf_10s_pct) = restarted[a].figures();
+      f[a].has_10s = true;
     }
   }
   return f;

@@ -26,22 +26,22 @@ constexpr int kGain[4] = {0, 2, 4, 6};
 
 std::string figures_table(const IdentResult& r, const std::optional<Figures>& v) {
   std::ostringstream o;
-  o << "axis  gain K (+-1 sigma)    damping K (+-1 sigma)  delay s  fit % train  VAF % train  VAF10s % train";
-  if (v) o << "  fit % valid  VAF % valid  VAF10s % valid";
+  o << "axis  gain K (+-1 sigma)    damping K (+-1 sigma)  delay s  fit % train  VAF % train  fit10s % train  VAF10s % train";
+  if (v) o << "  fit % valid  VAF % valid  fit10s % valid  VAF10s % valid";
   o << "\n";
   for (int a = 0; a < 4; ++a) {
     const int g = kGain[a];
     char line[256];
-    std::snprintf(line, sizeof line, "%-4s  K%d %7.4f +- %6.4f   K%d %7.4f +- %6.4f    %6.3f   %10.1f  %11.1f  %14s", kChannel[a],
+    const auto& t = r.train[static_cast<std::size_t>(a)];
+    std::snprintf(line, sizeof line, "%-4s  K%d %7.4f +- %6.4f   K%d %7.4f +- %6.4f    %6.3f   %10.1f  %11.1f  %14s  %14s", kChannel[a],
                   g + 1, r.model.K(g), r.sigma_K[static_cast<std::size_t>(g)], g + 2, r.model.K(g + 1),
-                  r.sigma_K[static_cast<std::size_t>(g + 1)], r.model.delay_s(a), r.train[static_cast<std::size_t>(a)].nrmse_fit_pct,
-                  r.train[static_cast<std::size_t>(a)].vaf_pct,
-                  r.train[static_cast<std::size_t>(a)].has_vaf_10s ? f2(r.train[static_cast<std::size_t>(a)].vaf_10s_pct, 1).c_str() : "-");
+                  r.sigma_K[static_cast<std::size_t>(g + 1)], r.model.delay_s(a), t.nrmse_fit_pct, t.vaf_pct,
+                  t.has_10s ? f2(t.fit_10s_pct, 1).c_str() : "-", t.has_10s ? f2(t.vaf_10s_pct, 1).c_str() : "-");
     o << line;
     if (v) {
       const auto& x = (*v)[static_cast<std::size_t>(a)];
-      std::snprintf(line, sizeof line, "  %11.1f  %11.1f  %14s", x.nrmse_fit_pct, x.vaf_pct,
-                    x.has_vaf_10s ? f2(x.vaf_10s_pct, 1).c_str() : "-");
+      std::snprintf(line, sizeof line, "  %11.1f  %11.1f  %14s  %14s", x.nrmse_fit_pct, x.vaf_pct,
+                    x.has_10s ? f2(x.fit_10s_pct, 1).c_str() : "-", x.has_10s ? f2(x.vaf_10s_pct, 1).c_str() : "-");
       o << line;
     }
     o << "\n";
@@ -97,10 +97,10 @@ void write_report(const std::filesystem::path& dir, const IdentResult& r, const 
   md << "Made by `" << command << "`.\n\n";
   md << "Model (2)/(3) fitted by output error with multiple shooting (docs/ident.md) on " << r.samples << " samples ("
      << r.windows << " windows per axis).\n\n";
-  md << "| axis | gain | damping | delay (s) | fit % train | VAF % train | VAF 10 s % train";
-  if (validation) md << " | fit % valid | VAF % valid | VAF 10 s % valid";
-  md << " |\n|---|---|---|---|---|---|---";
-  if (validation) md << "|---|---|---";
+  md << "| axis | gain | damping | delay (s) | fit % train | VAF % train | fit 10 s % train | VAF 10 s % train";
+  if (validation) md << " | fit % valid | VAF % valid | fit 10 s % valid | VAF 10 s % valid";
+  md << " |\n|---|---|---|---|---|---|---|---";
+  if (validation) md << "|---|---|---|---";
   md << "|\n";
   for (int a = 0; a < 4; ++a) {
     const int g = kGain[a];
@@ -108,16 +108,18 @@ void write_report(const std::filesystem::path& dir, const IdentResult& r, const 
     md << "| " << kChannel[a] << " | K" << g + 1 << " = " << f2(r.model.K(g), 4) << " +- " << f2(r.sigma_K[static_cast<std::size_t>(g)], 4)
        << " | K" << g + 2 << " = " << f2(r.model.K(g + 1), 4) << " +- " << f2(r.sigma_K[static_cast<std::size_t>(g + 1)], 4) << " | "
        << f2(r.model.delay_s(a), 3) << " | " << f2(t.nrmse_fit_pct, 1) << " | " << f2(t.vaf_pct, 1) << " | "
-       << (t.has_vaf_10s ? f2(t.vaf_10s_pct, 1) : "-");
+       << (t.has_10s ? f2(t.fit_10s_pct, 1) : "-") << " | " << (t.has_10s ? f2(t.vaf_10s_pct, 1) : "-");
     if (validation) {
       const auto& v = (*validation)[static_cast<std::size_t>(a)];
-      md << " | " << f2(v.nrmse_fit_pct, 1) << " | " << f2(v.vaf_pct, 1) << " | " << (v.has_vaf_10s ? f2(v.vaf_10s_pct, 1) : "-");
+      md << " | " << f2(v.nrmse_fit_pct, 1) << " | " << f2(v.vaf_pct, 1) << " | " << (v.has_10s ? f2(v.fit_10s_pct, 1) : "-") << " | "
+         << (v.has_10s ? f2(v.vaf_10s_pct, 1) : "-");
     }
     md << " |\n";
   }
   md << "\nfit % = 100 (1 - |y - y_hat| / |y - mean(y)|) of a free-run simulation over each flight; VAF % = 100 (1 - "
-        "var(y - y_hat) / var(y)); VAF 10 s restarts the simulation from the measured state every 10 s (z and yaw "
-        "integrate).\n\n";
+        "var(y - y_hat) / var(y)); the 10 s figures restart the simulation from the measured state every 10 s (z and "
+        "yaw integrate). Measurement noise caps fit %: even a perfect model reaches only 100 (1 - sigma_noise / "
+        "std(y)).\n\n";
   if (!r.warnings.empty()) {
     md << "## Warnings\n\n";
     for (const auto& w : r.warnings) md << "- " << w << "\n";

@@ -60,8 +60,11 @@ std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, double ma
 struct ChannelFigures {
   double nrmse_fit_pct = 0.0;  ///< 100 (1 - |y - y_hat| / |y - mean(y)|), free run over each segment
   double vaf_pct = 0.0;        ///< 100 (1 - var(y - y_hat) / var(y)), same free run
-  double vaf_10s_pct = 0.0;    ///< VAF over 10 s windows restarted from the measured state (z, yaw)
-  bool has_vaf_10s = false;
+  /// z and yaw only (both integrate): the same figures of a simulation restarted from the
+  /// measured state every 10 s.
+  double fit_10s_pct = 0.0;
+  double vaf_10s_pct = 0.0;
+  bool has_10s = false;
 };
 
 /// Channels in order vx, vy (body frame), z, yaw.
