@@ -24,6 +24,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc calib3d imgcodecs)
 
 add_subdirectory(core)
 add_subdirectory(sim)
+add_subdirectory(runtime)
 add_subdirectory(ident)
 add_subdirectory(apps)
 

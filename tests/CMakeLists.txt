@@ -32,3 +32,6 @@ add_dependencies(test_cli colibri)
 # CI budget, so the sanitizer pass runs the rest of the suite (run.sh: ctest -LE no-sanitizer).
 colibri_test(test_ident test_ident.cpp LABELS no-sanitizer)
 target_link_libraries(test_ident PRIVATE colibri::ident colibri::sim colibri::core)
+
+colibri_test(test_runtime test_filter.cpp test_control.cpp test_missions.cpp test_flight.cpp)
+target_link_libraries(test_runtime PRIVATE colibri::flight colibri::estimation colibri::control colibri::missions colibri::sim colibri::core)

@@ -110,17 +110,17 @@ TEST(Datasets, RegenerateByteForByte) {
                           " >" + (dir / "log.txt").string() + " 2>&1";
   // WHEN it runs again
   ASSERT_EQ(std::system(cmd.c_str()), 0) << read_text(dir / "log.txt");
-  // THEN every flight comes out identical
+  // THEN every flight and the identified parameter file come out identical
   int compared = 0;
   for (const auto& e : std::filesystem::directory_iterator(dir.path())) {
-    if (e.path().extension() != ".csv") continue;
+    if (e.path().extension() != ".csv" && e.path().extension() != ".yaml") continue;
     const auto committed = src / "datasets" / e.path().filename();
     ASSERT_TRUE(std::filesystem::exists(committed)) << committed << " is made by make.sh but not committed";
     EXPECT_TRUE(read_text(e.path()) == read_text(committed))
         << e.path().filename() << " differs from the committed file: run datasets/make.sh";
     ++compared;
   }
-  EXPECT_EQ(compared, 3);
+  EXPECT_EQ(compared, 4);
 }
 
 TEST(Docs, MarkerDrawingIsTheOneTheCommandDraws) {

@@ -122,7 +122,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadParams{"wrong_type", "K2: 0.28", "K2: fast", "model.K2: expected a number, got \"fast\""},
         BadParams{"not_finite", "K4: 0.53", "K4: .nan", "model.K4: value is not finite"},
         BadParams{"negative_std", "vx: 0.05  # m/s, body frame", "vx: -0.05", "filter.measurement.vx: must be > 0"},
-        BadParams{"negative_gain", "kp: {x: 2,", "kp: {x: -2,", "controller.kp.x: must be > 0"},
+        BadParams{"negative_gain", "kp: {x: 4,", "kp: {x: -4,", "controller.kp.x: must be > 0"},
         BadParams{"delay_too_long", "delay_z: 0", "delay_z: 2", "model.delay_z: must be in [0, 1] s"},
         BadParams{"short_list", "distortion: [", "distortion: [0.1, 0.2]\n  old_distortion: [", "camera.distortion: expected a list of 5 numbers"},
         BadParams{"bad_schema", "schema: colibri-params/1", "schema: colibri-params/9", "meta.schema: unsupported schema"},

@@ -17,8 +17,10 @@
 #include "colibri/core/files.hpp"
 #include "colibri/core/flight_log.hpp"
 #include "colibri/core/params.hpp"
+#include "colibri/flight/runtime.hpp"
 #include "colibri/ident/identify.hpp"
 #include "colibri/ident/report.hpp"
+#include "colibri/missions/mission.hpp"
 #include "colibri/sim/excite.hpp"
 #include "colibri/sim/simulator.hpp"
 
@@ -179,7 +181,51 @@ int run(int argc, char** argv) {
 
   // simulate
   auto* simulate = app.add_subcommand("simulate", "Fly the bundled simulator (docs/simulator.md)");
-  simulate->require_subcommand(1);
+  simulate->require_subcommand(0, 1);
+  std::string mission_name, fly_params, fly_out;
+  flight::SimulateOptions fly_sim;
+  flight::FlightOptions fly_opt;
+  bool fly_no_wind = false, no_gate = false, no_late = false, no_model = false, no_delay_comp = false;
+  std::vector<double> vision_off;
+  simulate->add_option("MISSION", mission_name,
+                       "fly a mission through the whole runtime: hover, waypoints, circle, eight, or a mission file "
+                       "(docs/missions.md)");
+  simulate->add_option("--params", fly_params, "parameter file (default: colibri params defaults)");
+  simulate->add_option("--seed", fly_sim.seed, "master seed of every noise source")->capture_default_str();
+  simulate->add_option("--out", fly_out, "flight log to write (CSV, every column group)");
+  simulate->add_option("--duration", fly_opt.duration_s, "mission time flown, s (default: the mission's length)");
+  simulate->add_option("--plant", fly_sim.plant, "linear or ardrone")->capture_default_str();
+  simulate->add_flag("--no-wind", fly_no_wind, "still air");
+  simulate->add_flag("--no-gate", no_gate, "fuse every visual fix (no chi-square gate)");
+  simulate->add_flag("--no-late-fusion", no_late, "fuse fixes as if captured now (the paper)");
+  simulate->add_flag("--no-model-prediction", no_model, "constant-velocity prediction (the paper's eq. (6))");
+  simulate->add_flag("--no-delay-compensation", no_delay_comp, "act on the current estimate (the paper's law as printed)");
+  simulate->add_option("--vision-off", vision_off, "hide the mark from FROM to TO s of mission time")->expected(2)->delimiter(',');
+  simulate->callback([&] {
+    if (!simulate->get_subcommands().empty()) return;
+    if (mission_name.empty()) throw InputError("simulate: name a MISSION (hover, waypoints, circle, eight or a file) or a subcommand");
+    if (fly_out.empty()) throw InputError("simulate " + mission_name + ": --out FLIGHT.csv is required");
+    const Params p = load_params(fly_params);
+    const auto mission = missions::load(mission_name);
+    if (simulate->count("--duration") == 0) fly_opt.duration_s = mission->duration();
+    fly_sim.wind = !fly_no_wind;
+    fly_opt.filter.gate = !no_gate;
+    fly_opt.filter.late_fusion = !no_late;
+    fly_opt.filter.model_prediction = !no_model;
+    fly_opt.delay_compensation = !no_delay_comp;
+    if (!vision_off.empty()) {
+      if (!(vision_off[1] > vision_off[0])) throw InputError("--vision-off: TO must be after FROM");
+      fly_opt.vision_off_from_s = vision_off[0];
+      fly_opt.vision_off_to_s = vision_off[1];
+    }
+    ensure_parent_dir(fly_out);
+    LogWriter w(fly_out, flight::flight_log_groups());
+    const auto sum = flight::simulate_mission(p, *mission, fly_sim, fly_opt, &w);
+    w.close();
+    std::cout << "flew " << mission->name() << " for " << fmt(fly_opt.duration_s, 1) << " s: " << sum.cycles << " cycles, "
+              << sum.filter.fixes << " visual fixes (" << sum.filter.fixes_rejected << " gated out), " << sum.saturated
+              << " cycles saturated, " << sum.safety_hovers << " safety hovers; wrote " << fly_out << "\n";
+  });
   ExciteArgs ex;
   auto* excite = simulate->add_subcommand("excite", "Identification flight: a pilot holds the room, excitation on all four commands");
   add_excite_flags(excite, ex, true);

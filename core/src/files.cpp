@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <array>
+#include <cstdlib>
 #include <charconv>
 #include <chrono>
 #include <cstdio>
@@ -94,7 +95,14 @@ std::string sha256_file(const std::filesystem::path& path) {
 }
 
 std::string utc_timestamp_now() {
-  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  // The reproducible-builds convention: a fixed SOURCE_DATE_EPOCH (seconds since 1970) makes
+  // files that record their creation time byte-for-byte repeatable (datasets/make.sh).
+  if (const char* e = std::getenv("SOURCE_DATE_EPOCH")) {
+    char* end = nullptr;
+    const long long v = std::strtoll(e, &end, 10);
+    if (end != e && *end == '\0' && v >= 0) now = static_cast<std::time_t>(v);
+  }
   std::tm tm{};
   gmtime_r(&now, &tm);
   std::array<char, 32> buf{};

@@ -26,6 +26,10 @@ Params default_params() {
 
   FilterParams f;
   f.process_accel << 1.0, 1.0, 0.5, 0.5;
+  // Navdata velocities carry a slowly wandering bias (0.35-0.6 m of dead-reckoning drift a minute
+  // on real flights) that the constant-velocity model (6) does not hold: 0.03 m/sqrt(s) lets the
+  // position's uncertainty grow about as fast as that drift between fixes.
+  f.position_walk = 0.03;
   f.meas_z = 0.02;
   f.meas_yaw = 0.01;
   f.meas_vx = 0.05;
@@ -35,8 +39,11 @@ Params default_params() {
   p.filter = f;
 
   ControllerParams c;
-  c.kp << 2.0, 2.0, 3.0, 4.0;
-  c.kd << 2.5, 2.5, 3.0, 3.5;
+  // Set by hand on the ardrone plant with its identified model (docs/runtime.md): horizontal
+  // natural frequency 2 rad/s, damping 0.875 (stiff enough to hold 0.2 m/s gusts within 0.1 m;
+  // at 2.4 rad/s the 0.28 s delay's residual makes x ring); z and yaw 1.7 and 2 rad/s.
+  c.kp << 4.0, 4.0, 3.0, 4.0;
+  c.kd << 3.5, 3.5, 3.0, 3.5;
   c.u_max.setOnes();
   p.controller = c;
 
@@ -152,6 +159,10 @@ struct Scalar {
   double S::*member;
   Range range;
   const char* unit;  // comment in the written file, or nullptr
+};
+
+const Scalar<FilterParams> kFilterKeys[] = {
+    {"position_walk", &FilterParams::position_walk, kPositive, "m/sqrt(s), horizontal position random walk between fixes"},
 };
 
 const Scalar<FilterParams> kMeasurementKeys[] = {
@@ -337,6 +348,7 @@ ModelParams read_model(Map m) {
 FilterParams read_filter(Map m) {
   FilterParams f;
   f.process_accel = m.axes("process_accel", kXyz, kPositive);
+  read_scalars(m, f, kFilterKeys);
   Map r = m.sub("measurement");
   read_scalars(r, f, kMeasurementKeys);
   r.done();
@@ -577,6 +589,7 @@ std::string emit_params(const Params& p) {
     const auto& f = *p.filter;
     e << YAML::Key << "filter" << YAML::Value << YAML::BeginMap;
     axes(e, "process_accel", f.process_accel, kXyz, "white-noise acceleration, m/s^2/sqrt(Hz) (yaw: rad/s^2/sqrt(Hz))");
+    emit_scalars(e, f, kFilterKeys);
     e << YAML::Key << "measurement" << YAML::Value << YAML::BeginMap;
     emit_scalars(e, f, kMeasurementKeys);
     e << YAML::EndMap << YAML::EndMap;

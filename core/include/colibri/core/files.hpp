@@ -20,7 +20,7 @@ std::string sha256_file(const std::filesystem::path& path);
 std::string sha256_bytes(std::string_view bytes);
 
 /// UTC time now as ISO 8601 (e.g. 2026-12-13T05:43:53Z), for the `meta` section.
-std::string utc_timestamp_now();
+std::string utc_timestamp_now();  // ISO 8601 UTC; honours SOURCE_DATE_EPOCH
 
 /// Shortest decimal text that reads back to exactly `v` (std::to_chars), e.g. 0.1 -> "0.1".
 std::string format_double(double v);

@@ -30,6 +30,9 @@ struct FilterParams {
   /// White-noise-acceleration density of the constant-velocity model (6) per axis x, y, z (m/s^2
   /// per sqrt(Hz)) and yaw (rad/s^2 per sqrt(Hz)): Q = q^2 [dt^3/3, dt^2/2; dt^2/2, dt] per axis.
   Vec4 process_accel = Vec4::Zero();
+  /// m/sqrt(s): random walk of the horizontal position, Q_xx += position_walk^2 dt (the navdata
+  /// velocities' unmodelled bias, integrated), so the position's uncertainty grows without fixes.
+  double position_walk = 0.0;
   double meas_z = 0.0;      ///< m, navdata altitude
   double meas_yaw = 0.0;    ///< rad, navdata yaw
   double meas_vx = 0.0;     ///< m/s, navdata body velocity along x_b

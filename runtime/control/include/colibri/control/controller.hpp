@@ -1,0 +1,58 @@
+// The inverse-dynamics controller of paper eq. (12), with the corrections of docs/math.md: the drag
+// is cancelled with the measured (estimated) velocities, and the closed loop is
+// e'' + kd e' + kp e = 0 per axis. Beyond the paper, a delay-compensating predictor.
+#pragma once
+
+#include <array>
+#include <deque>
+
+#include "colibri/core/model.hpp"
+#include "colibri/core/params.hpp"
+#include "colibri/core/types.hpp"
+
+namespace colibri::control {
+
+/// Desired pose X_d = [x, y, z, psi] (world frame, m and rad) with its first and second time
+/// derivatives (feed-forward; analytic for parametric trajectories).
+struct Reference {
+  Vec4 x = Vec4::Zero();
+  Vec4 xd = Vec4::Zero();
+  Vec4 xdd = Vec4::Zero();
+};
+
+struct ControlOutput {
+  Vec4 u = Vec4::Zero();                  ///< [u_vx, u_vy, u_z, u_yaw], each in [-u_max, u_max]
+  std::array<bool, 4> saturated{};        ///< the unsaturated law asked for more than u_max
+};
+
+/// Eq. (12): U = f1^-1 (nu + f2 Xdot), nu = Xdd_d + kp (X_d - X) + kd (Xd_d - Xdot), the yaw error
+/// wrapped to (-pi, pi]. x: the eq. (5) state the law acts on (world frame). f1^-1 is closed-form:
+/// rotate the horizontal demand into the body frame by -psi and divide by K1, K3 (K5, K7 for z and
+/// yaw); f2 Xdot adds back the drag K2 vx_b, K4 vy_b, K6 zdot, K8 psidot. Each output saturated.
+ControlOutput inverse_dynamics(const Vec8& x, const Reference& r, const ControllerParams& c, const ModelGains<double>& k);
+
+/// Commands already sent, newest last, to predict what they will still do.
+class CommandHistory {
+ public:
+  /// Records u sent at time t (in force until the next one).
+  void push(double t, const Vec4& u);
+  /// The command in force at time t (zero before the first).
+  Vec4 at(double t) const;
+  /// Per axis, the command acting on the vehicle at time t: the one sent at t - delay.
+  Vec4 delayed(double t, const Vec4& delay_s) const;
+  /// Drops commands no longer needed for times after t - keep_s.
+  void trim(double t, double keep_s);
+
+ private:
+  std::deque<Command> cmds_;
+};
+
+/// Delay compensation (a Smith predictor over model (3)): the state at time t + h, from the
+/// estimate x at t, with each axis driven by the commands it will still feel (those sent at
+/// t + s - delay). The controller acts on this and on the reference at t + h, so that its command,
+/// which the vehicle feels after the delay, is the right one when it takes effect. Steps of at most
+/// `step_s`.
+Vec8 predict_ahead(const Vec8& x, double t, double h, const ModelParams& m, const CommandHistory& sent,
+                   double step_s = 0.01);
+
+}  // namespace colibri::control

@@ -1,0 +1,119 @@
+// The paper's 8-state Kalman filter (section III-A): constant-velocity prediction (6), the navdata
+// update (7)-(8) every cycle and the visual update (9)-(10) when a fix arrives; beyond the paper, a
+// chi-square gate on fixes, late fixes fused at their capture time, and an optional model-based
+// prediction with the identified K (docs/math.md).
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <optional>
+
+#include <Eigen/Core>
+
+#include "colibri/core/params.hpp"
+#include "colibri/core/types.hpp"
+
+namespace colibri::estimation {
+
+using Mat8 = Eigen::Matrix<double, 8, 8>;
+
+/// Estimate of the eq. (5) state at time t: x = [x, y, z, psi, xdot, ydot, zdot, psidot] (world
+/// frame; psi wrapped to (-pi, pi]) with its covariance P.
+struct FilterState {
+  double t = 0.0;  ///< s
+  Vec8 x = Vec8::Zero();
+  Mat8 P = Mat8::Identity();
+};
+
+/// What the prediction knows of the vehicle: nothing (the paper's constant-velocity model (6), B = 0
+/// in its Algorithm 1) or model (3) with the identified K driven by the commands (the B u term).
+struct PredictionModel {
+  const ModelParams* model = nullptr;  ///< null: constant velocity
+};
+
+/// Predicts s forward to time t (t >= s.t) under the constant-velocity model (6) or, with a model,
+/// under eq. (3) with the command u_delayed (the command acting on the vehicle now, delays applied).
+/// Q per axis from the white-noise-acceleration densities of `f`: q^2 [dt^3/3, dt^2/2; dt^2/2, dt],
+/// plus f.position_walk^2 dt on x and y.
+FilterState predict(const FilterState& s, double t, const FilterParams& f, const PredictionModel& m = {},
+                    const Vec4& u_delayed = Vec4::Zero());
+
+/// Outcome of one measurement update.
+struct UpdateResult {
+  FilterState s;
+  double nis = 0.0;        ///< normalized innovation squared, nu^T S^-1 nu
+  int dof = 0;             ///< its degrees of freedom (measurement dimension)
+  bool accepted = true;    ///< false: gated out, s unchanged
+};
+
+/// Navdata update of eqs. (7)-(8): z1 = [z, psi, xdot, ydot] with the body velocities rotated into the
+/// world frame by the reported yaw. R: the standard deviations of `f`, the velocity block rotated
+/// with the body frame. Joseph form; yaw innovation wrapped.
+UpdateResult update_navdata(const FilterState& s, const NavSample& nav, const FilterParams& f);
+
+/// Visual update: the x_w, y_w rows of eqs. (9)-(10) (the other rows of z2 are navdata, fused by
+/// update_navdata in the same cycle; fusing them twice would count them twice). With gate_chi2 > 0
+/// a fix whose NIS exceeds it is rejected and s returned unchanged.
+UpdateResult update_fix(const FilterState& s, const VisualFix& fix, const FilterParams& f, double gate_chi2);
+
+/// The beyond-the-paper features, each switchable; defaults: all on.
+struct FilterOptions {
+  /// Chi-square gate on the 2-dof visual innovation (13.8: 0.1 % of consistent fixes rejected).
+  double gate_chi2 = 13.8;
+  bool gate = true;
+  /// Fuse a fix at its image's capture time: back to the stored estimate before it, update, then
+  /// replay the navdata since. Off: fused as if captured now (the paper).
+  bool late_fusion = true;
+  double history_s = 0.6;  ///< s of navdata kept for replay (longer-late fixes are fused as current)
+  bool model_prediction = true;  ///< use model (3) with K when a model is given
+  void validate() const;  ///< throws InputError naming the bad field
+};
+
+/// Counters of one filter's life.
+struct FilterStats {
+  std::uint64_t navdata = 0;
+  std::uint64_t fixes = 0;
+  std::uint64_t fixes_rejected = 0;  ///< by the gate
+  std::uint64_t fixes_too_late = 0;  ///< older than the history: fused as current
+};
+
+/// The filter as the flight loop runs it: navdata in time order, fixes whenever they arrive.
+class KalmanFilter {
+ public:
+  /// `model`: identified constants for the model-based prediction (ignored when the option is off
+  /// or null). Throws InputError on non-positive standard deviations.
+  KalmanFilter(const FilterParams& f, const FilterOptions& o, std::optional<ModelParams> model);
+
+  /// Starts from a state known to within `p0_std` (per component, eq. (5) units) at time t.
+  void reset(double t, const Vec8& x0, const Vec8& p0_std);
+  /// Predicts to nav.t under u_delayed (the command acting now) and applies the navdata update.
+  void add_navdata(const NavSample& nav, const Vec4& u_delayed = Vec4::Zero());
+  /// Fuses a fix (at its capture time when late fusion is on). Returns whether it was accepted.
+  bool add_fix(const VisualFix& fix);
+
+  const FilterState& state() const { return s_; }
+  const FilterStats& stats() const { return stats_; }
+  const FilterOptions& options() const { return opt_; }
+  /// NIS of the last navdata (4 dof) and visual (2 dof) updates.
+  double last_navdata_nis() const { return nav_nis_; }
+  double last_fix_nis() const { return fix_nis_; }
+  /// sqrt of the larger horizontal position variance, m.
+  double position_std() const;
+
+ private:
+  struct Entry {
+    FilterState before;  // estimate before this navdata sample's prediction
+    NavSample nav;
+    Vec4 u = Vec4::Zero();
+  };
+  FilterParams f_;
+  FilterOptions opt_;
+  std::optional<ModelParams> model_;
+  PredictionModel pm_;
+  FilterState s_;
+  std::deque<Entry> history_;
+  FilterStats stats_;
+  double nav_nis_ = 0.0, fix_nis_ = 0.0;
+};
+
+}  // namespace colibri::estimation

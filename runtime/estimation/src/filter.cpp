@@ -1,0 +1,204 @@
+// The paper's Kalman filter with gating, late-fix fusion and model-based prediction (filter.hpp).
+#include "colibri/estimation/filter.hpp"
+
+#include <cmath>
+#include <string>
+
+#include <Eigen/Dense>
+
+#include "colibri/core/angles.hpp"
+#include "colibri/core/error.hpp"
+#include "colibri/core/model.hpp"
+
+namespace colibri::estimation {
+
+namespace {
+
+// Jacobian A = d f / d x of model (3)'s derivative at (x, u) (model.hpp's model_derivative, still
+// air): the velocity block couples the axes through the heading when K2 != K4.
+Mat8 model_jacobian(const Vec8& x, const Vec4& u, const ModelGains<double>& k) {
+  const double c = std::cos(x(kPsi)), s = std::sin(x(kPsi));
+  const double vxb = c * x(kXDot) + s * x(kYDot), vyb = -s * x(kXDot) + c * x(kYDot);
+  const double axb = k(0) * u(0) - k(1) * vxb, ayb = k(2) * u(1) - k(3) * vyb;
+  const double axw = c * axb - s * ayb, ayw = s * axb + c * ayb;
+  Mat8 a = Mat8::Zero();
+  for (int i = 0; i < 4; ++i) a(i, i + 4) = 1.0;
+  a(kXDot, kXDot) = -k(1) * c * c - k(3) * s * s;
+  a(kXDot, kYDot) = (k(3) - k(1)) * c * s;
+  a(kYDot, kXDot) = (k(3) - k(1)) * c * s;
+  a(kYDot, kYDot) = -k(1) * s * s - k(3) * c * c;
+  // d v_b / d psi = [vyb, -vxb]
+  a(kXDot, kPsi) = -ayw - c * k(1) * vyb - s * k(3) * vxb;
+  a(kYDot, kPsi) = axw - s * k(1) * vyb + c * k(3) * vxb;
+  a(kZDot, kZDot) = -k(5);
+  a(kPsiDot, kPsiDot) = -k(7);
+  return a;
+}
+
+// Joseph-form update with measurement matrix h (rows of eq. (8) or (10)); nu is the innovation.
+template <int M>
+UpdateResult joseph_update(const FilterState& s, const Eigen::Matrix<double, M, 8>& h,
+                           const Eigen::Matrix<double, M, 1>& nu, const Eigen::Matrix<double, M, M>& r,
+                           double gate_chi2) {
+  UpdateResult out;
+  out.s = s;
+  out.dof = M;
+  const Eigen::Matrix<double, M, M> S = h * s.P * h.transpose() + r;
+  const Eigen::LDLT<Eigen::Matrix<double, M, M>> ldlt(S);
+  out.nis = nu.dot(ldlt.solve(nu));
+  if (gate_chi2 > 0.0 && !(out.nis <= gate_chi2)) {
+    out.accepted = false;
+    return out;
+  }
+  const Eigen::Matrix<double, 8, M> K = ldlt.solve(h * s.P).transpose();  // P H^T S^-1 (S, P symmetric)
+  out.s.x = s.x + K * nu;
+  out.s.x(kPsi) = wrap_angle(out.s.x(kPsi));
+  const Mat8 ikh = Mat8::Identity() - K * h;
+  out.s.P = ikh * s.P * ikh.transpose() + K * r * K.transpose();
+  out.s.P = 0.5 * (out.s.P + out.s.P.transpose());
+  return out;
+}
+
+}  // namespace
+
+FilterState predict(const FilterState& s, double t, const FilterParams& f, const PredictionModel& m,
+                    const Vec4& u_delayed) {
+  const double dt = t - s.t;
+  if (!(dt > 0.0)) return s;
+  FilterState out;
+  out.t = t;
+  Mat8 F = Mat8::Identity();
+  if (m.model) {
+    // Model (3), the same step function the simulator's linear plant flies.
+    out.x = model_step<double>(s.x, u_delayed, m.model->K, dt);
+    const Mat8 a = model_jacobian(s.x, u_delayed, m.model->K);
+    F += a * dt + 0.5 * (a * a) * dt * dt;
+  } else {
+    // Eq. (6): constant velocity.
+    out.x = s.x;
+    for (int i = 0; i < 4; ++i) {
+      out.x(i) += dt * s.x(i + 4);
+      F(i, i + 4) = dt;
+    }
+  }
+  out.x(kPsi) = wrap_angle(out.x(kPsi));
+  // White-noise acceleration per axis (x, y, z, yaw).
+  Mat8 Q = Mat8::Zero();
+  for (int i = 0; i < 4; ++i) {
+    const double q2 = f.process_accel(i) * f.process_accel(i);
+    Q(i, i) = q2 * dt * dt * dt / 3.0;
+    Q(i, i + 4) = Q(i + 4, i) = q2 * dt * dt / 2.0;
+    Q(i + 4, i + 4) = q2 * dt;
+  }
+  Q(kX, kX) += f.position_walk * f.position_walk * dt;
+  Q(kY, kY) += f.position_walk * f.position_walk * dt;
+  out.P = F * s.P * F.transpose() + Q;
+  out.P = 0.5 * (out.P + out.P.transpose());
+  return out;
+}
+
+UpdateResult update_navdata(const FilterState& s, const NavSample& nav, const FilterParams& f) {
+  Eigen::Matrix<double, 4, 8> h = Eigen::Matrix<double, 4, 8>::Zero();  // eq. (8)
+  h(0, kZ) = h(1, kPsi) = h(2, kXDot) = h(3, kYDot) = 1.0;
+  const Vec2 v_w = rotate_yaw(nav.yaw, Vec2(nav.vx_b, nav.vy_b));  // eq. (7)
+  Vec4 nu(nav.z - s.x(kZ), wrap_angle(nav.yaw - s.x(kPsi)), v_w(0) - s.x(kXDot), v_w(1) - s.x(kYDot));
+  Eigen::Matrix4d r = Eigen::Matrix4d::Zero();
+  r(0, 0) = f.meas_z * f.meas_z;
+  r(1, 1) = f.meas_yaw * f.meas_yaw;
+  // Body-frame velocity noise seen in the world frame: R(psi) diag(sx^2, sy^2) R(psi)^T.
+  const double c = std::cos(nav.yaw), sn = std::sin(nav.yaw);
+  Eigen::Matrix2d rot;
+  rot << c, -sn, sn, c;
+  const Eigen::Matrix2d rb = Eigen::Vector2d(f.meas_vx * f.meas_vx, f.meas_vy * f.meas_vy).asDiagonal();
+  r.block<2, 2>(2, 2) = rot * rb * rot.transpose();
+  return joseph_update<4>(s, h, nu, r, 0.0);
+}
+
+UpdateResult update_fix(const FilterState& s, const VisualFix& fix, const FilterParams& f, double gate_chi2) {
+  Eigen::Matrix<double, 2, 8> h = Eigen::Matrix<double, 2, 8>::Zero();  // rows 1-2 of eq. (10)
+  h(0, kX) = h(1, kY) = 1.0;
+  const Vec2 nu(fix.x_w - s.x(kX), fix.y_w - s.x(kY));
+  const Eigen::Matrix2d r = Eigen::Vector2d(f.meas_vis_x * f.meas_vis_x, f.meas_vis_y * f.meas_vis_y).asDiagonal();
+  return joseph_update<2>(s, h, nu, r, gate_chi2);
+}
+
+void FilterOptions::validate() const {
+  if (gate && !(gate_chi2 > 0.0)) throw InputError("filter options: gate_chi2 must be > 0, got " + std::to_string(gate_chi2));
+  if (!(history_s >= 0.0)) throw InputError("filter options: history_s must be >= 0, got " + std::to_string(history_s));
+}
+
+KalmanFilter::KalmanFilter(const FilterParams& f, const FilterOptions& o, std::optional<ModelParams> model)
+    : f_(f), opt_(o), model_(std::move(model)) {
+  opt_.validate();
+  const double sd[] = {f.meas_z, f.meas_yaw, f.meas_vx, f.meas_vy, f.meas_vis_x, f.meas_vis_y};
+  for (double v : sd)
+    if (!(v > 0.0)) throw InputError("filter: every measurement standard deviation must be > 0");
+  for (int i = 0; i < 4; ++i)
+    if (!(f.process_accel(i) > 0.0)) throw InputError("filter: process_accel must be > 0 on every axis");
+  if (!(f.position_walk >= 0.0)) throw InputError("filter: position_walk must be >= 0");
+  if (opt_.model_prediction && model_) pm_.model = &*model_;
+}
+
+void KalmanFilter::reset(double t, const Vec8& x0, const Vec8& p0_std) {
+  s_.t = t;
+  s_.x = x0;
+  s_.x(kPsi) = wrap_angle(s_.x(kPsi));
+  s_.P = p0_std.cwiseProduct(p0_std).asDiagonal();
+  history_.clear();
+}
+
+void KalmanFilter::add_navdata(const NavSample& nav, const Vec4& u_delayed) {
+  if (opt_.late_fusion) {
+    history_.push_back({s_, nav, u_delayed});
+    while (!history_.empty() && nav.t - history_.front().nav.t > opt_.history_s) history_.pop_front();
+  }
+  const UpdateResult r = update_navdata(predict(s_, nav.t, f_, pm_, u_delayed), nav, f_);
+  s_ = r.s;
+  nav_nis_ = r.nis;
+  ++stats_.navdata;
+}
+
+bool KalmanFilter::add_fix(const VisualFix& fix) {
+  ++stats_.fixes;
+  const double gate = opt_.gate ? opt_.gate_chi2 : 0.0;
+  // Oldest stored sample after the capture: everything from it on is replayed.
+  std::size_t k = history_.size();
+  if (opt_.late_fusion && !history_.empty() && fix.t_capture < s_.t) {
+    if (fix.t_capture < history_.front().before.t) {
+      ++stats_.fixes_too_late;
+    } else {
+      k = 0;
+      while (k < history_.size() && history_[k].nav.t <= fix.t_capture) ++k;
+    }
+  }
+  if (k == history_.size()) {
+    // As if captured now (the paper's way, or a fix from the future of the last navdata).
+    const UpdateResult r = update_fix(predict(s_, std::max(s_.t, fix.t_capture), f_, pm_, history_.empty() ? Vec4::Zero() : history_.back().u), fix, f_, gate);
+    fix_nis_ = r.nis;
+    if (!r.accepted) {
+      ++stats_.fixes_rejected;
+      return false;
+    }
+    s_ = r.s;
+    return true;
+  }
+  // Back to the estimate before sample k, forward to the capture time, update, then replay.
+  const Entry& e = history_[k];
+  const UpdateResult r = update_fix(predict(e.before, fix.t_capture, f_, pm_, e.u), fix, f_, gate);
+  fix_nis_ = r.nis;
+  if (!r.accepted) {
+    ++stats_.fixes_rejected;
+    return false;
+  }
+  FilterState s = r.s;
+  for (std::size_t j = k; j < history_.size(); ++j) {
+    history_[j].before = s;
+    s = update_navdata(predict(s, history_[j].nav.t, f_, pm_, history_[j].u), history_[j].nav, f_).s;
+  }
+  s_ = s;
+  return true;
+}
+
+double KalmanFilter::position_std() const { return std::sqrt(std::max(s_.P(kX, kX), s_.P(kY, kY))); }
+
+}  // namespace colibri::estimation

@@ -1,0 +1,97 @@
+// The flight loop: one loop for every backend. A Link delivers navdata, visual fixes and images and
+// takes commands; the loop runs the filter, the delay-compensated controller and the in-loop
+// safety, and logs every cycle (paper Fig. 7, docs/runtime.md).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "colibri/control/controller.hpp"
+#include "colibri/core/flight_log.hpp"
+#include "colibri/core/params.hpp"
+#include "colibri/core/types.hpp"
+#include "colibri/estimation/filter.hpp"
+#include "colibri/missions/mission.hpp"
+
+namespace colibri::sim {
+class Simulator;
+}
+
+namespace colibri::flight {
+
+/// What arrived from the vehicle since the last receive().
+struct LinkInput {
+  double t = 0.0;                     ///< s, link time of arrival
+  std::optional<NavSample> nav;       ///< a navdata sample
+  std::optional<VisualFix> fix;       ///< a visual fix (with its capture time)
+  std::optional<TruthState> truth;    ///< ground truth, when the backend knows it (simulation)
+};
+
+/// A vehicle: the in-process simulator here, the AR.Drone's Wi-Fi protocol behind the same calls.
+class Link {
+ public:
+  virtual ~Link() = default;
+  /// Waits for the next input; false when the link has ended.
+  virtual bool receive(LinkInput& in) = 0;
+  /// Sends u (each in [-1, 1]) at link time t; in force until the next one.
+  virtual void send(double t, const Vec4& u) = 0;
+};
+
+/// The in-process simulator behind the Link interface: deterministic, faster than real time. Each
+/// receive() steps the simulator (with the last command sent) until navdata or a fix arrives.
+class SimLink : public Link {
+ public:
+  /// `sim` must outlive the link; `end_s`: receive() returns false past this time.
+  SimLink(sim::Simulator& sim, double end_s);
+  bool receive(LinkInput& in) override;
+  void send(double t, const Vec4& u) override;
+
+ private:
+  sim::Simulator& sim_;
+  double end_s_;
+  Vec4 u_ = Vec4::Zero();
+  bool started_ = false;
+};
+
+struct FlightOptions {
+  estimation::FilterOptions filter;
+  /// Act on the state predicted over each axis's input delay and on the reference there (a Smith
+  /// predictor with model (3)). Off: the paper's law on the current estimate.
+  bool delay_compensation = true;
+  /// m: a horizontal position standard deviation above this commands a hover (all zeros).
+  double max_position_std = 0.5;
+  double duration_s = 60.0;  ///< s, mission time flown
+  /// Vision hidden between these times (mission time, s): fixes dropped before the filter.
+  double vision_off_from_s = -1.0, vision_off_to_s = -1.0;
+  void validate() const;  ///< throws InputError naming the bad field
+};
+
+struct FlightSummary {
+  std::uint64_t cycles = 0;          ///< control cycles (navdata samples)
+  std::uint64_t saturated = 0;       ///< cycles with any command saturated
+  std::uint64_t safety_hovers = 0;   ///< cycles commanded to hover by the safety
+  estimation::FilterStats filter;
+};
+
+/// Flies mission m over the link for o.duration_s: per navdata sample, predict and update the
+/// filter, fuse any fix, compute eq. (12) on the (delay-compensated) estimate, saturate, check the
+/// safety, send, and log the row (every column group but vis, which is written when a fix arrives).
+/// Needs the `model`, `filter` and `controller` sections of p.
+FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const FlightOptions& o, LogWriter* log);
+
+/// A mission flown in the bundled simulator: the vehicle placed at rest at X_d(0), the mission's
+/// pushes scheduled, navdata and fixes (geometric, from the camera model) through SimLink.
+struct SimulateOptions {
+  std::string plant = "ardrone";  ///< linear | ardrone
+  std::uint64_t seed = 1;
+  bool wind = true;
+};
+FlightSummary simulate_mission(const Params& p, const missions::Mission& m, const SimulateOptions& so,
+                               const FlightOptions& o, LogWriter* log);
+
+/// Groups the flight loop logs.
+LogGroups flight_log_groups();
+
+}  // namespace colibri::flight

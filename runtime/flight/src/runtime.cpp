@@ -1,0 +1,188 @@
+// The flight loop and the simulator backend (runtime.hpp).
+#include "colibri/flight/runtime.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "colibri/core/angles.hpp"
+#include "colibri/core/error.hpp"
+#include "colibri/sim/simulator.hpp"
+
+namespace colibri::flight {
+
+SimLink::SimLink(sim::Simulator& sim, double end_s) : sim_(sim), end_s_(end_s) {}
+
+bool SimLink::receive(LinkInput& in) {
+  while (sim_.time() < end_s_ - 1e-9) {
+    const sim::SimOutput o = sim_.step(u_);
+    if (!o.nav && !o.fix) continue;
+    in = LinkInput{};
+    in.t = o.t;
+    in.nav = o.nav;
+    in.fix = o.fix;
+    in.truth = sim_.truth();
+    return true;
+  }
+  return false;
+}
+
+void SimLink::send(double /*t*/, const Vec4& u) { u_ = u; }
+
+void FlightOptions::validate() const {
+  filter.validate();
+  if (!(max_position_std > 0)) throw InputError("flight: max_position_std must be > 0 m");
+  if (!(duration_s > 0)) throw InputError("flight: duration must be > 0 s, got " + std::to_string(duration_s));
+}
+
+LogGroups flight_log_groups() {
+  LogGroups g;
+  g.vis = g.est = g.ref = g.gt = g.event = true;
+  return g;
+}
+
+namespace {
+
+// The state the law acts on: with delay compensation, each axis group's part of the state
+// predicted over that group's delay (horizontal pair, z, yaw), and the reference there.
+struct Target {
+  Vec8 x;
+  control::Reference ref;
+};
+
+Target control_target(const Vec8& x_est, double t, double t_mission, const missions::Mission& m, const ModelParams& model,
+                      const control::CommandHistory& sent, bool compensate) {
+  Target out;
+  if (!compensate) {
+    out.x = x_est;
+    out.ref = m.at(t_mission);
+    return out;
+  }
+  const double h[3] = {std::max(model.delay_s(0), model.delay_s(1)), model.delay_s(2), model.delay_s(3)};
+  out.x = x_est;
+  for (int g = 0; g < 3; ++g) {
+    const Vec8 xp = control::predict_ahead(x_est, t, h[g], model, sent);
+    const control::Reference r = m.at(t_mission + h[g]);
+    const int axes[3][2] = {{0, 1}, {2, 2}, {3, 3}};
+    for (int a : axes[g]) {
+      out.x(a) = xp(a);
+      out.x(a + 4) = xp(a + 4);
+      out.ref.x(a) = r.x(a);
+      out.ref.xd(a) = r.xd(a);
+      out.ref.xdd(a) = r.xdd(a);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const FlightOptions& o, LogWriter* log) {
+  o.validate();
+  const ModelParams& model = require_section(p.model, p, "model", "the flight runtime");
+  const FilterParams& fp = require_section(p.filter, p, "filter", "the flight runtime");
+  const ControllerParams& cp = require_section(p.controller, p, "controller", "the flight runtime");
+  estimation::KalmanFilter filter(fp, o.filter, model);
+  control::CommandHistory sent;
+  FlightSummary sum;
+  std::optional<double> t0;
+  std::array<bool, 4> was_saturated{};
+  bool hovering = false;
+  LinkInput in;
+  std::optional<VisualFix> logged_fix;  // a fix logged with the next navdata row
+  while (link.receive(in)) {
+    if (in.fix && t0) {
+      const double tc = in.fix->t_capture - *t0;
+      const bool hidden = tc >= o.vision_off_from_s && tc < o.vision_off_to_s;
+      if (!hidden) {
+        filter.add_fix(*in.fix);
+        logged_fix = *in.fix;
+      }
+    }
+    if (!in.nav) continue;  // a fix alone: fused, the next navdata sample runs the cycle
+    const NavSample& nav = *in.nav;
+    if (!t0) {
+      t0 = nav.t;
+      // Start where the mission starts (the take-off spot), heading and height as reported.
+      const control::Reference r0 = m.at(0.0);
+      Vec8 x0 = Vec8::Zero();
+      x0 << r0.x(0), r0.x(1), nav.z, nav.yaw, 0, 0, 0, 0;
+      x0.segment<2>(kXDot) = rotate_yaw(nav.yaw, Vec2(nav.vx_b, nav.vy_b));
+      filter.reset(nav.t, x0, (Vec8() << 0.3, 0.3, 0.05, 0.05, 0.1, 0.1, 0.1, 0.1).finished());
+    }
+    const double tm = nav.t - *t0;
+    filter.add_navdata(nav, sent.delayed(nav.t, model.delay_s));
+    const Vec8& x = filter.state().x;
+    const Target tgt = control_target(x, nav.t, tm, m, model, sent, o.delay_compensation);
+    control::ControlOutput c = control::inverse_dynamics(tgt.x, tgt.ref, cp, model.K);
+    std::ostringstream ev;
+    // In-loop safety: a broken or lost estimate hovers (all zeros) until it recovers.
+    const bool unsafe = !x.allFinite() || !(filter.position_std() <= o.max_position_std);
+    if (unsafe) {
+      c.u.setZero();
+      ++sum.safety_hovers;
+      if (!hovering) ev << "hover: " << (x.allFinite() ? "position std " + std::to_string(filter.position_std()) + " m above limit" : "non-finite estimate");
+    } else if (hovering) {
+      ev << "resume: estimate recovered";
+    }
+    hovering = unsafe;
+    bool any = false;
+    for (int a = 0; a < 4; ++a) {
+      const bool s = c.saturated[static_cast<std::size_t>(a)] && !unsafe;
+      any = any || s;
+      if (s && !was_saturated[static_cast<std::size_t>(a)]) ev << (ev.tellp() > 0 ? "; " : "") << "saturated u_" << kAxisNames[a];
+      was_saturated[static_cast<std::size_t>(a)] = s;
+    }
+    if (any) ++sum.saturated;
+    link.send(nav.t, c.u);
+    sent.push(nav.t, c.u);
+    sent.trim(nav.t, 1.5);
+    ++sum.cycles;
+    if (log) {
+      LogRow row;
+      if (logged_fix) {
+        row.has_vis = true;
+        row.vis = *logged_fix;
+        logged_fix.reset();
+      }
+      row.t = nav.t;
+      row.u = c.u;
+      row.nav = nav;
+      row.has_est = true;
+      row.est = x;
+      row.has_ref = true;
+      row.ref = m.at(tm).x;
+      if (in.truth) {
+        row.has_gt = true;
+        row.gt = in.truth->s;
+      }
+      row.event = ev.str();
+      log->write(row);
+    }
+    if (tm >= o.duration_s) break;
+  }
+  sum.filter = filter.stats();
+  return sum;
+}
+
+FlightSummary simulate_mission(const Params& p, const missions::Mission& m, const SimulateOptions& so,
+                               const FlightOptions& o, LogWriter* log) {
+  o.validate();
+  Params q = p;
+  require_section(q.sim, q, "sim", "simulate");
+  for (const Push& push : m.pushes()) q.sim->pushes.push_back(push);
+  std::sort(q.sim->pushes.begin(), q.sim->pushes.end(), [](const Push& a, const Push& b) { return a.t < b.t; });
+  sim::SimOptions opt;
+  opt.plant = sim::parse_plant(so.plant);
+  opt.seed = so.seed;
+  opt.wind = so.wind;
+  sim::Simulator simulator(q, opt);
+  TruthState s0;
+  s0.s.head<4>() = m.at(0.0).x;
+  simulator.reset(s0);
+  // A little past the mission's end: the loop stops itself at o.duration_s of navdata time.
+  SimLink link(simulator, o.duration_s + 1.0);
+  return fly(link, m, q, o, log);
+}
+
+}  // namespace colibri::flight

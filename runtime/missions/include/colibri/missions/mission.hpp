@@ -1,0 +1,104 @@
+// Missions: the reference X_d(t) = [x, y, z, psi] (world frame) with its derivatives, for the
+// paper's four experiments and for user missions read from YAML (docs/missions.md).
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "colibri/control/controller.hpp"
+#include "colibri/core/params.hpp"
+#include "colibri/core/types.hpp"
+
+namespace colibri::missions {
+
+/// A reference trajectory. at(t) is defined for every t >= 0 (held after the end).
+class Mission {
+ public:
+  virtual ~Mission() = default;
+  virtual control::Reference at(double t) const = 0;
+  virtual double duration() const = 0;  ///< s, the mission's natural length
+  virtual std::string name() const = 0;
+  /// Disturbance pushes the mission schedules on the simulated vehicle (experiment 1).
+  virtual std::vector<Push> pushes() const { return {}; }
+  /// Corners the vehicle must reach, with the time each becomes active (waypoint missions).
+  struct Corner {
+    double t_start = 0.0, t_end = 0.0;  ///< s
+    Vec4 x = Vec4::Zero();
+  };
+  virtual std::vector<Corner> corners() const { return {}; }
+};
+
+/// One axis of a parametric mission: offset + sum of amplitude sin(omega t + phase).
+struct Sinusoid {
+  double amplitude = 0.0;  ///< m or rad
+  double omega = 0.0;      ///< rad/s
+  double phase = 0.0;      ///< rad
+};
+struct AxisSignal {
+  double offset = 0.0;
+  std::vector<Sinusoid> terms;
+};
+
+/// Parametric per-axis sums of sinusoids, derivatives analytic (experiments 3 and 4).
+class ParametricMission : public Mission {
+ public:
+  ParametricMission(std::string name, std::array<AxisSignal, 4> axes, double duration_s);
+  control::Reference at(double t) const override;
+  double duration() const override { return duration_; }
+  std::string name() const override { return name_; }
+
+ private:
+  std::string name_;
+  std::array<AxisSignal, 4> axes_;
+  double duration_;
+};
+
+/// Waypoints held for their dwell times, in order; the last held after the end (experiment 2).
+/// Steps, as the paper flies them: zero feed-forward.
+class WaypointMission : public Mission {
+ public:
+  struct Waypoint {
+    Vec4 x = Vec4::Zero();  ///< x, y, z (m), psi (rad), world frame
+    double dwell_s = 0.0;   ///< s, > 0
+  };
+  WaypointMission(std::string name, std::vector<Waypoint> wps, std::vector<Push> pushes = {});
+  control::Reference at(double t) const override;
+  double duration() const override;
+  std::string name() const override { return name_; }
+  std::vector<Push> pushes() const override { return pushes_; }
+  std::vector<Corner> corners() const override;
+
+ private:
+  std::string name_;
+  std::vector<Waypoint> wps_;
+  std::vector<Push> pushes_;
+};
+
+/// Timed set-points from a CSV (t, x, y, z, yaw), linearly interpolated; velocity feed-forward is
+/// the segment's slope.
+class SetpointMission : public Mission {
+ public:
+  SetpointMission(std::string name, std::vector<double> t, std::vector<Vec4> x);
+  control::Reference at(double t) const override;
+  double duration() const override { return t_.back(); }
+  std::string name() const override { return name_; }
+
+ private:
+  std::string name_;
+  std::vector<double> t_;
+  std::vector<Vec4> x_;
+};
+
+/// The paper's experiments: "hover" (1: at (0, 0, 1.2, 0), three 0.5 m/s pushes), "waypoints" (2:
+/// the house-shaped polygon, a corner every 5 s), "circle" (3), "eight" (4).
+std::unique_ptr<Mission> builtin(const std::string& name);
+/// Names builtin() knows.
+std::vector<std::string> builtin_names();
+
+/// A builtin name or a mission YAML file (docs/missions.md). Errors name the file and line.
+std::unique_ptr<Mission> load(const std::string& name_or_path);
+
+}  // namespace colibri::missions

@@ -1,0 +1,104 @@
+// The inverse-dynamics controller of eq. (12) (corrected) and its delay compensation.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "colibri/control/controller.hpp"
+#include "colibri/core/model.hpp"
+
+namespace colibri::control {
+namespace {
+
+ControllerParams gains() { return *default_params().controller; }
+ModelGains<double> k() { return default_params().model->K; }
+
+TEST(Controller, ClosedLoopIsTheCorrectedSecondOrderErrorDynamics) {
+  // GIVEN the exact model (3), no delay, an initial error of 0.4 m in x and a hover reference
+  const ControllerParams c = gains();
+  Vec8 x = Vec8::Zero();
+  x(kX) = -0.4;
+  x(kZ) = 1.0;
+  Reference r;
+  r.x = Vec4(0, 0, 1, 0);
+  // WHEN the loop runs at 1 kHz for 3 s
+  const double dt = 1e-3;
+  for (int i = 0; i < 3000; ++i) x = model_step<double>(x, inverse_dynamics(x, r, c, k()).u, k(), dt);
+  // THEN the error follows e'' + kd e' + kp e = 0 (eq. (13) corrected: kd damps, kp stiffens)
+  const double kp = c.kp(0), kd = c.kd(0);
+  const double zeta = kd / (2 * std::sqrt(kp)), wn = std::sqrt(kp);
+  ASSERT_LT(zeta, 1.0);
+  const double wd = wn * std::sqrt(1 - zeta * zeta), t = 3.0;
+  const double e = 0.4 * std::exp(-zeta * wn * t) * (std::cos(wd * t) + zeta * wn / wd * std::sin(wd * t));
+  EXPECT_NEAR(-x(kX), e, 2e-3 * 0.4);
+  EXPECT_NEAR(x(kY), 0.0, 1e-12);
+}
+
+TEST(Controller, CancelsTheDragWithTheMeasuredBodyVelocity) {
+  // GIVEN a drone heading +90 degrees flying 1 m/s along +y (forward in its body frame), exactly on
+  // a reference that moves the same way
+  Vec8 x = Vec8::Zero();
+  x(kPsi) = std::numbers::pi / 2;
+  x(kYDot) = 1.0;
+  Reference r;
+  r.x = x.head<4>();
+  r.xd = x.tail<4>();
+  // WHEN the law is evaluated
+  const ControlOutput o = inverse_dynamics(x, r, gains(), k());
+  // THEN it holds the speed against the forward drag: u_vx = K2 vx_b / K1, nothing sideways
+  EXPECT_NEAR(o.u(0), k()(1) * 1.0 / k()(0), 1e-12);
+  EXPECT_NEAR(o.u(1), 0.0, 1e-12);
+  EXPECT_NEAR(o.u(2), 0.0, 1e-12);
+}
+
+TEST(Controller, WrapsTheYawErrorAndSaturates) {
+  Vec8 x = Vec8::Zero();
+  x(kPsi) = -3.1;
+  Reference r;
+  r.x(3) = 3.1;  // 0.083 rad clockwise of the heading, not 6.2 rad anticlockwise
+  ControlOutput o = inverse_dynamics(x, r, gains(), k());
+  EXPECT_LT(o.u(3), 0.0);
+  EXPECT_GT(o.u(3), -0.2);
+  // A 10 m error saturates, and says so, per axis.
+  r.x(0) = 10.0;
+  o = inverse_dynamics(x, r, gains(), k());
+  EXPECT_TRUE(o.saturated[0]);
+  EXPECT_FALSE(o.saturated[2]);
+  EXPECT_LE(std::abs(o.u(0)), 1.0);
+  EXPECT_LE(std::abs(o.u(1)), 1.0);
+  // A non-finite estimate gives zero commands, not full scale.
+  x(kX) = std::nan("");
+  o = inverse_dynamics(x, r, gains(), k());
+  EXPECT_EQ(o.u(0), 0.0);
+}
+
+TEST(CommandHistory, DelayedLooksUpEachAxisAtItsOwnDelay) {
+  CommandHistory h;
+  h.push(0.0, Vec4(0.1, 0.1, 0.1, 0.1));
+  h.push(1.0, Vec4(0.2, 0.2, 0.2, 0.2));
+  h.push(2.0, Vec4(0.3, 0.3, 0.3, 0.3));
+  const Vec4 u = h.delayed(2.05, Vec4(0.0, 0.1, 1.1, 3.0));
+  EXPECT_EQ(u, Vec4(0.3, 0.2, 0.1, 0.0));
+  h.trim(2.05, 0.5);
+  EXPECT_EQ(h.at(1.6)(0), 0.2);  // still in force at 1.6
+}
+
+TEST(PredictAhead, IsTheModelDrivenByTheCommandsStillInFlight) {
+  // GIVEN commands sent over the last 0.3 s, a horizontal delay of 0.3 s
+  ModelParams m = *default_params().model;
+  m.delay_s = Vec4(0.3, 0.3, 0.0, 0.0);
+  CommandHistory h;
+  h.push(-1.0, Vec4::Zero());
+  h.push(-0.2, Vec4(0.5, 0, 0, 0));
+  Vec8 x = Vec8::Zero();
+  // WHEN the state 0.3 s ahead is predicted from t = 0
+  const Vec8 p = predict_ahead(x, 0.0, 0.3, m, h, 0.01);
+  // THEN the vehicle feels the 0.5 command from 0.1 s on (sent at -0.2, 0.3 s late): 0.2 s of it
+  const double v = m.K(0) * 0.5 * (1 - std::exp(-m.K(1) * 0.2)) / m.K(1);
+  EXPECT_NEAR(p(kXDot), v, 1e-9);
+  // and with no delay there is nothing to predict
+  EXPECT_EQ(predict_ahead(x, 0.0, 0.0, m, h), x);
+}
+
+}  // namespace
+}  // namespace colibri::control

@@ -1,0 +1,192 @@
+// The paper's Kalman filter: the equations' exact values, invariants over random cases, the gate,
+// and late-fix fusion against fusing in capture order.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include <Eigen/Dense>
+
+#include "colibri/core/angles.hpp"
+#include "colibri/core/error.hpp"
+#include "colibri/estimation/filter.hpp"
+
+namespace colibri::estimation {
+namespace {
+
+FilterParams params() { return *default_params().filter; }
+
+TEST(Filter, ConstantVelocityPredictionAndItsProcessNoise) {
+  // GIVEN an exactly known state moving at (1, -2, 0.5, 0.1)
+  FilterState s;
+  s.x << 1, 2, 1.2, 0.3, 1, -2, 0.5, 0.1;
+  s.P.setZero();
+  const FilterParams f = params();
+  // WHEN it is predicted 0.1 s with eq. (6)
+  const FilterState p = predict(s, 0.1, f);
+  // THEN positions advance by v dt and P is the white-noise-acceleration Q
+  EXPECT_NEAR(p.x(kX), 1.1, 1e-12);
+  EXPECT_NEAR(p.x(kY), 1.8, 1e-12);
+  EXPECT_NEAR(p.x(kPsi), 0.31, 1e-12);
+  EXPECT_DOUBLE_EQ(p.x(kXDot), 1.0);
+  const double q2 = f.process_accel(0) * f.process_accel(0);
+  EXPECT_NEAR(p.P(kX, kX), q2 * 1e-3 / 3.0 + f.position_walk * f.position_walk * 0.1, 1e-15);
+  EXPECT_NEAR(p.P(kZ, kZ), f.process_accel(2) * f.process_accel(2) * 1e-3 / 3.0, 1e-15);
+  EXPECT_NEAR(p.P(kX, kXDot), q2 * 1e-2 / 2.0, 1e-15);
+  EXPECT_NEAR(p.P(kXDot, kXDot), q2 * 0.1, 1e-15);
+  EXPECT_EQ(p.P(kX, kY), 0.0);
+}
+
+TEST(Filter, NavdataUpdateWrapsTheYawInnovation) {
+  // GIVEN an estimate heading 3.1 rad and a reported yaw of -3.1 rad (0.083 rad further on)
+  FilterState s;
+  s.x(kPsi) = 3.1;
+  s.P = Mat8::Identity() * 0.01;
+  NavSample nav;
+  nav.yaw = -3.1;
+  nav.z = 0.0;
+  // WHEN fused
+  const UpdateResult r = update_navdata(s, nav, params());
+  // THEN the estimate moves forward across pi, not back through 0, and stays wrapped
+  const double moved = wrap_angle(r.s.x(kPsi) - 3.1);
+  EXPECT_GT(moved, 0.0);
+  EXPECT_LT(moved, 2 * std::numbers::pi - 6.2 + 1e-9);
+  EXPECT_LE(std::abs(r.s.x(kPsi)), std::numbers::pi);
+  EXPECT_EQ(r.dof, 4);
+}
+
+TEST(Filter, BodyVelocitiesAreRotatedIntoTheWorldFrame) {
+  // GIVEN a drone heading +90 degrees that reports 1 m/s forward (eq. (7))
+  FilterState s;
+  s.P = Mat8::Identity() * 100.0;
+  NavSample nav;
+  nav.yaw = std::numbers::pi / 2;
+  nav.vx_b = 1.0;
+  // WHEN fused into a very uncertain estimate
+  const UpdateResult r = update_navdata(s, nav, params());
+  // THEN the world velocity points along +y
+  EXPECT_NEAR(r.s.x(kXDot), 0.0, 1e-3);
+  EXPECT_NEAR(r.s.x(kYDot), 1.0, 1e-3);
+}
+
+TEST(Filter, CovarianceStaysSymmetricPositiveDefiniteOverRandomSequences) {
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const FilterParams f = params();
+  ModelParams m = *default_params().model;
+  for (int model = 0; model < 2; ++model) {
+    FilterState s;
+    s.x << 0, 0, 1, 3.0, 0, 0, 0, 0;
+    s.P = Mat8::Identity();
+    for (int k = 1; k <= 3000; ++k) {
+      const PredictionModel pm{model ? &m : nullptr};
+      s = predict(s, k * 0.005, f, pm, Vec4(0.3 * n(rng), 0.3 * n(rng), 0.2 * n(rng), 0.5 * n(rng)));
+      NavSample nav;
+      nav.t = s.t;
+      nav.z = 1 + 0.1 * n(rng);
+      nav.yaw = wrap_angle(3.0 + n(rng));
+      nav.vx_b = n(rng);
+      nav.vy_b = n(rng);
+      s = update_navdata(s, nav, f).s;
+      if (k % 7 == 0) s = update_fix(s, VisualFix{s.t, n(rng), n(rng)}, f, 0.0).s;
+      ASSERT_LE(std::abs(s.x(kPsi)), std::numbers::pi + 1e-12) << k;
+      ASSERT_LT((s.P - s.P.transpose()).norm(), 1e-12) << k;
+      ASSERT_GT(Eigen::SelfAdjointEigenSolver<Mat8>(s.P).eigenvalues().minCoeff(), 0.0) << k;
+    }
+  }
+}
+
+TEST(Filter, GateRejectsAFixFarOffAndCountsIt) {
+  KalmanFilter kf(params(), FilterOptions{}, std::nullopt);
+  kf.reset(0.0, Vec8::Zero(), Vec8::Constant(0.05));
+  NavSample nav;
+  nav.t = 0.005;
+  kf.add_navdata(nav);
+  EXPECT_FALSE(kf.add_fix({0.005, 2.0, 0.0}));
+  EXPECT_EQ(kf.stats().fixes_rejected, 1u);
+  EXPECT_NEAR(kf.state().x(kX), 0.0, 1e-12);
+  EXPECT_GT(kf.last_fix_nis(), 100.0);
+  EXPECT_TRUE(kf.add_fix({0.005, 0.02, 0.0}));
+  // Without the gate the same far fix is fused.
+  FilterOptions o;
+  o.gate = false;
+  KalmanFilter open(params(), o, std::nullopt);
+  open.reset(0.0, Vec8::Zero(), Vec8::Constant(0.05));
+  open.add_navdata(nav);
+  EXPECT_TRUE(open.add_fix({0.005, 2.0, 0.0}));
+  EXPECT_GT(open.state().x(kX), 0.1);
+}
+
+// Navdata of a drone flying at 0.5 m/s along x, 200 Hz, noise-free.
+NavSample nav_at(int k) {
+  NavSample n;
+  n.t = 0.005 * k;
+  n.vx_b = 0.5;
+  n.z = 1.0;
+  return n;
+}
+
+TEST(Filter, LateFixAtItsCaptureTimeEqualsFusingItInOrder) {
+  // GIVEN two filters fed the same navdata; a fix captured at sample 40
+  const VisualFix fix{0.005 * 40, 0.3, 0.1};
+  KalmanFilter in_order(params(), FilterOptions{}, std::nullopt), late(params(), FilterOptions{}, std::nullopt);
+  in_order.reset(0.0, Vec8::Zero(), Vec8::Constant(0.2));
+  late.reset(0.0, Vec8::Zero(), Vec8::Constant(0.2));
+  // WHEN one gets it right after sample 40 and the other 20 samples (100 ms) later
+  for (int k = 1; k <= 60; ++k) {
+    in_order.add_navdata(nav_at(k));
+    late.add_navdata(nav_at(k));
+    if (k == 40) in_order.add_fix(fix);
+    if (k == 60) late.add_fix(fix);
+  }
+  // THEN the estimates agree to rounding
+  EXPECT_LT((in_order.state().x - late.state().x).norm(), 1e-9);
+  EXPECT_LT((in_order.state().P - late.state().P).norm(), 1e-9);
+  // and fusing it as if current (the paper) gives a different, wrong-time answer
+  FilterOptions paper;
+  paper.late_fusion = false;
+  KalmanFilter as_current(params(), paper, std::nullopt);
+  as_current.reset(0.0, Vec8::Zero(), Vec8::Constant(0.2));
+  for (int k = 1; k <= 60; ++k) {
+    as_current.add_navdata(nav_at(k));
+    if (k == 60) as_current.add_fix(fix);
+  }
+  EXPECT_GT((as_current.state().x - late.state().x).norm(), 1e-3);
+}
+
+TEST(Filter, FixOlderThanTheHistoryIsFusedAsCurrentAndCounted) {
+  FilterOptions o;
+  o.history_s = 0.05;
+  KalmanFilter kf(params(), o, std::nullopt);
+  kf.reset(0.0, Vec8::Zero(), Vec8::Constant(0.2));
+  for (int k = 1; k <= 60; ++k) kf.add_navdata(nav_at(k));
+  EXPECT_TRUE(kf.add_fix({0.005 * 10, 0.1, 0.0}));
+  EXPECT_EQ(kf.stats().fixes_too_late, 1u);
+}
+
+TEST(Filter, ModelPredictionFollowsTheCommandedAcceleration) {
+  // GIVEN a drone at rest commanded u_vx = 0.5 (heading 0) for 0.2 s
+  ModelParams m = *default_params().model;
+  FilterState s;
+  s.P = Mat8::Identity() * 1e-4;
+  // WHEN predicted with model (3) against constant velocity
+  const FilterState with_model = predict(s, 0.2, params(), PredictionModel{&m}, Vec4(0.5, 0, 0, 0));
+  const FilterState cv = predict(s, 0.2, params());
+  // THEN only the model's estimate gains K1 u (1 - e^-K2 t) / K2 of forward speed
+  const double v = m.K(0) * 0.5 * (1 - std::exp(-m.K(1) * 0.2)) / m.K(1);
+  EXPECT_NEAR(with_model.x(kXDot), v, 1e-6);
+  EXPECT_EQ(cv.x(kXDot), 0.0);
+}
+
+TEST(Filter, NonPositiveStandardDeviationsAreRefusedByName) {
+  FilterParams f = params();
+  f.meas_vis_x = 0.0;
+  EXPECT_THROW(KalmanFilter(f, FilterOptions{}, std::nullopt), InputError);
+  FilterOptions o;
+  o.gate_chi2 = -1;
+  EXPECT_THROW(KalmanFilter(params(), o, std::nullopt), InputError);
+}
+
+}  // namespace
+}  // namespace colibri::estimation

@@ -1,0 +1,166 @@
+// The whole runtime flying the paper's experiments against the `ardrone` plant (default noise,
+// gusts, latencies), with the model identification finds (datasets/ardrone_model.yaml) and the
+// hand-set gains and covariances of the default parameter file; figures are means over seeds 1-5.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "colibri/core/params.hpp"
+#include "colibri/flight/analysis.hpp"
+#include "colibri/flight/runtime.hpp"
+#include "colibri/missions/mission.hpp"
+#include "test_helpers.hpp"
+
+namespace colibri::flight {
+namespace {
+
+using colibri::testing::TempDir;
+
+Params identified() { return read_params(std::filesystem::path(COLIBRI_SOURCE_DIR) / "datasets" / "ardrone_model.yaml"); }
+
+FlightLog fly_log(const std::string& mission, std::uint64_t seed, const FlightOptions& o, const TempDir& dir,
+                  const Params& p = identified()) {
+  const auto m = missions::load(mission);
+  const auto path = dir / (mission + std::to_string(seed) + ".csv");
+  LogWriter w(path, flight_log_groups());
+  SimulateOptions so;
+  so.seed = seed;
+  FlightOptions oo = o;
+  if (oo.duration_s <= 0) oo.duration_s = m->duration();
+  simulate_mission(p, *m, so, oo, &w);
+  w.close();
+  return read_log(path);
+}
+
+FlightOptions mission_length() {
+  FlightOptions o;
+  o.duration_s = -1;  // the mission's own
+  return o;
+}
+
+// Mean over seeds 1-5 of the per-axis tracking RMSE against truth after 5 s.
+Vec4 mean_tracking_rmse(const std::string& mission, const FlightOptions& o, const TempDir& dir) {
+  Vec4 sum = Vec4::Zero();
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const FlightFigures f = analyse(fly_log(mission, seed, o, dir), 5.0);
+    for (int a = 0; a < 4; ++a) sum(a) += (*f.tracking_truth)[static_cast<std::size_t>(a)].rmse;
+  }
+  return sum / 5.0;
+}
+
+TEST(Flight, CircleBeatsThePapersTableOne) {
+  TempDir dir;
+  const Vec4 rmse = mean_tracking_rmse("circle", mission_length(), dir);
+  const Vec4 paper(0.0645, 0.0655, 0.0374, 0.0162);
+  for (int a = 0; a < 4; ++a) EXPECT_LE(rmse(a), paper(a)) << "axis " << kAxisNames[a];
+}
+
+TEST(Flight, EightBeatsThePapersTableTwo) {
+  TempDir dir;
+  const Vec4 rmse = mean_tracking_rmse("eight", mission_length(), dir);
+  const Vec4 paper(0.0570, 0.0554, 0.0827, 0.0211);
+  for (int a = 0; a < 4; ++a) EXPECT_LE(rmse(a), paper(a)) << "axis " << kAxisNames[a];
+}
+
+double distance_to(const LogRow& r, const Vec4& x) { return (r.gt.head<3>() - x.head<3>()).norm(); }
+
+TEST(Flight, HoverIsBackWithinATenthOfAMetreFourSecondsAfterEachPush) {
+  TempDir dir;
+  const auto m = missions::builtin("hover");
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const FlightLog log = fly_log("hover", seed, mission_length(), dir);
+    for (const Push& p : m->pushes()) {
+      // the push moves it more than 0.1 m away; it is back within 0.1 m at most 4 s after the push
+      double left = -1.0, back = -1.0, furthest = 0.0;
+      for (const LogRow& r : log.rows) {
+        if (r.t <= p.t || r.t > p.t + 9.0) continue;
+        const double d = distance_to(r, m->at(r.t).x);
+        furthest = std::max(furthest, d);
+        if (left < 0 && d > 0.1) left = r.t;
+        if (left >= 0 && back < 0 && d <= 0.1) back = r.t;
+      }
+      EXPECT_GT(furthest, 0.15) << "seed " << seed << ": the push at " << p.t << " s barely moved it";
+      ASSERT_GE(back, 0.0) << "seed " << seed << ": never back after the push at " << p.t << " s";
+      EXPECT_LE(back - p.t, 4.0) << "seed " << seed << ", push at " << p.t << " s";
+    }
+  }
+}
+
+TEST(Flight, EachHouseCornerIsReachedBeforeTheNext) {
+  TempDir dir;
+  const auto m = missions::builtin("waypoints");
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const FlightLog log = fly_log("waypoints", seed, mission_length(), dir);
+    for (const auto& c : m->corners()) {
+      double closest = 1e9;
+      for (const LogRow& r : log.rows)
+        if (r.t >= c.t_start && r.t < c.t_end) closest = std::min(closest, distance_to(r, c.x));
+      EXPECT_LE(closest, 0.1) << "seed " << seed << ", corner from " << c.t_start << " s";
+    }
+  }
+}
+
+TEST(Flight, FilterBeatsDeadReckoningAndRidesOutAHiddenMark) {
+  TempDir dir;
+  FlightOptions o;
+  o.duration_s = 120.0;
+  const FlightFigures f = analyse(fly_log("eight", 1, o, dir), 5.0);
+  EXPECT_GT(*f.odometry_end_error, 0.3);
+  EXPECT_LE(*f.position_rmse_est, 0.05);
+  // The mark hidden from 60 to 63 s: the error stays under 0.15 m and is back within 1 s.
+  o.vision_off_from_s = 60.0;
+  o.vision_off_to_s = 63.0;
+  const FlightLog log = fly_log("eight", 1, o, dir);
+  double during = 0.0, after = 0.0, before = 0.0;
+  for (const LogRow& r : log.rows) {
+    const double e = (r.est.head<2>() - r.gt.head<2>()).norm();
+    if (r.t >= 50.0 && r.t < 60.0) before = std::max(before, e);
+    if (r.t >= 60.0 && r.t < 64.0) during = std::max(during, e);
+    if (r.t >= 64.0 && r.t < 70.0) after = std::max(after, e);
+  }
+  EXPECT_LE(during, 0.15);
+  EXPECT_LE(after, std::max(0.05, 1.2 * before)) << "not recovered 1 s after the mark's return";
+}
+
+TEST(Flight, LateFixesFusedAtCaptureTimeBeatFusingThemAsCurrent) {
+  TempDir dir;
+  FlightOptions late, paper;
+  paper.filter.late_fusion = false;
+  late.duration_s = paper.duration_s = 60.0;
+  double rmse_late = 0.0, rmse_paper = 0.0;
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    rmse_late += *analyse(fly_log("circle", seed, late, dir), 5.0).position_rmse_est / 5.0;
+    rmse_paper += *analyse(fly_log("circle", seed, paper, dir), 5.0).position_rmse_est / 5.0;
+  }
+  EXPECT_LT(rmse_late, 0.9 * rmse_paper) << "late " << rmse_late << " m, as current " << rmse_paper << " m";
+}
+
+TEST(Flight, LostEstimateCommandsAHoverAndLogsIt) {
+  // GIVEN a tight position-uncertainty limit and the mark hidden from 10 s on
+  TempDir dir;
+  FlightOptions o;
+  o.duration_s = 30.0;
+  o.max_position_std = 0.06;
+  o.vision_off_from_s = 10.0;
+  o.vision_off_to_s = 1e9;
+  const FlightLog log = fly_log("circle", 1, o, dir);
+  // THEN once the uncertainty passes the limit the commands are all zero, and the log says why
+  bool event = false;
+  double hover_from = -1;
+  for (const LogRow& r : log.rows) {
+    if (r.t > 10.0 && r.event.rfind("hover:", 0) == 0) {
+      event = true;
+      hover_from = r.t;
+    }
+  }
+  ASSERT_TRUE(event);
+  EXPECT_GT(hover_from, 10.0);
+  for (const LogRow& r : log.rows)
+    if (r.t > hover_from) {
+      ASSERT_EQ(r.u, Vec4::Zero()) << r.t;
+    }
+}
+
+}  // namespace
+}  // namespace colibri::flight
