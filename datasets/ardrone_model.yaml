@@ -37,6 +37,7 @@ model:
 filter:
   process_accel: {x: 1, y: 1, z: 0.5, yaw: 0.5}  # white-noise acceleration, m/s^2/sqrt(Hz) (yaw: rad/s^2/sqrt(Hz))
   position_walk: 0.03  # m/sqrt(s), horizontal position random walk between fixes
+  yaw_bias_walk: 0.005  # rad/sqrt(s), random walk of the navdata yaw's offset
   measurement:
     z: 0.02  # m
     yaw: 0.01  # rad
@@ -44,6 +45,7 @@ filter:
     vy: 0.05  # m/s, body frame
     vis_x: 0.03  # m, world frame
     vis_y: 0.03  # m, world frame
+    vis_yaw: 0.05  # rad, heading from the mark's pose
 controller:
   kp: {x: 4, y: 4, z: 3, yaw: 4}  # 1/s^2
   kd: {x: 3.5, y: 3.5, z: 3, yaw: 3.5}  # 1/s

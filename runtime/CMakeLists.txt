@@ -2,4 +2,5 @@
 add_subdirectory(estimation)
 add_subdirectory(control)
 add_subdirectory(missions)
+add_subdirectory(vision)
 add_subdirectory(flight)

@@ -33,5 +33,13 @@ add_dependencies(test_cli colibri)
 colibri_test(test_ident test_ident.cpp LABELS no-sanitizer)
 target_link_libraries(test_ident PRIVATE colibri::ident colibri::sim colibri::core)
 
-colibri_test(test_runtime test_filter.cpp test_control.cpp test_missions.cpp test_flight.cpp)
-target_link_libraries(test_runtime PRIVATE colibri::flight colibri::estimation colibri::control colibri::missions colibri::sim colibri::core)
+colibri_test(test_runtime test_filter.cpp test_control.cpp test_missions.cpp)
+target_link_libraries(test_runtime PRIVATE colibri::estimation colibri::control colibri::missions colibri::core)
+
+# The paper's experiments flown through the whole runtime with rendered images: minutes under the
+# sanitizers, so (like identification) only in the plain build.
+colibri_test(test_flight test_flight.cpp LABELS no-sanitizer)
+target_link_libraries(test_flight PRIVATE colibri::flight colibri::missions colibri::core)
+
+colibri_test(test_vision test_vision.cpp)
+target_link_libraries(test_vision PRIVATE colibri::vision colibri::sim colibri::core opencv_imgproc)

@@ -11,6 +11,7 @@
 #include "colibri/core/angles.hpp"
 #include "colibri/core/error.hpp"
 #include "colibri/estimation/filter.hpp"
+#include "colibri/estimation/heading_bias.hpp"
 
 namespace colibri::estimation {
 namespace {
@@ -177,6 +178,27 @@ TEST(Filter, ModelPredictionFollowsTheCommandedAcceleration) {
   const double v = m.K(0) * 0.5 * (1 - std::exp(-m.K(1) * 0.2)) / m.K(1);
   EXPECT_NEAR(with_model.x(kXDot), v, 1e-6);
   EXPECT_EQ(cv.x(kXDot), 0.0);
+}
+
+TEST(HeadingBias, FindsTheNavdataYawOffsetAcrossPiAndGatesABadPose) {
+  // GIVEN navdata yaw 0.05 rad ahead of the truth, the truth near pi, and mark headings with
+  // 0.05 rad of noise at 30 Hz
+  HeadingBias hb(params());
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> n(0.0, 0.05);
+  for (int i = 0; i < 300; ++i) {
+    const double truth = wrap_angle(3.12 + 0.001 * i);
+    hb.add(i / 30.0, wrap_angle(truth + 0.05), wrap_angle(truth + n(rng)));
+  }
+  // THEN after 10 s the offset is known to about 0.01 rad, and corrects across the wrap
+  EXPECT_NEAR(hb.offset(), 0.05, 0.012);
+  EXPECT_LT(hb.offset_std(), 0.012);
+  EXPECT_NEAR(hb.corrected(wrap_angle(3.14 + 0.05)), 3.14, 0.012);
+  // a pose 0.5 rad off is refused (and the noise's own 3-sigma tails rarely are)
+  const auto before = hb.rejected();
+  EXPECT_LE(before, 3u);
+  EXPECT_FALSE(hb.add(10.1, 0.05, -0.45));
+  EXPECT_EQ(hb.rejected(), before + 1);
 }
 
 TEST(Filter, NonPositiveStandardDeviationsAreRefusedByName) {

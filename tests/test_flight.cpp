@@ -19,13 +19,17 @@ using colibri::testing::TempDir;
 
 Params identified() { return read_params(std::filesystem::path(COLIBRI_SOURCE_DIR) / "datasets" / "ardrone_model.yaml"); }
 
+// Flies through the whole runtime: rendered camera images and the marker vision, unless
+// `render` is false (the simulator's geometric fixes).
 FlightLog fly_log(const std::string& mission, std::uint64_t seed, const FlightOptions& o, const TempDir& dir,
-                  const Params& p = identified()) {
+                  bool render = true) {
+  const Params p = identified();
   const auto m = missions::load(mission);
   const auto path = dir / (mission + std::to_string(seed) + ".csv");
   LogWriter w(path, flight_log_groups());
   SimulateOptions so;
   so.seed = seed;
+  so.render = render;
   FlightOptions oo = o;
   if (oo.duration_s <= 0) oo.duration_s = m->duration();
   simulate_mission(p, *m, so, oo, &w);
@@ -136,6 +140,18 @@ TEST(Flight, LateFixesFusedAtCaptureTimeBeatFusingThemAsCurrent) {
   EXPECT_LT(rmse_late, 0.9 * rmse_paper) << "late " << rmse_late << " m, as current " << rmse_paper << " m";
 }
 
+TEST(Flight, HeadingFromTheMarkRemovesTheNavdataYawDrift) {
+  // 120 s figure eight: the navdata yaw as reported (the paper) against corrected by its offset
+  // from the mark's heading
+  TempDir dir;
+  FlightOptions with, paper;
+  paper.filter.heading_bias = false;
+  with.duration_s = paper.duration_s = 120.0;
+  const FlightFigures a = analyse(fly_log("eight", 2, with, dir), 5.0), b = analyse(fly_log("eight", 2, paper, dir), 5.0);
+  EXPECT_LT((*a.estimation)[3].rmse, 0.5 * (*b.estimation)[3].rmse);
+  EXPECT_LT(*a.position_rmse_est, *b.position_rmse_est);
+}
+
 TEST(Flight, LostEstimateCommandsAHoverAndLogsIt) {
   // GIVEN a tight position-uncertainty limit and the mark hidden from 10 s on
   TempDir dir;
@@ -144,7 +160,7 @@ TEST(Flight, LostEstimateCommandsAHoverAndLogsIt) {
   o.max_position_std = 0.06;
   o.vision_off_from_s = 10.0;
   o.vision_off_to_s = 1e9;
-  const FlightLog log = fly_log("circle", 1, o, dir);
+  const FlightLog log = fly_log("circle", 1, o, dir, false);
   // THEN once the uncertainty passes the limit the commands are all zero, and the log says why
   bool event = false;
   double hover_from = -1;

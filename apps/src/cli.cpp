@@ -21,6 +21,7 @@
 #include "colibri/ident/identify.hpp"
 #include "colibri/ident/report.hpp"
 #include "colibri/missions/mission.hpp"
+#include "colibri/vision/marker.hpp"
 #include "colibri/sim/excite.hpp"
 #include "colibri/sim/simulator.hpp"
 
@@ -41,6 +42,25 @@ Params load_params(const std::string& path) { return path.empty() ? default_para
 void ensure_parent_dir(const std::filesystem::path& out) {
   if (out.has_parent_path() && !std::filesystem::exists(out.parent_path()))
     throw InputError(out.string() + ": directory " + out.parent_path().string() + " does not exist");
+}
+
+// A JSON string literal (quotes, backslashes and control characters escaped).
+std::string json_string(const std::string& v) {
+  std::string o = "\"";
+  for (const char ch : v) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c == '"' || c == '\\') {
+      o += '\\';
+      o += ch;
+    } else if (c < 0x20) {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\u%04x", c);
+      o += b;
+    } else {
+      o += ch;
+    }
+  }
+  return o + "\"";
 }
 
 std::string fmt(double v, int prec = 3) {
@@ -185,7 +205,8 @@ int run(int argc, char** argv) {
   std::string mission_name, fly_params, fly_out;
   flight::SimulateOptions fly_sim;
   flight::FlightOptions fly_opt;
-  bool fly_no_wind = false, no_gate = false, no_late = false, no_model = false, no_delay_comp = false;
+  bool fly_no_wind = false, no_gate = false, no_late = false, no_model = false, no_delay_comp = false, no_heading = false,
+       geometric = false;
   std::vector<double> vision_off;
   simulate->add_option("MISSION", mission_name,
                        "fly a mission through the whole runtime: hover, waypoints, circle, eight, or a mission file "
@@ -200,6 +221,8 @@ int run(int argc, char** argv) {
   simulate->add_flag("--no-late-fusion", no_late, "fuse fixes as if captured now (the paper)");
   simulate->add_flag("--no-model-prediction", no_model, "constant-velocity prediction (the paper's eq. (6))");
   simulate->add_flag("--no-delay-compensation", no_delay_comp, "act on the current estimate (the paper's law as printed)");
+  simulate->add_flag("--no-heading-bias", no_heading, "navdata yaw as reported, not corrected from the mark's heading (the paper)");
+  simulate->add_flag("--geometric", geometric, "no rendering: the simulator's geometric fixes instead of the marker vision (fast)");
   simulate->add_option("--vision-off", vision_off, "hide the mark from FROM to TO s of mission time")->expected(2)->delimiter(',');
   simulate->callback([&] {
     if (!simulate->get_subcommands().empty()) return;
@@ -213,6 +236,8 @@ int run(int argc, char** argv) {
     fly_opt.filter.late_fusion = !no_late;
     fly_opt.filter.model_prediction = !no_model;
     fly_opt.delay_compensation = !no_delay_comp;
+    fly_opt.filter.heading_bias = !no_heading;
+    fly_sim.render = !geometric;
     if (!vision_off.empty()) {
       if (!(vision_off[1] > vision_off[0])) throw InputError("--vision-off: TO must be after FROM");
       fly_opt.vision_off_from_s = vision_off[0];
@@ -224,7 +249,9 @@ int run(int argc, char** argv) {
     w.close();
     std::cout << "flew " << mission->name() << " for " << fmt(fly_opt.duration_s, 1) << " s: " << sum.cycles << " cycles, "
               << sum.filter.fixes << " visual fixes (" << sum.filter.fixes_rejected << " gated out), " << sum.saturated
-              << " cycles saturated, " << sum.safety_hovers << " safety hovers; wrote " << fly_out << "\n";
+              << " cycles saturated, " << sum.safety_hovers << " safety hovers";
+    if (fly_sim.render) std::cout << "; " << sum.images << " images, " << sum.bad_observations << " without a fix";
+    std::cout << "; wrote " << fly_out << "\n";
   });
   ExciteArgs ex;
   auto* excite = simulate->add_subcommand("excite", "Identification flight: a pilot holds the room, excitation on all four commands");
@@ -358,6 +385,66 @@ int run(int argc, char** argv) {
     const Params p = load_params(svg_params);
     ensure_parent_dir(svg_out);
     write_file_atomic(svg_out, marker_svg(require_section(p.marker, p, "marker", "vision marker")));
+  });
+
+  std::vector<std::string> locate_images;
+  std::string locate_params, locate_annotate;
+  std::vector<double> locate_attitude{0.0, 0.0, 0.0};
+  bool locate_json = false;
+  auto* locate = vision->add_subcommand("locate", "Find the mark in images and print each fix, or why there is none");
+  locate->add_option("IMAGE", locate_images, "front-camera image(s), any format OpenCV reads")->required();
+  locate->add_option("--params", locate_params, "parameter file (camera and marker sections; default: colibri params defaults)");
+  locate->add_option("--attitude", locate_attitude, "roll,pitch,yaw of the drone at capture, rad (navdata)")
+      ->expected(3)
+      ->delimiter(',')
+      ->capture_default_str();
+  locate->add_option("--annotate", locate_annotate,
+                     "write an annotated copy (blobs, matched ids, reprojected points); with several images, "
+                     "each image's name is appended to this one's stem");
+  locate->add_flag("--json", locate_json, "one JSON object per line: image, ok, x, y, z, yaw, reason");
+  locate->callback([&] {
+    const Params p = load_params(locate_params);
+    const auto& cam = require_section(p.camera, p, "camera", "vision locate");
+    const auto& mk = require_section(p.marker, p, "marker", "vision locate");
+    if (!locate_annotate.empty()) ensure_parent_dir(locate_annotate);
+    // Read every image before writing anything.
+    std::vector<cv::Mat> images;
+    for (const auto& f : locate_images) {
+      if (!std::filesystem::is_regular_file(f)) throw InputError(f + ": no such image file");
+      cv::Mat m = cv::imread(f, cv::IMREAD_COLOR);
+      if (m.empty()) throw InputError(f + ": not an image OpenCV can read");
+      images.push_back(m);
+    }
+    for (std::size_t i = 0; i < images.size(); ++i) {
+      const auto obs = vision::locate_mark(images[i], locate_attitude[0], locate_attitude[1], locate_attitude[2], cam, mk);
+      if (locate_json) {
+        std::cout << "{\"image\": " << json_string(locate_images[i]) << ", \"ok\": " << (obs.ok ? "true" : "false");
+        if (obs.ok)
+          std::cout << ", \"x\": " << format_double(obs.p_w_b(0)) << ", \"y\": " << format_double(obs.p_w_b(1))
+                    << ", \"z\": " << format_double(obs.p_w_b(2)) << ", \"yaw\": " << format_double(obs.yaw_from_mark)
+                    << ", \"reason\": null}\n";
+        else
+          std::cout << ", \"x\": null, \"y\": null, \"z\": null, \"yaw\": null, \"reason\": " << json_string(obs.reason) << "}\n";
+      } else if (obs.ok) {
+        std::cout << locate_images[i] << ": x " << fmt(obs.p_w_b(0)) << " m, y " << fmt(obs.p_w_b(1)) << " m (z "
+                  << fmt(obs.p_w_b(2)) << " m, yaw " << fmt(obs.yaw_from_mark) << " rad from the mark; reprojection "
+                  << fmt(obs.reprojection_rms_px, 2) << " px RMS)\n";
+      } else {
+        std::cout << locate_images[i] << ": no fix: " << obs.reason << "\n";
+      }
+      if (!locate_annotate.empty()) {
+        std::filesystem::path out(locate_annotate);
+        if (images.size() > 1)
+          out = out.parent_path() / (out.stem().string() + "_" + std::filesystem::path(locate_images[i]).stem().string() +
+                                     out.extension().string());
+        cv::Mat a = images[i].clone();
+        vision::annotate(a, obs);
+        std::vector<uchar> buf;
+        if (!cv::imencode(out.extension().string().empty() ? ".png" : out.extension().string(), a, buf))
+          throw InputError(out.string() + ": cannot encode an image of this type");
+        write_file_atomic(out, std::string(buf.begin(), buf.end()));
+      }
+    }
   });
 
   // demo

@@ -30,6 +30,10 @@ Params default_params() {
   // on real flights) that the constant-velocity model (6) does not hold: 0.03 m/sqrt(s) lets the
   // position's uncertainty grow about as fast as that drift between fixes.
   f.position_walk = 0.03;
+  // Navdata yaw drifts about 0.04 rad a minute on real flights (../paper NOTES): 0.005 rad/sqrt(s).
+  f.yaw_bias_walk = 0.005;
+  // The mark's own heading, from IPPE on a 30 cm mark at 2-3.5 m: within about 0.08 rad.
+  f.meas_vis_yaw = 0.05;
   f.meas_z = 0.02;
   f.meas_yaw = 0.01;
   f.meas_vx = 0.05;
@@ -163,6 +167,7 @@ struct Scalar {
 
 const Scalar<FilterParams> kFilterKeys[] = {
     {"position_walk", &FilterParams::position_walk, kPositive, "m/sqrt(s), horizontal position random walk between fixes"},
+    {"yaw_bias_walk", &FilterParams::yaw_bias_walk, kPositive, "rad/sqrt(s), random walk of the navdata yaw's offset"},
 };
 
 const Scalar<FilterParams> kMeasurementKeys[] = {
@@ -172,6 +177,7 @@ const Scalar<FilterParams> kMeasurementKeys[] = {
     {"vy", &FilterParams::meas_vy, kPositive, "m/s, body frame"},
     {"vis_x", &FilterParams::meas_vis_x, kPositive, "m, world frame"},
     {"vis_y", &FilterParams::meas_vis_y, kPositive, "m, world frame"},
+    {"vis_yaw", &FilterParams::meas_vis_yaw, kPositive, "rad, heading from the mark's pose"},
 };
 
 const Scalar<ArdronePlantParams> kArdroneKeys[] = {

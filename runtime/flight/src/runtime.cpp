@@ -2,11 +2,13 @@
 #include "colibri/flight/runtime.hpp"
 
 #include <algorithm>
+#include <deque>
 #include <cmath>
 #include <sstream>
 
 #include "colibri/core/angles.hpp"
 #include "colibri/core/error.hpp"
+#include "colibri/estimation/heading_bias.hpp"
 #include "colibri/sim/simulator.hpp"
 
 namespace colibri::flight {
@@ -15,12 +17,13 @@ SimLink::SimLink(sim::Simulator& sim, double end_s) : sim_(sim), end_s_(end_s) {
 
 bool SimLink::receive(LinkInput& in) {
   while (sim_.time() < end_s_ - 1e-9) {
-    const sim::SimOutput o = sim_.step(u_);
-    if (!o.nav && !o.fix) continue;
+    sim::SimOutput o = sim_.step(u_);
+    if (!o.nav && !o.fix && !o.frame) continue;
     in = LinkInput{};
     in.t = o.t;
     in.nav = o.nav;
     in.fix = o.fix;
+    if (o.frame) in.image = LinkInput::Image{o.frame->t_capture, std::move(o.frame->bgr)};
     in.truth = sim_.truth();
     return true;
   }
@@ -31,6 +34,7 @@ void SimLink::send(double /*t*/, const Vec4& u) { u_ = u; }
 
 void FlightOptions::validate() const {
   filter.validate();
+  vision.validate();
   if (!(max_position_std > 0)) throw InputError("flight: max_position_std must be > 0 m");
   if (!(duration_s > 0)) throw InputError("flight: duration must be > 0 s, got " + std::to_string(duration_s));
 }
@@ -83,6 +87,7 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
   const FilterParams& fp = require_section(p.filter, p, "filter", "the flight runtime");
   const ControllerParams& cp = require_section(p.controller, p, "controller", "the flight runtime");
   estimation::KalmanFilter filter(fp, o.filter, model);
+  estimation::HeadingBias heading(fp);
   control::CommandHistory sent;
   FlightSummary sum;
   std::optional<double> t0;
@@ -90,7 +95,31 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
   bool hovering = false;
   LinkInput in;
   std::optional<VisualFix> logged_fix;  // a fix logged with the next navdata row
+  std::deque<NavSample> recent_nav;     // the attitude at each image's capture time
+  const CameraParams* cam = p.camera ? &*p.camera : nullptr;
+  const MarkerParams* mark = p.marker ? &*p.marker : nullptr;
   while (link.receive(in)) {
+    if (in.image && t0) {
+      if (!cam || !mark) throw InputError(p.source + ": images need the camera and marker sections");
+      // Deterministic here; on a real link this runs on the vision thread, off the control path.
+      ++sum.images;
+      NavSample att = recent_nav.empty() ? NavSample{} : recent_nav.back();
+      for (auto it = recent_nav.rbegin(); it != recent_nav.rend(); ++it)
+        if (it->t <= in.image->t_capture) {
+          att = *it;
+          break;
+        }
+      const double yaw = o.filter.heading_bias ? heading.corrected(att.yaw) : att.yaw;
+      const vision::MarkObservation obs = vision::locate_mark(in.image->bgr, att.roll, att.pitch, yaw, *cam, *mark, o.vision);
+      const double tc = in.image->t_capture - *t0;
+      const bool hidden = tc >= o.vision_off_from_s && tc < o.vision_off_to_s;
+      if (obs.ok && !hidden) {
+        in.fix = VisualFix{in.image->t_capture, obs.p_w_b(0), obs.p_w_b(1)};
+        if (o.filter.heading_bias) heading.add(in.image->t_capture, att.yaw, obs.yaw_from_mark);
+      } else if (!obs.ok) {
+        ++sum.bad_observations;
+      }
+    }
     if (in.fix && t0) {
       const double tc = in.fix->t_capture - *t0;
       const bool hidden = tc >= o.vision_off_from_s && tc < o.vision_off_to_s;
@@ -101,17 +130,21 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     }
     if (!in.nav) continue;  // a fix alone: fused, the next navdata sample runs the cycle
     const NavSample& nav = *in.nav;
+    recent_nav.push_back(nav);
+    while (recent_nav.size() > 1 && nav.t - recent_nav.front().t > 1.0) recent_nav.pop_front();
     if (!t0) {
       t0 = nav.t;
       // Start where the mission starts (the take-off spot), heading and height as reported.
       const control::Reference r0 = m.at(0.0);
       Vec8 x0 = Vec8::Zero();
-      x0 << r0.x(0), r0.x(1), nav.z, nav.yaw, 0, 0, 0, 0;
+      x0 << r0.x(0), r0.x(1), nav.z, nav.yaw, 0, 0, 0, 0;  // no mark heading yet: navdata's yaw
       x0.segment<2>(kXDot) = rotate_yaw(nav.yaw, Vec2(nav.vx_b, nav.vy_b));
       filter.reset(nav.t, x0, (Vec8() << 0.3, 0.3, 0.05, 0.05, 0.1, 0.1, 0.1, 0.1).finished());
     }
     const double tm = nav.t - *t0;
-    filter.add_navdata(nav, sent.delayed(nav.t, model.delay_s));
+    NavSample nav_c = nav;
+    if (o.filter.heading_bias) nav_c.yaw = heading.corrected(nav.yaw);
+    filter.add_navdata(nav_c, sent.delayed(nav.t, model.delay_s));
     const Vec8& x = filter.state().x;
     const Target tgt = control_target(x, nav.t, tm, m, model, sent, o.delay_compensation);
     control::ControlOutput c = control::inverse_dynamics(tgt.x, tgt.ref, cp, model.K);
@@ -162,6 +195,7 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     if (tm >= o.duration_s) break;
   }
   sum.filter = filter.stats();
+  sum.heading_offset = heading.offset();
   return sum;
 }
 
@@ -176,6 +210,8 @@ FlightSummary simulate_mission(const Params& p, const missions::Mission& m, cons
   opt.plant = sim::parse_plant(so.plant);
   opt.seed = so.seed;
   opt.wind = so.wind;
+  opt.render = so.render;
+  opt.geometric_fixes = !so.render;
   sim::Simulator simulator(q, opt);
   TruthState s0;
   s0.s.head<4>() = m.at(0.0).x;

@@ -33,12 +33,16 @@ struct FilterParams {
   /// m/sqrt(s): random walk of the horizontal position, Q_xx += position_walk^2 dt (the navdata
   /// velocities' unmodelled bias, integrated), so the position's uncertainty grows without fixes.
   double position_walk = 0.0;
+  /// rad/sqrt(s): random walk of the navdata yaw's offset from the true heading, estimated from the
+  /// mark's heading (HeadingBias in runtime/estimation).
+  double yaw_bias_walk = 0.0;
   double meas_z = 0.0;      ///< m, navdata altitude
   double meas_yaw = 0.0;    ///< rad, navdata yaw
   double meas_vx = 0.0;     ///< m/s, navdata body velocity along x_b
   double meas_vy = 0.0;     ///< m/s, navdata body velocity along y_b
   double meas_vis_x = 0.0;  ///< m, visual fix x_w
   double meas_vis_y = 0.0;  ///< m, visual fix y_w
+  double meas_vis_yaw = 0.0;  ///< rad, heading from the mark's pose
 };
 
 /// `controller`: gains of the inverse-dynamics law (12) and output limits.

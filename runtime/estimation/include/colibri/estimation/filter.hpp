@@ -66,6 +66,9 @@ struct FilterOptions {
   bool late_fusion = true;
   double history_s = 0.6;  ///< s of navdata kept for replay (longer-late fixes are fused as current)
   bool model_prediction = true;  ///< use model (3) with K when a model is given
+  /// Correct the navdata yaw by its offset estimated from the mark's heading (HeadingBias) before
+  /// the navdata update and the vision's world transform. Off: navdata yaw as reported (the paper).
+  bool heading_bias = true;
   void validate() const;  ///< throws InputError naming the bad field
 };
 

@@ -8,12 +8,15 @@
 #include <optional>
 #include <string>
 
+#include <opencv2/core.hpp>
+
 #include "colibri/control/controller.hpp"
 #include "colibri/core/flight_log.hpp"
 #include "colibri/core/params.hpp"
 #include "colibri/core/types.hpp"
 #include "colibri/estimation/filter.hpp"
 #include "colibri/missions/mission.hpp"
+#include "colibri/vision/marker.hpp"
 
 namespace colibri::sim {
 class Simulator;
@@ -25,7 +28,12 @@ namespace colibri::flight {
 struct LinkInput {
   double t = 0.0;                     ///< s, link time of arrival
   std::optional<NavSample> nav;       ///< a navdata sample
-  std::optional<VisualFix> fix;       ///< a visual fix (with its capture time)
+  std::optional<VisualFix> fix;       ///< a visual fix (with its capture time), from a backend that makes them
+  struct Image {
+    double t_capture = 0.0;  ///< s, link time the image was taken
+    cv::Mat bgr;             ///< front camera, CV_8UC3
+  };
+  std::optional<Image> image;         ///< a front-camera image, for the marker vision
   std::optional<TruthState> truth;    ///< ground truth, when the backend knows it (simulation)
 };
 
@@ -40,7 +48,8 @@ class Link {
 };
 
 /// The in-process simulator behind the Link interface: deterministic, faster than real time. Each
-/// receive() steps the simulator (with the last command sent) until navdata or a fix arrives.
+/// receive() steps the simulator (with the last command sent) until navdata, a fix or an image
+/// arrives (images when the simulator renders, geometric fixes otherwise).
 class SimLink : public Link {
  public:
   /// `sim` must outlive the link; `end_s`: receive() returns false past this time.
@@ -65,6 +74,7 @@ struct FlightOptions {
   double duration_s = 60.0;  ///< s, mission time flown
   /// Vision hidden between these times (mission time, s): fixes dropped before the filter.
   double vision_off_from_s = -1.0, vision_off_to_s = -1.0;
+  vision::VisionOptions vision;
   void validate() const;  ///< throws InputError naming the bad field
 };
 
@@ -72,7 +82,10 @@ struct FlightSummary {
   std::uint64_t cycles = 0;          ///< control cycles (navdata samples)
   std::uint64_t saturated = 0;       ///< cycles with any command saturated
   std::uint64_t safety_hovers = 0;   ///< cycles commanded to hover by the safety
+  std::uint64_t images = 0;          ///< images the vision looked at
+  std::uint64_t bad_observations = 0;  ///< images without a fix (not four blobs, no upright pose, ...)
   estimation::FilterStats filter;
+  double heading_offset = 0.0;       ///< rad, the navdata yaw's offset estimated at the end
 };
 
 /// Flies mission m over the link for o.duration_s: per navdata sample, predict and update the
@@ -87,6 +100,9 @@ struct SimulateOptions {
   std::string plant = "ardrone";  ///< linear | ardrone
   std::uint64_t seed = 1;
   bool wind = true;
+  /// Render every camera image and find the mark in it (the whole runtime); false: the simulator's
+  /// geometric fix model, no images (fast, for tuning).
+  bool render = true;
 };
 FlightSummary simulate_mission(const Params& p, const missions::Mission& m, const SimulateOptions& so,
                                const FlightOptions& o, LogWriter* log);
