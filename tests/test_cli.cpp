@@ -25,7 +25,7 @@ int lines(const std::string& s) {
 TEST(Cli, HelpAtEveryLevelExitsZero) {
   TempDir dir;
   for (const char* a : {"--help", "params --help", "params defaults --help", "params check --help", "log --help",
-                        "log check --help", "simulate --help", "simulate excite --help", "simulate render --help", "vision --help", "vision marker --help", "ident --help",
+                        "log check --help", "simulate --help", "simulate excite --help", "simulate render --help", "vision --help", "vision marker --help", "vision locate --help", "ident --help", "report --help",
                         "demo --help"}) {
     const auto r = run(a, dir);
     EXPECT_EQ(r.status, 0) << a;
@@ -177,6 +177,71 @@ TEST(CliIdent, BadInputExitsTwoAndWritesNothing) {
     EXPECT_EQ(lines(r.err), 1) << r.err;
     EXPECT_FALSE(std::filesystem::exists(out)) << args;
   }
+}
+
+}  // namespace
+
+namespace {
+
+TEST(CliRuntime, SimulateAMissionThenReportIt) {
+  // GIVEN the identified parameter file
+  TempDir dir;
+  const std::filesystem::path src(COLIBRI_SOURCE_DIR);
+  const auto params = (src / "datasets" / "ardrone_model.yaml").string();
+  const auto log = dir / "circle.csv";
+  // WHEN a short circle is flown with rendered images and reported
+  auto r = run("simulate circle --params " + params + " --seed 3 --duration 8 --out " + log.string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("images, 0 without a fix"), std::string::npos) << r.out;
+  r = run("log check " + log.string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("groups: vis est ref gt event"), std::string::npos) << r.out;
+  r = run("report " + log.string() + " --out " + (dir / "rep").string() + " --skip 2", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  // THEN the tables and every figure are there
+  EXPECT_NE(r.out.find("RMSE, reference - truth"), std::string::npos) << r.out;
+  EXPECT_NE(read_text(dir / "rep" / "report.md").find("| RMSE | "), std::string::npos);
+  for (const char* f : {"axes.png", "axes.svg", "topview.png", "topview.svg", "estimation.png", "estimation.svg"})
+    EXPECT_TRUE(std::filesystem::exists(dir / "rep" / f)) << f;
+}
+
+TEST(CliRuntime, BadMissionsAndLogsExitTwoNamingThePlace) {
+  TempDir dir;
+  write_text(dir / "m.yaml", "waypoints:\n  - {x: 0, y: 0, z: 1, dwell: 2}\n  - {x: 0, y: 0, zz: 1, dwell: 2}\n");
+  const auto out = dir / "f.csv";
+  auto r = run("simulate " + (dir / "m.yaml").string() + " --geometric --out " + out.string(), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("m.yaml:3: waypoint: unknown key 'zz'"), std::string::npos) << r.err;
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  r = run("simulate nowhere --out " + out.string(), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("neither a builtin"), std::string::npos) << r.err;
+  // a log without the runtime's columns cannot be reported
+  const std::filesystem::path src(COLIBRI_SOURCE_DIR);
+  r = run("report " + (src / "datasets" / "excite_ardrone_seed2_60s.csv").string() + " --out " + (dir / "rep").string(), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("no est_* columns"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "rep"));
+}
+
+TEST(CliRuntime, VisionLocatePrintsJsonLinesAndAnnotates) {
+  TempDir dir;
+  ASSERT_EQ(run("simulate render --pose 0.3,-0.2,1.1,0.3,0.05,0.1 --out " + (dir / "a.png").string(), dir).status, 0);
+  ASSERT_EQ(run("simulate render --pose 0,0,1.2,0,0,3 --out " + (dir / "b.png").string(), dir).status, 0);
+  const auto r = run("vision locate " + (dir / "a.png").string() + " " + (dir / "b.png").string() +
+                         " --attitude 0.3,0.05,0.1 --json --annotate " + (dir / "ann.png").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(lines(r.out), 2);
+  EXPECT_NE(r.out.find("\"ok\": true, \"x\": 0.29"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\"ok\": false, \"x\": null, \"y\": null, \"z\": null, \"yaw\": null, \"reason\": \"found 0 orange blobs"),
+            std::string::npos)
+      << r.out;
+  EXPECT_TRUE(std::filesystem::exists(dir / "ann_a.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "ann_b.png"));
+  const auto bad = run("vision locate " + (dir / "none.png").string(), dir);
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_EQ(lines(bad.err), 1) << bad.err;
 }
 
 }  // namespace

@@ -17,6 +17,8 @@
 #include "colibri/core/files.hpp"
 #include "colibri/core/flight_log.hpp"
 #include "colibri/core/params.hpp"
+#include "colibri/flight/analysis.hpp"
+#include "colibri/flight/report.hpp"
 #include "colibri/flight/runtime.hpp"
 #include "colibri/ident/identify.hpp"
 #include "colibri/ident/report.hpp"
@@ -372,6 +374,21 @@ int run(int argc, char** argv) {
     write_params(ident_out, p);
     std::cout << ident::figures_table(r, vf);
     std::cout << "wrote " << ident_out << (ident_report.empty() ? "" : " and " + ident_report + "/report.md") << "\n";
+  });
+
+  // report
+  std::string report_log, report_out;
+  double report_skip = 5.0;
+  auto* report = app.add_subcommand("report", "Tables and figures of a flown mission (docs/runtime.md)");
+  report->add_option("LOG", report_log, "flight log the runtime wrote")->required();
+  report->add_option("--out", report_out, "directory for report.md and the figures")->required();
+  report->add_option("--skip", report_skip, "settling time left out of the errors, s")->capture_default_str();
+  report->callback([&] {
+    if (!(report_skip >= 0)) throw InputError("--skip must be >= 0 s");
+    const FlightLog fl = read_log(report_log);
+    const auto figs = flight::analyse(fl, report_skip);
+    flight::write_flight_report(report_out, fl, figs, report_skip, cmdline);
+    std::cout << flight::figures_table(figs) << "wrote " << (std::filesystem::path(report_out) / "report.md").string() << "\n";
   });
 
   // vision

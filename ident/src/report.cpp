@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "colibri/core/files.hpp"
+#include "colibri/core/plot.hpp"
 
 namespace colibri::ident {
 namespace {
@@ -83,14 +84,7 @@ void write_report(const std::filesystem::path& dir, const IdentResult& r, const 
   }
   const auto script = dir / "fig2.gp";
   write_file_atomic(script, gp.str());
-  const std::string cmd = "gnuplot '" + script.string() + "' 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) throw std::runtime_error("cannot run gnuplot (install gnuplot-nox)");
-  std::string msg;
-  char buf[256];
-  while (std::fgets(buf, sizeof buf, p)) msg += buf;
-  const int rc = pclose(p);
-  if (rc != 0) throw std::runtime_error("gnuplot failed (install gnuplot-nox): " + msg.substr(0, 200));
+  run_gnuplot(script);
 
   std::ostringstream md;
   md << "# Identification report\n\n";
