@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -136,6 +137,80 @@ void add_excite_flags(CLI::App* c, ExciteArgs& a, bool out_required) {
   c->add_option("--navdata-rate", a.navdata_rate, "override sim.navdata.rate, Hz (200 full mode, 15 demo mode)");
 }
 
+// Runs one colibri command line as if typed (the demo chains the real commands, not copies).
+void run_step(const std::vector<std::string>& args) {
+  std::vector<std::string> a{"colibri"};
+  a.insert(a.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& x : a) argv.push_back(x.data());
+  std::string line;
+  for (const auto& x : a) line += (line.empty() ? "" : " ") + x;
+  std::cerr << "demo: " << line << "\n";
+  if (run(static_cast<int>(argv.size()), argv.data()) != 0) throw std::runtime_error("demo: step failed: " + line);
+}
+
+void run_demo(const std::string& dir_s, std::uint64_t seed, const std::string& cmdline) {
+  const std::filesystem::path dir(dir_s);
+  std::filesystem::create_directories(dir);
+  auto path = [&](const std::string& f) { return (dir / f).string(); };
+  // 1. identification flights on the ardrone plant (one to fit, one held out)
+  run_step({"simulate", "excite", "--plant", "ardrone", "--duration", "90", "--seed", "1", "--out", path("excite_train.csv")});
+  run_step({"simulate", "excite", "--plant", "ardrone", "--duration", "60", "--seed", "2", "--out", path("excite_valid.csv")});
+  // 2. identification, with the Fig. 2 report
+  run_step({"ident", path("excite_train.csv"), "--validate", path("excite_valid.csv"), "--out", path("model.yaml"), "--report",
+            path("ident")});
+  // 3. the paper's four experiments with the identified model, each reported
+  const std::vector<std::string> experiments = {"hover", "waypoints", "circle", "eight"};
+  std::map<std::string, flight::FlightFigures> figs;
+  for (const auto& m : experiments) {
+    run_step({"simulate", m, "--params", path("model.yaml"), "--seed", std::to_string(seed), "--out", path(m + ".csv")});
+    run_step({"report", path(m + ".csv"), "--out", path(m)});
+    figs[m] = flight::analyse(read_log(path(m + ".csv")), 5.0);
+  }
+  // 4. the report that joins them
+  std::ostringstream md;
+  md << "# colibri demo\n\nMade by `" << cmdline << "`: every number below comes from this run (fixed seeds).\n\n";
+  md << "## 1. Identification (Fig. 2)\n\nA 90 s excitation flight of the `ardrone` plant fitted, a 60 s one held out: "
+        "[ident/report.md](ident/report.md), parameter file [model.yaml](model.yaml).\n\n";
+  md << "## 2. Tables I and II\n\nRMSE after 5 s, reference minus truth (what the vehicle did) and reference minus "
+        "estimate (what the paper could measure), against the paper's published numbers.\n\n";
+  const char* axis[4] = {"x (m)", "y (m)", "z (m)", "yaw (rad)"};
+  const double paper[2][4] = {{0.0645, 0.0655, 0.0374, 0.0162}, {0.0570, 0.0554, 0.0827, 0.0211}};
+  std::ostringstream tables;
+  for (int k = 0; k < 2; ++k) {
+    const std::string m = k == 0 ? "circle" : "eight";
+    const auto& f = figs[m];
+    tables << (k == 0 ? "Table I, circle" : "Table II, figure eight") << "\n";
+    md << "### " << (k == 0 ? "Table I: circle" : "Table II: figure eight") << "\n\n| RMSE |";
+    for (const char* a : axis) md << " " << a << " |";
+    md << "\n|---|---|---|---|---|\n";
+    auto row = [&](const std::string& name, const double* v) {
+      md << "| " << name << " |";
+      char line[160];
+      std::snprintf(line, sizeof line, "  %-22s %8.4f %8.4f %8.4f %9.4f\n", name.c_str(), v[0], v[1], v[2], v[3]);
+      tables << line;
+      for (int i = 0; i < 4; ++i) md << " " << fmt(v[i], 4) << " |";
+      md << "\n";
+    };
+    double vt[4], ve[4];
+    for (int i = 0; i < 4; ++i) {
+      vt[i] = (*f.tracking_truth)[static_cast<std::size_t>(i)].rmse;
+      ve[i] = f.tracking_est[static_cast<std::size_t>(i)].rmse;
+    }
+    row("colibri, vs truth", vt);
+    row("colibri, vs estimate", ve);
+    row("paper", paper[k]);
+    md << "\n![" << m << "](" << m << "/axes.png)\n\n![" << m << " top view](" << m << "/topview.png)\n\n";
+  }
+  md << "## 3. Experiments 1 and 2\n\n[hover](hover/report.md) (three pushes of 0.5 m/s), "
+        "[waypoints](waypoints/report.md) (the house).\n\n![hover](hover/axes.png)\n\n![house](waypoints/topview.png)\n\n";
+  md << "## 4. Odometry, filter, vision and truth (Figs. 3 and 12)\n\n![eight](eight/estimation.png)\n\n";
+  md << "## Parameter file\n\n[model.yaml](model.yaml): the default parameter file with the identified `model`; its `meta` "
+        "records the command, the inputs' SHA-256 and the fit figures.\n";
+  write_file_atomic(dir / "report.md", md.str());
+  std::cout << tables.str() << "report: " << (dir / "report.md").string() << "\n";
+}
+
 }  // namespace
 
 int run(int argc, char** argv) {
@@ -207,8 +282,8 @@ int run(int argc, char** argv) {
   std::string mission_name, fly_params, fly_out;
   flight::SimulateOptions fly_sim;
   flight::FlightOptions fly_opt;
-  bool fly_no_wind = false, no_gate = false, no_late = false, no_model = false, no_delay_comp = false, no_heading = false,
-       geometric = false;
+  bool fly_no_wind = false, no_gate = false, no_late = false, no_model = false, no_heading = false, geometric = false;
+  std::string delay_comp = "vertical";
   std::vector<double> vision_off;
   simulate->add_option("MISSION", mission_name,
                        "fly a mission through the whole runtime: hover, waypoints, circle, eight, or a mission file "
@@ -222,7 +297,9 @@ int run(int argc, char** argv) {
   simulate->add_flag("--no-gate", no_gate, "fuse every visual fix (no chi-square gate)");
   simulate->add_flag("--no-late-fusion", no_late, "fuse fixes as if captured now (the paper)");
   simulate->add_flag("--no-model-prediction", no_model, "constant-velocity prediction (the paper's eq. (6))");
-  simulate->add_flag("--no-delay-compensation", no_delay_comp, "act on the current estimate (the paper's law as printed)");
+  simulate->add_option("--delay-compensation", delay_comp,
+                       "predict over the input delays for: none (the paper's law as printed), vertical (z and yaw) or all")
+      ->capture_default_str();
   simulate->add_flag("--no-heading-bias", no_heading, "navdata yaw as reported, not corrected from the mark's heading (the paper)");
   simulate->add_flag("--geometric", geometric, "no rendering: the simulator's geometric fixes instead of the marker vision (fast)");
   simulate->add_option("--vision-off", vision_off, "hide the mark from FROM to TO s of mission time")->expected(2)->delimiter(',');
@@ -237,7 +314,10 @@ int run(int argc, char** argv) {
     fly_opt.filter.gate = !no_gate;
     fly_opt.filter.late_fusion = !no_late;
     fly_opt.filter.model_prediction = !no_model;
-    fly_opt.delay_compensation = !no_delay_comp;
+    if (delay_comp == "none") fly_opt.delay_compensation = {false, false, false};
+    else if (delay_comp == "vertical") fly_opt.delay_compensation = {false, true, true};
+    else if (delay_comp == "all") fly_opt.delay_compensation = {true, true, true};
+    else throw InputError("--delay-compensation: unknown value \"" + delay_comp + "\" (expected none, vertical or all)");
     fly_opt.filter.heading_bias = !no_heading;
     fly_sim.render = !geometric;
     if (!vision_off.empty()) {
@@ -465,20 +545,13 @@ int run(int argc, char** argv) {
   });
 
   // demo
-  ExciteArgs demo_args;
-  demo_args.duration = 60.0;
   std::string demo_dir = "out/demo";
-  auto* demo = app.add_subcommand("demo", "The main job: simulate an identification flight and print its summary");
+  std::uint64_t demo_seed = 1;
+  auto* demo = app.add_subcommand(
+      "demo", "The main job: identification flights, identification, the paper's four experiments flown and reported");
   demo->add_option("--dir", demo_dir, "where the outputs go")->capture_default_str();
-  demo->add_option("--duration", demo_args.duration, "flight length, s")->capture_default_str();
-  demo->add_option("--seed", demo_args.seed, "master seed")->capture_default_str();
-  demo->callback([&] {
-    std::filesystem::create_directories(demo_dir);
-    demo_args.out = (std::filesystem::path(demo_dir) / "excite.csv").string();
-    std::cerr << "demo: flying a " << fmt(demo_args.duration, 0) << " s identification flight on the ardrone plant...\n";
-    const auto sum = run_excite(demo_args);
-    std::cout << excite_summary_text(sum, demo_args.out, demo_args.plant.c_str());
-  });
+  demo->add_option("--seed", demo_seed, "seed of the experiments' flights")->capture_default_str();
+  demo->callback([&] { run_demo(demo_dir, demo_seed, cmdline); });
 
   try {
     app.parse(argc, argv);

@@ -55,19 +55,16 @@ struct Target {
 };
 
 Target control_target(const Vec8& x_est, double t, double t_mission, const missions::Mission& m, const ModelParams& model,
-                      const control::CommandHistory& sent, bool compensate) {
+                      const control::CommandHistory& sent, const std::array<bool, 3>& compensate) {
   Target out;
-  if (!compensate) {
-    out.x = x_est;
-    out.ref = m.at(t_mission);
-    return out;
-  }
-  const double h[3] = {std::max(model.delay_s(0), model.delay_s(1)), model.delay_s(2), model.delay_s(3)};
   out.x = x_est;
-  for (int g = 0; g < 3; ++g) {
-    const Vec8 xp = control::predict_ahead(x_est, t, h[g], model, sent);
-    const control::Reference r = m.at(t_mission + h[g]);
-    const int axes[3][2] = {{0, 1}, {2, 2}, {3, 3}};
+  const control::Reference now = m.at(t_mission);
+  const double h[3] = {std::max(model.delay_s(0), model.delay_s(1)), model.delay_s(2), model.delay_s(3)};
+  const int axes[3][2] = {{0, 1}, {2, 2}, {3, 3}};
+  for (std::size_t g = 0; g < 3; ++g) {
+    const bool on = compensate[g] && h[g] > 0.0;
+    const Vec8 xp = on ? control::predict_ahead(x_est, t, h[g], model, sent) : x_est;
+    const control::Reference r = on ? m.at(t_mission + h[g]) : now;
     for (int a : axes[g]) {
       out.x(a) = xp(a);
       out.x(a + 4) = xp(a + 4);

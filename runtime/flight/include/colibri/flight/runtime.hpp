@@ -3,6 +3,7 @@
 // safety, and logs every cycle (paper Fig. 7, docs/runtime.md).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -66,9 +67,12 @@ class SimLink : public Link {
 
 struct FlightOptions {
   estimation::FilterOptions filter;
-  /// Act on the state predicted over each axis's input delay and on the reference there (a Smith
-  /// predictor with model (3)). Off: the paper's law on the current estimate.
-  bool delay_compensation = true;
+  /// Per axis group (horizontal, z, yaw): act on the state predicted over the group's input delay
+  /// and on the reference there (a Smith predictor with model (3)); off: the paper's law on the
+  /// current estimate. Default: z and yaw only, where model (3) is the plant to within 0.5 % VAF;
+  /// horizontally the firmware's attitude loop is not a pure delay, and the prediction's error
+  /// costs more than the delay it removes (docs/runtime.md has the figures).
+  std::array<bool, 3> delay_compensation{false, true, true};
   /// m: a horizontal position standard deviation above this commands a hover (all zeros).
   double max_position_std = 0.5;
   double duration_s = 60.0;  ///< s, mission time flown
