@@ -44,8 +44,8 @@ Params default_params() {
 
   ControllerParams c;
   // Set by hand on the ardrone plant with its identified model (docs/runtime.md): horizontal
-  // natural frequency 2 rad/s, damping 0.875 (stiff enough to hold 0.2 m/s gusts within 0.1 m;
-  // at 2.4 rad/s the 0.28 s delay's residual makes x ring); z and yaw 1.7 and 2 rad/s.
+  // natural frequency 2 rad/s at damping 0.875, conservative against the 0.28 s horizontal lag;
+  // z and yaw 1.7 and 2 rad/s. The untuned defaults gain tuning is measured against.
   c.kp << 4.0, 4.0, 3.0, 4.0;
   c.kd << 3.5, 3.5, 3.0, 3.5;
   c.u_max.setOnes();
