@@ -26,6 +26,7 @@ add_subdirectory(core)
 add_subdirectory(sim)
 add_subdirectory(runtime)
 add_subdirectory(ident)
+add_subdirectory(tuning)
 add_subdirectory(apps)
 
 if(COLIBRI_BENCH)

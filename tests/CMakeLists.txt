@@ -43,3 +43,7 @@ target_link_libraries(test_flight PRIVATE colibri::flight colibri::missions coli
 
 colibri_test(test_vision test_vision.cpp)
 target_link_libraries(test_vision PRIVATE colibri::vision colibri::sim colibri::core opencv_imgproc)
+
+# Tuning replays minutes of flight hundreds of times: plain build only.
+colibri_test(test_tuning test_tuning.cpp LABELS no-sanitizer)
+target_link_libraries(test_tuning PRIVATE colibri::tuning colibri::flight colibri::missions colibri::core)

@@ -25,7 +25,7 @@ int lines(const std::string& s) {
 TEST(Cli, HelpAtEveryLevelExitsZero) {
   TempDir dir;
   for (const char* a : {"--help", "params --help", "params defaults --help", "params check --help", "log --help",
-                        "log check --help", "simulate --help", "simulate excite --help", "simulate render --help", "vision --help", "vision marker --help", "vision locate --help", "ident --help", "report --help",
+                        "log check --help", "simulate --help", "simulate excite --help", "simulate render --help", "vision --help", "vision marker --help", "vision locate --help", "ident --help", "report --help", "tune --help", "tune filter --help",
                         "demo --help"}) {
     const auto r = run(a, dir);
     EXPECT_EQ(r.status, 0) << a;
@@ -242,6 +242,27 @@ TEST(CliRuntime, VisionLocatePrintsJsonLinesAndAnnotates) {
   const auto bad = run("vision locate " + (dir / "none.png").string(), dir);
   EXPECT_EQ(bad.status, 2);
   EXPECT_EQ(lines(bad.err), 1) << bad.err;
+}
+
+}  // namespace
+
+namespace {
+
+TEST(CliTune, BadFilterTuningExitsTwoAndWritesNothing) {
+  TempDir dir;
+  const std::filesystem::path src(COLIBRI_SOURCE_DIR);
+  const auto params = (src / "datasets" / "ardrone_model.yaml").string();
+  const auto log = (src / "datasets" / "excite_ardrone_seed2_60s.csv").string();
+  const auto out = dir / "tuned.yaml";
+  for (const std::string& args : {"tune filter " + log + " --params " + params + " --algorithm LN_NOSUCH --out " + out.string(),
+                                  "tune filter " + log + " --params " + params + " --algorithm LD_MMA --out " + out.string(),
+                                  "tune filter " + log + " --params " + params + " --objective rmse --out " + out.string(),
+                                  "tune filter " + log + " --params " + (dir / "none.yaml").string() + " --out " + out.string()}) {
+    const auto r = run(args, dir);
+    EXPECT_EQ(r.status, 2) << args << ": " << r.err;
+    EXPECT_EQ(lines(r.err), 1) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(out)) << args;
+  }
 }
 
 }  // namespace

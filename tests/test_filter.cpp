@@ -55,6 +55,14 @@ TEST(Filter, NavdataUpdateWrapsTheYawInnovation) {
   EXPECT_LT(moved, 2 * std::numbers::pi - 6.2 + 1e-9);
   EXPECT_LE(std::abs(r.s.x(kPsi)), std::numbers::pi);
   EXPECT_EQ(r.dof, 4);
+  // S = P + R: log det S from its diagonal (P diagonal here, R's velocity block rotated)
+  const FilterParams f = params();
+  const double c = std::cos(-3.1), sn = std::sin(-3.1);
+  const double sxx = 0.01 + c * c * f.meas_vx * f.meas_vx + sn * sn * f.meas_vy * f.meas_vy;
+  const double syy = 0.01 + sn * sn * f.meas_vx * f.meas_vx + c * c * f.meas_vy * f.meas_vy;
+  const double sxy = c * sn * (f.meas_vx * f.meas_vx - f.meas_vy * f.meas_vy);
+  const double expect = std::log(0.01 + f.meas_z * f.meas_z) + std::log(0.01 + f.meas_yaw * f.meas_yaw) + std::log(sxx * syy - sxy * sxy);
+  EXPECT_NEAR(r.log_det_s, expect, 1e-9);
 }
 
 TEST(Filter, BodyVelocitiesAreRotatedIntoTheWorldFrame) {

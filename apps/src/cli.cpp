@@ -24,6 +24,7 @@
 #include "colibri/ident/identify.hpp"
 #include "colibri/ident/report.hpp"
 #include "colibri/missions/mission.hpp"
+#include "colibri/tuning/filter_tuning.hpp"
 #include "colibri/vision/marker.hpp"
 #include "colibri/sim/excite.hpp"
 #include "colibri/sim/simulator.hpp"
@@ -454,6 +455,63 @@ int run(int argc, char** argv) {
     write_params(ident_out, p);
     std::cout << ident::figures_table(r, vf);
     std::cout << "wrote " << ident_out << (ident_report.empty() ? "" : " and " + ident_report + "/report.md") << "\n";
+  });
+
+  // tune
+  auto* tune = app.add_subcommand("tune", "Tune the parameter file with NLopt (docs/tuning.md)");
+  tune->require_subcommand(1);
+  std::vector<std::string> tune_logs;
+  std::string tune_params, tune_out, tune_objective = "truth";
+  tuning::FilterTuningOptions tfo;
+  auto* tfilter = tune->add_subcommand("filter", "Tune the filter's standard deviations by replaying logs through the runtime's filter");
+  tfilter->add_option("LOG", tune_logs, "flight logs (the runtime's, or any with navdata, commands and fixes)")->required();
+  tfilter->add_option("--params", tune_params, "parameter file to start from (model and filter sections)")->required();
+  tfilter->add_option("--out", tune_out, "parameter file to write (atomically): --params with its filter section tuned")->required();
+  tfilter->add_option("--objective", tune_objective, "truth (RMSE against gt_* columns) or nll (innovations' likelihood)")
+      ->capture_default_str();
+  tfilter->add_option("--algorithm", tfo.algorithm, "NLopt derivative-free algorithm")->capture_default_str();
+  tfilter->add_option("--max-evals", tfo.max_evaluations, "largest number of replays")->capture_default_str();
+  tfilter->callback([&] {
+    tfo.objective = tuning::parse_objective(tune_objective);
+    tfo.validate();
+    Params p = read_params(tune_params);
+    std::vector<FlightLog> logs;
+    std::vector<InputRecord> inputs{{tune_params, sha256_file(tune_params)}};
+    for (const auto& f : tune_logs) {
+      logs.push_back(read_log(f));
+      inputs.push_back({f, sha256_file(f)});
+    }
+    ensure_parent_dir(tune_out);
+    const auto r = tuning::tune_filter(logs, p, tfo);
+    auto line = [](const char* name, const tuning::ReplayFigures& f) {
+      std::ostringstream o;
+      o << name << ": ";
+      if (f.has_truth)
+        o << "position RMSE " << fmt(f.position_rmse, 4) << " m, z " << fmt(f.z_rmse, 4) << " m, yaw " << fmt(f.yaw_rmse, 4)
+          << " rad; NEES mean " << fmt(f.nees.mean, 2) << " (95 % band " << fmt(f.nees.mean_lo, 2) << "-" << fmt(f.nees.mean_hi, 2)
+          << ", " << fmt(100 * f.nees.share_in_band, 1) << " % of samples in band); ";
+      o << "navdata NIS mean " << fmt(f.nav_nis.mean, 2) << " (band " << fmt(f.nav_nis.mean_lo, 2) << "-" << fmt(f.nav_nis.mean_hi, 2)
+        << ", " << fmt(100 * f.nav_nis.share_in_band, 1) << " % in band), visual NIS mean " << fmt(f.fix_nis.mean, 2) << " (band "
+        << fmt(f.fix_nis.mean_lo, 2) << "-" << fmt(f.fix_nis.mean_hi, 2) << ", " << fmt(100 * f.fix_nis.share_in_band, 1)
+        << " % in band); nll " << fmt(f.nll, 4) << "\n";
+      return o.str();
+    };
+    p.filter = r.tuned;
+    p.meta = MetaParams{};
+    p.meta.created = utc_timestamp_now();
+    p.meta.command = cmdline;
+    p.meta.inputs = inputs;
+    p.meta.figures.emplace_back("tune_evaluations", r.evaluations);
+    p.meta.figures.emplace_back("tune_cost_before", r.cost_before);
+    p.meta.figures.emplace_back("tune_cost_after", r.cost_after);
+    for (const auto& v : tuning::filter_tuning_values()) {
+      p.meta.figures.emplace_back(std::string("bound_lo_") + v.name, v.lo);
+      p.meta.figures.emplace_back(std::string("bound_hi_") + v.name, v.hi);
+    }
+    write_params(tune_out, p);
+    std::cout << line("before", r.before) << line("after", r.after) << "objective " << tune_objective << ": "
+              << fmt(r.cost_before, 5) << " -> " << fmt(r.cost_after, 5) << " in " << r.evaluations << " replays ("
+              << tfo.algorithm << "); wrote " << tune_out << "\n";
   });
 
   // report

@@ -46,6 +46,7 @@ UpdateResult joseph_update(const FilterState& s, const Eigen::Matrix<double, M, 
   const Eigen::Matrix<double, M, M> S = h * s.P * h.transpose() + r;
   const Eigen::LDLT<Eigen::Matrix<double, M, M>> ldlt(S);
   out.nis = nu.dot(ldlt.solve(nu));
+  out.log_det_s = ldlt.vectorD().array().log().sum();
   if (gate_chi2 > 0.0 && !(out.nis <= gate_chi2)) {
     out.accepted = false;
     return out;
@@ -155,6 +156,7 @@ void KalmanFilter::add_navdata(const NavSample& nav, const Vec4& u_delayed) {
   const UpdateResult r = update_navdata(predict(s_, nav.t, f_, pm_, u_delayed), nav, f_);
   s_ = r.s;
   nav_nis_ = r.nis;
+  nav_logdet_ = r.log_det_s;
   ++stats_.navdata;
 }
 
@@ -175,6 +177,7 @@ bool KalmanFilter::add_fix(const VisualFix& fix) {
     // As if captured now (the paper's way, or a fix from the future of the last navdata).
     const UpdateResult r = update_fix(predict(s_, std::max(s_.t, fix.t_capture), f_, pm_, history_.empty() ? Vec4::Zero() : history_.back().u), fix, f_, gate);
     fix_nis_ = r.nis;
+    fix_logdet_ = r.log_det_s;
     if (!r.accepted) {
       ++stats_.fixes_rejected;
       return false;
@@ -186,6 +189,7 @@ bool KalmanFilter::add_fix(const VisualFix& fix) {
   const Entry& e = history_[k];
   const UpdateResult r = update_fix(predict(e.before, fix.t_capture, f_, pm_, e.u), fix, f_, gate);
   fix_nis_ = r.nis;
+  fix_logdet_ = r.log_det_s;
   if (!r.accepted) {
     ++stats_.fixes_rejected;
     return false;

@@ -42,6 +42,7 @@ FilterState predict(const FilterState& s, double t, const FilterParams& f, const
 struct UpdateResult {
   FilterState s;
   double nis = 0.0;        ///< normalized innovation squared, nu^T S^-1 nu
+  double log_det_s = 0.0;  ///< log det S, for the innovations' likelihood
   int dof = 0;             ///< its degrees of freedom (measurement dimension)
   bool accepted = true;    ///< false: gated out, s unchanged
 };
@@ -97,9 +98,11 @@ class KalmanFilter {
   const FilterState& state() const { return s_; }
   const FilterStats& stats() const { return stats_; }
   const FilterOptions& options() const { return opt_; }
-  /// NIS of the last navdata (4 dof) and visual (2 dof) updates.
+  /// NIS of the last navdata (4 dof) and visual (2 dof) updates, and log det S of each.
   double last_navdata_nis() const { return nav_nis_; }
   double last_fix_nis() const { return fix_nis_; }
+  double last_navdata_log_det_s() const { return nav_logdet_; }
+  double last_fix_log_det_s() const { return fix_logdet_; }
   /// sqrt of the larger horizontal position variance, m.
   double position_std() const;
 
@@ -116,7 +119,7 @@ class KalmanFilter {
   FilterState s_;
   std::deque<Entry> history_;
   FilterStats stats_;
-  double nav_nis_ = 0.0, fix_nis_ = 0.0;
+  double nav_nis_ = 0.0, fix_nis_ = 0.0, nav_logdet_ = 0.0, fix_logdet_ = 0.0;
 };
 
 }  // namespace colibri::estimation

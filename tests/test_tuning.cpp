@@ -1,0 +1,103 @@
+// Filter tuning: the runtime's filter replayed over a simulated flight, its standard deviations
+// found again from deliberately poor starts.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "colibri/core/error.hpp"
+#include "colibri/flight/runtime.hpp"
+#include "colibri/missions/mission.hpp"
+#include "colibri/tuning/filter_tuning.hpp"
+#include "test_helpers.hpp"
+
+namespace colibri::tuning {
+namespace {
+
+using colibri::testing::TempDir;
+
+Params identified() { return read_params(std::filesystem::path(COLIBRI_SOURCE_DIR) / "datasets" / "ardrone_model.yaml"); }
+
+FlightLog circle_log(const TempDir& dir) {
+  const auto m = missions::builtin("circle");
+  LogWriter w(dir / "circle.csv", flight::flight_log_groups());
+  flight::SimulateOptions so;
+  so.render = false;
+  flight::FlightOptions o;
+  o.duration_s = 60.0;
+  flight::simulate_mission(identified(), *m, so, o, &w);
+  w.close();
+  return read_log(dir / "circle.csv");
+}
+
+FilterParams scaled(FilterParams f, double k) {
+  f.process_accel *= k;
+  f.position_walk *= k;
+  for (double* v : {&f.meas_z, &f.meas_yaw, &f.meas_vx, &f.meas_vy, &f.meas_vis_x, &f.meas_vis_y}) *v *= k;
+  return f;
+}
+
+TEST(FilterTuning, TruthObjectiveRecoversFromStandardDeviationsTenTimesOff) {
+  // GIVEN a flown circle and, as reference, the filter with the simulator's true sensor noise
+  TempDir dir;
+  const std::vector<FlightLog> logs{circle_log(dir)};
+  Params truth_noise = identified();
+  const auto& s = *truth_noise.sim;
+  truth_noise.filter->meas_z = s.navdata.altitude_noise;
+  truth_noise.filter->meas_yaw = s.navdata.yaw_noise;
+  truth_noise.filter->meas_vx = truth_noise.filter->meas_vy = s.navdata.velocity_noise;
+  truth_noise.filter->meas_vis_x = truth_noise.filter->meas_vis_y = s.camera.fix_noise;
+  const double reference = replay(logs, truth_noise, estimation::FilterOptions{}).position_rmse;
+  for (double k : {10.0, 0.1}) {
+    // WHEN tuning starts from every standard deviation scaled by k
+    Params p = identified();
+    p.filter = scaled(*p.filter, k);
+    FilterTuningOptions o;
+    o.max_evaluations = 150;
+    const FilterTuningResult r = tune_filter(logs, p, o);
+    // THEN the position RMSE comes within 10 % of the reference's (or better)
+    EXPECT_LE(r.after.position_rmse, 1.1 * reference) << "start x" << k << ": before " << r.before.position_rmse;
+    EXPECT_LT(r.cost_after, r.cost_before);
+    EXPECT_LE(r.evaluations, 151);
+  }
+}
+
+TEST(FilterTuning, LikelihoodFindsTheNavdataNoiseWithoutTruth) {
+  // GIVEN a flown circle, tuned by the innovations' likelihood alone (no gt_* needed)
+  TempDir dir;
+  const std::vector<FlightLog> logs{circle_log(dir)};
+  FilterTuningOptions o;
+  o.objective = Objective::kNll;
+  o.max_evaluations = 150;
+  const FilterTuningResult r = tune_filter(logs, identified(), o);
+  // THEN the navdata standard deviations come out within a factor of 1.5 of the simulator's
+  const Params p = identified();
+  const auto& n = p.sim->navdata;
+  const std::pair<double, double> pairs[] = {{r.tuned.meas_z, n.altitude_noise},
+                                             {r.tuned.meas_yaw, n.yaw_noise},
+                                             {r.tuned.meas_vx, n.velocity_noise},
+                                             {r.tuned.meas_vy, n.velocity_noise}};
+  for (const auto& [got, sim] : pairs) {
+    EXPECT_LT(got, 1.5 * sim) << got << " against " << sim;
+    EXPECT_GT(got, sim / 1.5) << got << " against " << sim;
+  }
+  EXPECT_LT(r.cost_after, r.cost_before);
+}
+
+TEST(FilterTuning, BadOptionsAreRefusedByName) {
+  FilterTuningOptions o;
+  o.algorithm = "LN_NOSUCH";
+  EXPECT_THROW(o.validate(), InputError);
+  o.algorithm = "LD_LBFGS";  // needs gradients
+  EXPECT_THROW(o.validate(), InputError);
+  o.algorithm = "GN_CRS2_LM";
+  EXPECT_NO_THROW(o.validate());
+  EXPECT_THROW(parse_objective("rmse"), InputError);
+  // the truth objective needs truth
+  FlightLog no_truth;
+  no_truth.source = "x.csv";
+  no_truth.rows.resize(3);
+  EXPECT_THROW(tune_filter({no_truth}, identified(), FilterTuningOptions{}), InputError);
+}
+
+}  // namespace
+}  // namespace colibri::tuning

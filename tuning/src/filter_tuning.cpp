@@ -1,0 +1,213 @@
+// Filter tuning over logs with NLopt (filter_tuning.hpp).
+#include "colibri/tuning/filter_tuning.hpp"
+
+#include <nlopt.hpp>
+
+#include <cmath>
+#include <numbers>
+
+#include "colibri/control/controller.hpp"
+#include "colibri/core/angles.hpp"
+#include "colibri/core/error.hpp"
+
+namespace colibri::tuning {
+
+namespace {
+
+// Chi-square quantiles (2.5 % and 97.5 %) for the degrees of freedom used here.
+std::array<double, 2> chi2_band(int dof) {
+  switch (dof) {
+    case 2: return {0.0506, 7.3778};
+    case 4: return {0.4844, 11.1433};
+    default: return {2.1797, 17.5345};  // 8
+  }
+}
+
+struct Acc {
+  int dof;
+  std::size_t n = 0, inside = 0;
+  double sum = 0.0;
+  void add(double v) {
+    const auto b = chi2_band(dof);
+    ++n;
+    sum += v;
+    inside += (v >= b[0] && v <= b[1]) ? 1 : 0;
+  }
+  Consistency get() const {
+    Consistency c;
+    c.dof = dof;
+    c.n = n;
+    if (n == 0) return c;
+    c.mean = sum / static_cast<double>(n);
+    const double half = 1.96 * std::sqrt(2.0 * dof / static_cast<double>(n));
+    c.mean_lo = dof - half;
+    c.mean_hi = dof + half;
+    c.share_in_band = static_cast<double>(inside) / static_cast<double>(n);
+    return c;
+  }
+};
+
+// The tuned values as pointers into FilterParams, in filter_tuning_values() order.
+std::array<double*, 11> fields(FilterParams& f) {
+  return {&f.process_accel(0), &f.process_accel(1), &f.process_accel(2), &f.process_accel(3), &f.position_walk,
+          &f.meas_z,           &f.meas_yaw,         &f.meas_vx,          &f.meas_vy,          &f.meas_vis_x, &f.meas_vis_y};
+}
+
+}  // namespace
+
+const std::array<TunedValue, 11>& filter_tuning_values() {
+  static const std::array<TunedValue, 11> v = {{{"process_accel.x", 0.01, 30.0},
+                                                {"process_accel.y", 0.01, 30.0},
+                                                {"process_accel.z", 0.01, 30.0},
+                                                {"process_accel.yaw", 0.01, 30.0},
+                                                {"position_walk", 1e-4, 1.0},
+                                                {"measurement.z", 1e-3, 1.0},
+                                                {"measurement.yaw", 1e-4, 0.5},
+                                                {"measurement.vx", 1e-3, 1.0},
+                                                {"measurement.vy", 1e-3, 1.0},
+                                                {"measurement.vis_x", 1e-3, 1.0},
+                                                {"measurement.vis_y", 1e-3, 1.0}}};
+  return v;
+}
+
+Objective parse_objective(const std::string& s) {
+  if (s == "truth") return Objective::kTruth;
+  if (s == "nll") return Objective::kNll;
+  throw InputError("--objective: unknown objective \"" + s + "\" (expected truth or nll)");
+}
+
+void FilterTuningOptions::validate() const {
+  if (nlopt_algorithm_from_string(algorithm.c_str()) < 0)
+    throw InputError("--algorithm: unknown NLopt algorithm \"" + algorithm + "\" (for example LN_SBPLX, LN_NELDERMEAD, LN_COBYLA, GN_CRS2_LM)");
+  if (algorithm.size() < 2 || algorithm[1] != 'N')
+    throw InputError("--algorithm: " + algorithm + " needs gradients; use a derivative-free one (LN_* or GN_*)");
+  if (max_evaluations < 1) throw InputError("tune filter: max_evaluations must be >= 1");
+  if (!(relative_tolerance > 0)) throw InputError("tune filter: relative_tolerance must be > 0");
+}
+
+ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const estimation::FilterOptions& fo) {
+  const ModelParams& model = require_section(p.model, p, "model", "filter replay");
+  const FilterParams& fp = require_section(p.filter, p, "filter", "filter replay");
+  ReplayFigures out;
+  out.has_truth = !logs.empty();
+  for (const auto& l : logs) out.has_truth = out.has_truth && l.groups.gt;
+  Acc nav{4}, fix{2}, nees{8};
+  double se_pos = 0, se_z = 0, se_yaw = 0, nll = 0;
+  std::size_t n = 0, updates = 0;
+  const double log2pi = std::log(2.0 * std::numbers::pi);
+  for (const FlightLog& log : logs) {
+    if (log.rows.empty()) continue;
+    // The heading offset needs the mark's own heading, which logs do not carry: replay without it.
+    estimation::FilterOptions o = fo;
+    o.heading_bias = false;
+    estimation::KalmanFilter kf(fp, o, model);
+    control::CommandHistory sent;
+    const LogRow& r0 = log.rows.front();
+    Vec8 x0 = Vec8::Zero();
+    x0 << (r0.has_est ? r0.est(0) : 0.0), (r0.has_est ? r0.est(1) : 0.0), r0.nav.z, r0.nav.yaw, 0, 0, 0, 0;
+    kf.reset(r0.t, x0, (Vec8() << 0.3, 0.3, 0.05, 0.05, 0.1, 0.1, 0.1, 0.1).finished());
+    for (const LogRow& r : log.rows) {
+      if (r.has_vis) {
+        kf.add_fix(r.vis);
+        fix.add(kf.last_fix_nis());
+        // Gated fixes count too: otherwise a tiny visual noise, which gates every fix out, would
+        // look likely.
+        nll += 0.5 * (kf.last_fix_nis() + kf.last_fix_log_det_s() + 2 * log2pi);
+        ++updates;
+      }
+      kf.add_navdata(r.nav, sent.delayed(r.t, model.delay_s));
+      sent.push(r.t, r.u);
+      sent.trim(r.t, 1.5);
+      nav.add(kf.last_navdata_nis());
+      nll += 0.5 * (kf.last_navdata_nis() + kf.last_navdata_log_det_s() + 4 * log2pi);
+      ++updates;
+      if (r.has_gt) {
+        const Vec8& x = kf.state().x;
+        Vec8 e = x - r.gt;
+        e(kPsi) = wrap_angle(e(kPsi));
+        se_pos += e.head<2>().squaredNorm();
+        se_z += e(kZ) * e(kZ);
+        se_yaw += e(kPsi) * e(kPsi);
+        nees.add(e.dot(kf.state().P.ldlt().solve(e)));
+        ++n;
+      }
+    }
+  }
+  if (n > 0) {
+    out.position_rmse = std::sqrt(se_pos / static_cast<double>(n));
+    out.z_rmse = std::sqrt(se_z / static_cast<double>(n));
+    out.yaw_rmse = std::sqrt(se_yaw / static_cast<double>(n));
+  }
+  out.nll = updates ? nll / static_cast<double>(updates) : 0.0;
+  out.nav_nis = nav.get();
+  out.fix_nis = fix.get();
+  out.nees = nees.get();
+  return out;
+}
+
+double cost(const ReplayFigures& r, Objective o) {
+  if (o == Objective::kNll) return r.nll;
+  return r.position_rmse + r.z_rmse + 1.0 * r.yaw_rmse;  // m, m, rad at 1 m/rad
+}
+
+FilterTuningResult tune_filter(const std::vector<FlightLog>& logs, const Params& p, const FilterTuningOptions& o) {
+  o.validate();
+  const FilterParams& start = require_section(p.filter, p, "filter", "tune filter");
+  require_section(p.model, p, "model", "tune filter");
+  if (logs.empty()) throw InputError("tune filter: no logs");
+  if (o.objective == Objective::kTruth)
+    for (const auto& l : logs)
+      if (!l.groups.gt) throw InputError(l.source + ": the truth objective needs gt_* columns (use --objective nll)");
+  const auto& vals = filter_tuning_values();
+  FilterParams f0 = start;
+  std::vector<double> x(vals.size()), lo(vals.size()), hi(vals.size());
+  auto ptr = fields(f0);
+  for (std::size_t i = 0; i < vals.size(); ++i) {
+    lo[i] = std::log(vals[i].lo);
+    hi[i] = std::log(vals[i].hi);
+    x[i] = std::clamp(std::log(*ptr[i]), lo[i], hi[i]);
+  }
+  const estimation::FilterOptions fo;
+  FilterTuningResult res;
+  Params q = p;
+  auto eval = [&](const std::vector<double>& v) {
+    FilterParams f = start;
+    auto fp = fields(f);
+    for (std::size_t i = 0; i < v.size(); ++i) *fp[i] = std::exp(v[i]);
+    q.filter = f;
+    ++res.evaluations;
+    const double c = cost(replay(logs, q, fo), o.objective);
+    return std::isfinite(c) ? c : 1e30;
+  };
+  res.before = replay(logs, p, fo);
+  res.cost_before = cost(res.before, o.objective);
+  nlopt::opt opt(static_cast<nlopt::algorithm>(nlopt_algorithm_from_string(o.algorithm.c_str())), static_cast<unsigned>(x.size()));
+  opt.set_lower_bounds(lo);
+  opt.set_upper_bounds(hi);
+  opt.set_maxeval(o.max_evaluations);
+  opt.set_xtol_rel(o.relative_tolerance);
+  // Global methods need a population inside the bounds; local ones start from p's values.
+  using Fn = decltype(eval);
+  opt.set_min_objective(
+      [](unsigned n, const double* v, double*, void* data) {
+        return (*static_cast<Fn*>(data))(std::vector<double>(v, v + n));
+      },
+      &eval);
+  double best = 0.0;
+  try {
+    opt.optimize(x, best);
+  } catch (const nlopt::roundoff_limited&) {
+    // the best point so far stands
+  } catch (const nlopt::forced_stop&) {
+  }
+  FilterParams tuned = start;
+  auto tp = fields(tuned);
+  for (std::size_t i = 0; i < x.size(); ++i) *tp[i] = std::exp(x[i]);
+  res.tuned = tuned;
+  q.filter = tuned;
+  res.after = replay(logs, q, fo);
+  res.cost_after = cost(res.after, o.objective);
+  return res;
+}
+
+}  // namespace colibri::tuning
