@@ -25,7 +25,7 @@ int lines(const std::string& s) {
 TEST(Cli, HelpAtEveryLevelExitsZero) {
   TempDir dir;
   for (const char* a : {"--help", "params --help", "params defaults --help", "params check --help", "log --help",
-                        "log check --help", "simulate --help", "simulate excite --help", "simulate render --help", "vision --help", "vision marker --help", "vision locate --help", "ident --help", "report --help", "tune --help", "tune filter --help",
+                        "log check --help", "simulate --help", "simulate excite --help", "simulate render --help", "vision --help", "vision marker --help", "vision locate --help", "ident --help", "report --help", "tune --help", "tune filter --help", "tune gains --help",
                         "demo --help"}) {
     const auto r = run(a, dir);
     EXPECT_EQ(r.status, 0) << a;
@@ -257,7 +257,10 @@ TEST(CliTune, BadFilterTuningExitsTwoAndWritesNothing) {
   for (const std::string& args : {"tune filter " + log + " --params " + params + " --algorithm LN_NOSUCH --out " + out.string(),
                                   "tune filter " + log + " --params " + params + " --algorithm LD_MMA --out " + out.string(),
                                   "tune filter " + log + " --params " + params + " --objective rmse --out " + out.string(),
-                                  "tune filter " + log + " --params " + (dir / "none.yaml").string() + " --out " + out.string()}) {
+                                  "tune filter " + log + " --params " + (dir / "none.yaml").string() + " --out " + out.string(),
+                                  "tune gains --params " + params + " --seeds 4-1 --out " + out.string(),
+                                  "tune gains --params " + params + " --missions circle,nowhere --out " + out.string(),
+                                  "tune gains --params " + params + " --algorithm LD_MMA --out " + out.string()}) {
     const auto r = run(args, dir);
     EXPECT_EQ(r.status, 2) << args << ": " << r.err;
     EXPECT_EQ(lines(r.err), 1) << r.err;

@@ -8,6 +8,7 @@
 #include "colibri/flight/runtime.hpp"
 #include "colibri/missions/mission.hpp"
 #include "colibri/tuning/filter_tuning.hpp"
+#include "colibri/tuning/gain_tuning.hpp"
 #include "test_helpers.hpp"
 
 namespace colibri::tuning {
@@ -97,6 +98,62 @@ TEST(FilterTuning, BadOptionsAreRefusedByName) {
   no_truth.source = "x.csv";
   no_truth.rows.resize(3);
   EXPECT_THROW(tune_filter({no_truth}, identified(), FilterTuningOptions{}), InputError);
+}
+
+GainTuningOptions short_gain_run() {
+  GainTuningOptions o;
+  o.missions = {"circle"};
+  o.seeds = {1, 2};
+  o.duration_s = 15.0;
+  o.max_evaluations = 30;
+  return o;
+}
+
+TEST(GainTuning, LowersTheTrackingCostWithCommonRandomNumbers) {
+  // GIVEN the identified model's linear plant and a short circle on two seeds
+  const Params p = identified();
+  const GainTuningOptions o = short_gain_run();
+  // WHEN the gains are tuned
+  const GainTuningResult r = tune_gains(p, o);
+  // THEN the cost drops, the objective is deterministic (the same seeds for every candidate), and
+  // the tuned gains fly the same cost again
+  EXPECT_LT(r.cost_after, 0.95 * r.cost_before);
+  EXPECT_NEAR(tracking_cost(p, o), r.cost_before, 1e-9 * r.cost_before);
+  Params tuned = p;
+  tuned.controller = r.tuned;
+  EXPECT_NEAR(tracking_cost(tuned, o), r.cost_after, 1e-9 * r.cost_after);
+  EXPECT_LE(r.evaluations, 30);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_GE(r.tuned.kp(i), kKpMin);
+    EXPECT_LE(r.tuned.kd(i), kKdMax);
+  }
+}
+
+TEST(GainTuning, StopsWithTheBestSoFarAndRefusesAMissionThatSaturates) {
+  const Params p = identified();
+  GainTuningOptions o = short_gain_run();
+  std::atomic<bool> stop{true};
+  o.stop = &stop;
+  const GainTuningResult r = tune_gains(p, o);
+  EXPECT_TRUE(r.stopped);
+  EXPECT_LT((r.tuned.kp - p.controller->kp).norm(), 1e-12);
+  // a reference racing off at 15 m/s pins the horizontal commands from the start
+  TempDir dir;
+  colibri::testing::write_text(dir / "far.yaml", "duration: 20\nsinusoids:\n  x: {terms: [{amplitude: 5, omega: 3}]}\n  z: {offset: 1.2}\n");
+  o = short_gain_run();
+  o.missions = {(dir / "far.yaml").string()};
+  try {
+    tune_gains(p, o);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("saturates the drone from its first second"), std::string::npos) << e.what();
+  }
+  o = short_gain_run();
+  o.algorithm = "GD_STOGO";
+  EXPECT_THROW(o.validate(), InputError);
+  o.algorithm = "LN_COBYLA";
+  o.plant = "helicopter";
+  EXPECT_THROW(o.validate(), InputError);
 }
 
 }  // namespace

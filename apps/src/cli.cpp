@@ -3,6 +3,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -25,6 +27,7 @@
 #include "colibri/ident/report.hpp"
 #include "colibri/missions/mission.hpp"
 #include "colibri/tuning/filter_tuning.hpp"
+#include "colibri/tuning/gain_tuning.hpp"
 #include "colibri/vision/marker.hpp"
 #include "colibri/sim/excite.hpp"
 #include "colibri/sim/simulator.hpp"
@@ -65,6 +68,27 @@ std::string json_string(const std::string& v) {
     }
   }
   return o + "\"";
+}
+
+// "1-4" or "1,3,7".
+std::vector<std::uint64_t> parse_seeds(const std::string& s) {
+  std::vector<std::uint64_t> out;
+  auto num = [&](const std::string& t) {
+    if (t.empty() || t.find_first_not_of("0123456789") != std::string::npos)
+      throw InputError("--seeds: \"" + s + "\" is not A-B or a comma list of seeds");
+    return std::stoull(t);
+  };
+  const auto dash = s.find('-');
+  if (dash != std::string::npos) {
+    const auto a = num(s.substr(0, dash)), b = num(s.substr(dash + 1));
+    if (b < a || b - a > 1000) throw InputError("--seeds: bad range \"" + s + "\"");
+    for (auto k = a; k <= b; ++k) out.push_back(k);
+  } else {
+    std::stringstream ss(s);
+    for (std::string t; std::getline(ss, t, ',');) out.push_back(num(t));
+  }
+  if (out.empty()) throw InputError("--seeds: no seeds in \"" + s + "\"");
+  return out;
 }
 
 std::string fmt(double v, int prec = 3) {
@@ -512,6 +536,58 @@ int run(int argc, char** argv) {
     std::cout << line("before", r.before) << line("after", r.after) << "objective " << tune_objective << ": "
               << fmt(r.cost_before, 5) << " -> " << fmt(r.cost_after, 5) << " in " << r.evaluations << " replays ("
               << tfo.algorithm << "); wrote " << tune_out << "\n";
+  });
+
+  std::string gains_params, gains_out, gains_missions = "circle,eight,waypoints", gains_seeds = "1-4";
+  tuning::GainTuningOptions tgo;
+  auto* tgains = tune->add_subcommand("gains", "Tune kp and kd in closed-loop simulation over missions and seeds");
+  tgains->add_option("--params", gains_params, "parameter file to start from (model and controller sections)")->required();
+  tgains->add_option("--out", gains_out, "parameter file to write (atomically): --params with its controller tuned")->required();
+  tgains->add_option("--missions", gains_missions, "comma-separated builtins or mission files")->capture_default_str();
+  tgains->add_option("--seeds", gains_seeds, "seeds, as A-B or a comma list (every candidate flies the same ones)")
+      ->capture_default_str();
+  tgains->add_option("--plant", tgo.plant, "linear (the model in --params) or ardrone")->capture_default_str();
+  tgains->add_option("--algorithm", tgo.algorithm, "NLopt derivative-free algorithm (LN_* local, GN_* global)")->capture_default_str();
+  tgains->add_option("--max-evals", tgo.max_evaluations, "largest number of candidates")->capture_default_str();
+  tgains->add_option("--duration", tgo.duration_s, "s flown per mission and seed")->capture_default_str();
+  tgains->callback([&] {
+    tgo.missions.clear();
+    std::stringstream ms(gains_missions);
+    for (std::string m; std::getline(ms, m, ',');)
+      if (!m.empty()) tgo.missions.push_back(m);
+    tgo.seeds = parse_seeds(gains_seeds);
+    tgo.validate();
+    Params p = read_params(gains_params);
+    ensure_parent_dir(gains_out);
+    static std::atomic<bool> stop{false};
+    tgo.stop = &stop;
+    std::signal(SIGINT, [](int) { stop = true; });
+    const auto r = tuning::tune_gains(p, tgo, [](const tuning::GainTuningProgress& pr) {
+      std::cerr << "\rtune gains: " << pr.evaluations << "/" << pr.max_evaluations << " candidates, best " << fmt(pr.best, 5)
+                << ", " << fmt(pr.elapsed_s, 0) << " s elapsed, about " << fmt(pr.remaining_s, 0) << " s left   " << std::flush;
+    });
+    std::signal(SIGINT, SIG_DFL);
+    std::cerr << "\n";
+    p.controller = r.tuned;
+    p.meta = MetaParams{};
+    p.meta.created = utc_timestamp_now();
+    p.meta.command = cmdline;
+    p.meta.inputs = {{gains_params, sha256_file(gains_params)}};
+    p.meta.figures.emplace_back("tune_evaluations", r.evaluations);
+    p.meta.figures.emplace_back("tune_cost_before", r.cost_before);
+    p.meta.figures.emplace_back("tune_cost_after", r.cost_after);
+    for (std::size_t i = 0; i < tgo.seeds.size(); ++i)
+      p.meta.figures.emplace_back("seed_" + std::to_string(i + 1), static_cast<double>(tgo.seeds[i]));
+    p.meta.figures.emplace_back("bound_kp_min", tuning::kKpMin);
+    p.meta.figures.emplace_back("bound_kp_max", tuning::kKpMax);
+    p.meta.figures.emplace_back("bound_kd_min", tuning::kKdMin);
+    p.meta.figures.emplace_back("bound_kd_max", tuning::kKdMax);
+    write_params(gains_out, p);
+    std::cout << (r.stopped ? "stopped; best so far: " : "") << "cost " << fmt(r.cost_before, 5) << " -> " << fmt(r.cost_after, 5)
+              << " in " << r.evaluations << " candidates (" << tgo.algorithm << "); kp " << fmt(r.tuned.kp(0), 2) << ", "
+              << fmt(r.tuned.kp(1), 2) << ", " << fmt(r.tuned.kp(2), 2) << ", " << fmt(r.tuned.kp(3), 2) << "; kd "
+              << fmt(r.tuned.kd(0), 2) << ", " << fmt(r.tuned.kd(1), 2) << ", " << fmt(r.tuned.kd(2), 2) << ", "
+              << fmt(r.tuned.kd(3), 2) << "; wrote " << gains_out << "\n";
   });
 
   // report

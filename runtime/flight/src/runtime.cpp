@@ -189,8 +189,17 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
       row.event = ev.str();
       log->write(row);
     }
+    if (in.truth && tm >= o.score_after_s) {
+      Vec4 e = m.at(tm).x - in.truth->s.head<4>();
+      e(3) = wrap_angle(e(3));
+      sum.tracking_rmse += e.cwiseAbs2();  // sums of squares until the end
+      sum.tracking_max = sum.tracking_max.cwiseMax(e.cwiseAbs());
+      ++sum.scored_cycles;
+      if (any) ++sum.scored_saturated;
+    }
     if (tm >= o.duration_s) break;
   }
+  if (sum.scored_cycles) sum.tracking_rmse = (sum.tracking_rmse / static_cast<double>(sum.scored_cycles)).cwiseSqrt();
   sum.filter = filter.stats();
   sum.heading_offset = heading.offset();
   return sum;

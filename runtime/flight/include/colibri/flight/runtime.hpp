@@ -79,6 +79,7 @@ struct FlightOptions {
   /// Vision hidden between these times (mission time, s): fixes dropped before the filter.
   double vision_off_from_s = -1.0, vision_off_to_s = -1.0;
   vision::VisionOptions vision;
+  double score_after_s = 5.0;  ///< s, settling time left out of the summary's tracking figures
   void validate() const;  ///< throws InputError naming the bad field
 };
 
@@ -90,6 +91,12 @@ struct FlightSummary {
   std::uint64_t bad_observations = 0;  ///< images without a fix (not four blobs, no upright pose, ...)
   estimation::FilterStats filter;
   double heading_offset = 0.0;       ///< rad, the navdata yaw's offset estimated at the end
+  /// Reference minus truth after FlightOptions::score_after_s (backends that know the truth):
+  /// per axis x, y, z, yaw, the RMSE and the largest error; and the cycles counted.
+  Vec4 tracking_rmse = Vec4::Zero();
+  Vec4 tracking_max = Vec4::Zero();
+  std::uint64_t scored_cycles = 0;
+  std::uint64_t scored_saturated = 0;  ///< of those, cycles with any command saturated
 };
 
 /// Flies mission m over the link for o.duration_s: per navdata sample, predict and update the
