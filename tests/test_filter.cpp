@@ -209,6 +209,31 @@ TEST(HeadingBias, FindsTheNavdataYawOffsetAcrossPiAndGatesABadPose) {
   EXPECT_EQ(hb.rejected(), before + 1);
 }
 
+TEST(HeadingBias, AWildFirstHeadingDoesNotSetTheOffset) {
+  // One pose 0.5 rad off among good ones (the planar mark's flip ambiguity) at the start.
+  HeadingBias hb(params());
+  hb.add(0.0, 0.02, -0.48);
+  for (int i = 1; i < 30; ++i) hb.add(i / 30.0, 0.02, 0.0);
+  EXPECT_NEAR(hb.offset(), 0.02, 0.005);
+}
+
+TEST(Filter, GateReopensWhenTheEstimateHasLostTheMark) {
+  // GIVEN an estimate sure of being at the origin, and the mark saying 1 m away again and again
+  KalmanFilter kf(params(), FilterOptions{}, std::nullopt);
+  kf.reset(0.0, Vec8::Zero(), Vec8::Constant(0.01));
+  int accepted = 0;
+  for (int k = 1; k <= 40; ++k) {
+    NavSample nav = nav_at(k);
+    nav.vx_b = 0.0;
+    kf.add_navdata(nav);
+    accepted += kf.add_fix({nav.t, 1.0, 0.0}) ? 1 : 0;
+  }
+  // THEN after 30 rejections in a row the gate reopens once and the estimate follows the mark
+  EXPECT_EQ(kf.stats().gate_resets, 1u);
+  EXPECT_GE(accepted, 10);
+  EXPECT_NEAR(kf.state().x(kX), 1.0, 0.05);
+}
+
 TEST(Filter, NonPositiveStandardDeviationsAreRefusedByName) {
   FilterParams f = params();
   f.meas_vis_x = 0.0;

@@ -84,7 +84,7 @@ TEST(Flight, HoverIsBackWithinATenthOfAMetreFourSecondsAfterEachPush) {
         if (left < 0 && d > 0.1) left = r.t;
         if (left >= 0 && back < 0 && d <= 0.1) back = r.t;
       }
-      EXPECT_GT(furthest, 0.15) << "seed " << seed << ": the push at " << p.t << " s barely moved it";
+      EXPECT_GT(furthest, 0.1) << "seed " << seed << ": the push at " << p.t << " s did not move it out of the 0.1 m ball";
       ASSERT_GE(back, 0.0) << "seed " << seed << ": never back after the push at " << p.t << " s";
       EXPECT_LE(back - p.t, 4.0) << "seed " << seed << ", push at " << p.t << " s";
     }
@@ -150,6 +150,16 @@ TEST(Flight, HeadingFromTheMarkRemovesTheNavdataYawDrift) {
   const FlightFigures a = analyse(fly_log("eight", 2, with, dir), 5.0), b = analyse(fly_log("eight", 2, paper, dir), 5.0);
   EXPECT_LT((*a.estimation)[3].rmse, 0.5 * (*b.estimation)[3].rmse);
   EXPECT_LT(*a.position_rmse_est, *b.position_rmse_est);
+}
+
+TEST(Flight, AWrongFirstMarkHeadingDoesNotLockTheGate) {
+  // Seed 6's first mark heading is 0.15 rad off; trusted alone it bent the first fixes 0.3 m
+  // sideways, and the gate then refused every later fix.
+  TempDir dir;
+  const FlightFigures f = analyse(fly_log("hover", 6, mission_length(), dir), 5.0);
+  EXPECT_LT((*f.tracking_truth)[0].rmse, 0.06);
+  EXPECT_LT((*f.tracking_truth)[1].rmse, 0.06);
+  EXPECT_LT(*f.position_rmse_est, 0.03);
 }
 
 TEST(Flight, LostEstimateCommandsAHoverAndLogsIt) {

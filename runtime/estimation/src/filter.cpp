@@ -126,6 +126,7 @@ UpdateResult update_fix(const FilterState& s, const VisualFix& fix, const Filter
 void FilterOptions::validate() const {
   if (gate && !(gate_chi2 > 0.0)) throw InputError("filter options: gate_chi2 must be > 0, got " + std::to_string(gate_chi2));
   if (!(history_s >= 0.0)) throw InputError("filter options: history_s must be >= 0, got " + std::to_string(history_s));
+  if (gate_reset_after < 1) throw InputError("filter options: gate_reset_after must be >= 1");
 }
 
 KalmanFilter::KalmanFilter(const FilterParams& f, const FilterOptions& o, std::optional<ModelParams> model)
@@ -178,11 +179,9 @@ bool KalmanFilter::add_fix(const VisualFix& fix) {
     const UpdateResult r = update_fix(predict(s_, std::max(s_.t, fix.t_capture), f_, pm_, history_.empty() ? Vec4::Zero() : history_.back().u), fix, f_, gate);
     fix_nis_ = r.nis;
     fix_logdet_ = r.log_det_s;
-    if (!r.accepted) {
-      ++stats_.fixes_rejected;
-      return false;
-    }
+    if (!r.accepted) return reject(fix);
     s_ = r.s;
+    rejected_in_a_row_ = 0;
     return true;
   }
   // Back to the estimate before sample k, forward to the capture time, update, then replay.
@@ -190,16 +189,28 @@ bool KalmanFilter::add_fix(const VisualFix& fix) {
   const UpdateResult r = update_fix(predict(e.before, fix.t_capture, f_, pm_, e.u), fix, f_, gate);
   fix_nis_ = r.nis;
   fix_logdet_ = r.log_det_s;
-  if (!r.accepted) {
-    ++stats_.fixes_rejected;
-    return false;
-  }
+  if (!r.accepted) return reject(fix);
+  rejected_in_a_row_ = 0;
   FilterState s = r.s;
   for (std::size_t j = k; j < history_.size(); ++j) {
     history_[j].before = s;
     s = update_navdata(predict(s, history_[j].nav.t, f_, pm_, history_[j].u), history_[j].nav, f_).s;
   }
   s_ = s;
+  return true;
+}
+
+bool KalmanFilter::reject(const VisualFix& fix) {
+  ++stats_.fixes_rejected;
+  if (!opt_.gate || ++rejected_in_a_row_ < opt_.gate_reset_after) return false;
+  // Lost, not misled: widen the position covariance by the innovation and fuse the fix now.
+  rejected_in_a_row_ = 0;
+  ++stats_.gate_resets;
+  const double ex = fix.x_w - s_.x(kX), ey = fix.y_w - s_.x(kY);
+  s_.P(kX, kX) += ex * ex;
+  s_.P(kY, kY) += ey * ey;
+  s_ = update_fix(s_, fix, f_, 0.0).s;
+  history_.clear();  // the stored estimates are the lost ones
   return true;
 }
 

@@ -62,6 +62,9 @@ struct FilterOptions {
   /// Chi-square gate on the 2-dof visual innovation (13.8: 0.1 % of consistent fixes rejected).
   double gate_chi2 = 13.8;
   bool gate = true;
+  /// After this many fixes in a row gated out, the estimate has lost the mark rather than the mark
+  /// being wrong: the position covariance is widened by the innovation and the next fix fused.
+  int gate_reset_after = 30;
   /// Fuse a fix at its image's capture time: back to the stored estimate before it, update, then
   /// replay the navdata since. Off: fused as if captured now (the paper).
   bool late_fusion = true;
@@ -79,6 +82,7 @@ struct FilterStats {
   std::uint64_t fixes = 0;
   std::uint64_t fixes_rejected = 0;  ///< by the gate
   std::uint64_t fixes_too_late = 0;  ///< older than the history: fused as current
+  std::uint64_t gate_resets = 0;     ///< times gate_reset_after rejections in a row reopened the gate
 };
 
 /// The filter as the flight loop runs it: navdata in time order, fixes whenever they arrive.
@@ -120,6 +124,8 @@ class KalmanFilter {
   std::deque<Entry> history_;
   FilterStats stats_;
   double nav_nis_ = 0.0, fix_nis_ = 0.0, nav_logdet_ = 0.0, fix_logdet_ = 0.0;
+  int rejected_in_a_row_ = 0;
+  bool reject(const VisualFix& fix);  // counts a gated fix; true when it reopened the gate and fused it
 };
 
 }  // namespace colibri::estimation

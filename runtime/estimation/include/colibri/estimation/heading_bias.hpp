@@ -4,7 +4,9 @@
 // neither bends the visual fixes (2.5 m from the mark, 0.04 rad of drift is 0.1 m) nor the yaw.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include "colibri/core/params.hpp"
 
@@ -17,7 +19,7 @@ class HeadingBias {
   /// Fuses one mark heading at time t: navdata yaw at capture minus the mark's heading measures
   /// the offset. Returns false when gated out (a bad pose).
   bool add(double t, double nav_yaw, double mark_yaw);
-  /// rad, navdata yaw minus true heading (wrapped); 0 until the first heading.
+  /// rad, navdata yaw minus true heading (wrapped); 0 until the first 15 headings have come.
   double offset() const { return b_; }
   double offset_std() const;
   /// navdata yaw corrected by the offset, wrapped to (-pi, pi].
@@ -26,7 +28,9 @@ class HeadingBias {
   std::uint64_t rejected() const { return rejected_; }
 
  private:
+  static constexpr std::size_t kInit = 15;  // headings (half a second at 30 Hz) before any correction
   double q2_, r2_, gate_;
+  std::vector<double> first_;
   double b_ = 0.0, p_ = 0.0, t_ = 0.0;
   bool started_ = false;
   std::uint64_t fused_ = 0, rejected_ = 0;
