@@ -30,7 +30,7 @@ Params default_params() {
   // on real flights) that the constant-velocity model (6) does not hold: 0.03 m/sqrt(s) lets the
   // position's uncertainty grow about as fast as that drift between fixes.
   f.position_walk = 0.03;
-  // Navdata yaw drifts about 0.04 rad a minute on real flights (../paper NOTES): 0.005 rad/sqrt(s).
+  // Navdata yaw drifts about 0.04 rad a minute on real flights (docs/simulator.md): 0.005 rad/sqrt(s).
   f.yaw_bias_walk = 0.005;
   // The mark's own heading, from IPPE on a 30 cm mark at 2-3.5 m: within about 0.08 rad.
   f.meas_vis_yaw = 0.05;
