@@ -3,6 +3,8 @@
 
 #include <cstdio>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "test_helpers.hpp"
 
@@ -217,11 +219,24 @@ TEST(CliRuntime, BadMissionsAndLogsExitTwoNamingThePlace) {
   r = run("simulate nowhere --out " + out.string(), dir);
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("neither a builtin"), std::string::npos) << r.err;
+  // bad flag values name the flag
+  for (const auto& [args, needle] :
+       std::vector<std::pair<std::string, std::string>>{{"simulate circle --geometric --delay-compensation some --out " + out.string(), "--delay-compensation: unknown value"},
+                                                        {"simulate circle --geometric --vision-off 5,3 --out " + out.string(), "--vision-off: TO must be after FROM"},
+                                                        {"simulate circle --geometric --out " + (dir / "no" / "f.csv").string(), "does not exist"}}) {
+    r = run(args, dir);
+    EXPECT_EQ(r.status, 2) << args;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << args << ": " << r.err;
+    EXPECT_FALSE(std::filesystem::exists(out)) << args;
+  }
   // a log without the runtime's columns cannot be reported
   const std::filesystem::path src(COLIBRI_SOURCE_DIR);
   r = run("report " + (src / "datasets" / "excite_ardrone_seed2_60s.csv").string() + " --out " + (dir / "rep").string(), dir);
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("no est_* columns"), std::string::npos) << r.err;
+  r = run("report " + (src / "datasets" / "excite_ardrone_seed2_60s.csv").string() + " --skip -1 --out " + (dir / "rep").string(), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("--skip must be >= 0"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "rep"));
 }
 
