@@ -70,6 +70,22 @@ std::string json_string(const std::string& v) {
   return o + "\"";
 }
 
+// A fresh `meta` for a parameter file this command writes: its time, command line and inputs.
+MetaParams new_meta(const std::string& command, std::vector<InputRecord> inputs) {
+  MetaParams m;
+  m.created = utc_timestamp_now();
+  m.command = command;
+  m.inputs = std::move(inputs);
+  return m;
+}
+
+// The figures every tuner records: candidates tried and the objective before and after.
+void add_tuning_figures(MetaParams& m, int evaluations, double cost_before, double cost_after) {
+  m.figures.emplace_back("tune_evaluations", evaluations);
+  m.figures.emplace_back("tune_cost_before", cost_before);
+  m.figures.emplace_back("tune_cost_after", cost_after);
+}
+
 // "1-4" or "1,3,7".
 std::vector<std::uint64_t> parse_seeds(const std::string& s) {
   std::vector<std::uint64_t> out;
@@ -91,13 +107,7 @@ std::vector<std::uint64_t> parse_seeds(const std::string& s) {
   return out;
 }
 
-std::string fmt(double v, int prec = 3) {
-  std::ostringstream s;
-  s.setf(std::ios::fixed);
-  s.precision(prec);
-  s << v;
-  return s.str();
-}
+std::string fmt(double v, int prec = 3) { return format_fixed(v, prec); }
 
 std::string excite_summary_text(const sim::ExciteSummary& s, const std::string& out, const char* plant) {
   std::ostringstream o;
@@ -455,10 +465,7 @@ int run(int argc, char** argv) {
     for (int i = 0; i < 8; ++i) sg(i) = r.sigma_K[static_cast<std::size_t>(i)];
     m.sigma_K = sg;
     p.model = m;
-    p.meta = MetaParams{};
-    p.meta.created = utc_timestamp_now();
-    p.meta.command = cmdline;
-    p.meta.inputs = inputs;
+    p.meta = new_meta(cmdline, inputs);
     static const char* ch[4] = {"vx", "vy", "z", "yaw"};
     for (std::size_t a = 0; a < 4; ++a) {
       p.meta.figures.emplace_back(std::string("fit_pct_train_") + ch[a], r.train[a].nrmse_fit_pct);
@@ -521,13 +528,8 @@ int run(int argc, char** argv) {
       return o.str();
     };
     p.filter = r.tuned;
-    p.meta = MetaParams{};
-    p.meta.created = utc_timestamp_now();
-    p.meta.command = cmdline;
-    p.meta.inputs = inputs;
-    p.meta.figures.emplace_back("tune_evaluations", r.evaluations);
-    p.meta.figures.emplace_back("tune_cost_before", r.cost_before);
-    p.meta.figures.emplace_back("tune_cost_after", r.cost_after);
+    p.meta = new_meta(cmdline, inputs);
+    add_tuning_figures(p.meta, r.evaluations, r.cost_before, r.cost_after);
     for (const auto& v : tuning::filter_tuning_values()) {
       p.meta.figures.emplace_back(std::string("bound_lo_") + v.name, v.lo);
       p.meta.figures.emplace_back(std::string("bound_hi_") + v.name, v.hi);
@@ -558,6 +560,7 @@ int run(int argc, char** argv) {
     tgo.seeds = parse_seeds(gains_seeds);
     tgo.validate();
     Params p = read_params(gains_params);
+    const InputRecord input{gains_params, sha256_file(gains_params)};  // hashed as read, before the minutes of tuning
     ensure_parent_dir(gains_out);
     static std::atomic<bool> stop{false};
     tgo.stop = &stop;
@@ -569,13 +572,8 @@ int run(int argc, char** argv) {
     std::signal(SIGINT, SIG_DFL);
     std::cerr << "\n";
     p.controller = r.tuned;
-    p.meta = MetaParams{};
-    p.meta.created = utc_timestamp_now();
-    p.meta.command = cmdline;
-    p.meta.inputs = {{gains_params, sha256_file(gains_params)}};
-    p.meta.figures.emplace_back("tune_evaluations", r.evaluations);
-    p.meta.figures.emplace_back("tune_cost_before", r.cost_before);
-    p.meta.figures.emplace_back("tune_cost_after", r.cost_after);
+    p.meta = new_meta(cmdline, {input});
+    add_tuning_figures(p.meta, r.evaluations, r.cost_before, r.cost_after);
     for (std::size_t i = 0; i < tgo.seeds.size(); ++i)
       p.meta.figures.emplace_back("seed_" + std::to_string(i + 1), static_cast<double>(tgo.seeds[i]));
     p.meta.figures.emplace_back("bound_kp_min", tuning::kKpMin);

@@ -116,4 +116,10 @@ std::string format_double(double v) {
   return std::string(buf.data(), r.ptr);
 }
 
+std::string format_fixed(double v, int digits) {
+  std::array<char, 64> buf{};
+  std::snprintf(buf.data(), buf.size(), "%.*f", digits, v);
+  return buf.data();
+}
+
 }  // namespace colibri

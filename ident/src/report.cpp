@@ -14,11 +14,7 @@ namespace {
 constexpr const char* kChannel[4] = {"vx", "vy", "z", "yaw"};
 constexpr const char* kUnit[4] = {"m/s", "m/s", "m", "rad"};
 
-std::string f2(double v, int p = 2) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.*f", p, v);
-  return b;
-}
+std::string f2(double v, int p = 2) { return format_fixed(v, p); }
 
 // K index of each channel's gain and damping.
 constexpr int kGain[4] = {0, 2, 4, 6};

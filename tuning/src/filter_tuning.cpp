@@ -1,14 +1,13 @@
 // Filter tuning over logs with NLopt (filter_tuning.hpp).
 #include "colibri/tuning/filter_tuning.hpp"
 
-#include <nlopt.hpp>
-
 #include <cmath>
 #include <numbers>
 
 #include "colibri/control/controller.hpp"
 #include "colibri/core/angles.hpp"
 #include "colibri/core/error.hpp"
+#include "nlopt_search.hpp"
 
 namespace colibri::tuning {
 
@@ -77,10 +76,7 @@ Objective parse_objective(const std::string& s) {
 }
 
 void FilterTuningOptions::validate() const {
-  if (nlopt_algorithm_from_string(algorithm.c_str()) < 0)
-    throw InputError("--algorithm: unknown NLopt algorithm \"" + algorithm + "\" (for example LN_SBPLX, LN_NELDERMEAD, LN_COBYLA, GN_CRS2_LM)");
-  if (algorithm.size() < 2 || algorithm[1] != 'N')
-    throw InputError("--algorithm: " + algorithm + " needs gradients; use a derivative-free one (LN_* or GN_*)");
+  derivative_free_algorithm(algorithm);
   if (max_evaluations < 1) throw InputError("tune filter: max_evaluations must be >= 1");
   if (!(relative_tolerance > 0)) throw InputError("tune filter: relative_tolerance must be > 0");
 }
@@ -105,7 +101,7 @@ ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const 
     const LogRow& r0 = log.rows.front();
     Vec8 x0 = Vec8::Zero();
     x0 << (r0.has_est ? r0.est(0) : 0.0), (r0.has_est ? r0.est(1) : 0.0), r0.nav.z, r0.nav.yaw, 0, 0, 0, 0;
-    kf.reset(r0.t, x0, (Vec8() << 0.3, 0.3, 0.05, 0.05, 0.1, 0.1, 0.1, 0.1).finished());
+    kf.reset(r0.t, x0, estimation::start_std());
     for (const LogRow& r : log.rows) {
       if (r.has_vis) {
         kf.add_fix(r.vis);
@@ -181,25 +177,12 @@ FilterTuningResult tune_filter(const std::vector<FlightLog>& logs, const Params&
   };
   res.before = replay(logs, p, fo);
   res.cost_before = cost(res.before, o.objective);
-  nlopt::opt opt(static_cast<nlopt::algorithm>(nlopt_algorithm_from_string(o.algorithm.c_str())), static_cast<unsigned>(x.size()));
+  nlopt::opt opt(derivative_free_algorithm(o.algorithm), static_cast<unsigned>(x.size()));
   opt.set_lower_bounds(lo);
   opt.set_upper_bounds(hi);
   opt.set_maxeval(o.max_evaluations);
   opt.set_xtol_rel(o.relative_tolerance);
-  // Global methods need a population inside the bounds; local ones start from p's values.
-  using Fn = decltype(eval);
-  opt.set_min_objective(
-      [](unsigned n, const double* v, double*, void* data) {
-        return (*static_cast<Fn*>(data))(std::vector<double>(v, v + n));
-      },
-      &eval);
-  double best = 0.0;
-  try {
-    opt.optimize(x, best);
-  } catch (const nlopt::roundoff_limited&) {
-    // the best point so far stands
-  } catch (const nlopt::forced_stop&) {
-  }
+  minimize(opt, x, eval);
   FilterParams tuned = start;
   auto tp = fields(tuned);
   for (std::size_t i = 0; i < x.size(); ++i) *tp[i] = std::exp(x[i]);

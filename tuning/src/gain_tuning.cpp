@@ -1,8 +1,6 @@
 // Gain tuning in closed-loop simulation (gain_tuning.hpp).
 #include "colibri/tuning/gain_tuning.hpp"
 
-#include <nlopt.hpp>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -13,6 +11,7 @@
 #include "colibri/flight/runtime.hpp"
 #include "colibri/missions/mission.hpp"
 #include "colibri/sim/plant.hpp"
+#include "nlopt_search.hpp"
 
 namespace colibri::tuning {
 
@@ -20,10 +19,7 @@ void GainTuningOptions::validate() const {
   if (missions.empty()) throw InputError("tune gains: --missions is empty");
   if (seeds.empty()) throw InputError("tune gains: --seeds is empty");
   sim::parse_plant(plant);
-  if (nlopt_algorithm_from_string(algorithm.c_str()) < 0)
-    throw InputError("--algorithm: unknown NLopt algorithm \"" + algorithm + "\" (for example LN_SBPLX, LN_NELDERMEAD, LN_COBYLA, GN_CRS2_LM, GN_ISRES)");
-  if (algorithm.size() < 2 || algorithm[1] != 'N')
-    throw InputError("--algorithm: " + algorithm + " needs gradients; use a derivative-free one (LN_* or GN_*)");
+  derivative_free_algorithm(algorithm);
   if (max_evaluations < 1) throw InputError("tune gains: --max-evals must be >= 1");
   if (restarts < 0) throw InputError("tune gains: restarts must be >= 0");
   if (!(duration_s > settle_s) || !(settle_s >= 0)) throw InputError("tune gains: the flights must last longer than the settling time");
@@ -156,7 +152,7 @@ GainTuningResult tune_gains(const Params& p, const GainTuningOptions& o, const s
     return c;
   };
   res.cost_before = eval(x);
-  const auto alg = static_cast<nlopt::algorithm>(nlopt_algorithm_from_string(o.algorithm.c_str()));
+  const nlopt::algorithm alg = derivative_free_algorithm(o.algorithm);
   const bool global = o.algorithm[0] == 'G';
   for (int round = 0; round <= (global ? 0 : o.restarts) && res.evaluations < o.max_evaluations && !res.stopped; ++round) {
     nlopt::opt opt(alg, 8);
@@ -165,16 +161,8 @@ GainTuningResult tune_gains(const Params& p, const GainTuningOptions& o, const s
     opt.set_upper_bounds(hi);
     opt.set_maxeval(o.max_evaluations - res.evaluations);
     opt.set_xtol_rel(1e-3);
-    using Fn = decltype(eval);
-    opt.set_min_objective([](unsigned n, const double* v, double*, void* d) { return (*static_cast<Fn*>(d))(std::vector<double>(v, v + n)); },
-                          &eval);
     std::vector<double> xr = best_x;
-    double f = 0.0;
-    try {
-      opt.optimize(xr, f);
-    } catch (const nlopt::forced_stop&) {
-    } catch (const nlopt::roundoff_limited&) {
-    }
+    minimize(opt, xr, eval);
     current = nullptr;
   }
   res.tuned = gains_from(start, best_x);

@@ -123,6 +123,8 @@ UpdateResult update_fix(const FilterState& s, const VisualFix& fix, const Filter
   return joseph_update<2>(s, h, nu, r, gate_chi2);
 }
 
+Vec8 start_std() { return (Vec8() << 0.3, 0.3, 0.05, 0.05, 0.1, 0.1, 0.1, 0.1).finished(); }
+
 void FilterOptions::validate() const {
   if (gate && !(gate_chi2 > 0.0)) throw InputError("filter options: gate_chi2 must be > 0, got " + std::to_string(gate_chi2));
   if (!(history_s >= 0.0)) throw InputError("filter options: history_s must be >= 0, got " + std::to_string(history_s));

@@ -19,11 +19,7 @@ constexpr const char* kUnit[4] = {"m", "m", "m", "rad"};
 constexpr double kTable1[2][4] = {{0.0645, 0.0655, 0.0374, 0.0162}, {0.1481, 0.1404, 0.0944, 0.0296}};
 constexpr double kTable2[2][4] = {{0.0570, 0.0554, 0.0827, 0.0211}, {0.1368, 0.2139, 0.1571, 0.0722}};
 
-std::string num(double v, int p = 4) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.*f", p, v);
-  return b;
-}
+std::string num(double v, int p = 4) { return format_fixed(v, p); }
 
 }  // namespace
 

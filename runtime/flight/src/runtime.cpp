@@ -54,11 +54,10 @@ struct Target {
   control::Reference ref;
 };
 
-Target control_target(const Vec8& x_est, double t, double t_mission, const missions::Mission& m, const ModelParams& model,
-                      const control::CommandHistory& sent, const std::array<bool, 3>& compensate) {
+Target control_target(const Vec8& x_est, double t, double t_mission, const control::Reference& now, const missions::Mission& m,
+                      const ModelParams& model, const control::CommandHistory& sent, const std::array<bool, 3>& compensate) {
   Target out;
   out.x = x_est;
-  const control::Reference now = m.at(t_mission);
   const double h[3] = {std::max(model.delay_s(0), model.delay_s(1)), model.delay_s(2), model.delay_s(3)};
   const int axes[3][2] = {{0, 1}, {2, 2}, {3, 3}};
   for (std::size_t g = 0; g < 3; ++g) {
@@ -95,6 +94,12 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
   std::deque<NavSample> recent_nav;     // the attitude at each image's capture time
   const CameraParams* cam = p.camera ? &*p.camera : nullptr;
   const MarkerParams* mark = p.marker ? &*p.marker : nullptr;
+  // Fixes whose images were taken while the mark is to be hidden (mission time) never reach the filter.
+  auto hidden = [&](double t_capture) {
+    const double tc = t_capture - *t0;
+    return tc >= o.vision_off_from_s && tc < o.vision_off_to_s;
+  };
+  Vec4 sq_error = Vec4::Zero();  // sums of squared tracking errors, for the summary's RMSE
   while (link.receive(in)) {
     if (in.image && t0) {
       if (!cam || !mark) throw InputError(p.source + ": images need the camera and marker sections");
@@ -108,22 +113,16 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
         }
       const double yaw = o.filter.heading_bias ? heading.corrected(att.yaw) : att.yaw;
       const vision::MarkObservation obs = vision::locate_mark(in.image->bgr, att.roll, att.pitch, yaw, *cam, *mark, o.vision);
-      const double tc = in.image->t_capture - *t0;
-      const bool hidden = tc >= o.vision_off_from_s && tc < o.vision_off_to_s;
-      if (obs.ok && !hidden) {
+      if (obs.ok && !hidden(in.image->t_capture)) {
         in.fix = VisualFix{in.image->t_capture, obs.p_w_b(0), obs.p_w_b(1)};
         if (o.filter.heading_bias) heading.add(in.image->t_capture, att.yaw, obs.yaw_from_mark);
       } else if (!obs.ok) {
         ++sum.bad_observations;
       }
     }
-    if (in.fix && t0) {
-      const double tc = in.fix->t_capture - *t0;
-      const bool hidden = tc >= o.vision_off_from_s && tc < o.vision_off_to_s;
-      if (!hidden) {
-        filter.add_fix(*in.fix);
-        logged_fix = *in.fix;
-      }
+    if (in.fix && t0 && !hidden(in.fix->t_capture)) {
+      filter.add_fix(*in.fix);
+      logged_fix = *in.fix;
     }
     if (!in.nav) continue;  // a fix alone: fused, the next navdata sample runs the cycle
     const NavSample& nav = *in.nav;
@@ -136,14 +135,15 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
       Vec8 x0 = Vec8::Zero();
       x0 << r0.x(0), r0.x(1), nav.z, nav.yaw, 0, 0, 0, 0;  // no mark heading yet: navdata's yaw
       x0.segment<2>(kXDot) = rotate_yaw(nav.yaw, Vec2(nav.vx_b, nav.vy_b));
-      filter.reset(nav.t, x0, (Vec8() << 0.3, 0.3, 0.05, 0.05, 0.1, 0.1, 0.1, 0.1).finished());
+      filter.reset(nav.t, x0, estimation::start_std());
     }
     const double tm = nav.t - *t0;
     NavSample nav_c = nav;
     if (o.filter.heading_bias) nav_c.yaw = heading.corrected(nav.yaw);
     filter.add_navdata(nav_c, sent.delayed(nav.t, model.delay_s));
     const Vec8& x = filter.state().x;
-    const Target tgt = control_target(x, nav.t, tm, m, model, sent, o.delay_compensation);
+    const control::Reference ref = m.at(tm);
+    const Target tgt = control_target(x, nav.t, tm, ref, m, model, sent, o.delay_compensation);
     control::ControlOutput c = control::inverse_dynamics(tgt.x, tgt.ref, cp, model.K);
     std::ostringstream ev;
     // In-loop safety: a broken or lost estimate hovers (all zeros) until it recovers.
@@ -181,7 +181,7 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
       row.has_est = true;
       row.est = x;
       row.has_ref = true;
-      row.ref = m.at(tm).x;
+      row.ref = ref.x;
       if (in.truth) {
         row.has_gt = true;
         row.gt = in.truth->s;
@@ -190,16 +190,16 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
       log->write(row);
     }
     if (in.truth && tm >= o.score_after_s) {
-      Vec4 e = m.at(tm).x - in.truth->s.head<4>();
+      Vec4 e = ref.x - in.truth->s.head<4>();
       e(3) = wrap_angle(e(3));
-      sum.tracking_rmse += e.cwiseAbs2();  // sums of squares until the end
+      sq_error += e.cwiseAbs2();
       sum.tracking_max = sum.tracking_max.cwiseMax(e.cwiseAbs());
       ++sum.scored_cycles;
       if (any) ++sum.scored_saturated;
     }
     if (tm >= o.duration_s) break;
   }
-  if (sum.scored_cycles) sum.tracking_rmse = (sum.tracking_rmse / static_cast<double>(sum.scored_cycles)).cwiseSqrt();
+  if (sum.scored_cycles) sum.tracking_rmse = (sq_error / static_cast<double>(sum.scored_cycles)).cwiseSqrt();
   sum.filter = filter.stats();
   sum.heading_offset = heading.offset();
   return sum;

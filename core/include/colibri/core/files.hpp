@@ -25,4 +25,7 @@ std::string utc_timestamp_now();  // ISO 8601 UTC; honours SOURCE_DATE_EPOCH
 /// Shortest decimal text that reads back to exactly `v` (std::to_chars), e.g. 0.1 -> "0.1".
 std::string format_double(double v);
 
+/// v with exactly `digits` decimals ("%.*f"), for tables people read.
+std::string format_fixed(double v, int digits);
+
 }  // namespace colibri

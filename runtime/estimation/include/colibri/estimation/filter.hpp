@@ -57,6 +57,11 @@ UpdateResult update_navdata(const FilterState& s, const NavSample& nav, const Fi
 /// a fix whose NIS exceeds it is rejected and s returned unchanged.
 UpdateResult update_fix(const FilterState& s, const VisualFix& fix, const FilterParams& f, double gate_chi2);
 
+/// One-sigma uncertainty a flight's estimate starts with, eq. (5) order: 0.3 m horizontally (the
+/// take-off spot, before the first fix), 0.05 m and 0.05 rad (from the first navdata), 0.1 for
+/// each rate.
+Vec8 start_std();
+
 /// The beyond-the-paper features, each switchable; defaults: all on.
 struct FilterOptions {
   /// Chi-square gate on the 2-dof visual innovation (13.8: 0.1 % of consistent fixes rejected).
