@@ -58,10 +58,12 @@ void CommandHistory::trim(double t, double keep_s) {
 Vec8 predict_ahead(const Vec8& x, double t, double h, const ModelParams& m, const CommandHistory& sent, double step_s) {
   Vec8 s = x;
   double tau = 0.0;
+  // Every step but the last has the period step_s: its discretization is computed once.
+  const ModelDiscretization<double> full = model_discretization<double>(m.K, step_s);
   while (tau < h - 1e-12) {
     const double dt = std::min(step_s, h - tau);
     const Vec4 u = sent.delayed(t + tau, m.delay_s);
-    s = model_step<double>(s, u, m.K, dt);
+    s = dt == step_s ? model_step<double>(s, u, full, Vec2::Zero()) : model_step<double>(s, u, m.K, dt);
     tau += dt;
   }
   s(kPsi) = wrap_angle(s(kPsi));

@@ -1,6 +1,7 @@
 // The paper's Kalman filter with gating, late-fix fusion and model-based prediction (filter.hpp).
 #include "colibri/estimation/filter.hpp"
 
+#include <array>
 #include <cmath>
 #include <string>
 
@@ -15,47 +16,78 @@ namespace colibri::estimation {
 namespace {
 
 // Jacobian A = d f / d x of model (3)'s derivative at (x, u) (model.hpp's model_derivative, still
-// air): the velocity block couples the axes through the heading when K2 != K4.
-Mat8 model_jacobian(const Vec8& x, const Vec4& u, const ModelGains<double>& k) {
+// air). Of its 64 entries only 12 can be non-zero: d(position)/d(rate) = I, and the rows of the
+// rates below (the velocity block couples the axes through the heading when K2 != K4). The
+// constant-velocity model (6) is the same with every one of these zero.
+struct Jacobian {
+  double xd_psi = 0, xd_xd = 0, xd_yd = 0;  // row xdot: columns psi, xdot, ydot
+  double yd_psi = 0, yd_xd = 0, yd_yd = 0;  // row ydot
+  double zd_zd = 0, psid_psid = 0;
+};
+
+Jacobian model_jacobian(const Vec8& x, const Vec4& u, const ModelGains<double>& k) {
   const double c = std::cos(x(kPsi)), s = std::sin(x(kPsi));
   const double vxb = c * x(kXDot) + s * x(kYDot), vyb = -s * x(kXDot) + c * x(kYDot);
   const double axb = k(0) * u(0) - k(1) * vxb, ayb = k(2) * u(1) - k(3) * vyb;
   const double axw = c * axb - s * ayb, ayw = s * axb + c * ayb;
-  Mat8 a = Mat8::Zero();
-  for (int i = 0; i < 4; ++i) a(i, i + 4) = 1.0;
-  a(kXDot, kXDot) = -k(1) * c * c - k(3) * s * s;
-  a(kXDot, kYDot) = (k(3) - k(1)) * c * s;
-  a(kYDot, kXDot) = (k(3) - k(1)) * c * s;
-  a(kYDot, kYDot) = -k(1) * s * s - k(3) * c * c;
+  Jacobian a;
+  a.xd_xd = -k(1) * c * c - k(3) * s * s;
+  a.xd_yd = (k(3) - k(1)) * c * s;
+  a.yd_xd = (k(3) - k(1)) * c * s;
+  a.yd_yd = -k(1) * s * s - k(3) * c * c;
   // d v_b / d psi = [vyb, -vxb]
-  a(kXDot, kPsi) = -ayw - c * k(1) * vyb - s * k(3) * vxb;
-  a(kYDot, kPsi) = axw - s * k(1) * vyb + c * k(3) * vxb;
-  a(kZDot, kZDot) = -k(5);
-  a(kPsiDot, kPsiDot) = -k(7);
+  a.xd_psi = -ayw - c * k(1) * vyb - s * k(3) * vxb;
+  a.yd_psi = axw - s * k(1) * vyb + c * k(3) * vxb;
+  a.zd_zd = -k(5);
+  a.psid_psid = -k(7);
   return a;
 }
 
-// Joseph-form update with measurement matrix h (rows of eq. (8) or (10)); nu is the innovation.
+// A m, row by row over A's non-zeros (a dense 8x8 product costs several times as much); row-major
+// so that each row is contiguous.
+using RowMat8 = Eigen::Matrix<double, 8, 8, Eigen::RowMajor>;
+RowMat8 times_jacobian(const Jacobian& a, const RowMat8& m) {
+  RowMat8 out;
+  out.topRows<4>() = m.bottomRows<4>();
+  out.row(kXDot) = a.xd_psi * m.row(kPsi) + a.xd_xd * m.row(kXDot) + a.xd_yd * m.row(kYDot);
+  out.row(kYDot) = a.yd_psi * m.row(kPsi) + a.yd_xd * m.row(kXDot) + a.yd_yd * m.row(kYDot);
+  out.row(kZDot) = a.zd_zd * m.row(kZDot);
+  out.row(kPsiDot) = a.psid_psid * m.row(kPsiDot);
+  return out;
+}
+
+// Joseph-form update for a measurement of the states idx (H has one 1 per row, at column idx[i]:
+// every row of eqs. (8) and (10) is such a selection); nu is the innovation. The products exploit
+// that selection (H P is M rows of P, (I - K H) A is A - K times M rows of A) and are coefficient-
+// based: at these sizes Eigen's blocked matrix product spends most of its time packing.
 template <int M>
-UpdateResult joseph_update(const FilterState& s, const Eigen::Matrix<double, M, 8>& h,
-                           const Eigen::Matrix<double, M, 1>& nu, const Eigen::Matrix<double, M, M>& r,
-                           double gate_chi2) {
+UpdateResult joseph_update(const FilterState& s, const std::array<int, M>& idx, const Eigen::Matrix<double, M, 1>& nu,
+                           const Eigen::Matrix<double, M, M>& r, double gate_chi2) {
   UpdateResult out;
   out.s = s;
   out.dof = M;
-  const Eigen::Matrix<double, M, M> S = h * s.P * h.transpose() + r;
-  const Eigen::LDLT<Eigen::Matrix<double, M, M>> ldlt(S);
-  out.nis = nu.dot(ldlt.solve(nu));
-  out.log_det_s = ldlt.vectorD().array().log().sum();
+  Eigen::Matrix<double, M, 8> hp;  // H P
+  for (int i = 0; i < M; ++i) hp.row(i) = s.P.row(idx[i]);
+  Eigen::Matrix<double, M, M> S = r;  // H P H^T + R
+  for (int j = 0; j < M; ++j) S.col(j) += hp.col(idx[j]);
+  // S is at most 4x4 and symmetric positive definite (R > 0): Eigen's closed-form fixed-size
+  // inverse is exact enough and several times cheaper than a factorization's triangular solves.
+  const Eigen::Matrix<double, M, M> s_inv = S.inverse();
+  out.nis = nu.dot(s_inv * nu);
+  out.log_det_s = std::log(S.determinant());
   if (gate_chi2 > 0.0 && !(out.nis <= gate_chi2)) {
     out.accepted = false;
     return out;
   }
-  const Eigen::Matrix<double, 8, M> K = ldlt.solve(h * s.P).transpose();  // P H^T S^-1 (S, P symmetric)
-  out.s.x = s.x + K * nu;
+  const Eigen::Matrix<double, 8, M> K = hp.transpose().lazyProduct(s_inv);  // P H^T S^-1 (P symmetric)
+  out.s.x = s.x + K.lazyProduct(nu);
   out.s.x(kPsi) = wrap_angle(out.s.x(kPsi));
-  const Mat8 ikh = Mat8::Identity() - K * h;
-  out.s.P = ikh * s.P * ikh.transpose() + K * r * K.transpose();
+  // (I - K H) P (I - K H)^T + K R K^T
+  Mat8 a = s.P - K.lazyProduct(hp);  // (I - K H) P
+  Eigen::Matrix<double, 8, M> ah;    // A H^T: the columns idx of A
+  for (int i = 0; i < M; ++i) ah.col(i) = a.col(idx[i]);
+  const Eigen::Matrix<double, 8, M> kr = K.lazyProduct(r);
+  out.s.P = a - ah.lazyProduct(K.transpose()) + kr.lazyProduct(K.transpose());
   out.s.P = 0.5 * (out.s.P + out.s.P.transpose());
   return out;
 }
@@ -68,19 +100,15 @@ FilterState predict(const FilterState& s, double t, const FilterParams& f, const
   if (!(dt > 0.0)) return s;
   FilterState out;
   out.t = t;
-  Mat8 F = Mat8::Identity();
+  Jacobian a;
   if (m.model) {
     // Model (3), the same step function the simulator's linear plant flies.
     out.x = model_step<double>(s.x, u_delayed, m.model->K, dt);
-    const Mat8 a = model_jacobian(s.x, u_delayed, m.model->K);
-    F += a * dt + 0.5 * (a * a) * dt * dt;
+    a = model_jacobian(s.x, u_delayed, m.model->K);
   } else {
     // Eq. (6): constant velocity.
     out.x = s.x;
-    for (int i = 0; i < 4; ++i) {
-      out.x(i) += dt * s.x(i + 4);
-      F(i, i + 4) = dt;
-    }
+    for (int i = 0; i < 4; ++i) out.x(i) += dt * s.x(i + 4);
   }
   out.x(kPsi) = wrap_angle(out.x(kPsi));
   // White-noise acceleration per axis (x, y, z, yaw).
@@ -93,14 +121,22 @@ FilterState predict(const FilterState& s, double t, const FilterParams& f, const
   }
   Q(kX, kX) += f.position_walk * f.position_walk * dt;
   Q(kY, kY) += f.position_walk * f.position_walk * dt;
-  out.P = F * s.P * F.transpose() + Q;
+  // F = I + G with G = A dt + A^2 dt^2 / 2 (the second-order transition; exact for eq. (6), where
+  // A^2 = 0). F P F^T = P + G P + (G P)^T + G (G P)^T, P symmetric.
+  const auto times_g = [&](const RowMat8& p) -> RowMat8 {
+    const RowMat8 am = times_jacobian(a, p);
+    return dt * am + (0.5 * dt * dt) * times_jacobian(a, am);
+  };
+  const RowMat8 p0 = s.P;
+  const RowMat8 gp = times_g(p0);
+  const RowMat8 pgt = gp.transpose();
+  out.P = p0 + gp + pgt + times_g(pgt) + Q;
   out.P = 0.5 * (out.P + out.P.transpose());
   return out;
 }
 
 UpdateResult update_navdata(const FilterState& s, const NavSample& nav, const FilterParams& f) {
-  Eigen::Matrix<double, 4, 8> h = Eigen::Matrix<double, 4, 8>::Zero();  // eq. (8)
-  h(0, kZ) = h(1, kPsi) = h(2, kXDot) = h(3, kYDot) = 1.0;
+  const std::array<int, 4> h{kZ, kPsi, kXDot, kYDot};  // the rows of eq. (8)
   const Vec2 v_w = rotate_yaw(nav.yaw, Vec2(nav.vx_b, nav.vy_b));  // eq. (7)
   Vec4 nu(nav.z - s.x(kZ), wrap_angle(nav.yaw - s.x(kPsi)), v_w(0) - s.x(kXDot), v_w(1) - s.x(kYDot));
   Eigen::Matrix4d r = Eigen::Matrix4d::Zero();
@@ -116,8 +152,7 @@ UpdateResult update_navdata(const FilterState& s, const NavSample& nav, const Fi
 }
 
 UpdateResult update_fix(const FilterState& s, const VisualFix& fix, const FilterParams& f, double gate_chi2) {
-  Eigen::Matrix<double, 2, 8> h = Eigen::Matrix<double, 2, 8>::Zero();  // rows 1-2 of eq. (10)
-  h(0, kX) = h(1, kY) = 1.0;
+  const std::array<int, 2> h{kX, kY};  // rows 1-2 of eq. (10)
   const Vec2 nu(fix.x_w - s.x(kX), fix.y_w - s.x(kY));
   const Eigen::Matrix2d r = Eigen::Vector2d(f.meas_vis_x * f.meas_vis_x, f.meas_vis_y * f.meas_vis_y).asDiagonal();
   return joseph_update<2>(s, h, nu, r, gate_chi2);

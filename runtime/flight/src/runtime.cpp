@@ -60,10 +60,21 @@ Target control_target(const Vec8& x_est, double t, double t_mission, const contr
   out.x = x_est;
   const double h[3] = {std::max(model.delay_s(0), model.delay_s(1)), model.delay_s(2), model.delay_s(3)};
   const int axes[3][2] = {{0, 1}, {2, 2}, {3, 3}};
+  // Groups with the same delay (z and yaw, usually) share one prediction and one reference.
+  double h_done = -1.0;
+  Vec8 xp = x_est;
+  control::Reference r = now;
   for (std::size_t g = 0; g < 3; ++g) {
     const bool on = compensate[g] && h[g] > 0.0;
-    const Vec8 xp = on ? control::predict_ahead(x_est, t, h[g], model, sent) : x_est;
-    const control::Reference r = on ? m.at(t_mission + h[g]) : now;
+    if (!on) {
+      xp = x_est;
+      r = now;
+      h_done = -1.0;
+    } else if (h[g] != h_done) {
+      xp = control::predict_ahead(x_est, t, h[g], model, sent);
+      r = m.at(t_mission + h[g]);
+      h_done = h[g];
+    }
     for (int a : axes[g]) {
       out.x(a) = xp(a);
       out.x(a + 4) = xp(a + 4);

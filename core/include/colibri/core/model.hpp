@@ -145,19 +145,46 @@ Eigen::Matrix<T, 4, 1> horizontal_step(const Eigen::Matrix<T, 2, 1>& v_w, const 
                                   axis_discretization<T>(k(1), dt), axis_discretization<T>(k(3), dt), wind_w);
 }
 
-/// One step of eq. (3) over dt with the command and wind held: z and yaw exactly, the horizontal
-/// axes by horizontal_step at the mid-step heading of the exact yaw solution.
+/// Everything of one eq. (3) step that depends only on K and dt: the per-axis discretizations
+/// (horizontal at K2 and K4, z at K6, yaw at K8 over dt and over dt / 2 for the mid-step heading)
+/// and the steady gains K1/K2, K3/K4, K5/K6, K7/K8. Computed once for loops that step many times
+/// at one period (the flight loop's delay compensation); model_step below uses the same numbers.
 template <class T>
-State8<T> model_step(const State8<T>& s, const Input4<T>& u, const ModelGains<T>& k, const T& dt,
+struct ModelDiscretization {
+  AxisDiscretization<T> x, y, z, yaw, yaw_half;
+  T gx, gy, gz, gyaw;
+};
+
+template <class T>
+ModelDiscretization<T> model_discretization(const ModelGains<T>& k, const T& dt) {
+  return {axis_discretization<T>(k(1), dt), axis_discretization<T>(k(3), dt), axis_discretization<T>(k(5), dt),
+          axis_discretization<T>(k(7), dt), axis_discretization<T>(k(7), T(0.5) * dt),
+          k(0) / k(1), k(2) / k(3), k(4) / k(5), k(6) / k(7)};
+}
+
+/// One step of eq. (3) with the command and wind held, its discretization precomputed: z and yaw
+/// exactly, the horizontal axes by horizontal_step at the mid-step heading of the exact yaw
+/// solution.
+template <class T>
+State8<T> model_step(const State8<T>& s, const Input4<T>& u, const ModelDiscretization<T>& q,
                      const Eigen::Matrix<T, 2, 1>& wind_w) {
-  const AxisStep<T> z = axis_step<T>(s(2), s(6), u(2), k(4), k(5), dt);
-  const AxisStep<T> yaw = axis_step<T>(s(3), s(7), u(3), k(6), k(7), dt);
-  const AxisStep<T> yaw_half = axis_step<T>(s(3), s(7), u(3), k(6), k(7), T(0.5) * dt);
-  const Eigen::Matrix<T, 4, 1> h =
-      horizontal_step<T>(Eigen::Matrix<T, 2, 1>(s(4), s(5)), yaw_half.p, u(0), u(1), k, dt, wind_w);
+  using std::cos;
+  using std::sin;
+  const AxisStep<T> z = axis_step<T, T>(s(2), s(6), u(2), q.gz, q.z);
+  const AxisStep<T> yaw = axis_step<T, T>(s(3), s(7), u(3), q.gyaw, q.yaw);
+  const T psi_mid = axis_step<T, T>(s(3), s(7), u(3), q.gyaw, q.yaw_half).p;
+  const Eigen::Matrix<T, 4, 1> h = horizontal_step<T, T, T>(Eigen::Matrix<T, 2, 1>(s(4), s(5)), cos(psi_mid),
+                                                            sin(psi_mid), u(0), u(1), q.gx, q.gy, q.x, q.y, wind_w);
   State8<T> out;
   out << s(0) + h(0), s(1) + h(1), z.p, yaw.p, h(2), h(3), z.v, yaw.v;
   return out;
+}
+
+/// One step of eq. (3) over dt with the command and wind held (the discretization computed here).
+template <class T>
+State8<T> model_step(const State8<T>& s, const Input4<T>& u, const ModelGains<T>& k, const T& dt,
+                     const Eigen::Matrix<T, 2, 1>& wind_w) {
+  return model_step<T>(s, u, model_discretization<T>(k, dt), wind_w);
 }
 
 template <class T>
