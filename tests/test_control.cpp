@@ -100,5 +100,24 @@ TEST(PredictAhead, IsTheModelDrivenByTheCommandsStillInFlight) {
   EXPECT_EQ(predict_ahead(x, 0.0, 0.0, m, h), x);
 }
 
+TEST(PredictAhead, ZAndYawAloneMatchTheFullPrediction) {
+  // GIVEN a turning, climbing, moving state and commands on every axis over a 0.064 s delay
+  // (not a whole number of 0.01 s steps)
+  ModelParams m = *default_params().model;
+  m.delay_s = Vec4(0.064, 0.064, 0.064, 0.064);
+  CommandHistory h;
+  h.push(-1.0, Vec4(0.2, -0.1, 0.3, -0.4));
+  h.push(-0.03, Vec4(-0.5, 0.4, -0.2, 0.6));
+  Vec8 x;
+  x << 1.0, -2.0, 1.5, 0.7, 0.4, -0.3, 0.2, 0.5;
+  // WHEN z and yaw alone are predicted, and everything
+  const Vec8 all = predict_ahead(x, 0.0, 0.064, m, h, 0.01, true);
+  const Vec8 zy = predict_ahead(x, 0.0, 0.064, m, h, 0.01, false);
+  // THEN z, yaw and their rates agree to rounding, and the horizontal entries are left as they were
+  for (int i : {kZ, kPsi, kZDot, kPsiDot}) EXPECT_NEAR(zy(i), all(i), 1e-12) << i;
+  for (int i : {kX, kY, kXDot, kYDot}) EXPECT_EQ(zy(i), x(i)) << i;
+  EXPECT_GT(std::abs(all(kZ) - x(kZ)), 0.005);  // the prediction did move z
+}
+
 }  // namespace
 }  // namespace colibri::control

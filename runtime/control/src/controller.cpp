@@ -55,7 +55,8 @@ void CommandHistory::trim(double t, double keep_s) {
   while (cmds_.size() > 1 && cmds_[1].t <= t - keep_s) cmds_.pop_front();
 }
 
-Vec8 predict_ahead(const Vec8& x, double t, double h, const ModelParams& m, const CommandHistory& sent, double step_s) {
+Vec8 predict_ahead(const Vec8& x, double t, double h, const ModelParams& m, const CommandHistory& sent, double step_s,
+                   bool horizontal) {
   Vec8 s = x;
   double tau = 0.0;
   // Every step but the last has the period step_s: its discretization is computed once.
@@ -63,7 +64,18 @@ Vec8 predict_ahead(const Vec8& x, double t, double h, const ModelParams& m, cons
   while (tau < h - 1e-12) {
     const double dt = std::min(step_s, h - tau);
     const Vec4 u = sent.delayed(t + tau, m.delay_s);
-    s = dt == step_s ? model_step<double>(s, u, full, Vec2::Zero()) : model_step<double>(s, u, m.K, dt);
+    const ModelDiscretization<double> q = dt == step_s ? full : model_discretization<double>(m.K, dt);
+    if (horizontal) {
+      s = model_step<double>(s, u, q, Vec2::Zero());
+    } else {
+      // z and yaw do not depend on the horizontal states in eq. (3): their rows of model_step.
+      const AxisStep<double> z = axis_step<double, double>(s(kZ), s(kZDot), u(2), q.gz, q.z);
+      const AxisStep<double> yaw = axis_step<double, double>(s(kPsi), s(kPsiDot), u(3), q.gyaw, q.yaw);
+      s(kZ) = z.p;
+      s(kZDot) = z.v;
+      s(kPsi) = yaw.p;
+      s(kPsiDot) = yaw.v;
+    }
     tau += dt;
   }
   s(kPsi) = wrap_angle(s(kPsi));

@@ -86,8 +86,8 @@ UpdateResult joseph_update(const FilterState& s, const std::array<int, M>& idx, 
   Mat8 a = s.P - K.lazyProduct(hp);  // (I - K H) P
   Eigen::Matrix<double, 8, M> ah;    // A H^T: the columns idx of A
   for (int i = 0; i < M; ++i) ah.col(i) = a.col(idx[i]);
-  const Eigen::Matrix<double, 8, M> kr = K.lazyProduct(r);
-  out.s.P = a - ah.lazyProduct(K.transpose()) + kr.lazyProduct(K.transpose());
+  const Eigen::Matrix<double, 8, M> ah_kr = ah - K.lazyProduct(r);  // A H^T - K R
+  out.s.P = a - ah_kr.lazyProduct(K.transpose());
   out.s.P = 0.5 * (out.s.P + out.s.P.transpose());
   return out;
 }

@@ -60,7 +60,8 @@ Target control_target(const Vec8& x_est, double t, double t_mission, const contr
   out.x = x_est;
   const double h[3] = {std::max(model.delay_s(0), model.delay_s(1)), model.delay_s(2), model.delay_s(3)};
   const int axes[3][2] = {{0, 1}, {2, 2}, {3, 3}};
-  // Groups with the same delay (z and yaw, usually) share one prediction and one reference.
+  // Groups with the same delay (z and yaw, usually) share one prediction and one reference; the
+  // horizontal group's comes first and predicts every state, the others only z and yaw.
   double h_done = -1.0;
   Vec8 xp = x_est;
   control::Reference r = now;
@@ -71,7 +72,7 @@ Target control_target(const Vec8& x_est, double t, double t_mission, const contr
       r = now;
       h_done = -1.0;
     } else if (h[g] != h_done) {
-      xp = control::predict_ahead(x_est, t, h[g], model, sent);
+      xp = control::predict_ahead(x_est, t, h[g], model, sent, 0.01, g == 0);
       r = m.at(t_mission + h[g]);
       h_done = h[g];
     }

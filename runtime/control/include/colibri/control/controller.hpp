@@ -51,8 +51,9 @@ class CommandHistory {
 /// estimate x at t, with each axis driven by the commands it will still feel (those sent at
 /// t + s - delay). The controller acts on this and on the reference at t + h, so that its command,
 /// which the vehicle feels after the delay, is the right one when it takes effect. Steps of at most
-/// `step_s`.
+/// `step_s`. With `horizontal` false only z, yaw and their rates are predicted (the horizontal
+/// entries are x's), which is all the z and yaw groups need.
 Vec8 predict_ahead(const Vec8& x, double t, double h, const ModelParams& m, const CommandHistory& sent,
-                   double step_s = 0.01);
+                   double step_s = 0.01, bool horizontal = true);
 
 }  // namespace colibri::control
