@@ -17,3 +17,7 @@ target_link_libraries(bench_ident PRIVATE colibri::ident colibri::sim colibri::c
 colibri_bench(bench_runtime bench_runtime.cpp)
 target_link_libraries(bench_runtime PRIVATE colibri::flight colibri::vision colibri::sim colibri::core)
 target_compile_definitions(bench_runtime PRIVATE COLIBRI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+colibri_bench(bench_tuning bench_tuning.cpp)
+target_link_libraries(bench_tuning PRIVATE colibri::tuning colibri::core)
+target_compile_definitions(bench_tuning PRIVATE COLIBRI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -117,11 +117,20 @@ TEST(GainTuning, LowersTheTrackingCostWithCommonRandomNumbers) {
   const GainTuningResult r = tune_gains(p, o);
   // THEN the cost drops, the objective is deterministic (the same seeds for every candidate), and
   // the tuned gains fly the same cost again
+  // relative to the starting gains, flight by flight and axis by axis (+ the saturated share)
+  EXPECT_GE(r.cost_before, 1.0);
+  EXPECT_LT(r.cost_before, 1.0 + o.w_saturation);
   EXPECT_LT(r.cost_after, 0.95 * r.cost_before);
-  EXPECT_NEAR(tracking_cost(p, o), r.cost_before, 1e-9 * r.cost_before);
+  EXPECT_NEAR(tracking_cost(p, o), r.absolute_before, 1e-9 * r.absolute_before);
   Params tuned = p;
   tuned.controller = r.tuned;
-  EXPECT_NEAR(tracking_cost(tuned, o), r.cost_after, 1e-9 * r.cost_after);
+  EXPECT_NEAR(tracking_cost(tuned, o), r.absolute_after, 1e-9 * r.absolute_after);
+  // the flights' absolute costs average to the absolute figure; the relative objective weighs
+  // them otherwise (the ratio of the means would equal it only by chance)
+  const std::vector<double> before = tracking_costs(p, o), after = tracking_costs(tuned, o);
+  ASSERT_EQ(before.size(), 2u);
+  EXPECT_NEAR(0.5 * (after[0] + after[1]), r.absolute_after, 1e-9);
+  EXPECT_GT(std::abs(r.cost_after / r.cost_before - r.absolute_after / r.absolute_before), 1e-4);
   EXPECT_LE(r.evaluations, 30);
   for (int i = 0; i < 4; ++i) {
     EXPECT_GE(r.tuned.kp(i), kKpMin);

@@ -574,6 +574,8 @@ int run(int argc, char** argv) {
     p.controller = r.tuned;
     p.meta = new_meta(cmdline, {input});
     add_tuning_figures(p.meta, r.evaluations, r.cost_before, r.cost_after);
+    p.meta.figures.emplace_back("absolute_cost_before", r.absolute_before);
+    p.meta.figures.emplace_back("absolute_cost_after", r.absolute_after);
     for (std::size_t i = 0; i < tgo.seeds.size(); ++i)
       p.meta.figures.emplace_back("seed_" + std::to_string(i + 1), static_cast<double>(tgo.seeds[i]));
     p.meta.figures.emplace_back("bound_kp_min", tuning::kKpMin);
@@ -582,7 +584,7 @@ int run(int argc, char** argv) {
     p.meta.figures.emplace_back("bound_kd_max", tuning::kKdMax);
     write_params(gains_out, p);
     std::cout << (r.stopped ? "stopped; best so far: " : "") << "cost " << fmt(r.cost_before, 5) << " -> " << fmt(r.cost_after, 5)
-              << " in " << r.evaluations << " candidates (" << tgo.algorithm << "); kp " << fmt(r.tuned.kp(0), 2) << ", "
+              << " (mean flight cost " << fmt(r.absolute_before, 5) << " -> " << fmt(r.absolute_after, 5) << ") in " << r.evaluations << " candidates (" << tgo.algorithm << "); kp " << fmt(r.tuned.kp(0), 2) << ", "
               << fmt(r.tuned.kp(1), 2) << ", " << fmt(r.tuned.kp(2), 2) << ", " << fmt(r.tuned.kp(3), 2) << "; kd "
               << fmt(r.tuned.kd(0), 2) << ", " << fmt(r.tuned.kd(1), 2) << ", " << fmt(r.tuned.kd(2), 2) << ", "
               << fmt(r.tuned.kd(3), 2) << "; wrote " << gains_out << "\n";

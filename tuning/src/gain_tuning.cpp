@@ -32,8 +32,14 @@ struct Job {
   std::uint64_t seed;
 };
 
-// One flight's cost terms.
-double flight_cost(const Params& p, const Job& j, const GainTuningOptions& o) {
+// What one flight scored (reference minus truth, after the settling time).
+struct FlightTerms {
+  Vec4 rmse = Vec4::Zero(), max = Vec4::Zero();
+  double saturated = 0.0;  // share of the cycles with a saturated command
+  bool ok = false;         // false: nothing scored, or the flight diverged
+};
+
+FlightTerms fly_job(const Params& p, const Job& j, const GainTuningOptions& o) {
   flight::SimulateOptions so;
   so.plant = o.plant;
   so.seed = j.seed;
@@ -42,29 +48,54 @@ double flight_cost(const Params& p, const Job& j, const GainTuningOptions& o) {
   fo.duration_s = o.duration_s;
   fo.score_after_s = o.settle_s;
   const flight::FlightSummary s = flight::simulate_mission(p, *j.mission, so, fo, nullptr);
-  if (s.scored_cycles == 0) return 1e3;
-  const Vec4& r = s.tracking_rmse;
-  const Vec4& mx = s.tracking_max;
-  const double c = r(0) + r(1) + r(2) + o.w_yaw * r(3) + o.w_max * (mx(0) + mx(1) + mx(2) + o.w_yaw * mx(3)) +
-                   o.w_saturation * static_cast<double>(s.scored_saturated) / static_cast<double>(s.scored_cycles);
-  return std::isfinite(c) ? std::min(c, 1e3) : 1e3;
+  FlightTerms t;
+  if (s.scored_cycles == 0) return t;
+  t.rmse = s.tracking_rmse;
+  t.max = s.tracking_max;
+  t.saturated = static_cast<double>(s.scored_saturated) / static_cast<double>(s.scored_cycles);
+  t.ok = t.rmse.allFinite() && t.max.allFinite();
+  return t;
 }
 
-double mean_cost(const Params& p, const std::vector<Job>& jobs, const GainTuningOptions& o) {
+constexpr double kFailed = 1e3;  // the cost of a flight that scored nothing or diverged
+
+// sum RMSE(x, y, z) + w_yaw RMSE(yaw) + w_max (the same of the largest errors) + w_saturation share.
+double absolute_cost(const FlightTerms& t, const GainTuningOptions& o) {
+  if (!t.ok) return kFailed;
+  const Vec4 w(1.0, 1.0, 1.0, o.w_yaw);
+  return std::min(kFailed, w.dot(t.rmse) + o.w_max * w.dot(t.max) + o.w_saturation * t.saturated);
+}
+
+// The same with every axis's RMSE and largest error divided by the starting gains' on that flight,
+// normalized to 1 (+ the saturation term) at the start.
+double relative_cost(const FlightTerms& t, const FlightTerms& start, const GainTuningOptions& o) {
+  if (!t.ok || !start.ok) return kFailed;
+  const Vec4 w(1.0, 1.0, 1.0, o.w_yaw);
+  const Vec4 r = t.rmse.cwiseQuotient(start.rmse.cwiseMax(1e-9)), m = t.max.cwiseQuotient(start.max.cwiseMax(1e-9));
+  return std::min(kFailed, (w.dot(r) + o.w_max * w.dot(m)) / ((1.0 + o.w_max) * w.sum()) + o.w_saturation * t.saturated);
+}
+
+// Every flight's cost, the flights spread over the threads.
+std::vector<FlightTerms> fly_jobs(const Params& p, const std::vector<Job>& jobs, const GainTuningOptions& o) {
   const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
   const std::size_t n = std::min<std::size_t>(jobs.size(), o.threads > 0 ? static_cast<std::size_t>(o.threads) : hw);
-  std::vector<double> cost(jobs.size(), 0.0);
+  std::vector<FlightTerms> terms(jobs.size());
   std::atomic<std::size_t> next{0};
   auto work = [&] {
-    for (std::size_t i; (i = next++) < jobs.size();) cost[i] = flight_cost(p, jobs[i], o);
+    for (std::size_t i; (i = next++) < jobs.size();) terms[i] = fly_job(p, jobs[i], o);
   };
   std::vector<std::thread> pool;
   for (std::size_t t = 1; t < n; ++t) pool.emplace_back(work);
   work();
   for (auto& t : pool) t.join();
+  return terms;
+}
+
+// Mean over the flights of their absolute cost, or of their relative cost against start.
+double mean_cost(const std::vector<FlightTerms>& t, const GainTuningOptions& o, const std::vector<FlightTerms>* start = nullptr) {
   double sum = 0.0;
-  for (double c : cost) sum += c;
-  return sum / static_cast<double>(jobs.size());
+  for (std::size_t i = 0; i < t.size(); ++i) sum += start ? relative_cost(t[i], (*start)[i], o) : absolute_cost(t[i], o);
+  return sum / static_cast<double>(t.size());
 }
 
 struct Flights {
@@ -105,10 +136,19 @@ ControllerParams gains_from(const ControllerParams& base, const std::vector<doub
 
 }  // namespace
 
-double tracking_cost(const Params& p, const GainTuningOptions& o) {
+std::vector<double> tracking_costs(const Params& p, const GainTuningOptions& o) {
   o.validate();
   const Flights f = make_flights(p, o);
-  return mean_cost(p, f.jobs, o);
+  std::vector<double> c;
+  for (const FlightTerms& t : fly_jobs(p, f.jobs, o)) c.push_back(absolute_cost(t, o));
+  return c;
+}
+
+double tracking_cost(const Params& p, const GainTuningOptions& o) {
+  const std::vector<double> c = tracking_costs(p, o);
+  double sum = 0.0;
+  for (double v : c) sum += v;
+  return sum / static_cast<double>(c.size());
 }
 
 GainTuningResult tune_gains(const Params& p, const GainTuningOptions& o, const std::function<void(const GainTuningProgress&)>& progress) {
@@ -128,7 +168,8 @@ GainTuningResult tune_gains(const Params& p, const GainTuningOptions& o, const s
   Params q = p;
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<double> best_x = x;
-  double best = 1e300;
+  double best = 1e300, best_absolute = 0.0;
+  std::vector<FlightTerms> start_terms;  // the starting gains' flights, for the relative cost
   nlopt::opt* current = nullptr;
   auto eval = [&](const std::vector<double>& v) {
     if (o.stop && o.stop->load()) {
@@ -137,9 +178,12 @@ GainTuningResult tune_gains(const Params& p, const GainTuningOptions& o, const s
       return best;
     }
     q.controller = gains_from(start, v);
-    const double c = mean_cost(q, flights.jobs, o);
+    const std::vector<FlightTerms> t = fly_jobs(q, flights.jobs, o);
+    if (start_terms.empty()) start_terms = t;
+    const double c = mean_cost(t, o, o.relative ? &start_terms : nullptr);
     ++res.evaluations;
-    if (c < best) best = c, best_x = v;
+    if (res.evaluations == 1) res.absolute_before = mean_cost(t, o);
+    if (c < best) best = c, best_x = v, best_absolute = mean_cost(t, o);
     if (progress) {
       GainTuningProgress pr;
       pr.evaluations = res.evaluations;
@@ -167,6 +211,7 @@ GainTuningResult tune_gains(const Params& p, const GainTuningOptions& o, const s
   }
   res.tuned = gains_from(start, best_x);
   res.cost_after = best;
+  res.absolute_after = best_absolute;
   return res;
 }
 

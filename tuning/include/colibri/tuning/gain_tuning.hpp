@@ -25,6 +25,11 @@ struct GainTuningOptions {
   /// Cost weights: RMSE of x, y, z (per m) and yaw (per rad), the largest error (overshoot), and
   /// the share of cycles with a saturated command.
   double w_yaw = 1.0, w_max = 0.1, w_saturation = 0.1;
+  /// Every axis's RMSE and largest error divided by the starting gains' on the same flight, so that
+  /// every mission, seed and axis weighs in proportion to itself whatever its scale (a waypoint
+  /// step's errors are ten times a circle's, and z's a tenth of x's: in absolute terms the
+  /// horizontal steps would decide every gain). Off: the absolute cost.
+  bool relative = true;
   int threads = 0;                      ///< 0: every core
   const std::atomic<bool>* stop = nullptr;  ///< set (from a signal handler) to stop with the best so far
   void validate() const;                ///< throws InputError naming the bad field
@@ -37,7 +42,8 @@ struct GainTuningProgress {
 
 struct GainTuningResult {
   ControllerParams tuned;
-  double cost_before = 0.0, cost_after = 0.0;
+  double cost_before = 0.0, cost_after = 0.0;  ///< the objective (relative: 1 + saturation term before)
+  double absolute_before = 0.0, absolute_after = 0.0;  ///< the plain mean of the flights' costs
   int evaluations = 0;
   bool stopped = false;  ///< by the stop flag
 };
@@ -45,11 +51,15 @@ struct GainTuningResult {
 /// Bounds of kp and kd, 1/s^2 and 1/s, every axis.
 inline constexpr double kKpMin = 0.2, kKpMax = 30.0, kKdMin = 0.2, kKdMax = 20.0;
 
-/// Mean over missions and seeds of sum RMSE(x, y, z) + w_yaw RMSE(yaw) + w_max sum of the largest
-/// errors + w_saturation share of saturated cycles: each flight through the runtime's filter and
-/// controller with geometric fixes (no rendering). Throws InputError when a mission saturates the
-/// commands through most of its first second.
+/// The absolute cost: mean over missions and seeds of sum RMSE(x, y, z) + w_yaw RMSE(yaw) + w_max
+/// sum of the largest errors + w_saturation share of saturated cycles, each flight through the
+/// runtime's filter and controller with geometric fixes (no rendering). Relative (the default
+/// objective): per flight, (sum_a w_a RMSE_a / RMSE0_a + w_max sum_a w_a max_a / max0_a) /
+/// ((1 + w_max) sum_a w_a) + w_saturation share, 0 marking the starting gains. Throws InputError
+/// when a mission saturates the commands through most of its first second.
 double tracking_cost(const Params& p, const GainTuningOptions& o);
+/// Each flight's cost, missions in order and the seeds within each.
+std::vector<double> tracking_costs(const Params& p, const GainTuningOptions& o);
 
 GainTuningResult tune_gains(const Params& p, const GainTuningOptions& o,
                             const std::function<void(const GainTuningProgress&)>& progress = {});
