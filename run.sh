@@ -9,7 +9,8 @@ cd "$(dirname "$0")"
 
 PACKAGES=(build-essential cmake ninja-build pkg-config
           libeigen3-dev libceres-dev libnlopt-cxx-dev libopencv-dev libgtest-dev libgmock-dev
-          libyaml-cpp-dev libcli11-dev libbenchmark-dev libssl-dev gnuplot-nox)
+          libyaml-cpp-dev libcli11-dev libbenchmark-dev libssl-dev gnuplot-nox
+          libavcodec-dev libavutil-dev libswscale-dev)
 JOBS=$(nproc)
 
 log() { printf '[run.sh] %s\n' "$*" >&2; }

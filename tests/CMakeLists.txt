@@ -47,3 +47,6 @@ target_link_libraries(test_vision PRIVATE colibri::vision colibri::sim colibri::
 # Tuning replays minutes of flight hundreds of times: plain build only.
 colibri_test(test_tuning test_tuning.cpp LABELS no-sanitizer)
 target_link_libraries(test_tuning PRIVATE colibri::tuning colibri::flight colibri::missions colibri::core)
+
+colibri_test(test_ardrone test_ardrone.cpp)
+target_link_libraries(test_ardrone PRIVATE colibri::ardrone colibri::core)

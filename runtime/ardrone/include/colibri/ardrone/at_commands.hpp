@@ -1,0 +1,71 @@
+// AR.Drone 2.0 AT commands (UDP port 5556): the text the drone's firmware parses, built from
+// colibri's normalized commands. Byte layouts of the drone's protocol live in this folder only
+// (docs/real-drone.md).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "colibri/core/types.hpp"
+
+namespace colibri::ardrone {
+
+/// A float argument as the drone reads it: the int32 with the same bits (-0.8f is -1085485875).
+std::int32_t float_bits(float f);
+
+/// AT*REF's argument: bits 18, 20, 22, 24 and 28 are always set (the documented base 0x11540000);
+/// bit 9 asks to take off (clear: land), bit 8 toggles the emergency state.
+inline constexpr std::uint32_t kRefBase = 0x11540000u;
+inline constexpr std::uint32_t kRefTakeOff = 1u << 9;
+inline constexpr std::uint32_t kRefEmergency = 1u << 8;
+
+/// AT*PCMD's flag: bit 0 set means the progressive commands are used; clear, the drone hovers
+/// (holds its position from the bottom camera) whatever the other arguments say.
+inline constexpr int kPcmdProgressive = 1;
+
+/// The drone's four set-points as fractions of its limits, each in [-1, 1], with the firmware's
+/// signs (negative pitch: nose down, flies forward; negative roll: left side down; positive gaz:
+/// climbs; negative yaw: turns left, counter-clockwise).
+struct Pcmd {
+  float roll = 0, pitch = 0, gaz = 0, yaw = 0;
+};
+
+/// colibri's normalized command [u_vx, u_vy, u_z, u_yaw] (docs/conventions.md) on the wire:
+/// pitch = -u_vx, roll = -u_vy, gaz = u_z, yaw = -u_yaw, each clamped to [-1, 1]; and back.
+Pcmd pcmd_from_command(const Vec4& u);
+Vec4 command_from_pcmd(const Pcmd& p);
+
+/// Builds AT commands with strictly increasing sequence numbers (the drone ignores a command whose
+/// number is not above the last one it took; a new session starts at 1) and packs them into
+/// datagrams of at most 1024 bytes.
+class AtEncoder {
+ public:
+  explicit AtEncoder(std::uint32_t first_sequence = 1) : seq_(first_sequence) {}
+
+  std::string ref(bool take_off, bool emergency = false);  ///< AT*REF
+  std::string pcmd(const Pcmd& p, bool hover);             ///< AT*PCMD (hover: flag 0, zero arguments)
+  /// AT*PCMD_MAG with the magnetometer heading psi and its accuracy, both fractions in [-1, 1].
+  std::string pcmd_mag(const Pcmd& p, bool hover, float psi, float psi_accuracy);
+  std::string ftrim();                                      ///< AT*FTRIM (flat trim, on the ground)
+  std::string config(std::string_view key, std::string_view value);  ///< AT*CONFIG="key","value"
+  /// AT*CONFIG_IDS (to precede every AT*CONFIG in multi-configuration mode).
+  std::string config_ids(std::string_view session, std::string_view user, std::string_view application);
+  std::string comwdg();                                     ///< AT*COMWDG (resets the link watchdog)
+  std::string ctrl(int mode, int arg = 0);                  ///< AT*CTRL (5: acknowledge a config, 4: get the config)
+
+  std::uint32_t next_sequence() const { return seq_; }
+
+ private:
+  std::uint32_t seq_;
+  std::string make(std::string_view name, std::string_view args);
+};
+
+inline constexpr std::size_t kMaxAtDatagram = 1024;
+
+/// Joins commands into as few datagrams as fit in kMaxAtDatagram bytes, in order. Throws
+/// InputError for a single command longer than that.
+std::vector<std::string> pack_datagrams(const std::vector<std::string>& commands);
+
+}  // namespace colibri::ardrone

@@ -1,0 +1,87 @@
+// AR.Drone 2.0 navdata (UDP port 5554): packets decoded, checksums verified, sequence numbers
+// tracked, and the drone's frame and units converted to colibri's (docs/conventions.md) here and
+// nowhere else.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "colibri/core/types.hpp"
+
+namespace colibri::ardrone {
+
+inline constexpr std::uint32_t kNavdataHeader = 0x55667788u;
+
+/// Drone state bits (the packet's second word) colibri acts on.
+enum StateBit : std::uint32_t {
+  kStateFlying = 1u << 0,
+  kStateVideoEnabled = 1u << 1,
+  kStateNavdataDemo = 1u << 10,   ///< set: demo mode (15 Hz, demo option only)
+  kStateBootstrap = 1u << 11,     ///< set: the drone waits for its navdata configuration
+  kStateLowBattery = 1u << 15,
+  kStateCommandAck = 1u << 6,     ///< the last AT*CONFIG was received (acknowledge with AT*CTRL=5)
+  kStateComWatchdog = 1u << 30,   ///< set: the drone has lost the command link (send AT*COMWDG)
+  kStateEmergency = 1u << 31,
+};
+
+/// Option tags this decoder reads; others are skipped by their size.
+enum OptionTag : std::uint16_t { kTagDemo = 0, kTagTime = 1, kTagRawMeasures = 2, kTagChecksum = 0xFFFF };
+
+/// The demo option as sent (the drone's frame and units).
+struct DemoRaw {
+  std::uint32_t control_state = 0;  ///< major state in the high 16 bits (2 LANDED, 3 FLYING, 4 HOVERING ...)
+  std::uint32_t battery_percent = 0;
+  float theta_mdeg = 0, phi_mdeg = 0, psi_mdeg = 0;  ///< pitch (+ nose up), roll (+ right down), yaw (+ clockwise)
+  std::int32_t altitude_mm = 0;
+  float vx_mm_s = 0, vy_mm_s = 0, vz_mm_s = 0;  ///< x forward, y right, z down
+};
+
+/// One decoded packet.
+struct NavdataPacket {
+  std::uint32_t state = 0;
+  std::uint32_t sequence = 0;
+  std::uint32_t vision_flag = 0;
+  std::vector<std::uint16_t> tags;  ///< every option's tag, in order (the checksum's last)
+  std::optional<DemoRaw> demo;
+  std::optional<double> drone_time_s;   ///< time option: top 11 bits s, low 21 bits us
+  std::optional<std::uint32_t> battery_mv;  ///< raw measures option
+  std::uint32_t checksum = 0;           ///< as stored
+  bool has(StateBit b) const { return (state & b) != 0; }
+};
+
+/// Decodes one datagram. Throws InputError naming the byte offset for a short packet, a wrong
+/// header, an option running past the end, no checksum option, or a checksum that does not match
+/// the byte sum (nothing of a bad packet is handed on).
+NavdataPacket decode_navdata(std::span<const std::uint8_t> bytes);
+
+/// Byte sum of the packet up to (not including) its checksum option: what the checksum must hold.
+std::uint32_t navdata_byte_sum(std::span<const std::uint8_t> bytes, std::size_t checksum_offset);
+
+/// The demo option in colibri's frame and SI units (docs/conventions.md): vx_b = vx, vy_b = -vy
+/// (y right to y left), z = altitude (up), roll = phi, pitch = -theta (colibri's positive pitch is
+/// nose down), yaw = -psi (clockwise to counter-clockwise), wrapped; t as given.
+NavSample to_nav_sample(const DemoRaw& d, double t);
+
+/// Counts what a stream of sequence numbers did: the drone numbers its packets 1, 2, ...
+struct SequenceStats {
+  std::uint64_t received = 0, lost = 0, reordered = 0, duplicates = 0;
+};
+
+class SequenceTracker {
+ public:
+  /// Returns whether the packet is new and in order (to be used); late and duplicate ones are not.
+  bool accept(std::uint32_t sequence);
+  const SequenceStats& stats() const { return s_; }
+
+ private:
+  SequenceStats s_;
+  std::optional<std::uint32_t> last_;
+};
+
+/// Decoded packet as one JSON object on one line (`colibri navdata decode`).
+std::string navdata_json(const NavdataPacket& p);
+
+}  // namespace colibri::ardrone
