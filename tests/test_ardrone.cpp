@@ -24,6 +24,16 @@ std::vector<std::uint8_t> fixture(const std::string& rel) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
+// The decoder's error for a packet ("no error" when it decodes).
+std::string decode_error(const std::vector<std::uint8_t>& b) {
+  try {
+    decode_navdata(b);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
 #define REQUIRE_FIXTURE(bytes, rel)                                                                         \
   const std::vector<std::uint8_t> bytes = fixture(rel);                                                     \
   if (bytes.empty()) GTEST_SKIP() << "fixture " << rel << " not found under " << COLIBRI_FIXTURES_DIR \
@@ -150,34 +160,17 @@ TEST(Navdata, ASplicedOptionIsSkippedAndAnyChangedByteRejected) {
   std::vector<std::uint8_t> c = fixture("navdata/node-ar-drone_navdata_2012.bin");
   c[20] += 1;
   EXPECT_EQ(navdata_byte_sum(c, 1916 - 8), 36359u);
-  try {
-    decode_navdata(c);
-    ADD_FAILURE() << "no error";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("checksum 36358 does not match the byte sum 36359"), std::string::npos) << e.what();
-  }
+  EXPECT_NE(decode_error(c).find("checksum 36358 does not match the byte sum 36359"), std::string::npos) << decode_error(c);
 }
 
 TEST(Navdata, BadChecksumPacketIsRejected) {
   REQUIRE_FIXTURE(b, "navdata/uav-pilot_demo_packet_badchecksum.bin");
-  try {
-    decode_navdata(b);
-    ADD_FAILURE() << "no error";
-  } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("checksum 6944 does not match"), std::string::npos) << e.what();
-  }
+  EXPECT_NE(decode_error(b).find("checksum 6944 does not match"), std::string::npos) << decode_error(b);
 }
 
 TEST(Navdata, MalformedPacketsNameTheirByte) {
   std::vector<std::uint8_t> b = {0x88, 0x77, 0x66, 0x55, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0};
-  auto msg = [](const std::vector<std::uint8_t>& v) {
-    try {
-      decode_navdata(v);
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
+  const auto msg = decode_error;
   EXPECT_NE(msg(b).find("byte 16: no checksum option"), std::string::npos) << msg(b);
   b.insert(b.end(), {0, 0, 200, 0});  // a demo option of 200 bytes in a 20-byte packet
   EXPECT_NE(msg(b).find("byte 16: option 0 of 200 bytes runs past the end"), std::string::npos) << msg(b);

@@ -28,7 +28,7 @@ TEST(Cli, HelpAtEveryLevelExitsZero) {
   TempDir dir;
   for (const char* a : {"--help", "params --help", "params defaults --help", "params check --help", "log --help",
                         "log check --help", "simulate --help", "simulate excite --help", "simulate render --help", "vision --help", "vision marker --help", "vision locate --help", "ident --help", "report --help", "tune --help", "tune filter --help", "tune gains --help",
-                        "demo --help"}) {
+                        "navdata --help", "navdata decode --help", "demo --help"}) {
     const auto r = run(a, dir);
     EXPECT_EQ(r.status, 0) << a;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << a;
@@ -281,6 +281,33 @@ TEST(CliTune, BadFilterTuningExitsTwoAndWritesNothing) {
     EXPECT_EQ(lines(r.err), 1) << r.err;
     EXPECT_FALSE(std::filesystem::exists(out)) << args;
   }
+}
+
+TEST(CliNavdata, DecodePrintsOneJsonLinePerPacketAndRefusesABadOne) {
+  const auto fx = colibri::testing::fixtures_dir();
+  if (fx.empty()) GTEST_SKIP() << "fixtures not found at " << COLIBRI_FIXTURES_DIR << "; navdata decode check skipped";
+  TempDir dir;
+  // two real packets back to back: two lines, each with its own values
+  const std::string a = read_text(fx / "navdata/node-ar-drone_navdata_2012.bin"), b = read_text(fx / "navdata/node-ar-drone_navdata.bin");
+  colibri::testing::write_text(dir / "two.bin", a + b);
+  auto r = run("navdata decode " + (dir / "two.bin").string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(lines(r.out), 2);
+  EXPECT_NE(r.out.find("\"checksum\":36358"), std::string::npos);
+  EXPECT_NE(r.out.find("\"checksum\":46179"), std::string::npos);
+  EXPECT_NE(r.out.find("\"battery_percent\":50"), std::string::npos);
+  EXPECT_NE(r.out.find("\"major_state\":2"), std::string::npos);
+  // a good packet then the bad-checksum one: one error naming the file, packet and byte; nothing printed
+  colibri::testing::write_text(dir / "bad.bin", a + read_text(fx / "navdata/uav-pilot_demo_packet_badchecksum.bin"));
+  r = run("navdata decode " + (dir / "bad.bin").string(), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("bad.bin: packet 2 at file byte 1916"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("checksum 6944 does not match"), std::string::npos) << r.err;
+  EXPECT_EQ(r.out, "");
+  r = run("navdata decode " + (dir / "missing.bin").string(), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("missing.bin: cannot open"), std::string::npos) << r.err;
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <span>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -16,6 +17,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "colibri/apps/marker_svg.hpp"
+#include "colibri/ardrone/navdata.hpp"
 #include "colibri/core/error.hpp"
 #include "colibri/core/files.hpp"
 #include "colibri/core/flight_log.hpp"
@@ -603,6 +605,28 @@ int run(int argc, char** argv) {
     const auto figs = flight::analyse(fl, report_skip);
     flight::write_flight_report(report_out, fl, figs, report_skip, cmdline);
     std::cout << flight::figures_table(figs) << "wrote " << (std::filesystem::path(report_out) / "report.md").string() << "\n";
+  });
+
+  // navdata
+  auto* navdata = app.add_subcommand("navdata", "AR.Drone navdata (docs/real-drone.md)");
+  navdata->require_subcommand(1);
+  std::string navdata_file;
+  auto* ndecode = navdata->add_subcommand("decode", "Print the packets of a file (one or more back to back) as JSON lines");
+  ndecode->add_option("FILE", navdata_file, "navdata packets as received on UDP 5554")->required();
+  ndecode->callback([&] {
+    const std::vector<std::uint8_t> bytes = read_file_bytes(navdata_file);
+    std::size_t at = 0;
+    std::string out;  // printed whole: a bad packet further on leaves nothing half-written
+    for (int n = 1; at < bytes.size(); ++n) {
+      try {
+        const ardrone::NavdataPacket p = ardrone::decode_navdata(std::span<const std::uint8_t>(bytes).subspan(at));
+        out += ardrone::navdata_json(p) + "\n";
+        at += p.size;
+      } catch (const InputError& e) {
+        throw InputError(navdata_file + ": packet " + std::to_string(n) + " at file byte " + std::to_string(at) + ": " + e.what());
+      }
+    }
+    std::cout << out;
   });
 
   // vision

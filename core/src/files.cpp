@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <ctime>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <vector>
 
@@ -72,6 +73,14 @@ std::string sha256_bytes(std::string_view bytes) {
       EVP_DigestFinal_ex(ctx.get(), md.data(), &n) != 1)
     throw std::runtime_error("SHA-256 failed");
   return to_hex(md.data(), n);
+}
+
+std::vector<std::uint8_t> read_file_bytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string() + ": cannot open the file");
+  std::vector<std::uint8_t> out((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) throw InputError(path.string() + ": read error");
+  return out;
 }
 
 std::string sha256_file(const std::filesystem::path& path) {

@@ -58,6 +58,7 @@ NavdataPacket decode_navdata(std::span<const std::uint8_t> b) {
       const std::uint32_t sum = navdata_byte_sum(b, at);
       if (sum != p.checksum)
         bad("checksum " + std::to_string(p.checksum) + " does not match the byte sum " + std::to_string(sum), at);
+      p.size = at + size;
       return p;
     }
     if (tag == kTagDemo) {

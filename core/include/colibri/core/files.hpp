@@ -1,8 +1,10 @@
 // File helpers: atomic replacement of an output file and SHA-256 of an input file.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 #include <string_view>
 
 namespace colibri {
@@ -15,6 +17,9 @@ void write_file_atomic(const std::filesystem::path& path, std::string_view conte
 /// Lower-case hex SHA-256 of a file's bytes (OpenSSL's EVP interface). Throws InputError if the
 /// file cannot be read.
 std::string sha256_file(const std::filesystem::path& path);
+
+/// A whole file's bytes (captures, packets). Throws InputError naming the file when it cannot be read.
+std::vector<std::uint8_t> read_file_bytes(const std::filesystem::path& path);
 
 /// Lower-case hex SHA-256 of a byte string.
 std::string sha256_bytes(std::string_view bytes);

@@ -49,6 +49,7 @@ struct NavdataPacket {
   std::optional<double> drone_time_s;   ///< time option: top 11 bits s, low 21 bits us
   std::optional<std::uint32_t> battery_mv;  ///< raw measures option
   std::uint32_t checksum = 0;           ///< as stored
+  std::size_t size = 0;                 ///< bytes the packet took, through its checksum option
   bool has(StateBit b) const { return (state & b) != 0; }
 };
 
