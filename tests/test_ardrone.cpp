@@ -101,6 +101,44 @@ TEST(AtCommands, DatagramsHoldWholeCommandsUpTo1024Bytes) {
   EXPECT_THROW(pack_datagrams({std::string(1025, 'x')}), InputError);
 }
 
+TEST(AtCommands, TheDronesSideParsesWhatTheEncoderWrote) {
+  AtEncoder at(100);
+  std::string d = at.ref(true);  // one statement each: the order of + operands is unspecified
+  d += at.pcmd(pcmd_from_command(Vec4(0.5, -0.25, 0.1, -0.8)), false);
+  d += at.config("control:altitude_max", "3000");
+  d += at.pcmd({}, true);
+  d += at.comwdg();
+  const AtParse r = parse_at(d);
+  ASSERT_TRUE(r.errors.empty()) << r.errors.front();
+  ASSERT_EQ(r.commands.size(), 5u);
+  EXPECT_EQ(r.commands[0].name, "REF");
+  EXPECT_EQ(r.commands[0].sequence, 100u);
+  EXPECT_EQ(static_cast<std::uint32_t>(r.commands[0].int_arg(0)), kRefBase | kRefTakeOff);
+  const PcmdCommand p = read_pcmd(r.commands[1]);
+  EXPECT_FALSE(p.hover);
+  EXPECT_EQ(p.p.pitch, -0.5f);
+  EXPECT_EQ(p.p.roll, 0.25f);
+  EXPECT_EQ(p.p.gaz, 0.1f);
+  EXPECT_EQ(p.p.yaw, 0.8f);
+  EXPECT_EQ(r.commands[2].args, (std::vector<std::string>{"control:altitude_max", "3000"}));
+  EXPECT_TRUE(read_pcmd(r.commands[3]).hover);
+  EXPECT_EQ(r.commands[4].name, "COMWDG");
+  EXPECT_EQ(r.commands[4].sequence, 104u);
+}
+
+TEST(AtCommands, MalformedCommandsAreReportedAndTheRestKept) {
+  const AtParse r = parse_at("AT*REF=x,1\rjunkAT*PCMD=7,1,2\rAT*CONFIG=8,\"a\"b\rAT*COMWDG=9\rAT*REF=10");
+  ASSERT_EQ(r.commands.size(), 2u);
+  EXPECT_EQ(r.commands[0].name, "PCMD");
+  EXPECT_EQ(r.commands[1].name, "COMWDG");
+  ASSERT_EQ(r.errors.size(), 4u);
+  EXPECT_NE(r.errors[0].find("byte 0: sequence number 'x'"), std::string::npos) << r.errors[0];
+  EXPECT_NE(r.errors[1].find("4 bytes before AT*"), std::string::npos) << r.errors[1];
+  EXPECT_NE(r.errors[2].find("text after a quoted argument"), std::string::npos) << r.errors[2];
+  EXPECT_NE(r.errors[3].find("without its carriage return"), std::string::npos) << r.errors[3];
+  EXPECT_THROW(read_pcmd(r.commands[0]), InputError);  // too few arguments
+}
+
 TEST(Navdata, RealPacketDecodesToTheOracle) {
   REQUIRE_FIXTURE(b, "navdata/node-ar-drone_navdata_2012.bin");
   ASSERT_EQ(b.size(), 1916u);

@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <bit>
+#include <climits>
+#include <cstdint>
 #include <string>
 
 #include "colibri/core/error.hpp"
@@ -81,6 +83,97 @@ std::vector<std::string> pack_datagrams(const std::vector<std::string>& commands
     if (out.empty() || out.back().size() + c.size() > kMaxAtDatagram) out.emplace_back();
     out.back() += c;
   }
+  return out;
+}
+
+namespace {
+
+// One command's text between "AT*" and its '\r'.
+AtCommand parse_one(std::string_view c) {
+  const std::size_t eq = c.find('=');
+  if (eq == std::string_view::npos || eq == 0) throw InputError("no '=' after the name");
+  AtCommand out;
+  out.name = std::string(c.substr(0, eq));
+  for (char ch : out.name)
+    if (!((ch >= 'A' && ch <= 'Z') || ch == '_')) throw InputError("bad character in the name " + out.name);
+  std::vector<std::string> fields;
+  std::string cur;
+  bool quoted_field = false, in_quotes = false;
+  for (std::size_t i = eq + 1; i < c.size(); ++i) {
+    const char ch = c[i];
+    if (in_quotes) {
+      if (ch == '"') in_quotes = false;
+      else cur += ch;
+    } else if (ch == '"') {
+      if (!cur.empty() || quoted_field) throw InputError("a quote inside an argument");
+      in_quotes = quoted_field = true;
+    } else if (ch == ',') {
+      fields.push_back(cur);
+      cur.clear();
+      quoted_field = false;
+    } else {
+      if (quoted_field) throw InputError("text after a quoted argument");
+      cur += ch;
+    }
+  }
+  if (in_quotes) throw InputError("unterminated quote");
+  fields.push_back(cur);
+  const std::string& seq = fields.front();
+  if (seq.empty() || seq.size() > 10 || seq.find_first_not_of("0123456789") != std::string::npos)
+    throw InputError("sequence number '" + seq + "' is not a number");
+  const unsigned long long v = std::stoull(seq);
+  if (v > 0xFFFFFFFFull) throw InputError("sequence number " + seq + " out of range");
+  out.sequence = static_cast<std::uint32_t>(v);
+  out.args.assign(fields.begin() + 1, fields.end());
+  return out;
+}
+
+}  // namespace
+
+std::int32_t AtCommand::int_arg(std::size_t i) const {
+  if (i >= args.size()) throw InputError("AT*" + name + ": argument " + std::to_string(i + 1) + " missing");
+  const std::string& a = args[i];
+  const bool neg = !a.empty() && a[0] == '-';
+  const std::string digits = neg ? a.substr(1) : a;
+  if (digits.empty() || digits.size() > 10 || digits.find_first_not_of("0123456789") != std::string::npos)
+    throw InputError("AT*" + name + ": argument " + std::to_string(i + 1) + " '" + a + "' is not an integer");
+  const long long v = neg ? -std::stoll(digits) : std::stoll(digits);
+  if (v < INT32_MIN || v > INT32_MAX) throw InputError("AT*" + name + ": argument " + std::to_string(i + 1) + " out of range");
+  return static_cast<std::int32_t>(v);
+}
+
+float AtCommand::float_arg(std::size_t i) const { return std::bit_cast<float>(int_arg(i)); }
+
+AtParse parse_at(std::string_view d) {
+  AtParse out;
+  std::size_t at = 0;
+  while (at < d.size()) {
+    const std::size_t start = d.find("AT*", at);
+    if (start == std::string_view::npos) {
+      out.errors.push_back("byte " + std::to_string(at) + ": " + std::to_string(d.size() - at) + " bytes that are not a command");
+      break;
+    }
+    if (start != at) out.errors.push_back("byte " + std::to_string(at) + ": " + std::to_string(start - at) + " bytes before AT*");
+    const std::size_t end = d.find('\r', start);
+    if (end == std::string_view::npos) {
+      out.errors.push_back("byte " + std::to_string(start) + ": command without its carriage return");
+      break;
+    }
+    try {
+      out.commands.push_back(parse_one(d.substr(start + 3, end - start - 3)));
+    } catch (const InputError& e) {
+      out.errors.push_back("byte " + std::to_string(start) + ": " + e.what());
+    }
+    at = end + 1;
+  }
+  return out;
+}
+
+PcmdCommand read_pcmd(const AtCommand& c) {
+  PcmdCommand out;
+  const int flag = c.int_arg(0);
+  out.p = {c.float_arg(1), c.float_arg(2), c.float_arg(3), c.float_arg(4)};
+  out.hover = (flag & kPcmdProgressive) == 0;
   return out;
 }
 

@@ -64,6 +64,33 @@ class AtEncoder {
 
 inline constexpr std::size_t kMaxAtDatagram = 1024;
 
+/// One command as the drone's side reads it: AT*NAME=seq[,arg]... terminated by a carriage return;
+/// quoted arguments are unquoted.
+struct AtCommand {
+  std::string name;  ///< REF, PCMD, PCMD_MAG, FTRIM, CONFIG, CONFIG_IDS, COMWDG, CTRL, ...
+  std::uint32_t sequence = 0;
+  std::vector<std::string> args;
+  /// Argument i as an int32 / as the float whose bits it holds. Throw InputError naming the command.
+  std::int32_t int_arg(std::size_t i) const;
+  float float_arg(std::size_t i) const;
+};
+
+/// A datagram parsed: the well-formed commands in order, and one message per malformed one (the
+/// drone skips those and goes on).
+struct AtParse {
+  std::vector<AtCommand> commands;
+  std::vector<std::string> errors;
+};
+AtParse parse_at(std::string_view datagram);
+
+/// A PCMD or PCMD_MAG command's set-points and whether it asks to hover (flag bit 0 clear). Throws
+/// InputError when the command has too few arguments.
+struct PcmdCommand {
+  Pcmd p;
+  bool hover = true;
+};
+PcmdCommand read_pcmd(const AtCommand& c);
+
 /// Joins commands into as few datagrams as fit in kMaxAtDatagram bytes, in order. Throws
 /// InputError for a single command longer than that.
 std::vector<std::string> pack_datagrams(const std::vector<std::string>& commands);
