@@ -2,7 +2,8 @@
 # colibri's one entry point on a fresh Debian 12 machine (as root):
 #   ./run.sh demo   installs what is missing, builds (Release), runs the main job
 #   ./run.sh test   installs what is missing, builds with warnings as errors, runs the whole test
-#                   suite, then again under AddressSanitizer + UndefinedBehaviorSanitizer
+#                   suite, then again under AddressSanitizer + UndefinedBehaviorSanitizer, then
+#                   fuzzes the protocol decoders for 60 s each
 # Safe to rerun: packages already installed are skipped, builds are incremental.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -10,7 +11,7 @@ cd "$(dirname "$0")"
 PACKAGES=(build-essential cmake ninja-build pkg-config
           libeigen3-dev libceres-dev libnlopt-cxx-dev libopencv-dev libgtest-dev libgmock-dev
           libyaml-cpp-dev libcli11-dev libbenchmark-dev libssl-dev gnuplot-nox
-          libavcodec-dev libavutil-dev libswscale-dev)
+          libavcodec-dev libavutil-dev libswscale-dev clang libclang-rt-14-dev)
 JOBS=$(nproc)
 
 log() { printf '[run.sh] %s\n' "$*" >&2; }
@@ -60,6 +61,8 @@ case "${1:-}" in
     log "running the test suite under the sanitizers"
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
       ctest --test-dir build/asan --output-on-failure -j "$JOBS" -LE no-sanitizer
+    log "fuzzing the protocol decoders, 60 s each (clang, libFuzzer)"
+    fuzz/run.sh 60
     log "all tests passed"
     ;;
   *)

@@ -6,6 +6,12 @@ function(colibri_target_defaults target)
   if(COLIBRI_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
+  if(COLIBRI_FUZZ)
+    # Coverage for libFuzzer plus the sanitizers, on every library the targets link.
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                                             -fno-sanitize-recover=undefined)
+    target_link_options(${target} PRIVATE -fsanitize=address,undefined)
+  endif()
   if(COLIBRI_SANITIZE)
     target_compile_options(${target} PRIVATE -fsanitize=address,undefined -fno-omit-frame-pointer
                                              -fno-sanitize-recover=undefined)

@@ -220,6 +220,41 @@ TEST(Navdata, MalformedPacketsNameTheirByte) {
   EXPECT_NE(msg(wrong).find("header is not 0x55667788"), std::string::npos);
 }
 
+TEST(Navdata, EncodedPacketsDecodeToWhatWentIn) {
+  NavdataContent c;
+  c.state = kStateFlying | kStateLowBattery;
+  c.sequence = 4242;
+  c.drone_time_s = 362.979125;
+  c.battery_mv = 11100;
+  NavSample n;
+  n.vx_b = 0.31, n.vy_b = -0.12, n.z = 1.234, n.roll = 0.05, n.pitch = -0.02, n.yaw = 2.9;
+  c.demo = demo_from_nav_sample(n);
+  c.demo.battery_percent = 14;
+  const std::vector<std::uint8_t> b = encode_navdata(c);
+  const NavdataPacket p = decode_navdata(b);
+  EXPECT_EQ(p.size, b.size());
+  EXPECT_EQ(p.sequence, 4242u);
+  EXPECT_TRUE(p.has(kStateLowBattery));
+  EXPECT_NEAR(*p.drone_time_s, 362.979125, 1e-9);
+  EXPECT_EQ(*p.battery_mv, 11100u);
+  EXPECT_EQ(p.demo->battery_percent, 14u);
+  const NavSample m = to_nav_sample(*p.demo, 0.0);
+  EXPECT_NEAR(m.vx_b, 0.31, 1e-6);
+  EXPECT_NEAR(m.vy_b, -0.12, 1e-6);
+  EXPECT_NEAR(m.z, 1.234, 1e-9);
+  EXPECT_NEAR(m.roll, 0.05, 1e-6);
+  EXPECT_NEAR(m.pitch, -0.02, 1e-6);
+  EXPECT_NEAR(m.yaw, 2.9, 1e-6);
+  // a changed byte breaks the checksum; fixing it makes the packet whole again
+  std::vector<std::uint8_t> d = b;
+  d[30] ^= 0x40;
+  EXPECT_THROW(decode_navdata(d), InputError);
+  EXPECT_TRUE(fix_navdata_checksum(d));
+  EXPECT_NO_THROW(decode_navdata(d));
+  d[18] = 0xFF;  // the demo option's size now runs past the end
+  EXPECT_FALSE(fix_navdata_checksum(d));
+}
+
 TEST(Navdata, SequenceTrackerCountsLossReorderingAndDuplicates) {
   SequenceTracker t;
   EXPECT_TRUE(t.accept(10));

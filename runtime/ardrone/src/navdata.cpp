@@ -1,6 +1,7 @@
 // Navdata decoding (navdata.hpp). Hand-written: no Debian library reads the AR.Drone's navdata.
 #include "colibri/ardrone/navdata.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <type_traits>
@@ -97,6 +98,83 @@ NavSample to_nav_sample(const DemoRaw& d, double t) {
   n.pitch = -kMilliDegree * static_cast<double>(d.theta_mdeg);
   n.yaw = wrap_angle(-kMilliDegree * static_cast<double>(d.psi_mdeg));
   return n;
+}
+
+namespace {
+template <class T>
+void put_le(std::vector<std::uint8_t>& b, T v) {
+  using U = std::conditional_t<sizeof(T) == 2, std::uint16_t, std::uint32_t>;
+  const U u = std::bit_cast<U>(v);
+  for (std::size_t i = 0; i < sizeof(T); ++i) b.push_back(static_cast<std::uint8_t>(u >> (8 * i)));
+}
+void put_option_header(std::vector<std::uint8_t>& b, std::uint16_t tag, std::uint16_t size) {
+  put_le(b, tag);
+  put_le(b, size);
+}
+}  // namespace
+
+std::vector<std::uint8_t> encode_navdata(const NavdataContent& c) {
+  std::vector<std::uint8_t> b;
+  b.reserve(256);
+  put_le(b, kNavdataHeader);
+  put_le(b, c.state);
+  put_le(b, c.sequence);
+  put_le(b, c.vision_flag);
+  // demo: 148 bytes, the fields read here then the detection and camera matrices (zero)
+  const std::size_t demo_at = b.size();
+  put_option_header(b, kTagDemo, 148);
+  put_le(b, c.demo.control_state);
+  put_le(b, c.demo.battery_percent);
+  put_le(b, c.demo.theta_mdeg);
+  put_le(b, c.demo.phi_mdeg);
+  put_le(b, c.demo.psi_mdeg);
+  put_le(b, c.demo.altitude_mm);
+  put_le(b, c.demo.vx_mm_s);
+  put_le(b, c.demo.vy_mm_s);
+  put_le(b, c.demo.vz_mm_s);
+  b.resize(demo_at + 148, 0);
+  put_option_header(b, kTagTime, 8);
+  const double whole = std::floor(std::max(0.0, c.drone_time_s));
+  const auto sec = static_cast<std::uint32_t>(whole) & 0x7FFu;
+  const auto usec = std::min<std::uint32_t>(999999u, static_cast<std::uint32_t>(std::lround((c.drone_time_s - whole) * 1e6)));
+  put_le(b, static_cast<std::uint32_t>((sec << 21) | usec));
+  const std::size_t raw_at = b.size();
+  put_option_header(b, kTagRawMeasures, 52);
+  b.resize(raw_at + 20, 0);
+  put_le(b, c.battery_mv);
+  b.resize(raw_at + 52, 0);
+  const std::uint32_t sum = navdata_byte_sum(b, b.size());
+  put_option_header(b, kTagChecksum, 8);
+  put_le(b, sum);
+  return b;
+}
+
+DemoRaw demo_from_nav_sample(const NavSample& n) {
+  DemoRaw d;
+  d.vx_mm_s = static_cast<float>(1e3 * n.vx_b);
+  d.vy_mm_s = static_cast<float>(-1e3 * n.vy_b);
+  d.altitude_mm = static_cast<std::int32_t>(std::lround(1e3 * n.z));
+  d.phi_mdeg = static_cast<float>(n.roll / kMilliDegree);
+  d.theta_mdeg = static_cast<float>(-n.pitch / kMilliDegree);
+  d.psi_mdeg = static_cast<float>(-n.yaw / kMilliDegree);
+  return d;
+}
+
+bool fix_navdata_checksum(std::span<std::uint8_t> b) {
+  std::size_t at = 16;
+  while (b.size() >= 16 && at + 4 <= b.size()) {
+    const auto tag = read_le<std::uint16_t>(b, at);
+    const auto size = read_le<std::uint16_t>(b, at + 2);
+    if (size < 4 || at + size > b.size()) return false;
+    if (tag == kTagChecksum) {
+      if (size < 8) return false;
+      const std::uint32_t sum = navdata_byte_sum(b, at);
+      for (std::size_t i = 0; i < 4; ++i) b[at + 4 + i] = static_cast<std::uint8_t>(sum >> (8 * i));
+      return true;
+    }
+    at += size;
+  }
+  return false;
 }
 
 bool SequenceTracker::accept(std::uint32_t seq) {

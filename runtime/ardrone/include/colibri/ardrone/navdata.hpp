@@ -66,6 +66,23 @@ std::uint32_t navdata_byte_sum(std::span<const std::uint8_t> bytes, std::size_t 
 /// nose down), yaw = -psi (clockwise to counter-clockwise), wrapped; t as given.
 NavSample to_nav_sample(const DemoRaw& d, double t);
 
+/// What a drone (the emulator) puts in a packet: the state word, the sequence number, and the
+/// demo, time and raw measures (battery) options, then the checksum.
+struct NavdataContent {
+  std::uint32_t state = 0, sequence = 0, vision_flag = 0;
+  DemoRaw demo;
+  double drone_time_s = 0.0;
+  std::uint32_t battery_mv = 12000;
+};
+std::vector<std::uint8_t> encode_navdata(const NavdataContent& c);
+
+/// colibri's NavSample back in the drone's frame and units (the inverse of to_nav_sample).
+DemoRaw demo_from_nav_sample(const NavSample& n);
+
+/// Rewrites the checksum option of a packet whose options walk cleanly to one, so that it matches
+/// the bytes before it. Returns false (and changes nothing) when the walk does not get there.
+bool fix_navdata_checksum(std::span<std::uint8_t> bytes);
+
 /// Counts what a stream of sequence numbers did: the drone numbers its packets 1, 2, ...
 struct SequenceStats {
   std::uint64_t received = 0, lost = 0, reordered = 0, duplicates = 0;
