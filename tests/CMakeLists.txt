@@ -50,3 +50,9 @@ target_link_libraries(test_tuning PRIVATE colibri::tuning colibri::flight colibr
 
 colibri_test(test_ardrone test_ardrone.cpp)
 target_link_libraries(test_ardrone PRIVATE colibri::ardrone colibri::core)
+
+# Identification is instrumented-slow only on long logs; these are short.
+colibri_test(test_capture test_capture.cpp)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TEST_PCAP REQUIRED IMPORTED_TARGET libpcap)
+target_link_libraries(test_capture PRIVATE colibri::ardrone colibri::ident colibri::core PkgConfig::TEST_PCAP)

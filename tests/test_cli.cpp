@@ -28,7 +28,7 @@ TEST(Cli, HelpAtEveryLevelExitsZero) {
   TempDir dir;
   for (const char* a : {"--help", "params --help", "params defaults --help", "params check --help", "log --help",
                         "log check --help", "simulate --help", "simulate excite --help", "simulate render --help", "vision --help", "vision marker --help", "vision locate --help", "ident --help", "report --help", "tune --help", "tune filter --help", "tune gains --help",
-                        "navdata --help", "navdata decode --help", "demo --help"}) {
+                        "navdata --help", "navdata decode --help", "import --help", "demo --help"}) {
     const auto r = run(a, dir);
     EXPECT_EQ(r.status, 0) << a;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << a;
@@ -308,6 +308,17 @@ TEST(CliNavdata, DecodePrintsOneJsonLinePerPacketAndRefusesABadOne) {
   r = run("navdata decode " + (dir / "missing.bin").string(), dir);
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.err.find("missing.bin: cannot open"), std::string::npos) << r.err;
+}
+
+TEST(CliImport, UnreadableCaptureExitsTwoAndWritesNothing) {
+  TempDir dir;
+  write_text(dir / "junk.pcap", "not a capture");
+  const auto out = dir / "flight.csv";
+  const auto r = run("import " + (dir / "junk.pcap").string() + " --out " + out.string(), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("junk.pcap: cannot read the capture"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
 }
 
 }  // namespace

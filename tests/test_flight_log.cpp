@@ -152,7 +152,7 @@ const std::string kCases[] = {
     doc("", kOk + "-0.1,0,0,0,0,0,0,1,0,0,0\n"),                                      // 7 time goes back
     doc("", kOk + "0.1,0,0,0,0,0,0,1,0,0\n"),                                         // 8 too few fields
     doc("", kOk + "0.1,0,0,0,0,0,0,1,0,0,0,7\n"),                                     // 9 too many fields
-    doc("", kOk + "0.1,0,0,,0,0,0,1,0,0,0\n"),                                        // 10 empty required cell
+    doc("", kOk + "0.1,0,0,0,0,,0,1,0,0,0\n"),                                        // 10 empty required cell
     doc("", kOk + "0.1,1.5,0,0,0,0,0,1,0,0,0\n"),                                     // 11 command out of range
     doc(",vis_t,vis_x", "0,0,0,0,0,0,0,1,0,0,0,,\n"),                                 // 12 partial group
     doc(",vis_t,vis_x,vis_y", "0.2,0,0,0,0,0,0,1,0,0,0,0.1,0.5,\n"),                  // 13 partial cells
@@ -181,7 +181,7 @@ INSTANTIATE_TEST_SUITE_P(
                       BadLog{"time goes back", kCases[7].c_str(), ":3:1: column 't'"},
                       BadLog{"too few fields", kCases[8].c_str(), ":3:10: expected 11 fields as in the header, found 10"},
                       BadLog{"too many fields", kCases[9].c_str(), ":3:11: expected 11 fields as in the header, found 12"},
-                      BadLog{"empty required cell", kCases[10].c_str(), ":3:4: column 'u_z': empty cell"},
+                      BadLog{"empty required cell", kCases[10].c_str(), ":3:6: column 'vx': empty cell"},
                       BadLog{"command out of range", kCases[11].c_str(), ":3:2: column 'u_vx': command outside [-1, 1]"},
                       BadLog{"partial group", kCases[12].c_str(), ":1: missing column 'vis_y'"},
                       BadLog{"partial cells", kCases[13].c_str(), ":2:14: column 'vis_y': empty while other columns"},

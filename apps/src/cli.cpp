@@ -17,6 +17,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "colibri/apps/marker_svg.hpp"
+#include "colibri/ardrone/capture.hpp"
 #include "colibri/ardrone/navdata.hpp"
 #include "colibri/core/error.hpp"
 #include "colibri/core/files.hpp"
@@ -605,6 +606,29 @@ int run(int argc, char** argv) {
     const auto figs = flight::analyse(fl, report_skip);
     flight::write_flight_report(report_out, fl, figs, report_skip, cmdline);
     std::cout << flight::figures_table(figs) << "wrote " << (std::filesystem::path(report_out) / "report.md").string() << "\n";
+  });
+
+  // import
+  std::string capture_file, capture_out;
+  ardrone::CaptureOptions capture_opt;
+  auto* import = app.add_subcommand("import", "Turn a capture (tcpdump, Wireshark) of a session with an AR.Drone into a flight log");
+  import->add_option("CAPTURE", capture_file, "pcap file")->required();
+  import->add_option("--out", capture_out, "flight log to write (atomically)")->required();
+  import->add_option("--navdata-port", capture_opt.navdata_port, "UDP port the drone sends navdata from")->capture_default_str();
+  import->add_option("--at-port", capture_opt.at_port, "UDP port the drone takes AT commands on")->capture_default_str();
+  import->callback([&] {
+    const ardrone::ImportedCapture c = ardrone::import_capture(capture_file, capture_opt);
+    ensure_parent_dir(capture_out);
+    LogWriter w(capture_out, LogGroups{});
+    for (const LogRow& r : c.log.rows) w.write(r);
+    w.close();
+    const ardrone::CaptureStats& s = c.stats;
+    std::cout << c.log.rows.size() << " navdata samples over " << fmt(c.log.rows.back().t, 2) << " s from " << s.frames
+              << " frames; navdata lost " << s.sequence.lost << ", reordered " << s.sequence.reordered << ", duplicated "
+              << s.sequence.duplicates << ", rejected " << s.navdata_rejected << "; " << s.pcmd << " AT*PCMD in "
+              << s.at_datagrams << " datagrams (" << s.at_errors << " malformed)"
+              << (s.pcmd ? "" : "; no commands: u_* left empty, ident will refuse this log") << "; wrote " << capture_out << "\n";
+    if (!s.first_rejection.empty()) std::cerr << "first rejected navdata: " << s.first_rejection << "\n";
   });
 
   // navdata

@@ -228,8 +228,21 @@ bool LogReader::next(LogRow& row) {
          "column 't': time " + std::string(trim(fields_[static_cast<std::size_t>(col_[kT])])) +
              " does not increase (line " + std::to_string(last_t_line_) + " has " +
              format_double(last_t_) + ")");
+  // The command cells are all filled, or all empty (no command recorded).
+  int u_empty = 0;
   for (int a = 0; a < 4; ++a) {
-    row.u(a) = req(kU + a);
+    bool e = false;
+    row.u(a) = number(static_cast<std::size_t>(col_[kU + a]), true, &e);
+    u_empty += e ? 1 : 0;
+  }
+  if (u_empty != 0 && u_empty != 4)
+    for (int a = 0; a < 4; ++a)
+      if (trim(fields_[static_cast<std::size_t>(col_[kU + a])]).empty())
+        fail(static_cast<std::size_t>(col_[kU + a]),
+             "column '" + std::string(kFields[static_cast<std::size_t>(kU + a)].name) +
+                 "': empty while other command columns are filled");
+  row.has_u = u_empty == 0;
+  for (int a = 0; a < 4; ++a) {
     if (std::abs(row.u(a)) > 1.0)
       fail(static_cast<std::size_t>(col_[kU + a]),
            "column '" + std::string(kFields[static_cast<std::size_t>(kU + a)].name) +
@@ -358,7 +371,10 @@ void LogWriter::write(const LogRow& r) {
   const int p = opt_.precision;
   std::string& b = buf_;
   put_exact(b, r.t);
-  for (int a = 0; a < 4; ++a) b.push_back(','), put(b, r.u(a), p);
+  for (int a = 0; a < 4; ++a) {
+    b.push_back(',');
+    if (r.has_u) put(b, r.u(a), p);
+  }
   for (double v : {r.nav.vx_b, r.nav.vy_b, r.nav.z, r.nav.roll, r.nav.pitch, r.nav.yaw})
     b.push_back(','), put(b, v, p);
   if (groups_.vis) {

@@ -496,6 +496,12 @@ class GroupFitter {
 
 void check_excitation(const std::vector<FlightLog>& logs, const IdentOptions& opt) {
   static const char* names[4] = {"u_vx", "u_vy", "u_z", "u_yaw"};
+  for (const auto& log : logs)
+    for (std::size_t i = 0; i < log.rows.size(); ++i)
+      if (!log.rows[i].has_u)
+        throw InputError(log.source + ": data row " + std::to_string(i + 1) +
+                         " has no command (u_* empty): identification needs the commands that were flown; a capture "
+                         "without the command port cannot be identified from");
   for (int a = 0; a < 4; ++a) {
     double s = 0, s2 = 0;
     std::size_t n = 0;

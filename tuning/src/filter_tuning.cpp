@@ -1,6 +1,7 @@
 // Filter tuning over logs with NLopt (filter_tuning.hpp).
 #include "colibri/tuning/filter_tuning.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -96,6 +97,9 @@ ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const 
     // The heading offset needs the mark's own heading, which logs do not carry: replay without it.
     estimation::FilterOptions o = fo;
     o.heading_bias = false;
+    // Without the commands (an imported navdata-only capture) the model has nothing to predict
+    // from: the paper's constant-velocity prediction instead.
+    if (std::any_of(log.rows.begin(), log.rows.end(), [](const LogRow& r) { return !r.has_u; })) o.model_prediction = false;
     estimation::KalmanFilter kf(fp, o, model);
     control::CommandHistory sent;
     const LogRow& r0 = log.rows.front();

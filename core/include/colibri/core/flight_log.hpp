@@ -25,6 +25,7 @@ struct LogGroups {
 struct LogRow {
   double t = 0.0;          ///< s, strictly increasing within a log
   Vec4 u = Vec4::Zero();   ///< [u_vx, u_vy, u_z, u_yaw] in force from t, each in [-1, 1]
+  bool has_u = true;       ///< false: no command recorded (imported navdata-only captures); u is zero
   NavSample nav;           ///< vx, vy (body, m/s), z (m), roll, pitch, yaw (rad) as reported
   bool has_vis = false;    ///< a new visual fix arrived with this row
   VisualFix vis;           ///< capture time and world position of that fix

@@ -1,0 +1,148 @@
+// Capture import with libpcap (capture.hpp). libpcap hands over link-layer frames; the few bytes
+// of Ethernet/IPv4/UDP framing down to the datagram are read here.
+#include "colibri/ardrone/capture.hpp"
+
+#include <pcap/pcap.h>
+
+#include <memory>
+#include <optional>
+#include <span>
+#include <string_view>
+
+#include "colibri/ardrone/at_commands.hpp"
+#include "colibri/core/error.hpp"
+
+namespace colibri::ardrone {
+
+namespace {
+
+struct Datagram {
+  int src_port = 0, dst_port = 0;
+  std::span<const std::uint8_t> payload;
+};
+
+std::uint16_t be16(const std::uint8_t* p) { return static_cast<std::uint16_t>((p[0] << 8) | p[1]); }
+
+// The UDP datagram in a link-layer frame, if it is one (IPv4, unfragmented).
+std::optional<Datagram> udp_in(int link, std::span<const std::uint8_t> f) {
+  std::size_t at = 0;
+  switch (link) {
+    case DLT_EN10MB: {
+      if (f.size() < 14) return std::nullopt;
+      std::uint16_t type = be16(f.data() + 12);
+      at = 14;
+      while (type == 0x8100 || type == 0x88A8) {  // VLAN tags
+        if (f.size() < at + 4) return std::nullopt;
+        type = be16(f.data() + at + 2);
+        at += 4;
+      }
+      if (type != 0x0800) return std::nullopt;
+      break;
+    }
+    case DLT_LINUX_SLL:
+      if (f.size() < 16 || be16(f.data() + 14) != 0x0800) return std::nullopt;
+      at = 16;
+      break;
+    case DLT_NULL:
+      if (f.size() < 4 || (f[0] != 2 && f[3] != 2)) return std::nullopt;  // AF_INET, either byte order
+      at = 4;
+      break;
+    case DLT_RAW:
+    case DLT_IPV4:
+      break;
+    default:
+      return std::nullopt;
+  }
+  if (f.size() < at + 20 || (f[at] >> 4) != 4) return std::nullopt;
+  const std::size_t ihl = static_cast<std::size_t>(f[at] & 0x0F) * 4;
+  const std::size_t total = be16(f.data() + at + 2);
+  const bool fragment = (be16(f.data() + at + 6) & 0x3FFF) != 0;  // more fragments, or an offset
+  if (ihl < 20 || f[at + 9] != 17 || fragment || total < ihl + 8 || f.size() < at + total) return std::nullopt;
+  const std::uint8_t* u = f.data() + at + ihl;
+  const std::size_t len = be16(u + 4);
+  if (len < 8 || ihl + len > total) return std::nullopt;
+  return Datagram{be16(u), be16(u + 2), f.subspan(at + ihl + 8, len - 8)};
+}
+
+}  // namespace
+
+ImportedCapture import_capture(const std::string& path, const CaptureOptions& o) {
+  char err[PCAP_ERRBUF_SIZE] = {};
+  std::unique_ptr<pcap_t, void (*)(pcap_t*)> pc(pcap_open_offline(path.c_str(), err), pcap_close);
+  if (!pc) throw InputError(path + ": cannot read the capture: " + err);
+  const int link = pcap_datalink(pc.get());
+  if (link != DLT_EN10MB && link != DLT_LINUX_SLL && link != DLT_NULL && link != DLT_RAW && link != DLT_IPV4)
+    throw InputError(path + ": link type " + std::to_string(link) + " (" + (pcap_datalink_val_to_name(link) ? pcap_datalink_val_to_name(link) : "?") +
+                     ") is not Ethernet, Linux cooked, raw IP or loopback");
+  ImportedCapture out;
+  out.log.source = path;
+  CaptureStats& st = out.stats;
+  SequenceTracker seq;
+  std::optional<std::uint32_t> last_at;  // the drone takes only increasing AT sequence numbers
+  Vec4 u = Vec4::Zero();
+  bool any_pcmd = false;
+  std::optional<double> t0;
+  pcap_pkthdr* h = nullptr;
+  const std::uint8_t* data = nullptr;
+  int r = 0;
+  while ((r = pcap_next_ex(pc.get(), &h, &data)) == 1) {
+    ++st.frames;
+    const double t = static_cast<double>(h->ts.tv_sec) + 1e-6 * static_cast<double>(h->ts.tv_usec);
+    const auto d = udp_in(link, std::span<const std::uint8_t>(data, h->caplen));
+    if (!d) {
+      ++st.other;
+      continue;
+    }
+    if (d->dst_port == o.at_port) {
+      ++st.at_datagrams;
+      const AtParse p = parse_at(std::string_view(reinterpret_cast<const char*>(d->payload.data()), d->payload.size()));
+      st.at_errors += p.errors.size();
+      for (const AtCommand& c : p.commands) {
+        if (last_at && c.sequence <= *last_at) continue;  // ignored by the drone too
+        last_at = c.sequence;
+        if (c.name != "PCMD" && c.name != "PCMD_MAG") continue;
+        try {
+          const PcmdCommand pc_cmd = read_pcmd(c);
+          u = pc_cmd.hover ? Vec4::Zero() : command_from_pcmd(pc_cmd.p);
+          ++st.pcmd;
+          any_pcmd = true;
+        } catch (const InputError&) {
+          ++st.at_errors;
+        }
+      }
+    } else if (d->src_port == o.navdata_port) {
+      ++st.navdata_packets;
+      NavdataPacket p;
+      try {
+        p = decode_navdata(d->payload);
+      } catch (const InputError& e) {
+        if (st.navdata_rejected++ == 0) st.first_rejection = e.what();
+        continue;
+      }
+      if (!seq.accept(p.sequence)) continue;
+      if (!p.demo) {
+        ++st.navdata_without_demo;
+        continue;
+      }
+      if (!t0) t0 = t;
+      LogRow row;
+      row.t = t - *t0;
+      if (!out.log.rows.empty() && !(row.t > out.log.rows.back().t)) continue;  // same capture time stamp
+      row.nav = to_nav_sample(*p.demo, row.t);
+      row.u = u;
+      out.log.rows.push_back(row);
+    } else {
+      ++st.other;
+    }
+  }
+  if (r == -1) throw InputError(path + ": capture read error after frame " + std::to_string(st.frames) + ": " + pcap_geterr(pc.get()));
+  st.sequence = seq.stats();
+  if (out.log.rows.empty())
+    throw InputError(path + ": no navdata sample (UDP from port " + std::to_string(o.navdata_port) + " with a demo option) in " +
+                     std::to_string(st.frames) + " frames" + (st.first_rejection.empty() ? "" : "; first rejected: " + st.first_rejection));
+  if (!any_pcmd)
+    for (LogRow& row : out.log.rows) row.has_u = false;
+  return out;
+}
+
+}  // namespace colibri::ardrone

@@ -1,0 +1,166 @@
+// Capture import: pcap files written here with libpcap (Ethernet/IPv4/UDP frames around datagrams
+// the protocol code builds) read back into flight logs; and the log format's empty commands.
+#include <gtest/gtest.h>
+
+#include <pcap/pcap.h>
+
+#include "colibri/ardrone/at_commands.hpp"
+#include "colibri/ardrone/capture.hpp"
+#include "colibri/core/error.hpp"
+#include "colibri/ident/identify.hpp"
+#include "test_helpers.hpp"
+
+namespace colibri::ardrone {
+namespace {
+
+using colibri::testing::TempDir;
+
+// An Ethernet frame with an IPv4/UDP datagram; checksums left zero (the reader does not check them).
+std::vector<std::uint8_t> udp_frame(int src_port, int dst_port, const std::vector<std::uint8_t>& payload) {
+  std::vector<std::uint8_t> f(14 + 20 + 8 + payload.size(), 0);
+  f[12] = 0x08, f[13] = 0x00;  // IPv4
+  const std::size_t ip_len = 20 + 8 + payload.size();
+  f[14] = 0x45;
+  f[16] = static_cast<std::uint8_t>(ip_len >> 8), f[17] = static_cast<std::uint8_t>(ip_len);
+  f[23] = 17;  // UDP
+  f[34] = static_cast<std::uint8_t>(src_port >> 8), f[35] = static_cast<std::uint8_t>(src_port);
+  f[36] = static_cast<std::uint8_t>(dst_port >> 8), f[37] = static_cast<std::uint8_t>(dst_port);
+  const std::size_t udp_len = 8 + payload.size();
+  f[38] = static_cast<std::uint8_t>(udp_len >> 8), f[39] = static_cast<std::uint8_t>(udp_len);
+  std::copy(payload.begin(), payload.end(), f.begin() + 42);
+  return f;
+}
+
+class PcapFile {
+ public:
+  explicit PcapFile(const std::filesystem::path& p) : dead_(pcap_open_dead(DLT_EN10MB, 65535)), dump_(pcap_dump_open(dead_, p.c_str())) {}
+  ~PcapFile() {
+    pcap_dump_close(dump_);
+    pcap_close(dead_);
+  }
+  void add(double t, const std::vector<std::uint8_t>& frame) {
+    pcap_pkthdr h{};
+    h.ts.tv_sec = static_cast<time_t>(t);
+    h.ts.tv_usec = static_cast<suseconds_t>(std::lround((t - std::floor(t)) * 1e6));
+    h.caplen = h.len = static_cast<bpf_u_int32>(frame.size());
+    pcap_dump(reinterpret_cast<u_char*>(dump_), &h, frame.data());
+  }
+
+ private:
+  pcap_t* dead_;
+  pcap_dumper_t* dump_;
+};
+
+std::vector<std::uint8_t> bytes(const std::string& s) { return {s.begin(), s.end()}; }
+
+std::vector<std::uint8_t> navdata(std::uint32_t seq, double vx_b) {
+  NavdataContent c;
+  c.sequence = seq;
+  NavSample n;
+  n.vx_b = vx_b;
+  n.z = 1.0;
+  n.yaw = 0.25;
+  c.demo = demo_from_nav_sample(n);
+  return encode_navdata(c);
+}
+
+TEST(Capture, CommandsAndNavdataBecomeALog) {
+  TempDir dir;
+  const auto path = dir / "session.pcap";
+  {
+    PcapFile f(path);
+    AtEncoder at;
+    f.add(1000.000, udp_frame(5554, 5554, navdata(1, 0.1)));
+    f.add(1000.002, udp_frame(40000, 5556, bytes(at.pcmd(pcmd_from_command(Vec4(0.5, -0.2, 0.1, 0.3)), false))));
+    f.add(1000.005, udp_frame(5554, 5554, navdata(2, 0.2)));
+    f.add(1000.006, udp_frame(5554, 5554, navdata(2, 0.2)));  // duplicate
+    f.add(1000.007, std::vector<std::uint8_t>(60, 0));          // not IPv4
+    f.add(1000.010, udp_frame(5554, 5554, navdata(4, 0.4)));   // 3 lost
+    f.add(1000.011, udp_frame(40000, 5556, bytes(at.pcmd({}, true) + "AT*PCMD=oops\r")));
+    std::vector<std::uint8_t> bad = navdata(5, 0.5);
+    bad[30] ^= 1;  // checksum no longer matches
+    f.add(1000.015, udp_frame(5554, 5554, bad));
+    f.add(1000.020, udp_frame(5554, 5554, navdata(6, 0.6)));
+  }
+  const ImportedCapture c = import_capture(path.string());
+  ASSERT_EQ(c.log.rows.size(), 4u);
+  EXPECT_EQ(c.stats.frames, 9u);
+  EXPECT_EQ(c.stats.other, 1u);
+  EXPECT_EQ(c.stats.navdata_rejected, 1u);
+  EXPECT_NE(c.stats.first_rejection.find("does not match"), std::string::npos);
+  EXPECT_EQ(c.stats.sequence.duplicates, 1u);
+  EXPECT_EQ(c.stats.sequence.lost, 2u);  // 3 and 5 (5 arrived, but rejected)
+  EXPECT_EQ(c.stats.pcmd, 2u);
+  EXPECT_EQ(c.stats.at_errors, 1u);
+  const auto& r = c.log.rows;
+  EXPECT_NEAR(r[0].t, 0.0, 1e-9);
+  EXPECT_NEAR(r[1].t, 0.005, 1e-6);
+  EXPECT_NEAR(r[2].t, 0.010, 1e-6);
+  EXPECT_NEAR(r[1].nav.vx_b, 0.2, 1e-6);
+  EXPECT_NEAR(r[1].nav.yaw, 0.25, 1e-6);
+  EXPECT_EQ(r[0].u, Vec4::Zero());  // before the first command
+  EXPECT_NEAR(r[1].u(0), 0.5, 1e-7);
+  EXPECT_NEAR(r[1].u(1), -0.2, 1e-7);
+  EXPECT_NEAR(r[1].u(3), 0.3, 1e-7);
+  EXPECT_EQ(r[3].u, Vec4::Zero());  // the hover command
+  EXPECT_TRUE(r[3].has_u);
+}
+
+TEST(Capture, NavdataOnlyImportsWithEmptyCommandsWhichIdentRefuses) {
+  TempDir dir;
+  const auto path = dir / "navonly.pcap";
+  {
+    PcapFile f(path);
+    for (std::uint32_t i = 0; i < 50; ++i) f.add(5.0 + 0.005 * i, udp_frame(5554, 5554, navdata(i + 1, 0.01 * i)));
+  }
+  const ImportedCapture c = import_capture(path.string());
+  ASSERT_EQ(c.log.rows.size(), 50u);
+  for (const LogRow& r : c.log.rows) EXPECT_FALSE(r.has_u);
+  // written and read back: the u_* cells are empty, not zero
+  LogWriter w(dir / "navonly.csv", LogGroups{});
+  for (const LogRow& r : c.log.rows) w.write(r);
+  w.close();
+  const std::string text = colibri::testing::read_text(dir / "navonly.csv");
+  EXPECT_NE(text.find("\n0,,,,,"), std::string::npos) << text.substr(0, 200);
+  const FlightLog back = read_log(dir / "navonly.csv");
+  EXPECT_FALSE(back.rows[7].has_u);
+  try {
+    ident::identify({back}, ident::IdentOptions{});
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("navonly.csv: data row 1 has no command"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Capture, UnreadableOrEmptyCapturesNameTheFile) {
+  TempDir dir;
+  colibri::testing::write_text(dir / "junk.pcap", "not a capture");
+  try {
+    import_capture((dir / "junk.pcap").string());
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("junk.pcap: cannot read the capture"), std::string::npos) << e.what();
+  }
+  { PcapFile f(dir / "empty.pcap"); }
+  try {
+    import_capture((dir / "empty.pcap").string());
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("empty.pcap: no navdata sample"), std::string::npos) << e.what();
+  }
+}
+
+TEST(FlightLogCommands, PartlyEmptyCommandsAreAnError) {
+  TempDir dir;
+  colibri::testing::write_text(dir / "p.csv", "t,u_vx,u_vy,u_z,u_yaw,vx,vy,z,roll,pitch,yaw\n0,0.1,,0,0,0,0,1,0,0,0\n");
+  try {
+    read_log(dir / "p.csv");
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("p.csv:2:3: column 'u_vy': empty while other command columns are filled"), std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace colibri::ardrone
