@@ -28,6 +28,7 @@ add_subdirectory(sim)
 add_subdirectory(runtime)
 add_subdirectory(ident)
 add_subdirectory(tuning)
+add_subdirectory(emulator)
 add_subdirectory(apps)
 
 if(COLIBRI_BENCH)

@@ -56,3 +56,7 @@ colibri_test(test_capture test_capture.cpp)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TEST_PCAP REQUIRED IMPORTED_TARGET libpcap)
 target_link_libraries(test_capture PRIVATE colibri::ardrone colibri::ident colibri::core PkgConfig::TEST_PCAP)
+
+# Real-time flights over loopback sockets: too slow for the sanitizers' instrumentation to keep up.
+colibri_test(test_emulator test_emulator.cpp LABELS no-sanitizer)
+target_link_libraries(test_emulator PRIVATE colibri::emulator colibri::ardrone colibri::flight colibri::missions colibri::core)

@@ -17,6 +17,8 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "colibri/apps/marker_svg.hpp"
+#include "colibri/emulator/emulator.hpp"
+#include "colibri/flight/ardrone_link.hpp"
 #include "colibri/ardrone/capture.hpp"
 #include "colibri/ardrone/navdata.hpp"
 #include "colibri/core/error.hpp"
@@ -606,6 +608,111 @@ int run(int argc, char** argv) {
     const auto figs = flight::analyse(fl, report_skip);
     flight::write_flight_report(report_out, fl, figs, report_skip, cmdline);
     std::cout << flight::figures_table(figs) << "wrote " << (std::filesystem::path(report_out) / "report.md").string() << "\n";
+  });
+
+  // emulate
+  emulator::EmulatorOptions emu;
+  std::string emu_params, emu_mission;
+  bool emu_no_wind = false, emu_no_video = false;
+  std::vector<double> emu_silent, emu_freeze;
+  auto* emulate = app.add_subcommand("emulate", "Run the simulator behind the AR.Drone's protocol on 127.0.0.1 (docs/real-drone.md)");
+  emulate->add_option("--params", emu_params, "parameter file (default: colibri params defaults)");
+  emulate->add_option("--plant", emu.plant, "linear or ardrone")->capture_default_str();
+  emulate->add_option("--port-base", emu.port_base, "navdata port; video on +1, AT commands on +2")->capture_default_str();
+  emulate->add_option("--seed", emu.seed, "master seed of every noise source")->capture_default_str();
+  emulate->add_option("--mission", emu_mission, "place the landed drone where this mission starts");
+  emulate->add_option("--duration", emu.duration_s, "s to run (0: until Ctrl-C)")->capture_default_str();
+  emulate->add_option("--battery", emu.battery_percent, "battery at start, %")->capture_default_str();
+  emulate->add_flag("--no-wind", emu_no_wind, "still air");
+  emulate->add_flag("--no-video", emu_no_video, "no camera stream");
+  emulate->add_option("--navdata-loss", emu.faults.navdata_loss, "probability a navdata packet is lost")->capture_default_str();
+  emulate->add_option("--navdata-latency", emu.faults.navdata_latency_s, "s added to every navdata packet")->capture_default_str();
+  emulate->add_option("--navdata-jitter", emu.faults.navdata_jitter_s, "s of uniform spread on top")->capture_default_str();
+  emulate->add_option("--navdata-reorder", emu.faults.navdata_reorder, "probability a packet swaps with the next")->capture_default_str();
+  emulate->add_option("--navdata-corrupt", emu.faults.navdata_corrupt, "probability a packet gets a flipped byte")->capture_default_str();
+  emulate->add_option("--burst-every", emu.faults.burst_every_s, "s between navdata slow-downs (0: none)")->capture_default_str();
+  emulate->add_option("--burst-length", emu.faults.burst_s, "s each slow-down lasts")->capture_default_str();
+  emulate->add_option("--burst-rate", emu.faults.burst_rate_hz, "navdata rate during a slow-down, Hz")->capture_default_str();
+  emulate->add_option("--navdata-silent", emu_silent, "no navdata from FROM to TO s")->expected(2)->delimiter(',');
+  emulate->add_option("--video-freeze", emu_freeze, "no video frame from FROM to TO s")->expected(2)->delimiter(',');
+  emulate->callback([&] {
+    Params p = load_params(emu_params);
+    emu.wind = !emu_no_wind;
+    emu.video = !emu_no_video;
+    if (!emu_mission.empty()) {
+      const auto m = missions::load(emu_mission);
+      const Vec4 x0 = m->at(0.0).x;
+      emu.start_x = x0(0), emu.start_y = x0(1), emu.start_yaw = x0(3);
+    }
+    if (!emu_silent.empty()) emu.faults.navdata_silent_from_s = emu_silent[0], emu.faults.navdata_silent_to_s = emu_silent[1];
+    if (!emu_freeze.empty()) emu.faults.video_freeze_from_s = emu_freeze[0], emu.faults.video_freeze_to_s = emu_freeze[1];
+    emu.validate();
+    static std::atomic<bool> stop{false};
+    std::signal(SIGINT, [](int) { stop = true; });
+    std::signal(SIGTERM, [](int) { stop = true; });
+    std::cerr << "emulate: AR.Drone on " << emu.host << ", navdata " << emu.port_base << ", video " << emu.port_base + 1 << ", AT "
+              << emu.port_base + 2 << (emu.duration_s > 0 ? "" : "; Ctrl-C stops") << "\n";
+    const emulator::EmulatorStats st = emulator::run_emulator(p, emu, stop);
+    std::cout << "emulated: " << st.at_commands << " AT commands (" << st.at_errors << " malformed), " << st.navdata_sent
+              << " navdata packets sent (" << st.navdata_dropped << " dropped), " << st.frames_sent << " video frames, "
+              << st.take_offs << " take-offs, " << st.landings << " landings, " << st.watchdog_hovers << " watchdog hovers\n";
+  });
+
+  // fly
+  std::string real_mission, real_params, real_out;
+  flight::ArdroneLinkOptions real_link;
+  flight::FlightOptions real_opt;
+  std::vector<double> real_box;
+  auto* flyc = app.add_subcommand("fly", "Fly a mission on an AR.Drone 2.0 (or the emulator): take off, fly, land (docs/real-drone.md)");
+  flyc->add_option("MISSION", real_mission, "hover, waypoints, circle, eight or a mission file")->required();
+  flyc->add_option("--params", real_params, "parameter file (model, filter, controller, camera, marker)")->required();
+  flyc->add_option("--drone", real_link.host, "the drone's IPv4 address")->capture_default_str();
+  flyc->add_option("--port-base", real_link.port_base, "navdata port; video on +1, AT commands on +2")->capture_default_str();
+  flyc->add_option("--out", real_out, "flight log to write")->required();
+  flyc->add_option("--duration", real_opt.duration_s, "mission time flown, s (default: the mission's length)");
+  flyc->add_option("--box", real_box, "xmin,xmax,ymin,ymax,zmin,zmax (m): outside, hover and land")->expected(6)->delimiter(',');
+  flyc->callback([&] {
+    const Params p = read_params(real_params);
+    const auto mission = missions::load(real_mission);
+    if (flyc->count("--duration") == 0) real_opt.duration_s = mission->duration();
+    if (!real_box.empty()) {
+      real_opt.box_min = Vec3(real_box[0], real_box[2], real_box[4]);
+      real_opt.box_max = Vec3(real_box[1], real_box[3], real_box[5]);
+      if (!(real_opt.box_min.array() < real_opt.box_max.array()).all()) throw InputError("--box: each min must be below its max");
+    }
+    real_opt.validate();
+    ensure_parent_dir(real_out);
+    static flight::ArdroneLink* active = nullptr;
+    flight::ArdroneLink link(real_link);
+    active = &link;
+    auto on_signal = [](int) {
+      if (active) active->stop();
+    };
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    LogGroups groups = flight::flight_log_groups();
+    groups.gt = false;  // a real drone has no ground truth
+    LogWriter w(real_out, groups);
+    std::cerr << "fly: taking off\n";
+    link.take_off();
+    std::cerr << "fly: flying " << mission->name() << " for " << fmt(real_opt.duration_s, 1) << " s; Ctrl-C lands\n";
+    flight::FlightSummary sum;
+    try {
+      sum = flight::fly(link, *mission, p, real_opt, &w);
+    } catch (...) {
+      link.land();
+      throw;
+    }
+    link.land();
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    active = nullptr;
+    w.close();
+    const std::string reason = !link.end_reason().empty() ? link.end_reason() : sum.end_reason;
+    const auto ls = link.stats();
+    std::cout << (reason.empty() ? "flew " : "landed early (" + reason + "): flew ") << mission->name() << ": " << sum.cycles
+              << " cycles, " << sum.filter.fixes << " visual fixes from " << ls.images << " images, navdata lost " << ls.lost
+              << ", rejected " << ls.navdata_rejected << ", " << sum.safety_hovers << " safety hovers; wrote " << real_out << "\n";
   });
 
   // import

@@ -3,7 +3,7 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavcodec libavutil libswscale)
 pkg_check_modules(PCAP REQUIRED IMPORTED_TARGET libpcap)
-add_library(colibri_ardrone src/at_commands.cpp src/navdata.cpp src/pave.cpp src/video_decoder.cpp src/capture.cpp)
+add_library(colibri_ardrone src/at_commands.cpp src/navdata.cpp src/pave.cpp src/video_decoder.cpp src/capture.cpp src/socket.cpp)
 add_library(colibri::ardrone ALIAS colibri_ardrone)
 target_include_directories(colibri_ardrone PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(colibri_ardrone PUBLIC colibri::core opencv_core PRIVATE PkgConfig::LIBAV PkgConfig::PCAP)

@@ -84,6 +84,39 @@ std::optional<PaveFrame> PaveParser::next() {
   }
 }
 
+std::vector<std::uint8_t> encode_pave(const PaveFrame& f) {
+  std::vector<std::uint8_t> b(68 + f.payload.size(), 0);  // sized once: GCC 12 misreads an insert at the end
+  auto put16 = [&](std::size_t at, std::uint16_t v) { b[at] = static_cast<std::uint8_t>(v), b[at + 1] = static_cast<std::uint8_t>(v >> 8); };
+  auto put32 = [&](std::size_t at, std::uint32_t v) {
+    for (std::size_t i = 0; i < 4; ++i) b[at + i] = static_cast<std::uint8_t>(v >> (8 * i));
+  };
+  std::copy(std::begin(kSignature), std::end(kSignature), b.begin());
+  b[4] = f.version;
+  b[5] = f.codec;
+  put16(6, 68);
+  put32(8, static_cast<std::uint32_t>(f.payload.size()));
+  put16(12, f.encoded_width);
+  put16(14, f.encoded_height);
+  put16(16, f.display_width);
+  put16(18, f.display_height);
+  put32(20, f.frame_number);
+  put32(24, f.timestamp_ms);
+  b[28] = f.total_chunks;
+  b[29] = f.chunk_index;
+  b[30] = f.frame_type;
+  b[31] = f.control;
+  put32(32, static_cast<std::uint32_t>(f.stream_byte_position));
+  put32(36, static_cast<std::uint32_t>(f.stream_byte_position >> 32));
+  put16(40, f.stream_id);
+  b[42] = f.total_slices;
+  b[43] = f.slice_index;
+  b[44] = f.header1_size;
+  b[45] = f.header2_size;
+  put32(48, static_cast<std::uint32_t>(f.payload.size()));
+  std::copy(f.payload.begin(), f.payload.end(), b.begin() + 68);
+  return b;
+}
+
 PaveSplit split_pave(std::span<const std::uint8_t> stream) {
   PaveParser p;
   p.feed(stream);

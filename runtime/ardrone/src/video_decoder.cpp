@@ -7,25 +7,36 @@ extern "C" {
 #include <libavcodec/avcodec.h>
 #include <libavutil/frame.h>
 #include <libavutil/imgutils.h>
+#include <libavutil/log.h>
+#include <libavutil/opt.h>
 #include <libswscale/swscale.h>
 }
 
 namespace colibri::ardrone {
 
-struct H264Decoder::Codec {
+namespace {
+// What a libavcodec coder owns, freed in reverse order.
+struct AvState {
   AVCodecContext* ctx = nullptr;
   AVFrame* frame = nullptr;
   AVPacket* packet = nullptr;
   SwsContext* sws = nullptr;
-  ~Codec() {
+  AvState() = default;
+  AvState(const AvState&) = delete;
+  AvState& operator=(const AvState&) = delete;
+  ~AvState() {
     sws_freeContext(sws);
     av_packet_free(&packet);
     av_frame_free(&frame);
     avcodec_free_context(&ctx);
   }
 };
+}  // namespace
+
+struct H264Decoder::Codec : AvState {};
 
 H264Decoder::H264Decoder() : c_(std::make_unique<Codec>()) {
+  av_log_set_level(AV_LOG_ERROR);  // libavcodec's chatter is not the user's business; errors are
   const AVCodec* codec = avcodec_find_decoder(AV_CODEC_ID_H264);
   if (!codec) throw std::runtime_error("libavcodec has no H.264 decoder");
   c_->ctx = avcodec_alloc_context3(codec);
@@ -83,6 +94,59 @@ std::vector<VideoImage> H264Decoder::flush() {
   std::vector<VideoImage> out;
   if (avcodec_send_packet(c_->ctx, nullptr) < 0) return out;
   while (auto img = receive(0, 0, 0.0)) out.push_back(std::move(*img));
+  return out;
+}
+
+struct H264Encoder::Codec : AvState {};
+
+H264Encoder::H264Encoder(int width, int height, int fps, int gop) : c_(std::make_unique<Codec>()) {
+  av_log_set_level(AV_LOG_ERROR);
+  const AVCodec* codec = avcodec_find_encoder(AV_CODEC_ID_H264);
+  if (!codec) throw std::runtime_error("libavcodec has no H.264 encoder");
+  AVCodecContext* c = c_->ctx = avcodec_alloc_context3(codec);
+  c_->frame = av_frame_alloc();
+  c_->packet = av_packet_alloc();
+  if (!c || !c_->frame || !c_->packet) throw std::runtime_error("libavcodec: out of memory");
+  c->width = width;
+  c->height = height;
+  c->time_base = AVRational{1, fps};
+  c->framerate = AVRational{fps, 1};
+  c->gop_size = gop;
+  c->max_b_frames = 0;
+  c->pix_fmt = AV_PIX_FMT_YUV420P;
+  c->thread_count = 1;
+  c->bit_rate = 1500000;  // about the drone's own stream
+  av_opt_set(c->priv_data, "preset", "ultrafast", 0);
+  av_opt_set(c->priv_data, "tune", "zerolatency", 0);
+  if (avcodec_open2(c, codec, nullptr) < 0) throw std::runtime_error("libavcodec: cannot open the H.264 encoder");
+  c_->frame->format = c->pix_fmt;
+  c_->frame->width = width;
+  c_->frame->height = height;
+  if (av_frame_get_buffer(c_->frame, 0) < 0) throw std::runtime_error("libavcodec: out of memory");
+  c_->sws = sws_getContext(width, height, AV_PIX_FMT_BGR24, width, height, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr, nullptr, nullptr);
+  if (!c_->sws) throw std::runtime_error("libswscale: no BGR to YUV conversion");
+}
+
+H264Encoder::~H264Encoder() = default;
+
+std::vector<std::uint8_t> H264Encoder::encode(const cv::Mat& bgr, bool* idr) {
+  AVCodecContext* c = c_->ctx;
+  if (bgr.type() != CV_8UC3 || bgr.cols != c->width || bgr.rows != c->height)
+    throw std::runtime_error("H.264 encoder: image is not " + std::to_string(c->width) + "x" + std::to_string(c->height) + " BGR");
+  if (av_frame_make_writable(c_->frame) < 0) throw std::runtime_error("libavcodec: frame not writable");
+  const std::uint8_t* src[1] = {bgr.data};
+  const int src_stride[1] = {static_cast<int>(bgr.step[0])};
+  sws_scale(c_->sws, src, src_stride, 0, c->height, c_->frame->data, c_->frame->linesize);
+  c_->frame->pts = pts_++;
+  std::vector<std::uint8_t> out;
+  if (avcodec_send_frame(c, c_->frame) < 0) throw std::runtime_error("libavcodec: encoding failed");
+  bool key = false;
+  while (avcodec_receive_packet(c, c_->packet) == 0) {
+    out.insert(out.end(), c_->packet->data, c_->packet->data + c_->packet->size);
+    key = key || (c_->packet->flags & AV_PKT_FLAG_KEY) != 0;
+    av_packet_unref(c_->packet);
+  }
+  if (idr) *idr = key;
   return out;
 }
 

@@ -8,6 +8,7 @@
 
 #include "colibri/core/angles.hpp"
 #include "colibri/core/error.hpp"
+#include "colibri/core/files.hpp"
 #include "colibri/estimation/heading_bias.hpp"
 #include "colibri/sim/simulator.hpp"
 
@@ -37,6 +38,7 @@ void FlightOptions::validate() const {
   vision.validate();
   if (!(max_position_std > 0)) throw InputError("flight: max_position_std must be > 0 m");
   if (!(duration_s > 0)) throw InputError("flight: duration must be > 0 s, got " + std::to_string(duration_s));
+  if (!(land_after_hover_s > 0)) throw InputError("flight: land_after_hover_s must be > 0 s");
 }
 
 LogGroups flight_log_groups() {
@@ -112,7 +114,12 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     return tc >= o.vision_off_from_s && tc < o.vision_off_to_s;
   };
   Vec4 sq_error = Vec4::Zero();  // sums of squared tracking errors, for the summary's RMSE
+  std::string link_events;       // the link's events, logged with the next row
+  double hover_since = -1.0;     // s, when the safety's hover began
+  const bool boxed = (o.box_min.array() <= o.box_max.array()).all();
+  bool completed = false;
   while (link.receive(in)) {
+    if (!in.event.empty()) link_events += (link_events.empty() ? "" : "; ") + in.event;
     if (in.image && t0) {
       if (!cam || !mark) throw InputError(p.source + ": images need the camera and marker sections");
       // Deterministic here; on a real link this runs on the vision thread, off the control path.
@@ -168,6 +175,20 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
       ev << "resume: estimate recovered";
     }
     hovering = unsafe;
+    if (unsafe && hover_since < 0) hover_since = nav.t;
+    if (!unsafe) hover_since = -1.0;
+    std::string end;
+    if (unsafe && nav.t - hover_since >= o.land_after_hover_s)
+      end = "hovered " + format_fixed(o.land_after_hover_s, 1) + " s on a lost estimate: land";
+    if (boxed && x.allFinite() && ((x.head<3>().array() < o.box_min.array()).any() || (x.head<3>().array() > o.box_max.array()).any())) {
+      c.u.setZero();
+      end = "outside the box at (" + format_fixed(x(0), 2) + ", " + format_fixed(x(1), 2) + ", " + format_fixed(x(2), 2) + ") m: hover, land";
+    }
+    if (!end.empty()) ev << (ev.tellp() > 0 ? "; " : "") << end;
+    if (!link_events.empty()) {
+      ev << (ev.tellp() > 0 ? "; " : "") << link_events;
+      link_events.clear();
+    }
     bool any = false;
     for (int a = 0; a < 4; ++a) {
       const bool s = c.saturated[static_cast<std::size_t>(a)] && !unsafe;
@@ -209,8 +230,16 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
       ++sum.scored_cycles;
       if (any) ++sum.scored_saturated;
     }
-    if (tm >= o.duration_s) break;
+    if (!end.empty()) {
+      sum.end_reason = end;
+      break;
+    }
+    if (tm >= o.duration_s) {
+      completed = true;
+      break;
+    }
   }
+  if (!completed && sum.end_reason.empty()) sum.end_reason = "the link ended";
   if (sum.scored_cycles) sum.tracking_rmse = (sq_error / static_cast<double>(sum.scored_cycles)).cwiseSqrt();
   sum.filter = filter.stats();
   sum.heading_offset = heading.offset();

@@ -69,4 +69,8 @@ struct PaveSplit {
 };
 PaveSplit split_pave(std::span<const std::uint8_t> stream);
 
+/// A frame on the wire: the 68-byte header the AR.Drone 2.0 sends (header_size and payload_size
+/// taken from the payload), then the payload.
+std::vector<std::uint8_t> encode_pave(const PaveFrame& f);
+
 }  // namespace colibri::ardrone

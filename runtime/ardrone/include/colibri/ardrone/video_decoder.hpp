@@ -44,4 +44,21 @@ class H264Decoder {
   std::optional<VideoImage> receive(std::uint32_t frame_number, std::uint32_t timestamp_ms, double arrival_s);
 };
 
+/// The drone's side (the emulator): BGR images to H.264 with libavcodec (libx264, zero latency:
+/// no B frames, no look-ahead), an IDR frame every `gop` frames.
+class H264Encoder {
+ public:
+  H264Encoder(int width, int height, int fps, int gop = 30);  ///< throws std::runtime_error
+  ~H264Encoder();
+  H264Encoder(const H264Encoder&) = delete;
+  H264Encoder& operator=(const H264Encoder&) = delete;
+  /// One image (CV_8UC3, width x height) to one access unit; `idr` tells whether it is an IDR frame.
+  std::vector<std::uint8_t> encode(const cv::Mat& bgr, bool* idr);
+
+ private:
+  struct Codec;
+  std::unique_ptr<Codec> c_;
+  std::int64_t pts_ = 0;
+};
+
 }  // namespace colibri::ardrone

@@ -36,6 +36,7 @@ struct LinkInput {
   };
   std::optional<Image> image;         ///< a front-camera image, for the marker vision
   std::optional<TruthState> truth;    ///< ground truth, when the backend knows it (simulation)
+  std::string event;                  ///< what the link did (a failsafe), for the log's event column
 };
 
 /// A vehicle: the in-process simulator here, the AR.Drone's Wi-Fi protocol behind the same calls.
@@ -80,6 +81,11 @@ struct FlightOptions {
   double vision_off_from_s = -1.0, vision_off_to_s = -1.0;
   vision::VisionOptions vision;
   double score_after_s = 5.0;  ///< s, settling time left out of the summary's tracking figures
+  /// The safety's hover (position std above its limit) lasting this long ends the flight: land.
+  double land_after_hover_s = 10.0;
+  /// World-frame box the estimate must stay in (m): outside it, hover and end the flight. Empty
+  /// (min > max): no box.
+  Vec3 box_min = Vec3::Constant(1.0), box_max = Vec3::Constant(-1.0);
   void validate() const;  ///< throws InputError naming the bad field
 };
 
@@ -97,6 +103,8 @@ struct FlightSummary {
   Vec4 tracking_max = Vec4::Zero();
   std::uint64_t scored_cycles = 0;
   std::uint64_t scored_saturated = 0;  ///< of those, cycles with any command saturated
+  /// Why the flight ended before its mission did: empty when it flew the whole mission.
+  std::string end_reason;
 };
 
 /// Flies mission m over the link for o.duration_s: per navdata sample, predict and update the

@@ -1,0 +1,55 @@
+// The drone emulator: the bundled simulator behind the AR.Drone 2.0's real protocol on 127.0.0.1,
+// AT commands and navdata over UDP, video as H.264 in PaVE frames over TCP, with the drone's own
+// state machine (landed, taking off, flying, landing, emergency), its command watchdog, and
+// injected faults (docs/real-drone.md).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <string>
+
+#include "colibri/core/params.hpp"
+
+namespace colibri::emulator {
+
+/// Link faults to inject, on top of the simulator's own navdata loss and bursts (`sim.navdata`).
+struct Faults {
+  double navdata_loss = 0.0;      ///< probability a navdata packet is dropped
+  double navdata_latency_s = 0.0, navdata_jitter_s = 0.0;  ///< s, added delay and its spread (uniform)
+  double navdata_reorder = 0.0;   ///< probability a packet is held back behind the next one
+  double navdata_corrupt = 0.0;   ///< probability a byte of a packet is flipped (its checksum then fails)
+  /// Navdata from this rate down to `burst_rate_hz` for `burst_s` seconds every `burst_every_s`
+  /// (the Wi-Fi scans of real drones: 200 Hz falling to 5 Hz for 5 s). 0: none.
+  double burst_every_s = 0.0, burst_s = 5.0, burst_rate_hz = 5.0;
+  double navdata_silent_from_s = -1.0, navdata_silent_to_s = -1.0;  ///< s of emulator time, no navdata at all
+  double video_freeze_from_s = -1.0, video_freeze_to_s = -1.0;      ///< s, no video frame sent
+  void validate() const;
+};
+
+struct EmulatorOptions {
+  std::string host = "127.0.0.1";
+  int port_base = 5554;  ///< navdata on it, video on +1, AT commands on +2 (the drone's 5554, 5555, 5556)
+  std::string plant = "ardrone";
+  std::uint64_t seed = 1;
+  bool wind = true;
+  bool video = true;             ///< render, encode and send the front camera
+  double start_x = 0.0, start_y = 0.0, start_yaw = 0.0;  ///< m, m, rad: where the drone sits, landed
+  double battery_percent = 80.0;        ///< at start
+  double battery_drain_per_s = 0.05;    ///< % per s while flying
+  double watchdog_hover_s = 2.0;        ///< no AT command for this long: hover
+  double watchdog_land_s = 5.0;         ///< and for this long after that: land
+  double duration_s = 0.0;              ///< s of emulator time, then stop; 0: until stopped
+  Faults faults;
+  void validate() const;  ///< throws InputError naming the bad field
+};
+
+struct EmulatorStats {
+  std::uint64_t at_commands = 0, at_errors = 0, navdata_sent = 0, navdata_dropped = 0, frames_sent = 0;
+  std::uint64_t take_offs = 0, landings = 0, watchdog_hovers = 0, watchdog_landings = 0;
+};
+
+/// Runs until `stop` is set or duration_s has passed, in real time (200 Hz physics). Throws
+/// std::runtime_error when a port cannot be bound. Needs the sim, camera and marker sections.
+EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std::atomic<bool>& stop);
+
+}  // namespace colibri::emulator

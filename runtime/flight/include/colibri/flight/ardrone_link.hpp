@@ -1,0 +1,103 @@
+// The AR.Drone 2.0 behind the Link interface, over its Wi-Fi protocol (or the emulator on
+// loopback): the navdata handshake, AT commands at 30 Hz or more, the video stream decoded on its
+// own thread, the link's clock mapped onto the drone's, and the link-level failsafes
+// (docs/real-drone.md).
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "colibri/flight/runtime.hpp"
+
+namespace colibri::ardrone {
+class UdpSocket;
+class AtEncoder;
+}  // namespace colibri::ardrone
+
+namespace colibri::flight {
+
+struct ArdroneLinkOptions {
+  std::string host = "192.168.1.1";
+  int port_base = 5554;            ///< navdata on it, video on +1, AT commands on +2
+  bool video = true;
+  double connect_timeout_s = 5.0;  ///< s for the handshake and the video connection
+  double navdata_hover_s = 0.25;   ///< navdata silent this long: hover (PCMD flag 0)
+  double navdata_land_s = 2.0;     ///< and this long: land
+  double low_battery_percent = 15.0;  ///< land below it (or on the drone's low-battery bit)
+};
+
+/// Link statistics, for the flight's summary.
+struct ArdroneLinkStats {
+  std::uint64_t navdata = 0, navdata_rejected = 0, lost = 0, reordered = 0, duplicates = 0;
+  std::uint64_t images = 0, video_errors = 0, at_datagrams = 0;
+};
+
+class ArdroneLink : public Link {
+ public:
+  /// Connects: wake-up packet to the navdata port, navdata_demo FALSE and the full navdata
+  /// options, the acknowledgement (AT*CTRL=5), and the video stream. Throws std::runtime_error
+  /// naming the step that timed out.
+  explicit ArdroneLink(const ArdroneLinkOptions& o);
+  ~ArdroneLink() override;
+
+  /// Flat trim, then take-off; returns once the drone reports flying and holds its height for
+  /// 1 s. Throws std::runtime_error if it has not within timeout_s.
+  void take_off(double timeout_s = 15.0);
+  /// Lands and waits (up to timeout_s) for the drone to report landed.
+  void land(double timeout_s = 10.0);
+
+  bool receive(LinkInput& in) override;  ///< false once a failsafe or stop() ends the flight
+  void send(double t, const Vec4& u) override;
+
+  /// Ends the flight at the next receive() (safe from a signal handler).
+  void stop() { stop_ = true; }
+  /// Why receive() returned false (empty while flying).
+  const std::string& end_reason() const { return end_reason_; }
+  ArdroneLinkStats stats() const;
+  /// s: the link's clock (seconds since construction).
+  double now() const;
+
+ private:
+  struct Nav {
+    double t;         // link clock
+    NavSample s;
+    std::uint32_t state;
+    std::uint32_t battery;
+  };
+  ArdroneLinkOptions o_;
+  std::unique_ptr<ardrone::UdpSocket> nav_sock_, at_sock_;
+  std::unique_ptr<ardrone::AtEncoder> at_;
+  std::mutex at_mutex_;  // the encoder and the AT socket
+  mutable std::mutex mutex_;  // what follows, shared with the threads
+  std::condition_variable cv_;
+  std::deque<Nav> nav_q_;
+  std::deque<LinkInput::Image> image_q_;
+  Nav last_nav_{};
+  bool have_nav_ = false;
+  double clock_offset_ = 1e300;  // link clock minus drone clock, the smallest seen (s)
+  ArdroneLinkStats stats_;
+  std::atomic<bool> stop_{false}, quit_{false};
+  std::atomic<bool> hover_only_{false};
+  Vec4 u_ = Vec4::Zero();
+  bool hover_ = true;
+  double last_sent_ = -1.0;
+  std::string end_reason_;
+  std::string pending_event_;
+  std::thread nav_thread_, video_thread_, keepalive_thread_;
+  std::chrono::steady_clock::time_point t0_;
+
+  void send_commands(const std::string& text);
+  void send_pcmd_locked(double t);
+  void navdata_loop();
+  void video_loop(int port);
+  void keepalive_loop();
+  bool wait_nav(double timeout_s, Nav* out);
+};
+
+}  // namespace colibri::flight

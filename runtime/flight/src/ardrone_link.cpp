@@ -1,0 +1,295 @@
+// The AR.Drone link (ardrone_link.hpp).
+#include "colibri/flight/ardrone_link.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+#include "colibri/ardrone/at_commands.hpp"
+#include "colibri/ardrone/navdata.hpp"
+#include "colibri/ardrone/pave.hpp"
+#include "colibri/ardrone/socket.hpp"
+#include "colibri/ardrone/video_decoder.hpp"
+#include "colibri/core/error.hpp"
+
+namespace colibri::flight {
+
+using namespace colibri::ardrone;
+
+namespace {
+constexpr double kCommandPeriod = 0.03;  // s: the drone wants a command at least this often
+// navdata_options: the demo, time and raw-measures options (bits of their tags)
+constexpr std::uint32_t kNavdataOptions = (1u << kTagDemo) | (1u << kTagTime) | (1u << kTagRawMeasures);
+}  // namespace
+
+double ArdroneLink::now() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
+
+ArdroneLink::ArdroneLink(const ArdroneLinkOptions& o) : o_(o), t0_(std::chrono::steady_clock::now()) {
+  nav_sock_ = std::make_unique<UdpSocket>("0.0.0.0", 0);
+  at_sock_ = std::make_unique<UdpSocket>("0.0.0.0", 0);
+  at_ = std::make_unique<AtEncoder>(1);
+  nav_thread_ = std::thread([this] { navdata_loop(); });
+  const Endpoint drone_nav = Endpoint::of(o_.host, o_.port_base);
+  const std::uint8_t wake[4] = {1, 0, 0, 0};
+  Nav n{};
+  // Wake-up: the drone sends navdata to whoever sent to its navdata port.
+  const double deadline = now() + o_.connect_timeout_s;
+  bool awake = false;
+  while (!awake && now() < deadline) {
+    nav_sock_->send_to(drone_nav, wake);
+    awake = wait_nav(0.2, &n);
+  }
+  if (!awake) throw std::runtime_error("AR.Drone at " + drone_nav.str() + ": no navdata within " + std::to_string(o_.connect_timeout_s) + " s of the wake-up packet");
+  // Full navdata: demo mode off, the options colibri reads; the drone acknowledges in its state.
+  bool acked = false;
+  while (!acked && now() < deadline) {
+    {
+      std::string cmds;
+      std::lock_guard lk(at_mutex_);
+      cmds = at_->config("general:navdata_demo", "FALSE");
+      cmds += at_->config("general:navdata_options", std::to_string(kNavdataOptions));
+      send_commands(cmds);
+    }
+    for (double until = now() + 0.2; now() < until && wait_nav(0.05, &n);)
+      if (n.state & kStateCommandAck) acked = true;
+  }
+  if (!acked) throw std::runtime_error("AR.Drone at " + o_.host + ": configuration not acknowledged");
+  bool full = false;
+  while (!full && now() < deadline) {
+    {
+      std::lock_guard lk(at_mutex_);
+      send_commands(at_->ctrl(5, 0));
+    }
+    for (double until = now() + 0.2; now() < until && wait_nav(0.05, &n);)
+      if (!(n.state & kStateCommandAck) && !(n.state & kStateNavdataDemo)) full = true;
+  }
+  if (!full) throw std::runtime_error("AR.Drone at " + o_.host + ": still in navdata demo mode after the acknowledgement");
+  keepalive_thread_ = std::thread([this] { keepalive_loop(); });
+  if (o_.video) video_thread_ = std::thread([this] { video_loop(o_.port_base + 1); });
+}
+
+ArdroneLink::~ArdroneLink() {
+  quit_ = true;
+  cv_.notify_all();
+  for (std::thread* t : {&nav_thread_, &video_thread_, &keepalive_thread_})
+    if (t->joinable()) t->join();
+}
+
+void ArdroneLink::send_commands(const std::string& text) {
+  const Endpoint drone_at = Endpoint::of(o_.host, o_.port_base + 2);
+  for (const std::string& d : pack_datagrams({text})) {
+    at_sock_->send_to(drone_at, std::span(reinterpret_cast<const std::uint8_t*>(d.data()), d.size()));
+    std::lock_guard lk(mutex_);
+    ++stats_.at_datagrams;
+  }
+}
+
+void ArdroneLink::send_pcmd_locked(double t) {
+  std::string c = at_->pcmd(pcmd_from_command(u_), hover_ || hover_only_);
+  c += at_->comwdg();
+  send_commands(c);
+  last_sent_ = t;
+}
+
+void ArdroneLink::navdata_loop() {
+  SequenceTracker seq;
+  while (!quit_) {
+    auto d = nav_sock_->receive(0.05);
+    if (!d) continue;
+    const double arrival = now();
+    NavdataPacket p;
+    try {
+      p = decode_navdata(*d);
+    } catch (const InputError&) {
+      std::lock_guard lk(mutex_);
+      ++stats_.navdata_rejected;
+      continue;
+    }
+    const bool fresh = seq.accept(p.sequence);
+    std::lock_guard lk(mutex_);
+    stats_.lost = seq.stats().lost;
+    stats_.reordered = seq.stats().reordered;
+    stats_.duplicates = seq.stats().duplicates;
+    if (!fresh || !p.demo) continue;
+    ++stats_.navdata;
+    // Drone time to link time: the smallest arrival - drone time seen is the least-delayed packet.
+    double t = arrival;
+    if (p.drone_time_s) {
+      clock_offset_ = std::min(clock_offset_, arrival - *p.drone_time_s);
+      t = *p.drone_time_s + clock_offset_;
+    }
+    if (have_nav_ && !(t > last_nav_.t)) t = last_nav_.t + 1e-6;
+    Nav n{t, to_nav_sample(*p.demo, t), p.state, p.demo->battery_percent};
+    last_nav_ = n;
+    have_nav_ = true;
+    nav_q_.push_back(n);
+    while (nav_q_.size() > 400) nav_q_.pop_front();  // nobody reading: keep 2 s
+    cv_.notify_all();
+  }
+}
+
+void ArdroneLink::video_loop(int port) {
+  std::optional<TcpStream> s;
+  const double deadline = now() + o_.connect_timeout_s;
+  while (!quit_ && !s && now() < deadline) {
+    try {
+      s.emplace(TcpStream::connect(o_.host, port, 0.5));
+    } catch (const std::runtime_error&) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  }
+  if (!s) return;  // no video: the flight goes on without fixes, and the safety sees it
+  PaveParser parser;
+  H264Decoder decoder;
+  while (!quit_) {
+    auto b = s->receive(1 << 16, 0.05);
+    if (!b) return;  // the drone closed the stream
+    if (b->empty()) continue;
+    parser.feed(*b);
+    while (auto f = parser.next()) {
+      const double arrival = now();
+      auto img = decoder.decode(*f, arrival);
+      std::lock_guard lk(mutex_);
+      stats_.video_errors = decoder.errors();
+      if (!img || clock_offset_ > 1e299) continue;
+      ++stats_.images;
+      image_q_.push_back({1e-3 * static_cast<double>(img->timestamp_ms) + clock_offset_, std::move(img->bgr)});
+      while (image_q_.size() > 2) image_q_.pop_front();  // late images are worth less than the newest
+      cv_.notify_all();
+    }
+  }
+}
+
+void ArdroneLink::keepalive_loop() {
+  while (!quit_) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    std::lock_guard lk(at_mutex_);
+    const double t = now();
+    if (t - last_sent_ >= kCommandPeriod) send_pcmd_locked(t);
+  }
+}
+
+bool ArdroneLink::wait_nav(double timeout_s, Nav* out) {
+  std::unique_lock lk(mutex_);
+  if (!cv_.wait_for(lk, std::chrono::duration<double>(timeout_s), [&] { return !nav_q_.empty() || quit_; }) || nav_q_.empty())
+    return false;
+  *out = nav_q_.back();
+  nav_q_.clear();
+  return true;
+}
+
+void ArdroneLink::take_off(double timeout_s) {
+  {
+    std::lock_guard lk(at_mutex_);
+    send_commands(at_->ftrim());
+  }
+  const double deadline = now() + timeout_s;
+  double steady_since = -1.0, z_ref = 0.0;
+  Nav n{};
+  while (now() < deadline) {
+    {
+      std::lock_guard lk(at_mutex_);
+      send_commands(at_->ref(true));
+    }
+    if (!wait_nav(kCommandPeriod, &n)) continue;
+    if (!(n.state & kStateFlying) || n.s.z < 0.3) {
+      steady_since = -1.0;
+      continue;
+    }
+    if (steady_since < 0 || std::abs(n.s.z - z_ref) > 0.05) steady_since = n.t, z_ref = n.s.z;
+    if (n.t - steady_since >= 1.0) {
+      std::lock_guard lk(mutex_);
+      nav_q_.clear();
+      image_q_.clear();
+      return;
+    }
+  }
+  throw std::runtime_error("AR.Drone at " + o_.host + ": not flying steadily within " + std::to_string(timeout_s) + " s of take-off");
+}
+
+void ArdroneLink::land(double timeout_s) {
+  {
+    std::lock_guard lk(at_mutex_);
+    u_.setZero();
+    hover_ = true;
+  }
+  const double deadline = now() + timeout_s;
+  Nav n{};
+  while (now() < deadline) {
+    {
+      std::lock_guard lk(at_mutex_);
+      send_commands(at_->ref(false));
+    }
+    if (wait_nav(kCommandPeriod, &n) && !(n.state & kStateFlying)) return;
+  }
+}
+
+bool ArdroneLink::receive(LinkInput& in) {
+  in = LinkInput{};
+  std::unique_lock lk(mutex_);
+  for (;;) {
+    if (stop_) {
+      end_reason_ = "stopped (interrupt or terminate signal)";
+      return false;
+    }
+    cv_.wait_for(lk, std::chrono::milliseconds(20), [&] { return !nav_q_.empty() || !image_q_.empty() || stop_.load(); });
+    const double t = now();
+    if (!image_q_.empty()) {
+      in.t = t;
+      in.image = std::move(image_q_.front());
+      image_q_.pop_front();
+      return true;
+    }
+    if (!nav_q_.empty()) {
+      const Nav n = nav_q_.front();
+      nav_q_.pop_front();
+      if ((n.state & kStateLowBattery) || static_cast<double>(n.battery) < o_.low_battery_percent) {
+        end_reason_ = "low battery (" + std::to_string(n.battery) + " %)";
+        return false;
+      }
+      if (n.state & kStateEmergency) {
+        end_reason_ = "the drone reports an emergency";
+        return false;
+      }
+      if (hover_only_) {
+        hover_only_ = false;
+        pending_event_ += (pending_event_.empty() ? "" : "; ") + std::string("navdata back: resume");
+      }
+      in.t = n.t;
+      in.nav = n.s;
+      in.event = std::move(pending_event_);
+      pending_event_.clear();
+      return true;
+    }
+    // Nothing came: the navdata failsafes.
+    const double silent = have_nav_ ? t - last_nav_.t : 0.0;
+    if (silent > o_.navdata_land_s) {
+      end_reason_ = "navdata silent for " + std::to_string(o_.navdata_land_s) + " s";
+      return false;
+    }
+    if (silent > o_.navdata_hover_s && !hover_only_) {
+      hover_only_ = true;
+      pending_event_ += (pending_event_.empty() ? "" : "; ") + std::string("navdata silent: hover");
+      lk.unlock();
+      {
+        std::lock_guard al(at_mutex_);
+        send_pcmd_locked(now());
+      }
+      lk.lock();
+    }
+  }
+}
+
+void ArdroneLink::send(double /*t*/, const Vec4& u) {
+  std::lock_guard lk(at_mutex_);
+  u_ = u;
+  hover_ = false;
+  send_pcmd_locked(now());
+}
+
+ArdroneLinkStats ArdroneLink::stats() const {
+  std::lock_guard lk(mutex_);
+  return stats_;
+}
+
+}  // namespace colibri::flight

@@ -1,0 +1,178 @@
+// The runtime over the AR.Drone protocol against the emulator on loopback, in real time: a flight
+// from take-off to landing, and the failsafes (navdata silence, low battery, the drone's watchdog).
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <thread>
+
+#include "colibri/ardrone/at_commands.hpp"
+#include "colibri/ardrone/socket.hpp"
+#include "colibri/emulator/emulator.hpp"
+#include "colibri/flight/ardrone_link.hpp"
+#include "colibri/missions/mission.hpp"
+#include "test_helpers.hpp"
+
+namespace colibri::flight {
+namespace {
+
+// A port base of this process's own (tests run in parallel processes).
+int port_base(int k) { return 20000 + static_cast<int>(::getpid() % 2500) * 15 + 3 * k; }
+
+Params params() { return read_params(std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml"); }
+
+// The emulator on its own thread for the life of the object.
+class Drone {
+ public:
+  explicit Drone(emulator::EmulatorOptions o) : o_(std::move(o)) {
+    thread_ = std::thread([this] { stats_ = emulator::run_emulator(p_, o_, stop_); });
+  }
+  ~Drone() { finish(); }
+  const emulator::EmulatorStats& finish() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+    return stats_;
+  }
+
+ private:
+  Params p_ = params();
+  emulator::EmulatorOptions o_;
+  std::atomic<bool> stop_{false};
+  emulator::EmulatorStats stats_;
+  std::thread thread_;
+};
+
+emulator::EmulatorOptions emulator_at(int base, const missions::Mission& m) {
+  emulator::EmulatorOptions o;
+  o.port_base = base;
+  const Vec4 x0 = m.at(0.0).x;
+  o.start_x = x0(0), o.start_y = x0(1), o.start_yaw = x0(3);
+  o.duration_s = 60.0;
+  return o;
+}
+
+ArdroneLinkOptions link_to(int base) {
+  ArdroneLinkOptions l;
+  l.host = "127.0.0.1";
+  l.port_base = base;
+  return l;
+}
+
+TEST(Emulator, HoverFromTakeOffToLandingOverTheProtocol) {
+  const auto m = missions::builtin("hover");
+  const int base = port_base(0);
+  Drone drone(emulator_at(base, *m));
+  ArdroneLink link(link_to(base));
+  link.take_off();
+  FlightOptions o;
+  o.duration_s = 8.0;
+  const FlightSummary s = fly(link, *m, params(), o, nullptr);
+  link.land();
+  const ArdroneLinkStats ls = link.stats();
+  const auto& es = drone.finish();
+  EXPECT_EQ(s.end_reason, "");
+  EXPECT_GT(s.cycles, 1400u);  // 200 Hz navdata for 8 s
+  EXPECT_GT(s.filter.fixes, 100u);  // the mark seen through H.264, PaVE and TCP
+  EXPECT_EQ(s.safety_hovers, 0u);
+  EXPECT_EQ(ls.navdata_rejected, 0u);
+  EXPECT_GT(ls.images, 150u);
+  EXPECT_EQ(es.take_offs, 1u);
+  EXPECT_EQ(es.landings, 1u);
+  EXPECT_EQ(es.at_errors, 0u);
+  EXPECT_EQ(es.watchdog_hovers, 0u);
+}
+
+TEST(Emulator, NavdataSilenceHoversAndResumesThenLands) {
+  const auto m = missions::builtin("hover");
+  const int base = port_base(1);
+  emulator::EmulatorOptions eo = emulator_at(base, *m);
+  // take-off takes about 3 s of emulator time: silent 0.6 s in the flight, then for good
+  eo.faults.navdata_silent_from_s = 7.0;
+  eo.faults.navdata_silent_to_s = 7.6;
+  Drone drone(eo);
+  ArdroneLink link(link_to(base));
+  link.take_off();
+  colibri::testing::TempDir dir;
+  LogGroups g = flight_log_groups();
+  g.gt = false;
+  {
+    LogWriter w(dir / "f.csv", g);
+    FlightOptions o;
+    o.duration_s = 8.0;
+    const FlightSummary s = fly(link, *m, params(), o, &w);
+    w.close();
+    EXPECT_EQ(s.end_reason, "");
+  }
+  const FlightLog log = read_log(dir / "f.csv");
+  bool hovered = false, resumed = false;
+  for (const LogRow& r : log.rows) {
+    hovered = hovered || r.event.find("navdata silent: hover") != std::string::npos;
+    resumed = resumed || r.event.find("navdata back: resume") != std::string::npos;
+  }
+  EXPECT_TRUE(hovered);
+  EXPECT_TRUE(resumed);
+  link.land();
+}
+
+TEST(Emulator, LongNavdataSilenceAndLowBatteryEndTheFlight) {
+  const auto m = missions::builtin("hover");
+  {
+    const int base = port_base(2);
+    emulator::EmulatorOptions eo = emulator_at(base, *m);
+    eo.faults.navdata_silent_from_s = 7.0;
+    eo.faults.navdata_silent_to_s = 60.0;
+    Drone drone(eo);
+    ArdroneLink link(link_to(base));
+    link.take_off();
+    FlightOptions o;
+    o.duration_s = 30.0;
+    const FlightSummary s = fly(link, *m, params(), o, nullptr);
+    EXPECT_EQ(s.end_reason, "the link ended");
+    EXPECT_NE(link.end_reason().find("navdata silent for 2"), std::string::npos) << link.end_reason();
+  }
+  {
+    const int base = port_base(3);
+    emulator::EmulatorOptions eo = emulator_at(base, *m);
+    eo.battery_percent = 17.0;
+    eo.battery_drain_per_s = 1.0;  // below 15 % about 2 s into the flight
+    Drone drone(eo);
+    ArdroneLink link(link_to(base));
+    link.take_off();
+    FlightOptions o;
+    o.duration_s = 30.0;
+    const FlightSummary s = fly(link, *m, params(), o, nullptr);
+    EXPECT_LT(s.cycles, 200u * 6u);
+    EXPECT_NE(link.end_reason().find("low battery"), std::string::npos) << link.end_reason();
+    link.land();
+    EXPECT_EQ(drone.finish().landings, 1u);
+  }
+}
+
+TEST(Emulator, TheDronesWatchdogHoversThenLandsWhenCommandsStop) {
+  const int base = port_base(4);
+  emulator::EmulatorOptions eo;
+  eo.port_base = base;
+  eo.video = false;
+  eo.watchdog_hover_s = 0.5;
+  eo.watchdog_land_s = 1.0;
+  eo.duration_s = 15.0;
+  Drone drone(eo);
+  // a client that takes off and then goes quiet
+  ardrone::UdpSocket s("0.0.0.0", 0);
+  const auto at = ardrone::Endpoint::of("127.0.0.1", base + 2);
+  ardrone::AtEncoder enc;
+  for (int i = 0; i < 150; ++i) {  // 4.5 s of take-off commands
+    const std::string c = enc.ref(true);
+    s.send_to(at, std::span(reinterpret_cast<const std::uint8_t*>(c.data()), c.size()));
+    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  }
+  std::this_thread::sleep_for(std::chrono::seconds(7));  // 1.5 s of watchdog, then about 3 s down
+  const auto& st = drone.finish();
+  EXPECT_EQ(st.take_offs, 1u);
+  EXPECT_EQ(st.watchdog_hovers, 1u);
+  EXPECT_EQ(st.watchdog_landings, 1u);
+  EXPECT_EQ(st.landings, 1u);
+}
+
+}  // namespace
+}  // namespace colibri::flight
