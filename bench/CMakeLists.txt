@@ -21,3 +21,7 @@ target_compile_definitions(bench_runtime PRIVATE COLIBRI_SOURCE_DIR="${PROJECT_S
 colibri_bench(bench_tuning bench_tuning.cpp)
 target_link_libraries(bench_tuning PRIVATE colibri::tuning colibri::core)
 target_compile_definitions(bench_tuning PRIVATE COLIBRI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+colibri_bench(bench_link bench_link.cpp)
+target_link_libraries(bench_link PRIVATE colibri::flight colibri::emulator colibri::ardrone colibri::missions colibri::core)
+target_compile_definitions(bench_link PRIVATE COLIBRI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

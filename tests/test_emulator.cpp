@@ -66,6 +66,7 @@ TEST(Emulator, HoverFromTakeOffToLandingOverTheProtocol) {
   link.take_off();
   FlightOptions o;
   o.duration_s = 8.0;
+  o.vision_thread = true;  // as colibri fly runs it
   const FlightSummary s = fly(link, *m, params(), o, nullptr);
   link.land();
   const ArdroneLinkStats ls = link.stats();

@@ -680,6 +680,7 @@ int run(int argc, char** argv) {
       real_opt.box_max = Vec3(real_box[1], real_box[3], real_box[5]);
       if (!(real_opt.box_min.array() < real_opt.box_max.array()).all()) throw InputError("--box: each min must be below its max");
     }
+    real_opt.vision_thread = true;
     real_opt.validate();
     ensure_parent_dir(real_out);
     static flight::ArdroneLink* active = nullptr;

@@ -1,6 +1,9 @@
 // The AR.Drone link (ardrone_link.hpp).
 #include "colibri/flight/ardrone_link.hpp"
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -21,6 +24,11 @@ constexpr double kCommandPeriod = 0.03;  // s: the drone wants a command at leas
 // navdata_options: the demo, time and raw-measures options (bits of their tags)
 constexpr std::uint32_t kNavdataOptions = (1u << kTagDemo) | (1u << kTagTime) | (1u << kTagRawMeasures);
 }  // namespace
+
+void lower_priority() {
+  // Linux: a thread's nice value is its own (raising it needs no privilege); ignored elsewhere.
+  ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10);
+}
 
 double ArdroneLink::now() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
 
@@ -119,7 +127,7 @@ void ArdroneLink::navdata_loop() {
       t = *p.drone_time_s + clock_offset_;
     }
     if (have_nav_ && !(t > last_nav_.t)) t = last_nav_.t + 1e-6;
-    Nav n{t, to_nav_sample(*p.demo, t), p.state, p.demo->battery_percent};
+    Nav n{arrival, t, to_nav_sample(*p.demo, t), p.state, p.demo->battery_percent};
     last_nav_ = n;
     have_nav_ = true;
     nav_q_.push_back(n);
@@ -129,6 +137,7 @@ void ArdroneLink::navdata_loop() {
 }
 
 void ArdroneLink::video_loop(int port) {
+  lower_priority();  // decoding must not delay a control cycle on a busy machine
   std::optional<TcpStream> s;
   const double deadline = now() + o_.connect_timeout_s;
   while (!quit_ && !s && now() < deadline) {
@@ -257,6 +266,7 @@ bool ArdroneLink::receive(LinkInput& in) {
       }
       in.t = n.t;
       in.nav = n.s;
+      delivered_arrival_ = n.arrival;
       in.event = std::move(pending_event_);
       pending_event_.clear();
       return true;
@@ -281,10 +291,24 @@ bool ArdroneLink::receive(LinkInput& in) {
 }
 
 void ArdroneLink::send(double /*t*/, const Vec4& u) {
+  double arrival = -1.0;
+  {
+    std::lock_guard lk(mutex_);
+    arrival = delivered_arrival_;
+  }
   std::lock_guard lk(at_mutex_);
   u_ = u;
   hover_ = false;
   send_pcmd_locked(now());
+  if (arrival >= 0.0) {
+    std::lock_guard l2(mutex_);
+    if (latencies_.size() < 100000) latencies_.push_back(now() - arrival);
+  }
+}
+
+std::vector<double> ArdroneLink::cycle_latencies() const {
+  std::lock_guard lk(mutex_);
+  return latencies_;
 }
 
 ArdroneLinkStats ArdroneLink::stats() const {

@@ -1,7 +1,11 @@
 // The flight loop and the simulator backend (runtime.hpp).
 #include "colibri/flight/runtime.hpp"
+#include "colibri/flight/ardrone_link.hpp"
 
 #include <algorithm>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
 #include <deque>
 #include <cmath>
 #include <sstream>
@@ -48,6 +52,71 @@ LogGroups flight_log_groups() {
 }
 
 namespace {
+
+// The marker vision on its own thread: the newest image waits (an older one still waiting is
+// dropped: a late fix is worth less than a fresh one), observations are collected by the loop.
+class VisionWorker {
+ public:
+  struct Done {
+    double t_capture;
+    NavSample att;
+    vision::MarkObservation obs;
+  };
+  VisionWorker(const CameraParams& cam, const MarkerParams& mark, const vision::VisionOptions& o)
+      : cam_(cam), mark_(mark), o_(o), thread_([this] { run(); }) {}
+  ~VisionWorker() {
+    {
+      std::lock_guard lk(m_);
+      quit_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+  void submit(double t_capture, cv::Mat bgr, const NavSample& att, double yaw) {
+    {
+      std::lock_guard lk(m_);
+      job_ = Job{t_capture, std::move(bgr), att, yaw};
+    }
+    cv_.notify_all();
+  }
+  std::vector<Done> collect() {
+    std::lock_guard lk(m_);
+    std::vector<Done> out;
+    out.swap(done_);
+    return out;
+  }
+
+ private:
+  struct Job {
+    double t_capture;
+    cv::Mat bgr;
+    NavSample att;
+    double yaw;
+  };
+  void run() {
+    lower_priority();
+    std::unique_lock lk(m_);
+    for (;;) {
+      cv_.wait(lk, [&] { return quit_ || job_; });
+      if (quit_) return;
+      Job j = std::move(*job_);
+      job_.reset();
+      lk.unlock();
+      Done d{j.t_capture, j.att, vision::locate_mark(j.bgr, j.att.roll, j.att.pitch, j.yaw, cam_, mark_, o_)};
+      lk.lock();
+      done_.push_back(std::move(d));
+    }
+  }
+  const CameraParams& cam_;
+  const MarkerParams& mark_;
+  vision::VisionOptions o_;
+  std::mutex m_;
+  std::condition_variable cv_;
+  std::optional<Job> job_;
+  std::vector<Done> done_;
+  bool quit_ = false;
+  std::thread thread_;
+};
 
 // The state the law acts on: with delay compensation, each axis group's part of the state
 // predicted over that group's delay (horizontal pair, z, yaw), and the reference there.
@@ -118,12 +187,24 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
   double hover_since = -1.0;     // s, when the safety's hover began
   const bool boxed = (o.box_min.array() <= o.box_max.array()).all();
   bool completed = false;
+  // An observation of the mark, from the loop or from the vision thread: a fix and a heading.
+  auto observed = [&](const VisionWorker::Done& d) {
+    ++sum.images;
+    if (d.obs.ok && !hidden(d.t_capture)) {
+      const VisualFix fix{d.t_capture, d.obs.p_w_b(0), d.obs.p_w_b(1)};
+      if (o.filter.heading_bias) heading.add(d.t_capture, d.att.yaw, d.obs.yaw_from_mark);
+      filter.add_fix(fix);
+      logged_fix = fix;
+    } else if (!d.obs.ok) {
+      ++sum.bad_observations;
+    }
+  };
+  std::optional<VisionWorker> worker;
+  if (o.vision_thread && cam && mark) worker.emplace(*cam, *mark, o.vision);
   while (link.receive(in)) {
     if (!in.event.empty()) link_events += (link_events.empty() ? "" : "; ") + in.event;
     if (in.image && t0) {
       if (!cam || !mark) throw InputError(p.source + ": images need the camera and marker sections");
-      // Deterministic here; on a real link this runs on the vision thread, off the control path.
-      ++sum.images;
       NavSample att = recent_nav.empty() ? NavSample{} : recent_nav.back();
       for (auto it = recent_nav.rbegin(); it != recent_nav.rend(); ++it)
         if (it->t <= in.image->t_capture) {
@@ -131,14 +212,11 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
           break;
         }
       const double yaw = o.filter.heading_bias ? heading.corrected(att.yaw) : att.yaw;
-      const vision::MarkObservation obs = vision::locate_mark(in.image->bgr, att.roll, att.pitch, yaw, *cam, *mark, o.vision);
-      if (obs.ok && !hidden(in.image->t_capture)) {
-        in.fix = VisualFix{in.image->t_capture, obs.p_w_b(0), obs.p_w_b(1)};
-        if (o.filter.heading_bias) heading.add(in.image->t_capture, att.yaw, obs.yaw_from_mark);
-      } else if (!obs.ok) {
-        ++sum.bad_observations;
-      }
+      if (worker) worker->submit(in.image->t_capture, std::move(in.image->bgr), att, yaw);
+      else observed({in.image->t_capture, att, vision::locate_mark(in.image->bgr, att.roll, att.pitch, yaw, *cam, *mark, o.vision)});
     }
+    if (worker)
+      for (const VisionWorker::Done& d : worker->collect()) observed(d);
     if (in.fix && t0 && !hidden(in.fix->t_capture)) {
       filter.add_fix(*in.fix);
       logged_fix = *in.fix;

@@ -12,6 +12,7 @@
 #include <mutex>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "colibri/flight/runtime.hpp"
 
@@ -38,6 +39,10 @@ struct ArdroneLinkStats {
   std::uint64_t images = 0, video_errors = 0, at_datagrams = 0;
 };
 
+/// Lowers the calling thread's scheduling priority (nice 10): for the threads that decode video and
+/// look for the mark, so that the control loop's thread wins the cores when they are scarce.
+void lower_priority();
+
 class ArdroneLink : public Link {
  public:
   /// Connects: wake-up packet to the navdata port, navdata_demo FALSE and the full navdata
@@ -62,9 +67,13 @@ class ArdroneLink : public Link {
   ArdroneLinkStats stats() const;
   /// s: the link's clock (seconds since construction).
   double now() const;
+  /// s, per control cycle: from the arrival of the navdata packet the cycle ran on to its AT*PCMD
+  /// leaving the socket (the latest 100,000).
+  std::vector<double> cycle_latencies() const;
 
  private:
   struct Nav {
+    double arrival;   // link clock, when the packet came
     double t;         // link clock
     NavSample s;
     std::uint32_t state;
@@ -89,6 +98,8 @@ class ArdroneLink : public Link {
   double last_sent_ = -1.0;
   std::string end_reason_;
   std::string pending_event_;
+  double delivered_arrival_ = -1.0;  // arrival of the navdata receive() handed on last
+  std::vector<double> latencies_;
   std::thread nav_thread_, video_thread_, keepalive_thread_;
   std::chrono::steady_clock::time_point t0_;
 

@@ -80,6 +80,9 @@ struct FlightOptions {
   /// Vision hidden between these times (mission time, s): fixes dropped before the filter.
   double vision_off_from_s = -1.0, vision_off_to_s = -1.0;
   vision::VisionOptions vision;
+  /// Run the marker vision on its own thread, off the control path (a real link: images come in
+  /// real time and a cycle must not wait 2 ms for one). Off: in the loop, deterministic (simulation).
+  bool vision_thread = false;
   double score_after_s = 5.0;  ///< s, settling time left out of the summary's tracking figures
   /// The safety's hover (position std above its limit) lasting this long ends the flight: land.
   double land_after_hover_s = 10.0;
