@@ -28,7 +28,7 @@ TEST(Cli, HelpAtEveryLevelExitsZero) {
   TempDir dir;
   for (const char* a : {"--help", "params --help", "params defaults --help", "params check --help", "log --help",
                         "log check --help", "simulate --help", "simulate excite --help", "simulate render --help", "vision --help", "vision marker --help", "vision locate --help", "ident --help", "report --help", "tune --help", "tune filter --help", "tune gains --help",
-                        "navdata --help", "navdata decode --help", "import --help", "demo --help"}) {
+                        "navdata --help", "navdata decode --help", "import --help", "emulate --help", "fly --help", "demo --help"}) {
     const auto r = run(a, dir);
     EXPECT_EQ(r.status, 0) << a;
     EXPECT_NE(r.out.find("Usage"), std::string::npos) << a;
@@ -319,6 +319,21 @@ TEST(CliImport, UnreadableCaptureExitsTwoAndWritesNothing) {
   EXPECT_EQ(lines(r.err), 1) << r.err;
   EXPECT_NE(r.err.find("junk.pcap: cannot read the capture"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+TEST(CliLink, BadEmulatorAndFlightArgumentsExitTwoAndWriteNothing) {
+  TempDir dir;
+  const auto out = dir / "flight.csv";
+  for (const std::string& args : {std::string("emulate --navdata-loss 2 --duration 1"), std::string("emulate --port-base 0 --duration 1"),
+                                 std::string("emulate --burst-rate 0 --duration 1"),
+                                 "fly hover --params " + (dir / "missing.yaml").string() + " --out " + out.string(),
+                                 "fly nowhere --params " + std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml --out " + out.string(),
+                                 "fly hover --params " + std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml --box 1,0,0,1,0,1 --out " + out.string()}) {
+    const auto r = run(args, dir);
+    EXPECT_EQ(r.status, 2) << args << ": " << r.err;
+    EXPECT_EQ(lines(r.err), 1) << args << ": " << r.err;
+    EXPECT_FALSE(std::filesystem::exists(out)) << args;
+  }
 }
 
 }  // namespace
