@@ -199,20 +199,36 @@ void run_demo(const std::string& dir_s, std::uint64_t seed, const std::string& c
   // 2. identification, with the Fig. 2 report
   run_step({"ident", path("excite_train.csv"), "--validate", path("excite_valid.csv"), "--out", path("model.yaml"), "--report",
             path("ident")});
-  // 3. the paper's four experiments with the identified model, each reported
+  // 3. tuning: the filter's noise from a flight's innovations (no truth needed), then the gains in
+  // closed-loop simulation of the identified model (shorter flights and fewer candidates than the
+  // command's defaults, to keep the demo within minutes)
+  run_step({"simulate", "circle", "--params", path("model.yaml"), "--geometric", "--seed", "101", "--out", path("filter_flight.csv")});
+  run_step({"tune", "filter", path("filter_flight.csv"), "--params", path("model.yaml"), "--objective", "nll", "--max-evals", "150",
+            "--out", path("filter.yaml")});
+  run_step({"tune", "gains", "--params", path("filter.yaml"), "--duration", "30", "--max-evals", "100", "--out", path("tuned.yaml")});
+  // 4. the paper's four experiments with the tuned parameter file, each reported; the circle and
+  // the eight also with the untuned one
   const std::vector<std::string> experiments = {"hover", "waypoints", "circle", "eight"};
   std::map<std::string, flight::FlightFigures> figs;
   for (const auto& m : experiments) {
-    run_step({"simulate", m, "--params", path("model.yaml"), "--seed", std::to_string(seed), "--out", path(m + ".csv")});
+    run_step({"simulate", m, "--params", path("tuned.yaml"), "--seed", std::to_string(seed), "--out", path(m + ".csv")});
     run_step({"report", path(m + ".csv"), "--out", path(m)});
     figs[m] = flight::analyse(read_log(path(m + ".csv")), 5.0);
+  }
+  for (const std::string m : {"circle", "eight"}) {
+    run_step({"simulate", m, "--params", path("model.yaml"), "--seed", std::to_string(seed), "--out", path(m + "_untuned.csv")});
+    figs[m + "_untuned"] = flight::analyse(read_log(path(m + "_untuned.csv")), 5.0);
   }
   // 4. the report that joins them
   std::ostringstream md;
   md << "# colibri demo\n\nMade by `" << cmdline << "`: every number below comes from this run (fixed seeds).\n\n";
   md << "## 1. Identification (Fig. 2)\n\nA 90 s excitation flight of the `ardrone` plant fitted, a 60 s one held out: "
         "[ident/report.md](ident/report.md), parameter file [model.yaml](model.yaml).\n\n";
-  md << "## 2. Tables I and II\n\nRMSE after 5 s, reference minus truth (what the vehicle did) and reference minus "
+  md << "## 2. Tuning\n\nThe filter's standard deviations from a 60 s geometric-fix circle by the innovations' likelihood "
+        "([filter.yaml](filter.yaml)), then kp and kd over circle, eight and waypoints, seeds 1-4, 30 s each "
+        "([tuned.yaml](tuned.yaml)); each file's `meta` has the objective before and after. The experiments below fly "
+        "tuned.yaml; the untuned rows fly model.yaml (the identified model with the default filter and gains).\n\n";
+  md << "## 3. Tables I and II\n\nRMSE after 5 s, reference minus truth (what the vehicle did) and reference minus "
         "estimate (what the paper could measure), against the paper's published numbers.\n\n";
   const char* axis[4] = {"x (m)", "y (m)", "z (m)", "yaw (rad)"};
   const double paper[2][4] = {{0.0645, 0.0655, 0.0374, 0.0162}, {0.0570, 0.0554, 0.0827, 0.0211}};
@@ -232,21 +248,29 @@ void run_demo(const std::string& dir_s, std::uint64_t seed, const std::string& c
       for (int i = 0; i < 4; ++i) md << " " << fmt(v[i], 4) << " |";
       md << "\n";
     };
-    double vt[4], ve[4];
+    const auto& fu = figs[m + "_untuned"];
+    double vt[4], ve[4], vu[4];
     for (int i = 0; i < 4; ++i) {
       vt[i] = (*f.tracking_truth)[static_cast<std::size_t>(i)].rmse;
       ve[i] = f.tracking_est[static_cast<std::size_t>(i)].rmse;
+      vu[i] = (*fu.tracking_truth)[static_cast<std::size_t>(i)].rmse;
     }
-    row("colibri, vs truth", vt);
-    row("colibri, vs estimate", ve);
+    row("tuned, vs truth", vt);
+    row("tuned, vs estimate", ve);
+    row("untuned, vs truth", vu);
     row("paper", paper[k]);
     md << "\n![" << m << "](" << m << "/axes.png)\n\n![" << m << " top view](" << m << "/topview.png)\n\n";
   }
-  md << "## 3. Experiments 1 and 2\n\n[hover](hover/report.md) (three pushes of 0.5 m/s), "
+  md << "## 4. Experiments 1 and 2\n\n[hover](hover/report.md) (three pushes of 0.5 m/s), "
         "[waypoints](waypoints/report.md) (the house).\n\n![hover](hover/axes.png)\n\n![house](waypoints/topview.png)\n\n";
-  md << "## 4. Odometry, filter, vision and truth (Figs. 3 and 12)\n\n![eight](eight/estimation.png)\n\n";
-  md << "## Parameter file\n\n[model.yaml](model.yaml): the default parameter file with the identified `model`; its `meta` "
-        "records the command, the inputs' SHA-256 and the fit figures.\n";
+  md << "## 5. Odometry, filter, vision and truth (Figs. 3 and 12)\n\n![eight](eight/estimation.png)\n\n";
+  md << "## Parameter files\n\n[model.yaml](model.yaml): the default parameter file with the identified `model`; "
+        "[filter.yaml](filter.yaml): that with the tuned `filter`; [tuned.yaml](tuned.yaml): that with the tuned "
+        "`controller`, the file the experiments flew. Each `meta` records the command, the inputs' SHA-256 and the "
+        "figures of its step.\n\n```yaml\n" << [&] {
+          const auto b = read_file_bytes(path("tuned.yaml"));
+          return std::string(b.begin(), b.end());
+        }() << "```\n";
   write_file_atomic(dir / "report.md", md.str());
   std::cout << tables.str() << "report: " << (dir / "report.md").string() << "\n";
 }
