@@ -2,6 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <map>
+#include <regex>
+#include <set>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -334,6 +338,69 @@ TEST(CliLink, BadEmulatorAndFlightArgumentsExitTwoAndWriteNothing) {
     EXPECT_EQ(lines(r.err), 1) << args << ": " << r.err;
     EXPECT_FALSE(std::filesystem::exists(out)) << args;
   }
+}
+
+// The subcommand names a help text lists under "Subcommands:".
+std::set<std::string> subcommands_in(const std::string& help) {
+  std::set<std::string> out;
+  const auto at = help.find("Subcommands:");
+  if (at == std::string::npos) return out;
+  std::istringstream in(help.substr(at));
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    std::istringstream w(line);
+    std::string name;
+    if (w >> name) out.insert(name);
+  }
+  return out;
+}
+
+TEST(CliDocs, EveryCommandShownInTheDocsExistsWithItsFlags) {
+  // Every "colibri ..." in the README and docs/ (code blocks and inline code): its subcommands
+  // exist, and every --flag shown is in that subcommand's --help.
+  TempDir dir;
+  std::vector<std::filesystem::path> pages{std::filesystem::path(COLIBRI_SOURCE_DIR) / "README.md"};
+  for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(COLIBRI_SOURCE_DIR) / "docs"))
+    if (e.path().extension() == ".md") pages.push_back(e.path());
+  std::map<std::string, std::string> help;  // chain -> its --help text
+  auto help_of = [&](const std::string& chain) -> const std::string& {
+    auto it = help.find(chain);
+    if (it == help.end()) {
+      const auto r = run(chain + (chain.empty() ? "" : " ") + "--help", dir);
+      it = help.emplace(chain, r.status == 0 ? r.out : std::string()).first;
+    }
+    return it->second;
+  };
+  const std::regex cmd("(^|[`\\s(])colibri ([^`\n|]*)");
+  int checked = 0;
+  for (const auto& page : pages) {
+    const std::string text = read_text(page);
+    for (std::sregex_iterator m(text.begin(), text.end(), cmd), end; m != end; ++m) {
+      std::istringstream words((*m)[2].str());
+      std::string chain, w;
+      std::vector<std::string> rest;
+      bool in_chain = true;
+      while (words >> w) {
+        if (in_chain && subcommands_in(help_of(chain)).count(w)) {
+          chain += (chain.empty() ? "" : " ") + w;
+          continue;
+        }
+        in_chain = false;
+        rest.push_back(w);
+      }
+      if (chain.empty()) continue;  // prose ("colibri is ..."), not a command
+      ++checked;
+      const std::string& h = help_of(chain);
+      ASSERT_FALSE(h.empty()) << page.filename() << ": colibri " << chain;
+      for (std::string f : rest) {
+        if (f.rfind("--", 0) != 0 || f == "--") continue;
+        f = f.substr(0, f.find_first_of("=,]\"'"));
+        EXPECT_NE(h.find(f), std::string::npos) << page.filename() << ": colibri " << chain << " has no " << f;
+      }
+    }
+  }
+  EXPECT_GT(checked, 30);
 }
 
 }  // namespace
