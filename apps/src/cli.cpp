@@ -729,6 +729,9 @@ int run(int argc, char** argv) {
       throw;
     }
     link.land();
+    if (!link.realtime())
+      std::cerr << "fly: note: no real-time scheduling for the control loop (needs CAP_SYS_NICE, or root); cycles may "
+                   "have waited for the video threads\n";
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
     active = nullptr;

@@ -1,6 +1,8 @@
 // The AR.Drone link (ardrone_link.hpp).
 #include "colibri/flight/ardrone_link.hpp"
 
+#include <pthread.h>
+#include <sched.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -28,6 +30,13 @@ constexpr std::uint32_t kNavdataOptions = (1u << kTagDemo) | (1u << kTagTime) | 
 void lower_priority() {
   // Linux: a thread's nice value is its own (raising it needs no privilege); ignored elsewhere.
   ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10);
+}
+
+bool request_realtime() {
+  // SCHED_FIFO needs CAP_SYS_NICE (root, or an rtprio limit): without it the thread stays as it was.
+  sched_param sp{};
+  sp.sched_priority = 10;
+  return ::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &sp) == 0;
 }
 
 double ArdroneLink::now() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
@@ -100,6 +109,7 @@ void ArdroneLink::send_pcmd_locked(double t) {
 }
 
 void ArdroneLink::navdata_loop() {
+  if (!request_realtime()) realtime_ = false;
   SequenceTracker seq;
   while (!quit_) {
     auto d = nav_sock_->receive(0.05);
@@ -234,6 +244,10 @@ void ArdroneLink::land(double timeout_s) {
 }
 
 bool ArdroneLink::receive(LinkInput& in) {
+  if (!realtime_asked_) {  // the control loop's own thread
+    realtime_asked_ = true;
+    if (!request_realtime()) realtime_ = false;
+  }
   in = LinkInput{};
   std::unique_lock lk(mutex_);
   for (;;) {

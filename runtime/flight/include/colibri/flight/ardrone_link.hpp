@@ -42,6 +42,9 @@ struct ArdroneLinkStats {
 /// Lowers the calling thread's scheduling priority (nice 10): for the threads that decode video and
 /// look for the mark, so that the control loop's thread wins the cores when they are scarce.
 void lower_priority();
+/// Asks real-time (SCHED_FIFO) scheduling for the calling thread: for the navdata receiver and the
+/// control loop. Returns false, changing nothing, without the privilege.
+bool request_realtime();
 
 class ArdroneLink : public Link {
  public:
@@ -65,6 +68,8 @@ class ArdroneLink : public Link {
   /// Why receive() returned false (empty while flying).
   const std::string& end_reason() const { return end_reason_; }
   ArdroneLinkStats stats() const;
+  /// Whether the navdata and control threads got real-time scheduling (see request_realtime).
+  bool realtime() const { return realtime_; }
   /// s: the link's clock (seconds since construction).
   double now() const;
   /// s, per control cycle: from the arrival of the navdata packet the cycle ran on to its AT*PCMD
@@ -100,6 +105,8 @@ class ArdroneLink : public Link {
   std::string pending_event_;
   double delivered_arrival_ = -1.0;  // arrival of the navdata receive() handed on last
   std::vector<double> latencies_;
+  bool realtime_asked_ = false;
+  std::atomic<bool> realtime_{true};
   std::thread nav_thread_, video_thread_, keepalive_thread_;
   std::chrono::steady_clock::time_point t0_;
 
