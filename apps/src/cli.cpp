@@ -2,6 +2,7 @@
 #include "colibri/apps/cli.hpp"
 
 #include <CLI/CLI.hpp>
+#include <unistd.h>
 
 #include <atomic>
 #include <csignal>
@@ -12,6 +13,7 @@
 #include <span>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <opencv2/imgcodecs.hpp>
@@ -189,7 +191,7 @@ void run_step(const std::vector<std::string>& args) {
   if (run(static_cast<int>(argv.size()), argv.data()) != 0) throw std::runtime_error("demo: step failed: " + line);
 }
 
-void run_demo(const std::string& dir_s, std::uint64_t seed, const std::string& cmdline) {
+void run_demo(const std::string& dir_s, std::uint64_t seed, bool over_protocol, const std::string& cmdline) {
   const std::filesystem::path dir(dir_s);
   std::filesystem::create_directories(dir);
   auto path = [&](const std::string& f) { return (dir / f).string(); };
@@ -264,6 +266,41 @@ void run_demo(const std::string& dir_s, std::uint64_t seed, const std::string& c
   md << "## 4. Experiments 1 and 2\n\n[hover](hover/report.md) (three pushes of 0.5 m/s), "
         "[waypoints](waypoints/report.md) (the house).\n\n![hover](hover/axes.png)\n\n![house](waypoints/topview.png)\n\n";
   md << "## 5. Odometry, filter, vision and truth (Figs. 3 and 12)\n\n![eight](eight/estimation.png)\n\n";
+  if (over_protocol) {
+    // 5. the circle once more over the AR.Drone protocol against the emulator on loopback, in real
+    // time (so its figures vary a little from run to run, unlike everything above)
+    emulator::EmulatorOptions eo;
+    eo.port_base = 31000 + static_cast<int>(::getpid() % 1000) * 3;
+    const Vec4 x0 = missions::builtin("circle")->at(0.0).x;
+    eo.start_x = x0(0), eo.start_y = x0(1), eo.start_yaw = x0(3);
+    eo.seed = seed;
+    eo.duration_s = 120.0;
+    std::atomic<bool> stop{false};
+    const Params ep = read_params(path("tuned.yaml"));
+    std::thread drone([&] { emulator::run_emulator(ep, eo, stop); });
+    try {
+      run_step({"fly", "circle", "--params", path("tuned.yaml"), "--drone", "127.0.0.1", "--port-base", std::to_string(eo.port_base),
+                "--out", path("circle_protocol.csv")});
+    } catch (...) {
+      stop = true;
+      drone.join();
+      throw;
+    }
+    stop = true;
+    drone.join();
+    run_step({"report", path("circle_protocol.csv"), "--out", path("circle_protocol")});
+    const auto fp = flight::analyse(read_log(path("circle_protocol.csv")), 5.0);
+    const auto& fc = figs["circle"];
+    md << "## 6. The circle over the AR.Drone protocol\n\n`colibri fly` against `colibri emulate` on 127.0.0.1 (H.264 video in "
+          "PaVE frames, navdata and AT commands over UDP, real time; no ground truth over the protocol). RMSE of reference "
+          "minus estimate after 5 s ([report](circle_protocol/report.md)):\n\n| flight |";
+    for (const char* a : axis) md << " " << a << " |";
+    md << "\n|---|---|---|---|---|\n| in-process |";
+    for (int i = 0; i < 4; ++i) md << " " << fmt(fc.tracking_est[static_cast<std::size_t>(i)].rmse, 4) << " |";
+    md << "\n| over the protocol |";
+    for (int i = 0; i < 4; ++i) md << " " << fmt(fp.tracking_est[static_cast<std::size_t>(i)].rmse, 4) << " |";
+    md << "\n\n";
+  }
   md << "## Parameter files\n\n[model.yaml](model.yaml): the default parameter file with the identified `model`; "
         "[filter.yaml](filter.yaml): that with the tuned `filter`; [tuned.yaml](tuned.yaml): that with the tuned "
         "`controller`, the file the experiments flew. Each `meta` records the command, the inputs' SHA-256 and the "
@@ -868,7 +905,10 @@ int run(int argc, char** argv) {
       "demo", "The main job: identification flights, identification, the paper's four experiments flown and reported");
   demo->add_option("--dir", demo_dir, "where the outputs go")->capture_default_str();
   demo->add_option("--seed", demo_seed, "seed of the experiments' flights")->capture_default_str();
-  demo->callback([&] { run_demo(demo_dir, demo_seed, cmdline); });
+  bool demo_protocol = false;
+  demo->add_flag("--over-protocol", demo_protocol,
+                 "also fly the circle over the AR.Drone protocol against the emulator (real time, about 70 s more)");
+  demo->callback([&] { run_demo(demo_dir, demo_seed, demo_protocol, cmdline); });
 
   try {
     app.parse(argc, argv);
