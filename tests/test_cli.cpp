@@ -403,4 +403,25 @@ TEST(CliDocs, EveryCommandShownInTheDocsExistsWithItsFlags) {
   EXPECT_GT(checked, 30);
 }
 
+TEST(CliDocs, EveryParameterFileKeyIsDocumented) {
+  // Every key `colibri params defaults` writes is named in docs/formats.md or, for the simulator's
+  // section, docs/simulator.md.
+  TempDir dir;
+  const auto r = run("params defaults", dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const std::string docs = read_text(std::filesystem::path(COLIBRI_SOURCE_DIR) / "docs/formats.md") +
+                           read_text(std::filesystem::path(COLIBRI_SOURCE_DIR) / "docs/simulator.md");
+  const std::regex key("^\\s*(?:- )?([A-Za-z_][A-Za-z0-9_]*):");
+  std::istringstream in(r.out);
+  int keys = 0;
+  for (std::string line; std::getline(in, line);) {
+    std::smatch m;
+    if (!std::regex_search(line, m, key)) continue;
+    ++keys;
+    const std::regex word("(^|[^A-Za-z0-9_])" + m[1].str() + "([^A-Za-z0-9_]|$)");
+    EXPECT_TRUE(std::regex_search(docs, word)) << "parameter key '" << m[1].str() << "' is in no doc";
+  }
+  EXPECT_GT(keys, 80);
+}
+
 }  // namespace
