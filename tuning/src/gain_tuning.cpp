@@ -39,11 +39,17 @@ struct FlightTerms {
   bool ok = false;         // false: nothing scored, or the flight diverged
 };
 
-FlightTerms fly_job(const Params& p, const Job& j, const GainTuningOptions& o) {
+// A tuning flight's simulator: the chosen plant and seed, geometric fixes (no rendering).
+flight::SimulateOptions tuning_sim(const GainTuningOptions& o, std::uint64_t seed) {
   flight::SimulateOptions so;
   so.plant = o.plant;
-  so.seed = j.seed;
+  so.seed = seed;
   so.render = false;
+  return so;
+}
+
+FlightTerms fly_job(const Params& p, const Job& j, const GainTuningOptions& o) {
+  const flight::SimulateOptions so = tuning_sim(o, j.seed);
   flight::FlightOptions fo;
   fo.duration_s = o.duration_s;
   fo.score_after_s = o.settle_s;
@@ -108,10 +114,7 @@ Flights make_flights(const Params& p, const GainTuningOptions& o) {
   for (const auto& name : o.missions) f.missions.push_back(missions::load(name));
   for (const auto& m : f.missions) {
     // A mission that pins the commands at their limits from its start cannot be tuned for.
-    flight::SimulateOptions so;
-    so.plant = o.plant;
-    so.seed = o.seeds.front();
-    so.render = false;
+    const flight::SimulateOptions so = tuning_sim(o, o.seeds.front());
     flight::FlightOptions fo;
     fo.duration_s = 1.0;
     fo.score_after_s = 0.0;
