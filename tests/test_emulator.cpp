@@ -45,8 +45,7 @@ class Drone {
 emulator::EmulatorOptions emulator_at(int base, const missions::Mission& m) {
   emulator::EmulatorOptions o;
   o.port_base = base;
-  const Vec4 x0 = m.at(0.0).x;
-  o.start_x = x0(0), o.start_y = x0(1), o.start_yaw = x0(3);
+  o.place_at(m.at(0.0).x);
   o.duration_s = 60.0;
   return o;
 }

@@ -271,8 +271,7 @@ void run_demo(const std::string& dir_s, std::uint64_t seed, bool over_protocol, 
     // time (so its figures vary a little from run to run, unlike everything above)
     emulator::EmulatorOptions eo;
     eo.port_base = 31000 + static_cast<int>(::getpid() % 1000) * 3;
-    const Vec4 x0 = missions::builtin("circle")->at(0.0).x;
-    eo.start_x = x0(0), eo.start_y = x0(1), eo.start_yaw = x0(3);
+    eo.place_at(missions::builtin("circle")->at(0.0).x);
     eo.seed = seed;
     eo.duration_s = 120.0;
     std::atomic<bool> stop{false};
@@ -700,11 +699,7 @@ int run(int argc, char** argv) {
     Params p = load_params(emu_params);
     emu.wind = !emu_no_wind;
     emu.video = !emu_no_video;
-    if (!emu_mission.empty()) {
-      const auto m = missions::load(emu_mission);
-      const Vec4 x0 = m->at(0.0).x;
-      emu.start_x = x0(0), emu.start_y = x0(1), emu.start_yaw = x0(3);
-    }
+    if (!emu_mission.empty()) emu.place_at(missions::load(emu_mission)->at(0.0).x);
     if (!emu_silent.empty()) emu.faults.navdata_silent_from_s = emu_silent[0], emu.faults.navdata_silent_to_s = emu_silent[1];
     if (!emu_freeze.empty()) emu.faults.video_freeze_from_s = emu_freeze[0], emu.faults.video_freeze_to_s = emu_freeze[1];
     emu.validate();

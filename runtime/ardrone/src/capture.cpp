@@ -77,7 +77,7 @@ ImportedCapture import_capture(const std::string& path, const CaptureOptions& o)
   ImportedCapture out;
   out.log.source = path;
   CaptureStats& st = out.stats;
-  SequenceTracker seq;
+  NavdataStream navdata;
   std::optional<std::uint32_t> last_at;  // the drone takes only increasing AT sequence numbers
   Vec4 u = Vec4::Zero();
   bool any_pcmd = false;
@@ -111,24 +111,13 @@ ImportedCapture import_capture(const std::string& path, const CaptureOptions& o)
         }
       }
     } else if (d->src_port == o.navdata_port) {
-      ++st.navdata_packets;
-      NavdataPacket p;
-      try {
-        p = decode_navdata(d->payload);
-      } catch (const InputError& e) {
-        if (st.navdata_rejected++ == 0) st.first_rejection = e.what();
-        continue;
-      }
-      if (!seq.accept(p.sequence)) continue;
-      if (!p.demo) {
-        ++st.navdata_without_demo;
-        continue;
-      }
+      const std::optional<NavdataPacket> p = navdata.accept(d->payload);
+      if (!p) continue;
       if (!t0) t0 = t;
       LogRow row;
       row.t = t - *t0;
       if (!out.log.rows.empty() && !(row.t > out.log.rows.back().t)) continue;  // same capture time stamp
-      row.nav = to_nav_sample(*p.demo, row.t);
+      row.nav = to_nav_sample(*p->demo, row.t);
       row.u = u;
       out.log.rows.push_back(row);
     } else {
@@ -136,7 +125,12 @@ ImportedCapture import_capture(const std::string& path, const CaptureOptions& o)
     }
   }
   if (r == -1) throw InputError(path + ": capture read error after frame " + std::to_string(st.frames) + ": " + pcap_geterr(pc.get()));
-  st.sequence = seq.stats();
+  const NavdataStreamStats& ns = navdata.stats();
+  st.navdata_packets = ns.datagrams;
+  st.navdata_rejected = ns.rejected;
+  st.navdata_without_demo = ns.without_demo;
+  st.sequence = ns.sequence;
+  st.first_rejection = ns.first_rejection;
   if (out.log.rows.empty())
     throw InputError(path + ": no navdata sample (UDP from port " + std::to_string(o.navdata_port) + " with a demo option) in " +
                      std::to_string(st.frames) + " frames" + (st.first_rejection.empty() ? "" : "; first rejected: " + st.first_rejection));

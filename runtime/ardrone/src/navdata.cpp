@@ -198,6 +198,25 @@ bool SequenceTracker::accept(std::uint32_t seq) {
   return true;
 }
 
+std::optional<NavdataPacket> NavdataStream::accept(std::span<const std::uint8_t> datagram) {
+  ++s_.datagrams;
+  NavdataPacket p;
+  try {
+    p = decode_navdata(datagram);
+  } catch (const InputError& e) {
+    if (s_.rejected++ == 0) s_.first_rejection = e.what();
+    return std::nullopt;
+  }
+  const bool fresh = seq_.accept(p.sequence);
+  s_.sequence = seq_.stats();
+  if (!fresh) return std::nullopt;
+  if (!p.demo) {
+    ++s_.without_demo;
+    return std::nullopt;
+  }
+  return p;
+}
+
 std::string navdata_json(const NavdataPacket& p) {
   std::ostringstream o;
   o.precision(9);

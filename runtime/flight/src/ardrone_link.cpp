@@ -41,48 +41,44 @@ bool request_realtime() {
 
 double ArdroneLink::now() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
 
-ArdroneLink::ArdroneLink(const ArdroneLinkOptions& o) : o_(o), t0_(std::chrono::steady_clock::now()) {
+ArdroneLink::ArdroneLink(const ArdroneLinkOptions& o)
+    : o_(o), t0_(std::chrono::steady_clock::now()), drone_nav_(Endpoint::of(o.host, o.port_base)), drone_at_(Endpoint::of(o.host, o.port_base + 2)) {
   nav_sock_ = std::make_unique<UdpSocket>("0.0.0.0", 0);
   at_sock_ = std::make_unique<UdpSocket>("0.0.0.0", 0);
   at_ = std::make_unique<AtEncoder>(1);
   nav_thread_ = std::thread([this] { navdata_loop(); });
-  const Endpoint drone_nav = Endpoint::of(o_.host, o_.port_base);
-  const std::uint8_t wake[4] = {1, 0, 0, 0};
-  Nav n{};
-  // Wake-up: the drone sends navdata to whoever sent to its navdata port.
   const double deadline = now() + o_.connect_timeout_s;
-  bool awake = false;
-  while (!awake && now() < deadline) {
-    nav_sock_->send_to(drone_nav, wake);
-    awake = wait_nav(0.2, &n);
-  }
-  if (!awake) throw std::runtime_error("AR.Drone at " + drone_nav.str() + ": no navdata within " + std::to_string(o_.connect_timeout_s) + " s of the wake-up packet");
+  // Wake-up: the drone sends navdata to whoever sent to its navdata port.
+  const std::uint8_t wake[4] = {1, 0, 0, 0};
+  if (!repeat_until(deadline, 0.2, [&] { nav_sock_->send_to(drone_nav_, wake); }, [](const Nav&) { return true; }))
+    throw std::runtime_error("AR.Drone at " + drone_nav_.str() + ": no navdata within " + std::to_string(o_.connect_timeout_s) + " s of the wake-up packet");
   // Full navdata: demo mode off, the options colibri reads; the drone acknowledges in its state.
-  bool acked = false;
-  while (!acked && now() < deadline) {
-    {
-      std::string cmds;
-      std::lock_guard lk(at_mutex_);
-      cmds = at_->config("general:navdata_demo", "FALSE");
-      cmds += at_->config("general:navdata_options", std::to_string(kNavdataOptions));
-      send_commands(cmds);
-    }
-    for (double until = now() + 0.2; now() < until && wait_nav(0.05, &n);)
-      if (n.state & kStateCommandAck) acked = true;
-  }
-  if (!acked) throw std::runtime_error("AR.Drone at " + o_.host + ": configuration not acknowledged");
-  bool full = false;
-  while (!full && now() < deadline) {
-    {
-      std::lock_guard lk(at_mutex_);
-      send_commands(at_->ctrl(5, 0));
-    }
-    for (double until = now() + 0.2; now() < until && wait_nav(0.05, &n);)
-      if (!(n.state & kStateCommandAck) && !(n.state & kStateNavdataDemo)) full = true;
-  }
-  if (!full) throw std::runtime_error("AR.Drone at " + o_.host + ": still in navdata demo mode after the acknowledgement");
+  const auto configure = [&] {
+    std::string cmds = at_->config("general:navdata_demo", "FALSE");
+    cmds += at_->config("general:navdata_options", std::to_string(kNavdataOptions));
+    send_commands(cmds);
+  };
+  if (!repeat_until(deadline, 0.2, configure, [](const Nav& n) { return (n.state & kStateCommandAck) != 0; }))
+    throw std::runtime_error("AR.Drone at " + o_.host + ": configuration not acknowledged");
+  if (!repeat_until(deadline, 0.2, [&] { send_commands(at_->ctrl(5, 0)); },
+                    [](const Nav& n) { return !(n.state & kStateCommandAck) && !(n.state & kStateNavdataDemo); }))
+    throw std::runtime_error("AR.Drone at " + o_.host + ": still in navdata demo mode after the acknowledgement");
   keepalive_thread_ = std::thread([this] { keepalive_loop(); });
   if (o_.video) video_thread_ = std::thread([this] { video_loop(o_.port_base + 1); });
+}
+
+bool ArdroneLink::repeat_until(double deadline, double every_s, const std::function<void()>& send,
+                               const std::function<bool(const Nav&)>& done) {
+  Nav n{};
+  while (now() < deadline) {
+    {
+      std::lock_guard lk(at_mutex_);
+      send();
+    }
+    for (const double next = now() + every_s; now() < next;)
+      if (wait_nav(next - now(), &n) && done(n)) return true;
+  }
+  return false;
 }
 
 ArdroneLink::~ArdroneLink() {
@@ -93,9 +89,8 @@ ArdroneLink::~ArdroneLink() {
 }
 
 void ArdroneLink::send_commands(const std::string& text) {
-  const Endpoint drone_at = Endpoint::of(o_.host, o_.port_base + 2);
   for (const std::string& d : pack_datagrams({text})) {
-    at_sock_->send_to(drone_at, std::span(reinterpret_cast<const std::uint8_t*>(d.data()), d.size()));
+    at_sock_->send_to(drone_at_, std::span(reinterpret_cast<const std::uint8_t*>(d.data()), d.size()));
     std::lock_guard lk(mutex_);
     ++stats_.at_datagrams;
   }
@@ -110,34 +105,28 @@ void ArdroneLink::send_pcmd_locked(double t) {
 
 void ArdroneLink::navdata_loop() {
   if (!request_realtime()) realtime_ = false;
-  SequenceTracker seq;
+  NavdataStream stream;
   while (!quit_) {
     auto d = nav_sock_->receive(0.05);
     if (!d) continue;
     const double arrival = now();
-    NavdataPacket p;
-    try {
-      p = decode_navdata(*d);
-    } catch (const InputError&) {
-      std::lock_guard lk(mutex_);
-      ++stats_.navdata_rejected;
-      continue;
-    }
-    const bool fresh = seq.accept(p.sequence);
+    const std::optional<NavdataPacket> p = stream.accept(*d);
     std::lock_guard lk(mutex_);
-    stats_.lost = seq.stats().lost;
-    stats_.reordered = seq.stats().reordered;
-    stats_.duplicates = seq.stats().duplicates;
-    if (!fresh || !p.demo) continue;
+    const NavdataStreamStats& ns = stream.stats();
+    stats_.navdata_rejected = ns.rejected;
+    stats_.lost = ns.sequence.lost;
+    stats_.reordered = ns.sequence.reordered;
+    stats_.duplicates = ns.sequence.duplicates;
+    if (!p) continue;
     ++stats_.navdata;
     // Drone time to link time: the smallest arrival - drone time seen is the least-delayed packet.
     double t = arrival;
-    if (p.drone_time_s) {
-      clock_offset_ = std::min(clock_offset_, arrival - *p.drone_time_s);
-      t = *p.drone_time_s + clock_offset_;
+    if (p->drone_time_s) {
+      clock_offset_ = std::min(clock_offset_, arrival - *p->drone_time_s);
+      t = *p->drone_time_s + clock_offset_;
     }
     if (have_nav_ && !(t > last_nav_.t)) t = last_nav_.t + 1e-6;
-    Nav n{arrival, t, to_nav_sample(*p.demo, t), p.state, p.demo->battery_percent};
+    Nav n{arrival, t, to_nav_sample(*p->demo, t), p->state, p->demo->battery_percent};
     last_nav_ = n;
     have_nav_ = true;
     nav_q_.push_back(n);
@@ -202,28 +191,20 @@ void ArdroneLink::take_off(double timeout_s) {
     std::lock_guard lk(at_mutex_);
     send_commands(at_->ftrim());
   }
-  const double deadline = now() + timeout_s;
   double steady_since = -1.0, z_ref = 0.0;
-  Nav n{};
-  while (now() < deadline) {
-    {
-      std::lock_guard lk(at_mutex_);
-      send_commands(at_->ref(true));
-    }
-    if (!wait_nav(kCommandPeriod, &n)) continue;
+  const auto steady = [&](const Nav& n) {
     if (!(n.state & kStateFlying) || n.s.z < 0.3) {
       steady_since = -1.0;
-      continue;
+      return false;
     }
     if (steady_since < 0 || std::abs(n.s.z - z_ref) > 0.05) steady_since = n.t, z_ref = n.s.z;
-    if (n.t - steady_since >= 1.0) {
-      std::lock_guard lk(mutex_);
-      nav_q_.clear();
-      image_q_.clear();
-      return;
-    }
-  }
-  throw std::runtime_error("AR.Drone at " + o_.host + ": not flying steadily within " + std::to_string(timeout_s) + " s of take-off");
+    return n.t - steady_since >= 1.0;
+  };
+  if (!repeat_until(now() + timeout_s, kCommandPeriod, [&] { send_commands(at_->ref(true)); }, steady))
+    throw std::runtime_error("AR.Drone at " + o_.host + ": not flying steadily within " + std::to_string(timeout_s) + " s of take-off");
+  std::lock_guard lk(mutex_);
+  nav_q_.clear();
+  image_q_.clear();
 }
 
 void ArdroneLink::land(double timeout_s) {
@@ -232,15 +213,8 @@ void ArdroneLink::land(double timeout_s) {
     u_.setZero();
     hover_ = true;
   }
-  const double deadline = now() + timeout_s;
-  Nav n{};
-  while (now() < deadline) {
-    {
-      std::lock_guard lk(at_mutex_);
-      send_commands(at_->ref(false));
-    }
-    if (wait_nav(kCommandPeriod, &n) && !(n.state & kStateFlying)) return;
-  }
+  repeat_until(now() + timeout_s, kCommandPeriod, [&] { send_commands(at_->ref(false)); },
+               [](const Nav& n) { return !(n.state & kStateFlying); });
 }
 
 bool ArdroneLink::receive(LinkInput& in) {
@@ -276,7 +250,7 @@ bool ArdroneLink::receive(LinkInput& in) {
       }
       if (hover_only_) {
         hover_only_ = false;
-        pending_event_ += (pending_event_.empty() ? "" : "; ") + std::string("navdata back: resume");
+        add_event(pending_event_, "navdata back: resume");
       }
       in.t = n.t;
       in.nav = n.s;
@@ -293,7 +267,7 @@ bool ArdroneLink::receive(LinkInput& in) {
     }
     if (silent > o_.navdata_hover_s && !hover_only_) {
       hover_only_ = true;
-      pending_event_ += (pending_event_.empty() ? "" : "; ") + std::string("navdata silent: hover");
+      add_event(pending_event_, "navdata silent: hover");
       lk.unlock();
       {
         std::lock_guard al(at_mutex_);

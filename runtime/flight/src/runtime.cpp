@@ -37,6 +37,12 @@ bool SimLink::receive(LinkInput& in) {
 
 void SimLink::send(double /*t*/, const Vec4& u) { u_ = u; }
 
+void add_event(std::string& events, std::string_view e) {
+  if (e.empty()) return;
+  if (!events.empty()) events += "; ";
+  events += e;
+}
+
 void FlightOptions::validate() const {
   filter.validate();
   vision.validate();
@@ -171,7 +177,6 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
   FlightSummary sum;
   std::optional<double> t0;
   std::array<bool, 4> was_saturated{};
-  bool hovering = false;
   LinkInput in;
   std::optional<VisualFix> logged_fix;  // a fix logged with the next navdata row
   std::deque<NavSample> recent_nav;     // the attitude at each image's capture time
@@ -202,7 +207,7 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
   std::optional<VisionWorker> worker;
   if (o.vision_thread && cam && mark) worker.emplace(*cam, *mark, o.vision);
   while (link.receive(in)) {
-    if (!in.event.empty()) link_events += (link_events.empty() ? "" : "; ") + in.event;
+    add_event(link_events, in.event);
     if (in.image && t0) {
       if (!cam || !mark) throw InputError(p.source + ": images need the camera and marker sections");
       NavSample att = recent_nav.empty() ? NavSample{} : recent_nav.back();
@@ -242,18 +247,18 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     const control::Reference ref = m.at(tm);
     const Target tgt = control_target(x, nav.t, tm, ref, m, model, sent, o.delay_compensation);
     control::ControlOutput c = control::inverse_dynamics(tgt.x, tgt.ref, cp, model.K);
-    std::ostringstream ev;
+    std::string ev;
     // In-loop safety: a broken or lost estimate hovers (all zeros) until it recovers.
     const bool unsafe = !x.allFinite() || !(filter.position_std() <= o.max_position_std);
+    const bool hovering = hover_since >= 0.0;  // since an earlier cycle
     if (unsafe) {
       c.u.setZero();
       ++sum.safety_hovers;
-      if (!hovering) ev << "hover: " << (x.allFinite() ? "position std " + std::to_string(filter.position_std()) + " m above limit" : "non-finite estimate");
+      if (!hovering) add_event(ev, "hover: " + (x.allFinite() ? "position std " + std::to_string(filter.position_std()) + " m above limit" : std::string("non-finite estimate")));
     } else if (hovering) {
-      ev << "resume: estimate recovered";
+      add_event(ev, "resume: estimate recovered");
     }
-    hovering = unsafe;
-    if (unsafe && hover_since < 0) hover_since = nav.t;
+    if (unsafe && !hovering) hover_since = nav.t;
     if (!unsafe) hover_since = -1.0;
     std::string end;
     if (unsafe && nav.t - hover_since >= o.land_after_hover_s)
@@ -262,16 +267,14 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
       c.u.setZero();
       end = "outside the box at (" + format_fixed(x(0), 2) + ", " + format_fixed(x(1), 2) + ", " + format_fixed(x(2), 2) + ") m: hover, land";
     }
-    if (!end.empty()) ev << (ev.tellp() > 0 ? "; " : "") << end;
-    if (!link_events.empty()) {
-      ev << (ev.tellp() > 0 ? "; " : "") << link_events;
-      link_events.clear();
-    }
+    add_event(ev, end);
+    add_event(ev, link_events);
+    link_events.clear();
     bool any = false;
     for (int a = 0; a < 4; ++a) {
       const bool s = c.saturated[static_cast<std::size_t>(a)] && !unsafe;
       any = any || s;
-      if (s && !was_saturated[static_cast<std::size_t>(a)]) ev << (ev.tellp() > 0 ? "; " : "") << "saturated u_" << kAxisNames[a];
+      if (s && !was_saturated[static_cast<std::size_t>(a)]) add_event(ev, std::string("saturated u_") + kAxisNames[a]);
       was_saturated[static_cast<std::size_t>(a)] = s;
     }
     if (any) ++sum.saturated;
@@ -297,7 +300,7 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
         row.has_gt = true;
         row.gt = in.truth->s;
       }
-      row.event = ev.str();
+      row.event = ev;
       log->write(row);
     }
     if (in.truth && tm >= o.score_after_s) {

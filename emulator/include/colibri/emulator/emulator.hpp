@@ -9,6 +9,7 @@
 #include <string>
 
 #include "colibri/core/params.hpp"
+#include "colibri/core/types.hpp"
 
 namespace colibri::emulator {
 
@@ -40,6 +41,8 @@ struct EmulatorOptions {
   double watchdog_land_s = 5.0;         ///< and for this long after that: land
   double duration_s = 0.0;              ///< s of emulator time, then stop; 0: until stopped
   Faults faults;
+  /// Sets the landed drone where a mission's reference starts: x, y and yaw of X_d(0).
+  void place_at(const Pose4& x_d0) { start_x = x_d0(0), start_y = x_d0(1), start_yaw = x_d0(3); }
   void validate() const;  ///< throws InputError naming the bad field
 };
 

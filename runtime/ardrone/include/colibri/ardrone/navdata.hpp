@@ -99,6 +99,28 @@ class SequenceTracker {
   std::optional<std::uint32_t> last_;
 };
 
+/// What a NavdataStream did with the datagrams it was given.
+struct NavdataStreamStats {
+  std::uint64_t datagrams = 0;
+  std::uint64_t rejected = 0;      ///< malformed, or a bad checksum
+  std::uint64_t without_demo = 0;  ///< well-formed and new, but no demo option to read
+  SequenceStats sequence;          ///< of the well-formed ones
+  std::string first_rejection;     ///< the first rejected datagram's message, for the user
+};
+
+/// Datagrams from the navdata port as a receiver uses them (the link, capture import): decoded,
+/// bad ones counted, late and duplicate ones dropped by their sequence numbers.
+class NavdataStream {
+ public:
+  /// The packet, when it is well-formed, new and carries the demo option.
+  std::optional<NavdataPacket> accept(std::span<const std::uint8_t> datagram);
+  const NavdataStreamStats& stats() const { return s_; }
+
+ private:
+  SequenceTracker seq_;
+  NavdataStreamStats s_;
+};
+
 /// Decoded packet as one JSON object on one line (`colibri navdata decode`).
 std::string navdata_json(const NavdataPacket& p);
 

@@ -8,16 +8,17 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "colibri/ardrone/socket.hpp"
 #include "colibri/flight/runtime.hpp"
 
 namespace colibri::ardrone {
-class UdpSocket;
 class AtEncoder;
 }  // namespace colibri::ardrone
 
@@ -85,6 +86,8 @@ class ArdroneLink : public Link {
     std::uint32_t battery;
   };
   ArdroneLinkOptions o_;
+  std::chrono::steady_clock::time_point t0_;
+  ardrone::Endpoint drone_nav_, drone_at_;  // the drone's navdata and AT ports
   std::unique_ptr<ardrone::UdpSocket> nav_sock_, at_sock_;
   std::unique_ptr<ardrone::AtEncoder> at_;
   std::mutex at_mutex_;  // the encoder and the AT socket
@@ -108,7 +111,6 @@ class ArdroneLink : public Link {
   bool realtime_asked_ = false;
   std::atomic<bool> realtime_{true};
   std::thread nav_thread_, video_thread_, keepalive_thread_;
-  std::chrono::steady_clock::time_point t0_;
 
   void send_commands(const std::string& text);
   void send_pcmd_locked(double t);
@@ -116,6 +118,9 @@ class ArdroneLink : public Link {
   void video_loop(int port);
   void keepalive_loop();
   bool wait_nav(double timeout_s, Nav* out);
+  /// Calls send (under the AT lock) every every_s until a navdata sample satisfies done; false
+  /// when deadline (link clock) passes first.
+  bool repeat_until(double deadline, double every_s, const std::function<void()>& send, const std::function<bool(const Nav&)>& done);
 };
 
 }  // namespace colibri::flight

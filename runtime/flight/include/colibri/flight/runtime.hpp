@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 
 #include <opencv2/core.hpp>
 
@@ -38,6 +39,9 @@ struct LinkInput {
   std::optional<TruthState> truth;    ///< ground truth, when the backend knows it (simulation)
   std::string event;                  ///< what the link did (a failsafe), for the log's event column
 };
+
+/// Appends e to a row's (or a link's) events, "; " between two.
+void add_event(std::string& events, std::string_view e);
 
 /// A vehicle: the in-process simulator here, the AR.Drone's Wi-Fi protocol behind the same calls.
 class Link {
