@@ -329,7 +329,8 @@ TEST(CliLink, BadEmulatorAndFlightArgumentsExitTwoAndWriteNothing) {
   TempDir dir;
   const auto out = dir / "flight.csv";
   for (const std::string& args : {std::string("emulate --navdata-loss 2 --duration 1"), std::string("emulate --port-base 0 --duration 1"),
-                                 std::string("emulate --burst-rate 0 --duration 1"),
+                                 std::string("emulate --burst-rate 0 --duration 1"), std::string("emulate --navdata-silent 5,2 --duration 1"),
+                                 std::string("emulate --video-freeze 3,3 --duration 1"),
                                  "fly hover --params " + (dir / "missing.yaml").string() + " --out " + out.string(),
                                  "fly nowhere --params " + std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml --out " + out.string(),
                                  "fly hover --params " + std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml --box 1,0,0,1,0,1 --out " + out.string()}) {

@@ -29,6 +29,11 @@ void Faults::validate() const {
   if (!(navdata_latency_s >= 0.0) || !(navdata_jitter_s >= 0.0)) throw InputError("emulate: latency and jitter must be >= 0 s");
   if (!(burst_every_s >= 0.0) || !(burst_s >= 0.0) || !(burst_rate_hz > 0.0))
     throw InputError("emulate: bursts need every >= 0 s, length >= 0 s and a rate > 0 Hz");
+  auto window = [](double from, double to, const char* name) {
+    if (from >= 0.0 && !(to > from)) throw InputError(std::string("emulate: ") + name + ": TO must be after FROM");
+  };
+  window(navdata_silent_from_s, navdata_silent_to_s, "--navdata-silent");
+  window(video_freeze_from_s, video_freeze_to_s, "--video-freeze");
 }
 
 void EmulatorOptions::validate() const {
