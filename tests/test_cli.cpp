@@ -341,6 +341,19 @@ TEST(CliLink, BadEmulatorAndFlightArgumentsExitTwoAndWriteNothing) {
   }
 }
 
+TEST(CliLink, FlyingToADroneThatDoesNotAnswerFailsWithOneLineAndWritesNothing) {
+  TempDir dir;
+  const auto out = dir / "flight.csv";
+  // Nothing listens on this loopback port: the wake-up gets no navdata within the 5 s timeout.
+  const auto r = run("fly hover --params " + std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml --drone 127.0.0.1 --port-base 25954 --out " +
+                         out.string(),
+                     dir);
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("AR.Drone at 127.0.0.1:25954: no navdata within 5 s of the wake-up packet"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
 // The subcommand names a help text lists under "Subcommands:".
 std::set<std::string> subcommands_in(const std::string& help) {
   std::set<std::string> out;

@@ -174,5 +174,29 @@ TEST(Emulator, TheDronesWatchdogHoversThenLandsWhenCommandsStop) {
   EXPECT_EQ(st.landings, 1u);
 }
 
+TEST(Emulator, APortAlreadyBoundIsRefusedBeforeTheEmulatorListens) {
+  const int base = port_base(0);
+  ardrone::UdpSocket taken("127.0.0.1", base);
+  emulator::EmulatorOptions o;
+  o.port_base = base;
+  o.duration_s = 1.0;
+  std::atomic<bool> stop{false};
+  bool listened = false;
+  try {
+    emulator::run_emulator(params(), o, stop, [&] { listened = true; });
+    ADD_FAILURE() << "a second socket bound the same UDP port";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("bind UDP 127.0.0.1:" + std::to_string(base) + ": Address already in use"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(listened);
+}
+
+TEST(Emulator, ALinkToADroneThatDoesNotAnswerThrowsAndEndsItsThreads) {
+  ArdroneLinkOptions l = link_to(port_base(1));  // nothing of this process listens there
+  l.connect_timeout_s = 0.3;
+  // Before, the navdata thread outlived the throwing constructor and std::terminate ended the process.
+  EXPECT_THROW({ ArdroneLink link(l); }, std::runtime_error);
+}
+
 }  // namespace
 }  // namespace colibri::flight

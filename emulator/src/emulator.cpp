@@ -64,7 +64,8 @@ constexpr double kClimb = 0.8, kDescent = -0.6;  // u_z of the firmware's own ta
 
 }  // namespace
 
-EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std::atomic<bool>& stop) {
+EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std::atomic<bool>& stop,
+                           const std::function<void()>& listening) {
   o.validate();
   sim::SimOptions so;
   so.plant = sim::parse_plant(o.plant);
@@ -77,6 +78,7 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
   UdpSocket at_sock(o.host, o.port_base + 2);
   std::optional<TcpListener> video_listen;
   if (o.video) video_listen.emplace(o.host, o.port_base + 1);
+  if (listening) listening();
   std::optional<TcpStream> video;
   std::optional<H264Encoder> encoder;
   const CameraParams& cam = require_section(p.camera, p, "camera", "emulate");

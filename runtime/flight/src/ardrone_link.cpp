@@ -8,6 +8,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 
 #include "colibri/ardrone/at_commands.hpp"
@@ -22,6 +23,14 @@ namespace colibri::flight {
 using namespace colibri::ardrone;
 
 namespace {
+
+// A duration for a message: "5", "2.5", not std::to_string's "5.000000".
+std::string seconds_text(double s) {
+  std::ostringstream o;
+  o << s;
+  return o.str();
+}
+
 constexpr double kCommandPeriod = 0.03;  // s: the drone wants a command at least this often
 // navdata_options: the demo, time and raw-measures options (bits of their tags)
 constexpr std::uint32_t kNavdataOptions = (1u << kTagDemo) | (1u << kTagTime) | (1u << kTagRawMeasures);
@@ -47,11 +56,20 @@ ArdroneLink::ArdroneLink(const ArdroneLinkOptions& o)
   at_sock_ = std::make_unique<UdpSocket>("0.0.0.0", 0);
   at_ = std::make_unique<AtEncoder>(1);
   nav_thread_ = std::thread([this] { navdata_loop(); });
+  try {
+    connect();
+  } catch (...) {
+    stop_threads();  // a constructor that throws runs no destructor: the threads must end here
+    throw;
+  }
+}
+
+void ArdroneLink::connect() {
   const double deadline = now() + o_.connect_timeout_s;
   // Wake-up: the drone sends navdata to whoever sent to its navdata port.
   const std::uint8_t wake[4] = {1, 0, 0, 0};
   if (!repeat_until(deadline, 0.2, [&] { nav_sock_->send_to(drone_nav_, wake); }, [](const Nav&) { return true; }))
-    throw std::runtime_error("AR.Drone at " + drone_nav_.str() + ": no navdata within " + std::to_string(o_.connect_timeout_s) + " s of the wake-up packet");
+    throw std::runtime_error("AR.Drone at " + drone_nav_.str() + ": no navdata within " + seconds_text(o_.connect_timeout_s) + " s of the wake-up packet");
   // Full navdata: demo mode off, the options colibri reads; the drone acknowledges in its state.
   const auto configure = [&] {
     std::string cmds = at_->config("general:navdata_demo", "FALSE");
@@ -81,7 +99,9 @@ bool ArdroneLink::repeat_until(double deadline, double every_s, const std::funct
   return false;
 }
 
-ArdroneLink::~ArdroneLink() {
+ArdroneLink::~ArdroneLink() { stop_threads(); }
+
+void ArdroneLink::stop_threads() {
   quit_ = true;
   cv_.notify_all();
   for (std::thread* t : {&nav_thread_, &video_thread_, &keepalive_thread_})
@@ -201,7 +221,7 @@ void ArdroneLink::take_off(double timeout_s) {
     return n.t - steady_since >= 1.0;
   };
   if (!repeat_until(now() + timeout_s, kCommandPeriod, [&] { send_commands(at_->ref(true)); }, steady))
-    throw std::runtime_error("AR.Drone at " + o_.host + ": not flying steadily within " + std::to_string(timeout_s) + " s of take-off");
+    throw std::runtime_error("AR.Drone at " + o_.host + ": not flying steadily within " + seconds_text(timeout_s) + " s of take-off");
   std::lock_guard lk(mutex_);
   nav_q_.clear();
   image_q_.clear();

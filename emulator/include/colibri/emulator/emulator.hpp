@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "colibri/core/params.hpp"
@@ -52,7 +53,9 @@ struct EmulatorStats {
 };
 
 /// Runs until `stop` is set or duration_s has passed, in real time (200 Hz physics). Throws
-/// std::runtime_error when a port cannot be bound. Needs the sim, camera and marker sections.
-EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std::atomic<bool>& stop);
+/// std::runtime_error when a port cannot be bound; `listening`, when given, is called once every
+/// port is bound. Needs the sim, camera and marker sections.
+EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std::atomic<bool>& stop,
+                           const std::function<void()>& listening = {});
 
 }  // namespace colibri::emulator

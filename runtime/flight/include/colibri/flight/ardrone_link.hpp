@@ -112,6 +112,10 @@ class ArdroneLink : public Link {
   std::atomic<bool> realtime_{true};
   std::thread nav_thread_, video_thread_, keepalive_thread_;
 
+  /// The handshake: wake-up, full navdata, acknowledgement; then the keep-alive and video threads.
+  void connect();
+  /// Ends and joins every thread the link started.
+  void stop_threads();
   void send_commands(const std::string& text);
   void send_pcmd_locked(double t);
   void navdata_loop();
