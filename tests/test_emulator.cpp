@@ -1,5 +1,6 @@
 // The runtime over the AR.Drone protocol against the emulator on loopback, in real time: a flight
-// from take-off to landing, and the failsafes (navdata silence, low battery, the drone's watchdog).
+// from take-off to landing, and the failsafes (navdata silence, low battery, the drone's watchdog,
+// the box, a lost estimate, a stop request, an emergency).
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -57,12 +58,35 @@ ArdroneLinkOptions link_to(int base) {
   return l;
 }
 
+// An emulated drone, a link to it, and a take-off: how every flight below starts.
+struct Airborne {
+  Drone drone;
+  ArdroneLink link;
+  explicit Airborne(const emulator::EmulatorOptions& eo) : drone(eo), link(link_to(eo.port_base)) { link.take_off(); }
+};
+
+// Flies m over the link, logging to `path` (no gt_* columns: the link has no ground truth).
+FlightSummary fly_logged(ArdroneLink& link, const missions::Mission& m, const FlightOptions& o, const std::filesystem::path& path) {
+  LogGroups g = flight_log_groups();
+  g.gt = false;
+  LogWriter w(path, g);
+  const FlightSummary s = fly(link, m, params(), o, &w);
+  w.close();
+  return s;
+}
+
+// Whether any row of the log at `path` has `what` in its event column.
+bool logged_event(const std::filesystem::path& path, const std::string& what) {
+  for (const LogRow& r : read_log(path).rows)
+    if (r.event.find(what) != std::string::npos) return true;
+  return false;
+}
+
 TEST(Emulator, HoverFromTakeOffToLandingOverTheProtocol) {
   const auto m = missions::builtin("hover");
   const int base = port_base(0);
-  Drone drone(emulator_at(base, *m));
-  ArdroneLink link(link_to(base));
-  link.take_off();
+  Airborne up(emulator_at(base, *m));
+  auto& [drone, link] = up;
   FlightOptions o;
   o.duration_s = 8.0;
   o.vision_thread = true;  // as colibri fly runs it
@@ -89,20 +113,12 @@ TEST(Emulator, NavdataSilenceHoversAndResumesThenLands) {
   // take-off takes about 3 s of emulator time: silent 0.6 s in the flight, then for good
   eo.faults.navdata_silent_from_s = 7.0;
   eo.faults.navdata_silent_to_s = 7.6;
-  Drone drone(eo);
-  ArdroneLink link(link_to(base));
-  link.take_off();
+  Airborne up(eo);
+  auto& [drone, link] = up;
   colibri::testing::TempDir dir;
-  LogGroups g = flight_log_groups();
-  g.gt = false;
-  {
-    LogWriter w(dir / "f.csv", g);
-    FlightOptions o;
-    o.duration_s = 8.0;
-    const FlightSummary s = fly(link, *m, params(), o, &w);
-    w.close();
-    EXPECT_EQ(s.end_reason, "");
-  }
+  FlightOptions o;
+  o.duration_s = 8.0;
+  EXPECT_EQ(fly_logged(link, *m, o, dir / "f.csv").end_reason, "");
   const FlightLog log = read_log(dir / "f.csv");
   bool hovered = false, resumed = false;
   for (const LogRow& r : log.rows) {
@@ -121,9 +137,8 @@ TEST(Emulator, LongNavdataSilenceAndLowBatteryEndTheFlight) {
     emulator::EmulatorOptions eo = emulator_at(base, *m);
     eo.faults.navdata_silent_from_s = 7.0;
     eo.faults.navdata_silent_to_s = 60.0;
-    Drone drone(eo);
-    ArdroneLink link(link_to(base));
-    link.take_off();
+    Airborne up(eo);
+    auto& [drone, link] = up;
     FlightOptions o;
     o.duration_s = 30.0;
     const FlightSummary s = fly(link, *m, params(), o, nullptr);
@@ -135,9 +150,8 @@ TEST(Emulator, LongNavdataSilenceAndLowBatteryEndTheFlight) {
     emulator::EmulatorOptions eo = emulator_at(base, *m);
     eo.battery_percent = 17.0;
     eo.battery_drain_per_s = 1.0;  // below 15 % about 2 s into the flight
-    Drone drone(eo);
-    ArdroneLink link(link_to(base));
-    link.take_off();
+    Airborne up(eo);
+    auto& [drone, link] = up;
     FlightOptions o;
     o.duration_s = 30.0;
     const FlightSummary s = fly(link, *m, params(), o, nullptr);
@@ -172,6 +186,107 @@ TEST(Emulator, TheDronesWatchdogHoversThenLandsWhenCommandsStop) {
   EXPECT_EQ(st.watchdog_hovers, 1u);
   EXPECT_EQ(st.watchdog_landings, 1u);
   EXPECT_EQ(st.landings, 1u);
+}
+
+TEST(Emulator, LeavingTheBoxHoversEndsTheFlightAndLands) {
+  const auto m = missions::builtin("circle");  // starts at (0, 1), then x = sin 0.8t
+  const int base = port_base(0);
+  Airborne up(emulator_at(base, *m));
+  auto& [drone, link] = up;
+  colibri::testing::TempDir dir;
+  FlightOptions o;
+  o.duration_s = 20.0;
+  o.vision_thread = true;
+  o.box_min = Vec3(-0.5, -0.5, 0.2);  // the circle leaves it near x = 0.5, about 0.7 s in
+  o.box_max = Vec3(0.5, 2.0, 3.0);
+  const FlightSummary s = fly_logged(link, *m, o, dir / "f.csv");
+  link.land();
+  EXPECT_EQ(s.end_reason.rfind("outside the box at (0.5", 0), 0u) << s.end_reason;
+  EXPECT_NE(s.end_reason.find(") m: hover, land"), std::string::npos) << s.end_reason;
+  EXPECT_LT(s.cycles, 200u * 3u);  // ended within a few seconds, not after 20
+  EXPECT_TRUE(logged_event(dir / "f.csv", "outside the box"));
+  EXPECT_EQ(drone.finish().landings, 1u);
+}
+
+TEST(Emulator, AFrozenVideoLosesTheEstimateHoversThenLands) {
+  const auto m = missions::builtin("hover");
+  const int base = port_base(1);
+  emulator::EmulatorOptions eo = emulator_at(base, *m);
+  eo.faults.video_freeze_from_s = 6.0;  // take-off takes about 3 s: some fixes, then none
+  eo.faults.video_freeze_to_s = 60.0;
+  Airborne up(eo);
+  auto& [drone, link] = up;
+  colibri::testing::TempDir dir;
+  FlightOptions o;
+  o.duration_s = 40.0;
+  o.vision_thread = true;
+  // A tight limit so that dead reckoning on navdata passes it in seconds, not minutes.
+  o.max_position_std = 0.03;
+  o.land_after_hover_s = 2.0;
+  const FlightSummary s = fly_logged(link, *m, o, dir / "f.csv");
+  link.land();
+  EXPECT_EQ(s.end_reason, "hovered 2.0 s on a lost estimate: land");
+  EXPECT_GT(s.safety_hovers, 390u);  // 2 s of 200 Hz cycles commanded to hover
+  EXPECT_GT(s.filter.fixes, 20u);     // the mark was seen before the freeze
+  EXPECT_TRUE(logged_event(dir / "f.csv", "m above limit"));
+  EXPECT_EQ(drone.finish().landings, 1u);
+}
+
+TEST(Emulator, StoppingTheLinkLandsTheDrone) {
+  // What SIGINT and SIGTERM do in colibri fly: the handler calls stop().
+  const auto m = missions::builtin("hover");
+  const int base = port_base(2);
+  Airborne up(emulator_at(base, *m));
+  auto& [drone, link] = up;
+  std::thread interrupt([&] {
+    std::this_thread::sleep_for(std::chrono::seconds(2));
+    link.stop();
+  });
+  FlightOptions o;
+  o.duration_s = 30.0;
+  const FlightSummary s = fly(link, *m, params(), o, nullptr);
+  interrupt.join();
+  link.land();
+  EXPECT_EQ(s.end_reason, "the link ended");
+  EXPECT_EQ(link.end_reason(), "stopped (interrupt or terminate signal)");
+  EXPECT_LT(s.cycles, 200u * 4u);
+  EXPECT_EQ(drone.finish().landings, 1u);
+}
+
+TEST(Emulator, AnEmergencyReportedByTheDroneEndsTheFlight) {
+  const auto m = missions::builtin("hover");
+  const int base = port_base(3);
+  Airborne up(emulator_at(base, *m));
+  auto& [drone, link] = up;
+  // Someone else's client (a phone app's emergency button) cuts the motors 2 s into the flight.
+  std::thread other([&] {
+    std::this_thread::sleep_for(std::chrono::seconds(2));
+    ardrone::UdpSocket s("0.0.0.0", 0);
+    ardrone::AtEncoder enc(1000);
+    const std::string c = enc.ref(false, true);
+    s.send_to(ardrone::Endpoint::of("127.0.0.1", base + 2), std::span(reinterpret_cast<const std::uint8_t*>(c.data()), c.size()));
+  });
+  FlightOptions o;
+  o.duration_s = 30.0;
+  const FlightSummary s = fly(link, *m, params(), o, nullptr);
+  other.join();
+  EXPECT_EQ(s.end_reason, "the link ended");
+  EXPECT_EQ(link.end_reason(), "the drone reports an emergency");
+  EXPECT_LT(s.cycles, 200u * 4u);
+}
+
+TEST(Emulator, ItsPortsCanBeBoundAgainRightAfterAFlight) {
+  const int base = port_base(4);
+  {
+    Airborne up(emulator_at(base, *missions::builtin("hover")));
+    auto& [drone, link] = up;
+    EXPECT_GT(drone.finish().frames_sent, 0u);  // the emulator closes the video connection first:
+  }                                              // its side of it waits in TIME_WAIT
+  emulator::EmulatorOptions o;
+  o.port_base = base;
+  o.duration_s = 0.2;
+  std::atomic<bool> stop{false};
+  EXPECT_NO_THROW(emulator::run_emulator(params(), o, stop));
 }
 
 TEST(Emulator, APortAlreadyBoundIsRefusedBeforeTheEmulatorListens) {

@@ -157,8 +157,9 @@ std::optional<std::vector<std::uint8_t>> TcpStream::receive(std::size_t max, dou
 TcpListener::TcpListener(const std::string& host, int port) {
   fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
   if (fd_ < 0) fail("socket");
-  // No SO_REUSEADDR: UDP has no TIME_WAIT to wait out, and with it Linux lets a second process bind
-  // the same port and take some of its datagrams (two emulators on one port base).
+  // SO_REUSEADDR: listen again at once on a port whose last connection is in TIME_WAIT.
+  const int one = 1;
+  ::setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
   Endpoint e = Endpoint::of(host, port);
   if (::bind(fd_, sa(e.addr), sizeof e.addr) != 0 || ::listen(fd_, 1) != 0) {
     const int err = errno;
