@@ -60,3 +60,5 @@ target_link_libraries(test_capture PRIVATE colibri::ardrone colibri::ident colib
 # Real-time flights over loopback sockets: too slow for the sanitizers' instrumentation to keep up.
 colibri_test(test_emulator test_emulator.cpp LABELS no-sanitizer)
 target_link_libraries(test_emulator PRIVATE colibri::emulator colibri::ardrone colibri::flight colibri::missions colibri::core)
+colibri_test(test_video_vision test_video_vision.cpp)
+target_link_libraries(test_video_vision PRIVATE colibri::ardrone colibri::sim colibri::vision colibri::missions colibri::core)

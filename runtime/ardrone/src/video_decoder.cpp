@@ -3,6 +3,8 @@
 
 #include <stdexcept>
 
+#include <opencv2/imgproc.hpp>
+
 extern "C" {
 #include <libavcodec/avcodec.h>
 #include <libavutil/frame.h>
@@ -31,9 +33,21 @@ struct AvState {
     avcodec_free_context(&ctx);
   }
 };
+
+// Y'CbCr (channels Y, U, V) to B, G, R, ITU-R BT.601: rows B, G, R; the last column the offsets.
+constexpr float kYs = 255.0f / 219.0f, kCs = 255.0f / 224.0f;  // video range: Y 16-235, Cb/Cr 16-240
+const cv::Matx34f kBt601VideoToBgr(kYs, 1.772f * kCs, 0.0f, -16.0f * kYs - 128.0f * 1.772f * kCs,                                 //
+                                   kYs, -0.344136f * kCs, -0.714136f * kCs, -16.0f * kYs + 128.0f * (0.344136f + 0.714136f) * kCs,  //
+                                   kYs, 0.0f, 1.402f * kCs, -16.0f * kYs - 128.0f * 1.402f * kCs);
+const cv::Matx34f kBt601FullToBgr(1.0f, 1.772f, 0.0f, -128.0f * 1.772f,                       //
+                                  1.0f, -0.344136f, -0.714136f, 128.0f * (0.344136f + 0.714136f),  //
+                                  1.0f, 0.0f, 1.402f, -128.0f * 1.402f);
 }  // namespace
 
-struct H264Decoder::Codec : AvState {};
+struct H264Decoder::Codec : AvState {
+  cv::Mat chroma[2];  // U and V interpolated to the full picture size
+  cv::Mat yuv;        // Y, U, V interleaved
+};
 
 H264Decoder::H264Decoder() : c_(std::make_unique<Codec>()) {
   av_log_set_level(AV_LOG_ERROR);  // libavcodec's chatter is not the user's business; errors are
@@ -54,17 +68,35 @@ std::optional<VideoImage> H264Decoder::receive(std::uint32_t frame_number, std::
   const int r = avcodec_receive_frame(c_->ctx, c_->frame);
   if (r < 0) return std::nullopt;  // EAGAIN: no picture yet; EOF: drained
   const AVFrame* f = c_->frame;
-  c_->sws = sws_getCachedContext(c_->sws, f->width, f->height, static_cast<AVPixelFormat>(f->format), f->width, f->height,
-                                 AV_PIX_FMT_BGR24, SWS_BILINEAR, nullptr, nullptr, nullptr);
-  if (!c_->sws) {
-    ++errors_;
-    return std::nullopt;
-  }
+  const auto format = static_cast<AVPixelFormat>(f->format);
   VideoImage img;
-  img.bgr.create(f->height, f->width, CV_8UC3);
-  std::uint8_t* dst[1] = {img.bgr.data};
-  const int dst_stride[1] = {static_cast<int>(img.bgr.step[0])};
-  sws_scale(c_->sws, f->data, f->linesize, 0, f->height, dst, dst_stride);
+  if (format == AV_PIX_FMT_YUV420P || format == AV_PIX_FMT_YUVJ420P) {
+    // The 4:2:0 chroma interpolated (bilinear) to every pixel before the conversion, not copied to
+    // 2x2 blocks as swscale's fast path to BGR does: the mark is found by its colour, and blocky
+    // colour edges move its blobs' centroids. Rendered frames of the eight through the emulator's
+    // 1.5 Mbit/s stream: fixes moved by 13.8 mm rms in x from the uncompressed image's before,
+    // 7.4 mm after (tests/test_video_vision.cpp). Done with OpenCV because swscale's interpolating
+    // paths (SWS_FULL_CHR_H_INT | SWS_ACCURATE_RND, or 4:4:4 input) cost 2-3 ms a frame; decoding
+    // with this takes 0.9 ms instead of 0.7.
+    const cv::Size size(f->width, f->height), half((f->width + 1) / 2, (f->height + 1) / 2);
+    for (int k = 0; k < 2; ++k)
+      cv::resize(cv::Mat(half, CV_8UC1, f->data[k + 1], static_cast<std::size_t>(f->linesize[k + 1])), c_->chroma[k], size, 0, 0, cv::INTER_LINEAR);
+    const cv::Mat planes[3] = {cv::Mat(size, CV_8UC1, f->data[0], static_cast<std::size_t>(f->linesize[0])), c_->chroma[0], c_->chroma[1]};
+    cv::merge(planes, 3, c_->yuv);
+    // ITU-R BT.601, swscale's default too: video range (Y 16-235) for yuv420p, full for yuvj420p.
+    cv::transform(c_->yuv, img.bgr, format == AV_PIX_FMT_YUVJ420P ? kBt601FullToBgr : kBt601VideoToBgr);
+  } else {
+    c_->sws = sws_getCachedContext(c_->sws, f->width, f->height, format, f->width, f->height, AV_PIX_FMT_BGR24, SWS_BILINEAR,
+                                   nullptr, nullptr, nullptr);
+    if (!c_->sws) {
+      ++errors_;
+      return std::nullopt;
+    }
+    img.bgr.create(f->height, f->width, CV_8UC3);
+    std::uint8_t* dst[1] = {img.bgr.data};
+    const int dst_stride[1] = {static_cast<int>(img.bgr.step[0])};
+    sws_scale(c_->sws, f->data, f->linesize, 0, f->height, dst, dst_stride);
+  }
   img.frame_number = frame_number;
   img.timestamp_ms = timestamp_ms;
   img.arrival_s = arrival_s;
@@ -123,7 +155,9 @@ H264Encoder::H264Encoder(int width, int height, int fps, int gop) : c_(std::make
   c_->frame->width = width;
   c_->frame->height = height;
   if (av_frame_get_buffer(c_->frame, 0) < 0) throw std::runtime_error("libavcodec: out of memory");
-  c_->sws = sws_getContext(width, height, AV_PIX_FMT_BGR24, width, height, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr, nullptr, nullptr);
+  // Chroma filtered down to 4:2:0 from every pixel (bicubic), as a camera's ISP does, not point-sampled.
+  c_->sws = sws_getContext(width, height, AV_PIX_FMT_BGR24, width, height, AV_PIX_FMT_YUV420P,
+                           SWS_BICUBIC | SWS_FULL_CHR_H_INP | SWS_ACCURATE_RND, nullptr, nullptr, nullptr);
   if (!c_->sws) throw std::runtime_error("libswscale: no BGR to YUV conversion");
 }
 
