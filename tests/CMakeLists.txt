@@ -60,5 +60,6 @@ target_link_libraries(test_capture PRIVATE colibri::ardrone colibri::ident colib
 # Real-time flights over loopback sockets: too slow for the sanitizers' instrumentation to keep up.
 colibri_test(test_emulator test_emulator.cpp LABELS no-sanitizer)
 target_link_libraries(test_emulator PRIVATE colibri::emulator colibri::ardrone colibri::flight colibri::missions colibri::core)
+add_dependencies(test_emulator colibri)
 colibri_test(test_video_vision test_video_vision.cpp)
 target_link_libraries(test_video_vision PRIVATE colibri::ardrone colibri::sim colibri::vision colibri::missions colibri::core)

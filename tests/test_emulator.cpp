@@ -289,6 +289,25 @@ TEST(Emulator, ItsPortsCanBeBoundAgainRightAfterAFlight) {
   EXPECT_NO_THROW(emulator::run_emulator(params(), o, stop));
 }
 
+TEST(Emulator, CtrlCOnColibriFlyLandsTheDrone) {
+  // The two commands as a user runs them, and the signal a terminal sends.
+  colibri::testing::TempDir dir;
+  const int base = port_base(0);
+  const std::string bin = COLIBRI_BINARY, params_file = std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml";
+  const std::string d = dir.path().string();
+  const std::string script = bin + " emulate --params " + params_file + " --no-video --duration 40 --port-base " + std::to_string(base) +
+                             " >" + d + "/emu.txt 2>&1 & e=$!; sleep 0.5; " + bin + " fly hover --params " + params_file +
+                             " --drone 127.0.0.1 --port-base " + std::to_string(base) + " --out " + d + "/f.csv >" + d + "/fly.txt 2>&1 & f=$!; sleep 8; kill -INT $f; wait $f; echo $? >" +
+                             d + "/fly_status.txt; sleep 4; kill -INT $e; wait $e";
+  ASSERT_EQ(std::system(("bash -c '" + script + "'").c_str()), 0) << colibri::testing::read_text(dir / "emu.txt");
+  const std::string fly_out = colibri::testing::read_text(dir / "fly.txt");
+  EXPECT_EQ(colibri::testing::read_text(dir / "fly_status.txt"), "0\n") << fly_out;
+  EXPECT_NE(fly_out.find("landed early (stopped (interrupt or terminate signal)): flew hover"), std::string::npos) << fly_out;
+  EXPECT_GT(read_log(dir / "f.csv").rows.size(), 200u);  // the log of the flight so far is written
+  const std::string emu_out = colibri::testing::read_text(dir / "emu.txt");
+  EXPECT_NE(emu_out.find("1 take-offs, 1 landings"), std::string::npos) << emu_out;
+}
+
 TEST(Emulator, APortAlreadyBoundIsRefusedBeforeTheEmulatorListens) {
   const int base = port_base(0);
   ardrone::UdpSocket taken("127.0.0.1", base);
