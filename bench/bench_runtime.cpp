@@ -58,9 +58,10 @@ void BM_ControllerWithDelayCompensation(benchmark::State& state) {
   for (int i = 0; i < 100; ++i) h.push(-0.5 + 0.005 * i, Vec4(0.1, -0.1, 0.0, 0.05));
   Vec8 x = Vec8::Zero();
   x(kZ) = 1.2;
+  const control::DelayPredictor predictor(*p.model, 0.01);  // as the runtime has it: made once a flight
   for (auto _ : state) {
     const double hz = std::max(p.model->delay_s(0), p.model->delay_s(1));
-    const Vec8 xp = control::predict_ahead(x, 0.0, hz, *p.model, h);
+    const Vec8 xp = predictor.ahead(x, 0.0, hz, h);
     benchmark::DoNotOptimize(control::inverse_dynamics(xp, m->at(hz), *p.controller, p.model->K).u.data());
   }
 }

@@ -83,6 +83,35 @@ TEST(CommandHistory, DelayedLooksUpEachAxisAtItsOwnDelay) {
   EXPECT_EQ(h.at(1.6)(0), 0.2);  // still in force at 1.6
 }
 
+TEST(CommandHistory, AReaderGivesWhatDelayedGivesAtEachStep) {
+  // GIVEN 300 commands 1/128 s apart, each axis its own values; times, delays and steps are
+  // binary fractions, so that many lookups land exactly on a command's time
+  CommandHistory h;
+  for (int k = 0; k < 300; ++k) h.push(k / 128.0, Vec4(k, 1000 + k, 2000 + k, 3000 + k));
+  const Vec4 delay(0.25, 0.25, 0.0625, 0.0);
+  // WHEN a reader steps 1/64 s at a time from before the first command to past the last
+  CommandHistory::Reader r(h, delay);
+  int exact = 0;
+  for (double t = -0.125; t < 2.75; t += 1.0 / 64.0) {
+    // THEN each step is the search's answer (a command sent at t - delay is in force at t)
+    EXPECT_EQ(r.delayed(t), h.delayed(t, delay)) << "t = " << t;
+    exact += t >= 0.25 && t < 2.5;
+  }
+  EXPECT_GT(exact, 100);
+  // and a reader that starts late searches its first lookup
+  CommandHistory::Reader late(h, delay);
+  EXPECT_EQ(late.delayed(1.25), Vec4(128, 1128, 2152, 3160));  // sent at 1, 1, 1.1875, 1.25
+}
+
+TEST(CommandHistory, ACommandStampedBeforeTheNewestReplacesIt) {
+  CommandHistory h;
+  h.push(1.0, Vec4::Constant(0.1));
+  h.push(2.0, Vec4::Constant(0.2));
+  h.push(1.9, Vec4::Constant(0.3));  // a clock stepped back: the times still only increase
+  EXPECT_EQ(h.at(1.95), Vec4::Constant(0.1));
+  EXPECT_EQ(h.at(2.0), Vec4::Constant(0.3));
+}
+
 TEST(PredictAhead, IsTheModelDrivenByTheCommandsStillInFlight) {
   // GIVEN commands sent over the last 0.3 s, a horizontal delay of 0.3 s
   ModelParams m = *default_params().model;

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 
 #include "colibri/core/angles.hpp"
 
@@ -33,15 +34,17 @@ ControlOutput inverse_dynamics(const Vec8& x, const Reference& r, const Controll
 }
 
 void CommandHistory::push(double t, const Vec4& u) {
-  if (!cmds_.empty() && cmds_.back().t == t) cmds_.back().u = u;
+  if (!cmds_.empty() && cmds_.back().t >= t) cmds_.back().u = u;
   else cmds_.push_back({t, u});
 }
 
+std::deque<Command>::const_iterator CommandHistory::after(double t) const {
+  return std::upper_bound(cmds_.begin(), cmds_.end(), t, [](double v, const Command& c) { return v < c.t; });
+}
+
 Vec4 CommandHistory::at(double t) const {
-  // Newest first: the loop asks about recent times.
-  for (auto it = cmds_.rbegin(); it != cmds_.rend(); ++it)
-    if (it->t <= t) return it->u;
-  return Vec4::Zero();
+  const auto it = after(t);  // the times increase: the one in force is the one before
+  return it == cmds_.begin() ? Vec4::Zero() : std::prev(it)->u;
 }
 
 Vec4 CommandHistory::delayed(double t, const Vec4& delay_s) const {
@@ -55,16 +58,36 @@ void CommandHistory::trim(double t, double keep_s) {
   while (cmds_.size() > 1 && cmds_[1].t <= t - keep_s) cmds_.pop_front();
 }
 
-Vec8 predict_ahead(const Vec8& x, double t, double h, const ModelParams& m, const CommandHistory& sent, double step_s,
-                   bool horizontal) {
+CommandHistory::Reader::Reader(const CommandHistory& h, const Vec4& delay_s) : h_(h), delay_s_(delay_s) {}
+
+Vec4 CommandHistory::Reader::delayed(double t) {
+  const auto n = static_cast<std::ptrdiff_t>(h_.cmds_.size());
+  Vec4 u;
+  for (int a = 0; a < 4; ++a) {
+    std::ptrdiff_t& i = next_[static_cast<std::size_t>(a)];
+    const double ta = t - delay_s_(a);
+    if (i < 0) i = h_.after(ta) - h_.cmds_.begin();  // the first lookup searches
+    while (i < n && h_.cmds_[static_cast<std::size_t>(i)].t <= ta) ++i;
+    u(a) = i == 0 ? 0.0 : h_.cmds_[static_cast<std::size_t>(i - 1)].u(a);
+  }
+  return u;
+}
+
+DelayPredictor::DelayPredictor(const ModelParams& m, double step_s)
+    : m_(m), step_s_(step_s), full_(model_discretization<double>(m.K, step_s)) {}
+
+Vec8 DelayPredictor::ahead(const Vec8& x, double t, double h, const CommandHistory& sent, bool horizontal) const {
   Vec8 s = x;
   double tau = 0.0;
-  // Every step but the last has the period step_s: its discretization is computed once.
-  const ModelDiscretization<double> full = model_discretization<double>(m.K, step_s);
+  CommandHistory::Reader commands(sent, m_.delay_s);
   while (tau < h - 1e-12) {
-    const double dt = std::min(step_s, h - tau);
-    const Vec4 u = sent.delayed(t + tau, m.delay_s);
-    const ModelDiscretization<double> q = dt == step_s ? full : model_discretization<double>(m.K, dt);
+    const double dt = std::min(step_s_, h - tau);
+    const Vec4 u = commands.delayed(t + tau);
+    if (dt != step_s_ && dt != part_dt_) {
+      part_ = model_discretization<double>(m_.K, dt);
+      part_dt_ = dt;
+    }
+    const ModelDiscretization<double>& q = dt == step_s_ ? full_ : part_;
     if (horizontal) {
       s = model_step<double>(s, u, q, Vec2::Zero());
     } else {
@@ -80,6 +103,11 @@ Vec8 predict_ahead(const Vec8& x, double t, double h, const ModelParams& m, cons
   }
   s(kPsi) = wrap_angle(s(kPsi));
   return s;
+}
+
+Vec8 predict_ahead(const Vec8& x, double t, double h, const ModelParams& m, const CommandHistory& sent, double step_s,
+                   bool horizontal) {
+  return DelayPredictor(m, step_s).ahead(x, t, h, sent, horizontal);
 }
 
 }  // namespace colibri::control

@@ -132,7 +132,8 @@ struct Target {
 };
 
 Target control_target(const Vec8& x_est, double t, double t_mission, const control::Reference& now, const missions::Mission& m,
-                      const ModelParams& model, const control::CommandHistory& sent, const std::array<bool, 3>& compensate) {
+                      const ModelParams& model, const control::DelayPredictor& predictor, const control::CommandHistory& sent,
+                      const std::array<bool, 3>& compensate) {
   Target out;
   out.x = x_est;
   const double h[3] = {std::max(model.delay_s(0), model.delay_s(1)), model.delay_s(2), model.delay_s(3)};
@@ -149,7 +150,7 @@ Target control_target(const Vec8& x_est, double t, double t_mission, const contr
       r = now;
       h_done = -1.0;
     } else if (h[g] != h_done) {
-      xp = control::predict_ahead(x_est, t, h[g], model, sent, 0.01, g == 0);
+      xp = predictor.ahead(x_est, t, h[g], sent, g == 0);
       r = m.at(t_mission + h[g]);
       h_done = h[g];
     }
@@ -174,6 +175,7 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
   estimation::KalmanFilter filter(fp, o.filter, model);
   estimation::HeadingBias heading(fp);
   control::CommandHistory sent;
+  const control::DelayPredictor predictor(model, 0.01);
   FlightSummary sum;
   std::optional<double> t0;
   std::array<bool, 4> was_saturated{};
@@ -245,7 +247,7 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     filter.add_navdata(nav_c, sent.delayed(nav.t, model.delay_s));
     const Vec8& x = filter.state().x;
     const control::Reference ref = m.at(tm);
-    const Target tgt = control_target(x, nav.t, tm, ref, m, model, sent, o.delay_compensation);
+    const Target tgt = control_target(x, nav.t, tm, ref, m, model, predictor, sent, o.delay_compensation);
     control::ControlOutput c = control::inverse_dynamics(tgt.x, tgt.ref, cp, model.K);
     std::string ev;
     // In-loop safety: a broken or lost estimate hovers (all zeros) until it recovers.

@@ -34,7 +34,8 @@ ControlOutput inverse_dynamics(const Vec8& x, const Reference& r, const Controll
 /// Commands already sent, newest last, to predict what they will still do.
 class CommandHistory {
  public:
-  /// Records u sent at time t (in force until the next one).
+  /// Records u sent at time t (in force until the next one). Times never go back: a command
+  /// stamped before the newest is taken as sent at the newest's time (it replaces it).
   void push(double t, const Vec4& u);
   /// The command in force at time t (zero before the first).
   Vec4 at(double t) const;
@@ -43,8 +44,23 @@ class CommandHistory {
   /// Drops commands no longer needed for times after t - keep_s.
   void trim(double t, double keep_s);
 
+  /// delayed() at times that never decrease (a predictor's steps), each lookup going on from the
+  /// last instead of searching again. The history must not change while a reader is in use.
+  class Reader {
+   public:
+    Reader(const CommandHistory& h, const Vec4& delay_s);
+    Vec4 delayed(double t);
+
+   private:
+    const CommandHistory& h_;
+    Vec4 delay_s_;
+    std::array<std::ptrdiff_t, 4> next_{-1, -1, -1, -1};  // per axis: the first command not yet in force (-1: not looked up)
+  };
+
  private:
   std::deque<Command> cmds_;
+  // The first command sent after t (cmds_.end() if none).
+  std::deque<Command>::const_iterator after(double t) const;
 };
 
 /// Delay compensation (a Smith predictor over model (3)): the state at time t + h, from the
@@ -53,6 +69,21 @@ class CommandHistory {
 /// which the vehicle feels after the delay, is the right one when it takes effect. Steps of at most
 /// `step_s`. With `horizontal` false only z, yaw and their rates are predicted (the horizontal
 /// entries are x's), which is all the z and yaw groups need.
+class DelayPredictor {
+ public:
+  DelayPredictor(const ModelParams& m, double step_s = 0.01);
+  Vec8 ahead(const Vec8& x, double t, double h, const CommandHistory& sent, bool horizontal = true) const;
+
+ private:
+  const ModelParams& m_;
+  double step_s_;
+  ModelDiscretization<double> full_;  // of a step_s step, computed once
+  // The last shorter step's, kept: every cycle ends its horizon with the same remainder.
+  mutable double part_dt_ = -1.0;
+  mutable ModelDiscretization<double> part_{};
+};
+
+/// DelayPredictor(m, step_s).ahead(x, t, h, sent, horizontal), for a single prediction.
 Vec8 predict_ahead(const Vec8& x, double t, double h, const ModelParams& m, const CommandHistory& sent,
                    double step_s = 0.01, bool horizontal = true);
 
