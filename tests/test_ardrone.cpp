@@ -101,6 +101,18 @@ TEST(AtCommands, DatagramsHoldWholeCommandsUpTo1024Bytes) {
   EXPECT_THROW(pack_datagrams({std::string(1025, 'x')}), InputError);
 }
 
+TEST(AtCommands, TheDroneRunsOnlyIncreasingSequenceNumbersAndOneRestarts) {
+  AtSequence s;
+  EXPECT_TRUE(s.accept(5));   // the first one seen
+  EXPECT_TRUE(s.accept(6));
+  EXPECT_FALSE(s.accept(6));  // a duplicate
+  EXPECT_FALSE(s.accept(4));  // late
+  EXPECT_TRUE(s.accept(9));   // gaps are fine (lost datagrams)
+  EXPECT_TRUE(s.accept(1));   // a client starting again
+  EXPECT_TRUE(s.accept(2));   // below the old count, above the new one
+  EXPECT_FALSE(s.accept(2));
+}
+
 TEST(AtCommands, TheDronesSideParsesWhatTheEncoderWrote) {
   AtEncoder at(100);
   std::string d = at.ref(true);  // one statement each: the order of + operands is unspecified

@@ -180,8 +180,13 @@ TEST(Emulator, TheDronesWatchdogHoversThenLandsWhenCommandsStop) {
     s.send_to(at, std::span(reinterpret_cast<const std::uint8_t*>(c.data()), c.size()));
     std::this_thread::sleep_for(std::chrono::milliseconds(30));
   }
+  // a late datagram from before: a land command numbered below the last take-off, ignored
+  ardrone::AtEncoder stale(2);
+  const std::string land = stale.ref(false);
+  s.send_to(at, std::span(reinterpret_cast<const std::uint8_t*>(land.data()), land.size()));
   std::this_thread::sleep_for(std::chrono::seconds(7));  // 1.5 s of watchdog, then about 3 s down
   const auto& st = drone.finish();
+  EXPECT_EQ(st.at_out_of_sequence, 1u);
   EXPECT_EQ(st.take_offs, 1u);
   EXPECT_EQ(st.watchdog_hovers, 1u);
   EXPECT_EQ(st.watchdog_landings, 1u);
@@ -262,7 +267,7 @@ TEST(Emulator, AnEmergencyReportedByTheDroneEndsTheFlight) {
   std::thread other([&] {
     std::this_thread::sleep_for(std::chrono::seconds(2));
     ardrone::UdpSocket s("0.0.0.0", 0);
-    ardrone::AtEncoder enc(1000);
+    ardrone::AtEncoder enc(1u << 30);  // above the link's numbers: the drone takes it
     const std::string c = enc.ref(false, true);
     s.send_to(ardrone::Endpoint::of("127.0.0.1", base + 2), std::span(reinterpret_cast<const std::uint8_t*>(c.data()), c.size()));
   });

@@ -710,7 +710,8 @@ int run(int argc, char** argv) {
       std::cerr << "emulate: AR.Drone on " << emu.host << ", navdata " << emu.port_base << ", video " << emu.port_base + 1 << ", AT "
                 << emu.port_base + 2 << (emu.duration_s > 0 ? "" : "; Ctrl-C stops") << "\n";
     });
-    std::cout << "emulated: " << st.at_commands << " AT commands (" << st.at_errors << " malformed), " << st.navdata_sent
+    std::cout << "emulated: " << st.at_commands << " AT commands (" << st.at_errors << " malformed, " << st.at_out_of_sequence
+              << " out of sequence), " << st.navdata_sent
               << " navdata packets sent (" << st.navdata_dropped << " dropped), " << st.frames_sent << " video frames, "
               << st.take_offs << " take-offs, " << st.landings << " landings, " << st.watchdog_hovers << " watchdog hovers\n";
   });

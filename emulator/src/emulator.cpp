@@ -93,6 +93,7 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
   std::deque<Pending> out_q;
   std::optional<Pending> held;  // a packet held back to arrive after the next one
   std::optional<Endpoint> client;
+  AtSequence sequence;
 
   Phase phase = Phase::kLanded;
   Vec4 u_cmd = Vec4::Zero();
@@ -118,6 +119,10 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
       st.at_errors += parsed.errors.size();
       for (const AtCommand& c : parsed.commands) {
         ++st.at_commands;
+        if (!sequence.accept(c.sequence)) {  // the drone ignores it, and its watchdog does not see it
+          ++st.at_out_of_sequence;
+          continue;
+        }
         last_cmd_t = te;
         watchdog = false;
         try {

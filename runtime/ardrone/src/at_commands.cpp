@@ -177,4 +177,10 @@ PcmdCommand read_pcmd(const AtCommand& c) {
   return out;
 }
 
+bool AtSequence::accept(std::uint32_t seq) {
+  if (seq != 1 && last_ && seq <= *last_) return false;
+  last_ = seq;
+  return true;
+}
+
 }  // namespace colibri::ardrone

@@ -78,7 +78,7 @@ ImportedCapture import_capture(const std::string& path, const CaptureOptions& o)
   out.log.source = path;
   CaptureStats& st = out.stats;
   NavdataStream navdata;
-  std::optional<std::uint32_t> last_at;  // the drone takes only increasing AT sequence numbers
+  AtSequence sequence;  // what the drone ignored, the import ignores
   Vec4 u = Vec4::Zero();
   bool any_pcmd = false;
   std::optional<double> t0;
@@ -98,8 +98,7 @@ ImportedCapture import_capture(const std::string& path, const CaptureOptions& o)
       const AtParse p = parse_at(std::string_view(reinterpret_cast<const char*>(d->payload.data()), d->payload.size()));
       st.at_errors += p.errors.size();
       for (const AtCommand& c : p.commands) {
-        if (last_at && c.sequence <= *last_at) continue;  // ignored by the drone too
-        last_at = c.sequence;
+        if (!sequence.accept(c.sequence)) continue;
         if (c.name != "PCMD" && c.name != "PCMD_MAG") continue;
         try {
           const PcmdCommand pc_cmd = read_pcmd(c);

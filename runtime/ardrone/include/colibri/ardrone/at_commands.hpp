@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -60,6 +61,17 @@ class AtEncoder {
  private:
   std::uint32_t seq_;
   std::string make(std::string_view name, std::string_view args);
+};
+
+/// The drone's rule for AT sequence numbers: a command runs only when its number is above the last
+/// one that ran, and 1 starts the count again (a client that connects, or reconnects).
+class AtSequence {
+ public:
+  /// Whether a command numbered seq runs; if it does, it becomes the last.
+  bool accept(std::uint32_t seq);
+
+ private:
+  std::optional<std::uint32_t> last_;
 };
 
 inline constexpr std::size_t kMaxAtDatagram = 1024;
