@@ -103,7 +103,12 @@ FilterState predict(const FilterState& s, double t, const FilterParams& f, const
   Jacobian a;
   if (m.model) {
     // Model (3), the same step function the simulator's linear plant flies.
-    out.x = model_step<double>(s.x, u_delayed, m.model->K, dt);
+    if (dt != m.cached_dt || m.model != m.cached_for) {
+      m.cached = model_discretization<double>(m.model->K, dt);
+      m.cached_dt = dt;
+      m.cached_for = m.model;
+    }
+    out.x = model_step<double>(s.x, u_delayed, m.cached, Vec2::Zero());
     a = model_jacobian(s.x, u_delayed, m.model->K);
   } else {
     // Eq. (6): constant velocity.

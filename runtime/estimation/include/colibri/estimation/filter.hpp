@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 
+#include "colibri/core/model.hpp"
 #include "colibri/core/params.hpp"
 #include "colibri/core/types.hpp"
 
@@ -29,6 +30,11 @@ struct FilterState {
 /// in its Algorithm 1) or model (3) with the identified K driven by the commands (the B u term).
 struct PredictionModel {
   const ModelParams* model = nullptr;  ///< null: constant velocity
+  /// The discretization of the last dt predicted over, kept: nearly every prediction spans one
+  /// navdata period, and the discretization's exponentials cost as much as the state's step.
+  mutable const ModelParams* cached_for = nullptr;
+  mutable double cached_dt = -1.0;
+  mutable ModelDiscretization<double> cached{};
 };
 
 /// Predicts s forward to time t (t >= s.t) under the constant-velocity model (6) or, with a model,
