@@ -77,6 +77,10 @@ void UdpSocket::send_to(const Endpoint& to, std::span<const std::uint8_t> bytes)
     fail("sendto " + to.str());
 }
 
+void UdpSocket::send_to(const Endpoint& to, std::string_view text) {
+  send_to(to, std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
+}
+
 std::optional<std::vector<std::uint8_t>> UdpSocket::receive(double timeout_s, Endpoint* from) {
   if (!wait_fd(fd_, POLLIN, timeout_s)) return std::nullopt;
   std::vector<std::uint8_t> b(65536);

@@ -1,14 +1,8 @@
 // The AR.Drone link (ardrone_link.hpp).
 #include "colibri/flight/ardrone_link.hpp"
 
-#include <pthread.h>
-#include <sched.h>
-#include <sys/resource.h>
-#include <unistd.h>
-
 #include <chrono>
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 
 #include "colibri/ardrone/at_commands.hpp"
@@ -17,36 +11,17 @@
 #include "colibri/ardrone/socket.hpp"
 #include "colibri/ardrone/video_decoder.hpp"
 #include "colibri/core/error.hpp"
+#include "colibri/core/files.hpp"
 
 namespace colibri::flight {
 
 using namespace colibri::ardrone;
 
 namespace {
-
-// A duration for a message: "5", "2.5", not std::to_string's "5.000000".
-std::string seconds_text(double s) {
-  std::ostringstream o;
-  o << s;
-  return o.str();
-}
-
 constexpr double kCommandPeriod = 0.03;  // s: the drone wants a command at least this often
 // navdata_options: the demo, time and raw-measures options (bits of their tags)
 constexpr std::uint32_t kNavdataOptions = (1u << kTagDemo) | (1u << kTagTime) | (1u << kTagRawMeasures);
 }  // namespace
-
-void lower_priority() {
-  // Linux: a thread's nice value is its own (raising it needs no privilege); ignored elsewhere.
-  ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10);
-}
-
-bool request_realtime() {
-  // SCHED_FIFO needs CAP_SYS_NICE (root, or an rtprio limit): without it the thread stays as it was.
-  sched_param sp{};
-  sp.sched_priority = 10;
-  return ::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &sp) == 0;
-}
 
 double ArdroneLink::now() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
 
@@ -69,7 +44,7 @@ void ArdroneLink::connect() {
   // Wake-up: the drone sends navdata to whoever sent to its navdata port.
   const std::uint8_t wake[4] = {1, 0, 0, 0};
   if (!repeat_until(deadline, 0.2, [&] { nav_sock_->send_to(drone_nav_, wake); }, [](const Nav&) { return true; }))
-    throw std::runtime_error("AR.Drone at " + drone_nav_.str() + ": no navdata within " + seconds_text(o_.connect_timeout_s) + " s of the wake-up packet");
+    throw std::runtime_error("AR.Drone at " + drone_nav_.str() + ": no navdata within " + format_double(o_.connect_timeout_s) + " s of the wake-up packet");
   // Full navdata: demo mode off, the options colibri reads; the drone acknowledges in its state.
   const auto configure = [&] {
     std::string cmds = at_->config("general:navdata_demo", "FALSE");
@@ -110,7 +85,7 @@ void ArdroneLink::stop_threads() {
 
 void ArdroneLink::send_commands(const std::string& text) {
   for (const std::string& d : pack_datagrams({text})) {
-    at_sock_->send_to(drone_at_, std::span(reinterpret_cast<const std::uint8_t*>(d.data()), d.size()));
+    at_sock_->send_to(drone_at_, d);
     std::lock_guard lk(mutex_);
     ++stats_.at_datagrams;
   }
@@ -221,7 +196,7 @@ void ArdroneLink::take_off(double timeout_s) {
     return n.t - steady_since >= 1.0;
   };
   if (!repeat_until(now() + timeout_s, kCommandPeriod, [&] { send_commands(at_->ref(true)); }, steady))
-    throw std::runtime_error("AR.Drone at " + o_.host + ": not flying steadily within " + seconds_text(timeout_s) + " s of take-off");
+    throw std::runtime_error("AR.Drone at " + o_.host + ": not flying steadily within " + format_double(timeout_s) + " s of take-off");
   std::lock_guard lk(mutex_);
   nav_q_.clear();
   image_q_.clear();
@@ -282,7 +257,7 @@ bool ArdroneLink::receive(LinkInput& in) {
     // Nothing came: the navdata failsafes.
     const double silent = have_nav_ ? t - last_nav_.t : 0.0;
     if (silent > o_.navdata_land_s) {
-      end_reason_ = "navdata silent for " + std::to_string(o_.navdata_land_s) + " s";
+      end_reason_ = "navdata silent for " + format_double(o_.navdata_land_s) + " s";
       return false;
     }
     if (silent > o_.navdata_hover_s && !hover_only_) {

@@ -1,19 +1,19 @@
 // The flight loop and the simulator backend (runtime.hpp).
 #include "colibri/flight/runtime.hpp"
-#include "colibri/flight/ardrone_link.hpp"
 
 #include <algorithm>
-#include <condition_variable>
-#include <mutex>
-#include <thread>
-#include <deque>
 #include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <mutex>
 #include <sstream>
+#include <thread>
 
 #include "colibri/core/angles.hpp"
 #include "colibri/core/error.hpp"
 #include "colibri/core/files.hpp"
 #include "colibri/estimation/heading_bias.hpp"
+#include "colibri/flight/scheduling.hpp"
 #include "colibri/sim/simulator.hpp"
 
 namespace colibri::flight {
@@ -194,14 +194,17 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
   double hover_since = -1.0;     // s, when the safety's hover began
   const bool boxed = (o.box_min.array() <= o.box_max.array()).all();
   bool completed = false;
+  // A visual fix, from an image or from the link: fused, and logged with the next row.
+  auto fuse = [&](const VisualFix& fix) {
+    filter.add_fix(fix);
+    logged_fix = fix;
+  };
   // An observation of the mark, from the loop or from the vision thread: a fix and a heading.
   auto observed = [&](const VisionWorker::Done& d) {
     ++sum.images;
     if (d.obs.ok && !hidden(d.t_capture)) {
-      const VisualFix fix{d.t_capture, d.obs.p_w_b(0), d.obs.p_w_b(1)};
       if (o.filter.heading_bias) heading.add(d.t_capture, d.att.yaw, d.obs.yaw_from_mark);
-      filter.add_fix(fix);
-      logged_fix = fix;
+      fuse({d.t_capture, d.obs.p_w_b(0), d.obs.p_w_b(1)});
     } else if (!d.obs.ok) {
       ++sum.bad_observations;
     }
@@ -224,10 +227,7 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     }
     if (worker)
       for (const VisionWorker::Done& d : worker->collect()) observed(d);
-    if (in.fix && t0 && !hidden(in.fix->t_capture)) {
-      filter.add_fix(*in.fix);
-      logged_fix = *in.fix;
-    }
+    if (in.fix && t0 && !hidden(in.fix->t_capture)) fuse(*in.fix);
     if (!in.nav) continue;  // a fix alone: fused, the next navdata sample runs the cycle
     const NavSample& nav = *in.nav;
     recent_nav.push_back(nav);

@@ -8,6 +8,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace colibri::ardrone {
@@ -28,6 +29,8 @@ class UdpSocket {
   UdpSocket(const UdpSocket&) = delete;
   UdpSocket& operator=(const UdpSocket&) = delete;
   void send_to(const Endpoint& to, std::span<const std::uint8_t> bytes);
+  /// A text datagram (AT commands), its bytes as they are.
+  void send_to(const Endpoint& to, std::string_view text);
   /// Waits up to timeout_s for a datagram; empty on timeout. `from` gets the sender.
   std::optional<std::vector<std::uint8_t>> receive(double timeout_s, Endpoint* from = nullptr);
   int port() const;

@@ -17,6 +17,7 @@
 
 #include "colibri/ardrone/socket.hpp"
 #include "colibri/flight/runtime.hpp"
+#include "colibri/flight/scheduling.hpp"
 
 namespace colibri::ardrone {
 class AtEncoder;
@@ -39,13 +40,6 @@ struct ArdroneLinkStats {
   std::uint64_t navdata = 0, navdata_rejected = 0, lost = 0, reordered = 0, duplicates = 0;
   std::uint64_t images = 0, video_errors = 0, at_datagrams = 0;
 };
-
-/// Lowers the calling thread's scheduling priority (nice 10): for the threads that decode video and
-/// look for the mark, so that the control loop's thread wins the cores when they are scarce.
-void lower_priority();
-/// Asks real-time (SCHED_FIFO) scheduling for the calling thread: for the navdata receiver and the
-/// control loop. Returns false, changing nothing, without the privilege.
-bool request_realtime();
 
 class ArdroneLink : public Link {
  public:
