@@ -5,6 +5,7 @@
 
 #include <unistd.h>
 
+#include <functional>
 #include <thread>
 
 #include "colibri/ardrone/at_commands.hpp"
@@ -143,7 +144,7 @@ TEST(Emulator, LongNavdataSilenceAndLowBatteryEndTheFlight) {
     o.duration_s = 30.0;
     const FlightSummary s = fly(link, *m, params(), o, nullptr);
     EXPECT_EQ(s.end_reason, "the link ended");
-    EXPECT_NE(link.end_reason().find("navdata silent for 2"), std::string::npos) << link.end_reason();
+    EXPECT_EQ(link.end_reason(), "navdata silent for 2 s");
   }
   {
     const int base = port_base(3);
@@ -176,14 +177,12 @@ TEST(Emulator, TheDronesWatchdogHoversThenLandsWhenCommandsStop) {
   const auto at = ardrone::Endpoint::of("127.0.0.1", base + 2);
   ardrone::AtEncoder enc;
   for (int i = 0; i < 150; ++i) {  // 4.5 s of take-off commands
-    const std::string c = enc.ref(true);
-    s.send_to(at, std::span(reinterpret_cast<const std::uint8_t*>(c.data()), c.size()));
+    s.send_to(at, enc.ref(true));
     std::this_thread::sleep_for(std::chrono::milliseconds(30));
   }
   // a late datagram from before: a land command numbered below the last take-off, ignored
   ardrone::AtEncoder stale(2);
-  const std::string land = stale.ref(false);
-  s.send_to(at, std::span(reinterpret_cast<const std::uint8_t*>(land.data()), land.size()));
+  s.send_to(at, stale.ref(false));
   std::this_thread::sleep_for(std::chrono::seconds(7));  // 1.5 s of watchdog, then about 3 s down
   const auto& st = drone.finish();
   EXPECT_EQ(st.at_out_of_sequence, 1u);
@@ -237,20 +236,25 @@ TEST(Emulator, AFrozenVideoLosesTheEstimateHoversThenLands) {
   EXPECT_EQ(drone.finish().landings, 1u);
 }
 
-TEST(Emulator, StoppingTheLinkLandsTheDrone) {
-  // What SIGINT and SIGTERM do in colibri fly: the handler calls stop().
-  const auto m = missions::builtin("hover");
-  const int base = port_base(2);
-  Airborne up(emulator_at(base, *m));
-  auto& [drone, link] = up;
-  std::thread interrupt([&] {
+// A 30 s hover over the link, with `meanwhile` run on another thread 2 s into it (what a signal
+// handler or another client does): the flight until it ended.
+FlightSummary hover_with_interruption(ArdroneLink& link, const std::function<void()>& meanwhile) {
+  std::thread other([&] {
     std::this_thread::sleep_for(std::chrono::seconds(2));
-    link.stop();
+    meanwhile();
   });
   FlightOptions o;
   o.duration_s = 30.0;
-  const FlightSummary s = fly(link, *m, params(), o, nullptr);
-  interrupt.join();
+  const FlightSummary s = fly(link, *missions::builtin("hover"), params(), o, nullptr);
+  other.join();
+  return s;
+}
+
+TEST(Emulator, StoppingTheLinkLandsTheDrone) {
+  // What SIGINT and SIGTERM do in colibri fly: the handler calls stop().
+  Airborne up(emulator_at(port_base(2), *missions::builtin("hover")));
+  auto& [drone, link] = up;
+  const FlightSummary s = hover_with_interruption(link, [&] { link.stop(); });
   link.land();
   EXPECT_EQ(s.end_reason, "the link ended");
   EXPECT_EQ(link.end_reason(), "stopped (interrupt or terminate signal)");
@@ -259,22 +263,15 @@ TEST(Emulator, StoppingTheLinkLandsTheDrone) {
 }
 
 TEST(Emulator, AnEmergencyReportedByTheDroneEndsTheFlight) {
-  const auto m = missions::builtin("hover");
   const int base = port_base(3);
-  Airborne up(emulator_at(base, *m));
-  auto& [drone, link] = up;
+  Airborne up(emulator_at(base, *missions::builtin("hover")));
+  auto& link = up.link;
   // Someone else's client (a phone app's emergency button) cuts the motors 2 s into the flight.
-  std::thread other([&] {
-    std::this_thread::sleep_for(std::chrono::seconds(2));
-    ardrone::UdpSocket s("0.0.0.0", 0);
+  const FlightSummary s = hover_with_interruption(link, [&] {
+    ardrone::UdpSocket other("0.0.0.0", 0);
     ardrone::AtEncoder enc(1u << 30);  // above the link's numbers: the drone takes it
-    const std::string c = enc.ref(false, true);
-    s.send_to(ardrone::Endpoint::of("127.0.0.1", base + 2), std::span(reinterpret_cast<const std::uint8_t*>(c.data()), c.size()));
+    other.send_to(ardrone::Endpoint::of("127.0.0.1", base + 2), enc.ref(false, true));
   });
-  FlightOptions o;
-  o.duration_s = 30.0;
-  const FlightSummary s = fly(link, *m, params(), o, nullptr);
-  other.join();
   EXPECT_EQ(s.end_reason, "the link ended");
   EXPECT_EQ(link.end_reason(), "the drone reports an emergency");
   EXPECT_LT(s.cycles, 200u * 4u);
