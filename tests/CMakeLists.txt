@@ -61,5 +61,8 @@ target_link_libraries(test_capture PRIVATE colibri::ardrone colibri::ident colib
 colibri_test(test_emulator test_emulator.cpp LABELS no-sanitizer)
 target_link_libraries(test_emulator PRIVATE colibri::emulator colibri::ardrone colibri::flight colibri::missions colibri::core)
 add_dependencies(test_emulator colibri)
+# Lockstep flights over loopback: no wall clock, so the sanitizers may slow them down.
+colibri_test(test_lockstep test_lockstep.cpp)
+target_link_libraries(test_lockstep PRIVATE colibri::emulator colibri::ardrone colibri::flight colibri::missions colibri::core)
 colibri_test(test_video_vision test_video_vision.cpp)
 target_link_libraries(test_video_vision PRIVATE colibri::ardrone colibri::sim colibri::vision colibri::missions colibri::core)

@@ -64,7 +64,8 @@ TEST(AtCommands, TextIsByteExactWithIncreasingSequenceNumbers) {
   EXPECT_EQ(at.config("general:navdata_demo", "FALSE"), "AT*CONFIG=9,\"general:navdata_demo\",\"FALSE\"\r");
   EXPECT_EQ(at.comwdg(), "AT*COMWDG=10\r");
   EXPECT_EQ(at.ctrl(5), "AT*CTRL=11,5,0\r");
-  EXPECT_EQ(at.next_sequence(), 12u);
+  EXPECT_EQ(at.sync(4242), "AT*COLIBRI_SYNC=12,4242\r");
+  EXPECT_EQ(at.next_sequence(), 13u);
   EXPECT_THROW(at.config("a\"b", "c"), InputError);
 }
 
@@ -179,6 +180,7 @@ TEST(Navdata, RealPacketDecodesToTheOracle) {
   EXPECT_EQ(p.demo->vx_mm_s, 0.0585307739675045f);
   EXPECT_EQ(p.demo->vy_mm_s, -0.8817979097366333f);
   EXPECT_EQ(p.demo->vz_mm_s, 0.0f);
+  EXPECT_EQ(p.demo->num_frames, 0u);  // the firmware leaves the frame index unused
   ASSERT_TRUE(p.drone_time_s);
   EXPECT_NEAR(*p.drone_time_s, 362.979125, 1e-9);
   ASSERT_TRUE(p.battery_mv);
@@ -242,6 +244,7 @@ TEST(Navdata, EncodedPacketsDecodeToWhatWentIn) {
   n.vx_b = 0.31, n.vy_b = -0.12, n.z = 1.234, n.roll = 0.05, n.pitch = -0.02, n.yaw = 2.9;
   c.demo = demo_from_nav_sample(n);
   c.demo.battery_percent = 14;
+  c.demo.num_frames = 1234567;
   const std::vector<std::uint8_t> b = encode_navdata(c);
   const NavdataPacket p = decode_navdata(b);
   EXPECT_EQ(p.size, b.size());
@@ -250,6 +253,7 @@ TEST(Navdata, EncodedPacketsDecodeToWhatWentIn) {
   EXPECT_NEAR(*p.drone_time_s, 362.979125, 1e-9);
   EXPECT_EQ(*p.battery_mv, 11100u);
   EXPECT_EQ(p.demo->battery_percent, 14u);
+  EXPECT_EQ(p.demo->num_frames, 1234567u);
   const NavSample m = to_nav_sample(*p.demo, 0.0);
   EXPECT_NEAR(m.vx_b, 0.31, 1e-6);
   EXPECT_NEAR(m.vy_b, -0.12, 1e-6);

@@ -13,51 +13,18 @@
 #include "colibri/emulator/emulator.hpp"
 #include "colibri/flight/ardrone_link.hpp"
 #include "colibri/missions/mission.hpp"
+#include "emulator_helpers.hpp"
 #include "test_helpers.hpp"
 
 namespace colibri::flight {
 namespace {
 
-// A port base of this process's own (tests run in parallel processes).
-int port_base(int k) { return 20000 + static_cast<int>(::getpid() % 2500) * 15 + 3 * k; }
+using colibri::testing::Drone;
+using colibri::testing::emulator_at;
+using colibri::testing::link_to;
+using colibri::testing::port_base;
 
-Params params() { return read_params(std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml"); }
-
-// The emulator on its own thread for the life of the object.
-class Drone {
- public:
-  explicit Drone(emulator::EmulatorOptions o) : o_(std::move(o)) {
-    thread_ = std::thread([this] { stats_ = emulator::run_emulator(p_, o_, stop_); });
-  }
-  ~Drone() { finish(); }
-  const emulator::EmulatorStats& finish() {
-    stop_ = true;
-    if (thread_.joinable()) thread_.join();
-    return stats_;
-  }
-
- private:
-  Params p_ = params();
-  emulator::EmulatorOptions o_;
-  std::atomic<bool> stop_{false};
-  emulator::EmulatorStats stats_;
-  std::thread thread_;
-};
-
-emulator::EmulatorOptions emulator_at(int base, const missions::Mission& m) {
-  emulator::EmulatorOptions o;
-  o.port_base = base;
-  o.place_at(m.at(0.0).x);
-  o.duration_s = 60.0;
-  return o;
-}
-
-ArdroneLinkOptions link_to(int base) {
-  ArdroneLinkOptions l;
-  l.host = "127.0.0.1";
-  l.port_base = base;
-  return l;
-}
+Params params() { return colibri::testing::drone_params(); }
 
 // An emulated drone, a link to it, and a take-off: how every flight below starts.
 struct Airborne {

@@ -202,6 +202,41 @@ INSTANTIATE_TEST_SUITE_P(
       return n;
     });
 
+TEST(FlightLog, TruthJoinsToTheNearestRowOrSaysWhichRowHasNone) {
+  FlightLog flight, truth;
+  flight.source = "flight.csv";
+  truth.source = "truth.csv";
+  truth.groups.gt = true;
+  for (int i = 0; i < 10; ++i) {
+    LogRow f = make_row(i);
+    f.has_gt = false;
+    f.t += 1e-6 * (i % 3);  // the wire's rounding of drone time
+    flight.rows.push_back(f);
+    LogRow t = make_row(i);
+    t.gt(kX) = 0.01 * i;
+    truth.rows.push_back(t);
+  }
+  // the truth log may run longer, on both sides
+  truth.rows.insert(truth.rows.begin(), make_row(-1));
+  truth.rows.push_back(make_row(10));
+  const FlightLog j = with_truth(flight, truth, 5e-4);
+  ASSERT_EQ(j.rows.size(), 10u);
+  EXPECT_TRUE(j.groups.gt);
+  for (int i = 0; i < 10; ++i) {
+    EXPECT_TRUE(j.rows[static_cast<std::size_t>(i)].has_gt);
+    EXPECT_EQ(j.rows[static_cast<std::size_t>(i)].gt(kX), 0.01 * i) << i;
+  }
+  truth.rows.erase(truth.rows.begin() + 5);  // make_row(4): t = 0.02 s
+  try {
+    with_truth(flight, truth, 5e-4);
+    ADD_FAILURE() << "a row without truth was joined";
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "flight.csv: the row at t = 0.020001 s has no row of truth.csv within 0.5 ms");
+  }
+  truth.groups.gt = false;
+  EXPECT_THROW(with_truth(flight, truth, 5e-4), InputError);
+}
+
 TEST(FlightLog, MissingFileIsAnInputError) {
   EXPECT_THROW(read_log("/nonexistent/dir/x.csv"), InputError);
 }

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -179,6 +180,17 @@ void add_excite_flags(CLI::App* c, ExciteArgs& a, bool out_required) {
   c->add_option("--navdata-rate", a.navdata_rate, "override sim.navdata.rate, Hz (200 full mode, 15 demo mode)");
 }
 
+// When the demo began: its progress lines show the time since.
+std::chrono::steady_clock::time_point demo_start = std::chrono::steady_clock::now();
+
+// "demo [m:ss]: ", the demo's progress prefix.
+std::string demo_prefix() {
+  const auto s = std::chrono::duration_cast<std::chrono::seconds>(std::chrono::steady_clock::now() - demo_start).count();
+  char b[32];
+  std::snprintf(b, sizeof b, "demo [%lld:%02lld]: ", static_cast<long long>(s / 60), static_cast<long long>(s % 60));
+  return b;
+}
+
 // Runs one colibri command line as if typed (the demo chains the real commands, not copies).
 void run_step(const std::vector<std::string>& args) {
   std::vector<std::string> a{"colibri"};
@@ -187,11 +199,12 @@ void run_step(const std::vector<std::string>& args) {
   for (auto& x : a) argv.push_back(x.data());
   std::string line;
   for (const auto& x : a) line += (line.empty() ? "" : " ") + x;
-  std::cerr << "demo: " << line << "\n";
+  std::cerr << demo_prefix() << line << "\n";
   if (run(static_cast<int>(argv.size()), argv.data()) != 0) throw std::runtime_error("demo: step failed: " + line);
 }
 
-void run_demo(const std::string& dir_s, std::uint64_t seed, bool over_protocol, const std::string& cmdline) {
+void run_demo(const std::string& dir_s, std::uint64_t seed, bool in_process, const std::string& cmdline) {
+  demo_start = std::chrono::steady_clock::now();
   const std::filesystem::path dir(dir_s);
   std::filesystem::create_directories(dir);
   auto path = [&](const std::string& f) { return (dir / f).string(); };
@@ -209,16 +222,56 @@ void run_demo(const std::string& dir_s, std::uint64_t seed, bool over_protocol, 
             "--out", path("filter.yaml")});
   run_step({"tune", "gains", "--params", path("filter.yaml"), "--duration", "30", "--max-evals", "100", "--out", path("tuned.yaml")});
   // 4. the paper's four experiments with the tuned parameter file, each reported; the circle and
-  // the eight also with the untuned one
+  // the eight also with the untuned one. Each flies `colibri fly` against the emulator in lockstep
+  // (the AR.Drone's protocol on loopback: AT commands, navdata, H.264 video), the emulator's truth
+  // then joined to the log; or, with in_process, `colibri simulate` (the same runtime, no protocol).
+  const std::string seed_s = std::to_string(seed);
+  auto fly_experiment = [&](const std::string& m, const std::string& params, const std::string& out) {
+    if (in_process) {
+      run_step({"simulate", m, "--params", params, "--seed", seed_s, "--out", path(out + ".csv")});
+      return;
+    }
+    emulator::EmulatorOptions eo;
+    eo.port_base = 31000 + static_cast<int>(::getpid() % 1000) * 3;
+    eo.set_mission(*missions::builtin(m));
+    eo.seed = seed;
+    eo.lockstep = true;
+    eo.truth_log = path(out + "_truth.csv");
+    std::cerr << demo_prefix() << "colibri emulate --lockstep --mission " << m << " --seed " << seed_s << " --port-base " << eo.port_base
+              << " --truth " << eo.truth_log << " (on a thread)\n";
+    std::atomic<bool> stop{false};
+    std::exception_ptr failed;
+    const Params ep = read_params(params);
+    std::thread drone([&] {
+      try {
+        emulator::run_emulator(ep, eo, stop);
+      } catch (...) {
+        failed = std::current_exception();
+      }
+    });
+    try {
+      run_step({"fly", m, "--params", params, "--drone", "127.0.0.1", "--port-base", std::to_string(eo.port_base), "--lockstep",
+                "--out", path(out + "_link.csv")});
+    } catch (...) {
+      stop = true;
+      drone.join();
+      if (failed) std::rethrow_exception(failed);
+      throw;
+    }
+    stop = true;
+    drone.join();
+    if (failed) std::rethrow_exception(failed);
+    run_step({"log", "add-truth", path(out + "_link.csv"), "--truth", eo.truth_log, "--out", path(out + ".csv")});
+  };
   const std::vector<std::string> experiments = {"hover", "waypoints", "circle", "eight"};
   std::map<std::string, flight::FlightFigures> figs;
   for (const auto& m : experiments) {
-    run_step({"simulate", m, "--params", path("tuned.yaml"), "--seed", std::to_string(seed), "--out", path(m + ".csv")});
+    fly_experiment(m, path("tuned.yaml"), m);
     run_step({"report", path(m + ".csv"), "--out", path(m)});
     figs[m] = flight::analyse(read_log(path(m + ".csv")), 5.0);
   }
   for (const std::string m : {"circle", "eight"}) {
-    run_step({"simulate", m, "--params", path("model.yaml"), "--seed", std::to_string(seed), "--out", path(m + "_untuned.csv")});
+    fly_experiment(m, path("model.yaml"), m + "_untuned");
     figs[m + "_untuned"] = flight::analyse(read_log(path(m + "_untuned.csv")), 5.0);
   }
   // 4. the report that joins them
@@ -230,7 +283,16 @@ void run_demo(const std::string& dir_s, std::uint64_t seed, bool over_protocol, 
         "([filter.yaml](filter.yaml)), then kp and kd over circle, eight and waypoints, seeds 1-4, 30 s each "
         "([tuned.yaml](tuned.yaml)); each file's `meta` has the objective before and after. The experiments below fly "
         "tuned.yaml; the untuned rows fly model.yaml (the identified model with the default filter and gains).\n\n";
-  md << "## 3. Tables I and II\n\nRMSE after 5 s, reference minus truth (what the vehicle did) and reference minus "
+  md << "## 3. Flights\n\n" << (in_process ? "Every experiment flew the in-process simulator (`colibri simulate`, rendered "
+                                             "images, marker vision, filter, controller)."
+                                           : "Every experiment flew `colibri fly --lockstep` against `colibri emulate --lockstep` "
+                                             "on 127.0.0.1: AT commands and navdata over UDP, the camera as H.264 in PaVE "
+                                             "frames over TCP, the drone's state machine, take-off and landing. Lockstep: the "
+                                             "emulator waits for the answer to each navdata packet, so a flight is the same "
+                                             "on every run and faster than real time. The emulator's ground truth "
+                                             "(`emulate --truth`) is joined to each log by `colibri log add-truth`.")
+     << "\n\n";
+  md << "## 4. Tables I and II\n\nRMSE after 5 s, reference minus truth (what the vehicle did) and reference minus "
         "estimate (what the paper could measure), against the paper's published numbers.\n\n";
   const char* axis[4] = {"x (m)", "y (m)", "z (m)", "yaw (rad)"};
   const double paper[2][4] = {{0.0645, 0.0655, 0.0374, 0.0162}, {0.0570, 0.0554, 0.0827, 0.0211}};
@@ -263,43 +325,9 @@ void run_demo(const std::string& dir_s, std::uint64_t seed, bool over_protocol, 
     row("paper", paper[k]);
     md << "\n![" << m << "](" << m << "/axes.png)\n\n![" << m << " top view](" << m << "/topview.png)\n\n";
   }
-  md << "## 4. Experiments 1 and 2\n\n[hover](hover/report.md) (three pushes of 0.5 m/s), "
+  md << "## 5. Experiments 1 and 2\n\n[hover](hover/report.md) (three pushes of 0.5 m/s), "
         "[waypoints](waypoints/report.md) (the house).\n\n![hover](hover/axes.png)\n\n![house](waypoints/topview.png)\n\n";
-  md << "## 5. Odometry, filter, vision and truth (Figs. 3 and 12)\n\n![eight](eight/estimation.png)\n\n";
-  if (over_protocol) {
-    // 5. the circle once more over the AR.Drone protocol against the emulator on loopback, in real
-    // time (so its figures vary a little from run to run, unlike everything above)
-    emulator::EmulatorOptions eo;
-    eo.port_base = 31000 + static_cast<int>(::getpid() % 1000) * 3;
-    eo.place_at(missions::builtin("circle")->at(0.0).x);
-    eo.seed = seed;
-    eo.duration_s = 120.0;
-    std::atomic<bool> stop{false};
-    const Params ep = read_params(path("tuned.yaml"));
-    std::thread drone([&] { emulator::run_emulator(ep, eo, stop); });
-    try {
-      run_step({"fly", "circle", "--params", path("tuned.yaml"), "--drone", "127.0.0.1", "--port-base", std::to_string(eo.port_base),
-                "--out", path("circle_protocol.csv")});
-    } catch (...) {
-      stop = true;
-      drone.join();
-      throw;
-    }
-    stop = true;
-    drone.join();
-    run_step({"report", path("circle_protocol.csv"), "--out", path("circle_protocol")});
-    const auto fp = flight::analyse(read_log(path("circle_protocol.csv")), 5.0);
-    const auto& fc = figs["circle"];
-    md << "## 6. The circle over the AR.Drone protocol\n\n`colibri fly` against `colibri emulate` on 127.0.0.1 (H.264 video in "
-          "PaVE frames, navdata and AT commands over UDP, real time; no ground truth over the protocol). RMSE of reference "
-          "minus estimate after 5 s ([report](circle_protocol/report.md)):\n\n| flight |";
-    for (const char* a : axis) md << " " << a << " |";
-    md << "\n|---|---|---|---|---|\n| in-process |";
-    for (int i = 0; i < 4; ++i) md << " " << fmt(fc.tracking_est[static_cast<std::size_t>(i)].rmse, 4) << " |";
-    md << "\n| over the protocol |";
-    for (int i = 0; i < 4; ++i) md << " " << fmt(fp.tracking_est[static_cast<std::size_t>(i)].rmse, 4) << " |";
-    md << "\n\n";
-  }
+  md << "## 6. Odometry, filter, vision and truth (Figs. 3 and 12)\n\n![eight](eight/estimation.png)\n\n";
   md << "## Parameter files\n\n[model.yaml](model.yaml): the default parameter file with the identified `model`; "
         "[filter.yaml](filter.yaml): that with the tuned `filter`; [tuned.yaml](tuned.yaml): that with the tuned "
         "`controller`, the file the experiments flew. Each `meta` records the command, the inputs' SHA-256 and the "
@@ -309,6 +337,7 @@ void run_demo(const std::string& dir_s, std::uint64_t seed, bool over_protocol, 
         }() << "```\n";
   write_file_atomic(dir / "report.md", md.str());
   std::cout << tables.str() << "report: " << (dir / "report.md").string() << "\n";
+  std::cerr << demo_prefix() << "done\n";
 }
 
 }  // namespace
@@ -374,6 +403,21 @@ int run(int argc, char** argv) {
                 << (g.est ? " est" : "") << (g.ref ? " ref" : "") << (g.gt ? " gt" : "") << (g.event ? " event" : "")
                 << "\n";
     }
+  });
+
+  std::string join_log, join_truth, join_out;
+  auto* ljoin = log->add_subcommand("add-truth", "Add the emulator's ground truth (emulate --truth) to a log flown against it");
+  ljoin->add_option("FILE", join_log, "flight log `colibri fly` wrote")->required();
+  ljoin->add_option("--truth", join_truth, "the emulator's own log of that flight")->required();
+  ljoin->add_option("--out", join_out, "flight log to write (atomically), with the gt columns")->required();
+  ljoin->callback([&] {
+    // 0.5 ms: navdata carries its time to the microsecond, and packets are 5 ms apart.
+    const FlightLog joined = with_truth(read_log(join_log), read_log(join_truth), 5e-4);
+    ensure_parent_dir(join_out);
+    LogWriter w(join_out, joined.groups);
+    for (const LogRow& r : joined.rows) w.write(r);
+    w.close();
+    std::cout << "wrote " << join_out << ": " << joined.rows.size() << " rows with ground truth\n";
   });
 
   // simulate
@@ -695,11 +739,14 @@ int run(int argc, char** argv) {
   emulate->add_option("--burst-rate", emu.faults.burst_rate_hz, "navdata rate during a slow-down, Hz")->capture_default_str();
   emulate->add_option("--navdata-silent", emu_silent, "no navdata from FROM to TO s")->expected(2)->delimiter(',');
   emulate->add_option("--video-freeze", emu_freeze, "no video frame from FROM to TO s")->expected(2)->delimiter(',');
+  emulate->add_flag("--lockstep", emu.lockstep,
+                    "no wall clock: step only when `colibri fly --lockstep` has answered each navdata packet (the same flight on every run)");
+  emulate->add_option("--truth", emu.truth_log, "write the emulator's own flight log here: navdata as measured, command applied, ground truth");
   emulate->callback([&] {
     Params p = load_params(emu_params);
     emu.wind = !emu_no_wind;
     emu.video = !emu_no_video;
-    if (!emu_mission.empty()) emu.place_at(missions::load(emu_mission)->at(0.0).x);
+    if (!emu_mission.empty()) emu.set_mission(*missions::load(emu_mission));
     if (!emu_silent.empty()) emu.faults.navdata_silent_from_s = emu_silent[0], emu.faults.navdata_silent_to_s = emu_silent[1];
     if (!emu_freeze.empty()) emu.faults.video_freeze_from_s = emu_freeze[0], emu.faults.video_freeze_to_s = emu_freeze[1];
     emu.validate();
@@ -729,6 +776,7 @@ int run(int argc, char** argv) {
   flyc->add_option("--out", real_out, "flight log to write")->required();
   flyc->add_option("--duration", real_opt.duration_s, "mission time flown, s (default: the mission's length)");
   flyc->add_option("--box", real_box, "xmin,xmax,ymin,ymax,zmin,zmax (m): outside, hover and land")->expected(6)->delimiter(',');
+  flyc->add_flag("--lockstep", real_link.lockstep, "against `colibri emulate --lockstep` on 127.0.0.1: the same flight on every run, as fast as it computes");
   flyc->callback([&] {
     const Params p = read_params(real_params);
     const auto mission = missions::load(real_mission);
@@ -738,7 +786,7 @@ int run(int argc, char** argv) {
       real_opt.box_max = Vec3(real_box[1], real_box[3], real_box[5]);
       if (!(real_opt.box_min.array() < real_opt.box_max.array()).all()) throw InputError("--box: each min must be below its max");
     }
-    real_opt.vision_thread = true;
+    real_opt.vision_thread = !real_link.lockstep;  // lockstep: each image before the packet that announces it
     real_opt.validate();
     ensure_parent_dir(real_out);
     static flight::ArdroneLink* active = nullptr;
@@ -902,10 +950,10 @@ int run(int argc, char** argv) {
       "demo", "The main job: identification flights, identification, the paper's four experiments flown and reported");
   demo->add_option("--dir", demo_dir, "where the outputs go")->capture_default_str();
   demo->add_option("--seed", demo_seed, "seed of the experiments' flights")->capture_default_str();
-  bool demo_protocol = false;
-  demo->add_flag("--over-protocol", demo_protocol,
-                 "also fly the circle over the AR.Drone protocol against the emulator (real time, about 70 s more)");
-  demo->callback([&] { run_demo(demo_dir, demo_seed, demo_protocol, cmdline); });
+  bool demo_in_process = false;
+  demo->add_flag("--in-process", demo_in_process,
+                 "fly the experiments in the in-process simulator (colibri simulate) instead of against the emulator");
+  demo->callback([&] { run_demo(demo_dir, demo_seed, demo_in_process, cmdline); });
 
   try {
     app.parse(argc, argv);

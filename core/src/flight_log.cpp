@@ -319,6 +319,22 @@ FlightLog read_log(const std::filesystem::path& path) {
   return log;
 }
 
+FlightLog with_truth(const FlightLog& flight, const FlightLog& truth, double tolerance_s) {
+  if (!truth.groups.gt) throw InputError(truth.source + ": no gt_* columns, so no truth to add to " + flight.source);
+  FlightLog out = flight;
+  out.groups.gt = true;
+  std::size_t j = 0;  // both logs' times increase: one pass
+  for (LogRow& r : out.rows) {
+    while (j + 1 < truth.rows.size() && std::abs(truth.rows[j + 1].t - r.t) <= std::abs(truth.rows[j].t - r.t)) ++j;
+    if (truth.rows.empty() || !(std::abs(truth.rows[j].t - r.t) <= tolerance_s))
+      throw InputError(flight.source + ": the row at t = " + format_double(r.t) + " s has no row of " + truth.source + " within " +
+                       format_double(1e3 * tolerance_s) + " ms");
+    r.has_gt = true;
+    r.gt = truth.rows[j].gt;
+  }
+  return out;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Writer
 

@@ -74,6 +74,8 @@ std::string AtEncoder::comwdg() { return make("COMWDG", ""); }
 
 std::string AtEncoder::ctrl(int mode, int arg) { return make("CTRL", std::to_string(mode) + "," + std::to_string(arg)); }
 
+std::string AtEncoder::sync(std::uint32_t navdata_sequence) { return make("COLIBRI_SYNC", std::to_string(navdata_sequence)); }
+
 std::vector<std::string> pack_datagrams(const std::vector<std::string>& commands) {
   std::vector<std::string> out;
   for (const std::string& c : commands) {

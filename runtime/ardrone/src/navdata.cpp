@@ -74,6 +74,7 @@ NavdataPacket decode_navdata(std::span<const std::uint8_t> b) {
       d.vx_mm_s = read_le<float>(b, at + 28);
       d.vy_mm_s = read_le<float>(b, at + 32);
       d.vz_mm_s = read_le<float>(b, at + 36);
+      if (size >= 4 + 40) d.num_frames = read_le<std::uint32_t>(b, at + 40);
       p.demo = d;
     } else if (tag == kTagTime) {
       if (size < 8) bad("time option of " + std::to_string(size) + " bytes (< 8)", at);
@@ -132,6 +133,7 @@ std::vector<std::uint8_t> encode_navdata(const NavdataContent& c) {
   put_le(b, c.demo.vx_mm_s);
   put_le(b, c.demo.vy_mm_s);
   put_le(b, c.demo.vz_mm_s);
+  put_le(b, c.demo.num_frames);
   b.resize(demo_at + 148, 0);
   put_option_header(b, kTagTime, 8);
   const double whole = std::floor(std::max(0.0, c.drone_time_s));

@@ -23,13 +23,22 @@ constexpr double kCommandPeriod = 0.03;  // s: the drone wants a command at leas
 constexpr std::uint32_t kNavdataOptions = (1u << kTagDemo) | (1u << kTagTime) | (1u << kTagRawMeasures);
 }  // namespace
 
+void ArdroneLinkOptions::validate() const {
+  if (port_base < 1 || port_base > 65533) throw InputError("fly: --port-base must be in [1, 65533]");
+  if (!(connect_timeout_s > 0.0) || !(lockstep_timeout_s > 0.0)) throw InputError("fly: link timeouts must be > 0 s");
+  if (lockstep && host.rfind("127.", 0) != 0)
+    throw InputError("fly: --lockstep is for the emulator on this machine (a 127.x.x.x address), not " + host +
+                     ": it turns off the keep-alive and the hover on navdata silence");
+}
+
 double ArdroneLink::now() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
 
 ArdroneLink::ArdroneLink(const ArdroneLinkOptions& o)
-    : o_(o), t0_(std::chrono::steady_clock::now()), drone_nav_(Endpoint::of(o.host, o.port_base)), drone_at_(Endpoint::of(o.host, o.port_base + 2)) {
+    : o_((o.validate(), o)), t0_(std::chrono::steady_clock::now()), drone_nav_(Endpoint::of(o.host, o.port_base)), drone_at_(Endpoint::of(o.host, o.port_base + 2)) {
   nav_sock_ = std::make_unique<UdpSocket>("0.0.0.0", 0);
   at_sock_ = std::make_unique<UdpSocket>("0.0.0.0", 0);
   at_ = std::make_unique<AtEncoder>(1);
+  if (o_.lockstep) clock_offset_ = 0.0;  // the emulator's clock is ours: no wall time in it
   nav_thread_ = std::thread([this] { navdata_loop(); });
   try {
     connect();
@@ -56,8 +65,21 @@ void ArdroneLink::connect() {
   if (!repeat_until(deadline, 0.2, [&] { send_commands(at_->ctrl(5, 0)); },
                     [](const Nav& n) { return !(n.state & kStateCommandAck) && !(n.state & kStateNavdataDemo); }))
     throw std::runtime_error("AR.Drone at " + o_.host + ": still in navdata demo mode after the acknowledgement");
-  keepalive_thread_ = std::thread([this] { keepalive_loop(); });
-  if (o_.video) video_thread_ = std::thread([this] { video_loop(o_.port_base + 1); });
+  if (!o_.lockstep) keepalive_thread_ = std::thread([this] { keepalive_loop(); });
+  if (o_.video) {
+    // Lockstep: connected before take-off, so that the emulator streams from the same step on
+    // every run.
+    std::optional<TcpStream> s;
+    if (o_.lockstep) s.emplace(TcpStream::connect(o_.host, o_.port_base + 1, std::max(0.1, deadline - now())));
+    video_thread_ = std::thread([this, s = std::move(s)]() mutable { video_loop(std::move(s)); });
+  }
+}
+
+void ArdroneLink::sync() {
+  if (!o_.lockstep || unsynced_ == 0) return;
+  std::lock_guard lk(at_mutex_);
+  send_commands(at_->sync(unsynced_));
+  unsynced_ = 0;
 }
 
 bool ArdroneLink::repeat_until(double deadline, double every_s, const std::function<void()>& send,
@@ -68,8 +90,15 @@ bool ArdroneLink::repeat_until(double deadline, double every_s, const std::funct
       std::lock_guard lk(at_mutex_);
       send();
     }
-    for (const double next = now() + every_s; now() < next;)
-      if (wait_nav(next - now(), &n) && done(n)) return true;
+    // Lockstep, once the emulator has begun (it waits for an answer): one send per packet, not
+    // per every_s of wall time. Before, the wake-up repeats.
+    const bool per_packet = o_.lockstep && handed_on_;
+    const double next = per_packet ? deadline : now() + every_s;
+    while (now() < next)
+      if (wait_nav(next - now(), &n)) {
+        if (done(n)) return true;
+        if (per_packet) break;
+      }
   }
   return false;
 }
@@ -117,11 +146,11 @@ void ArdroneLink::navdata_loop() {
     // Drone time to link time: the smallest arrival - drone time seen is the least-delayed packet.
     double t = arrival;
     if (p->drone_time_s) {
-      clock_offset_ = std::min(clock_offset_, arrival - *p->drone_time_s);
+      if (!o_.lockstep) clock_offset_ = std::min(clock_offset_, arrival - *p->drone_time_s);
       t = *p->drone_time_s + clock_offset_;
     }
     if (have_nav_ && !(t > last_nav_.t)) t = last_nav_.t + 1e-6;
-    Nav n{arrival, t, to_nav_sample(*p->demo, t), p->state, p->demo->battery_percent};
+    Nav n{arrival, t, to_nav_sample(*p->demo, t), p->state, p->demo->battery_percent, p->sequence, p->demo->num_frames};
     last_nav_ = n;
     have_nav_ = true;
     nav_q_.push_back(n);
@@ -130,13 +159,12 @@ void ArdroneLink::navdata_loop() {
   }
 }
 
-void ArdroneLink::video_loop(int port) {
+void ArdroneLink::video_loop(std::optional<TcpStream> s) {
   lower_priority();  // decoding must not delay a control cycle on a busy machine
-  std::optional<TcpStream> s;
   const double deadline = now() + o_.connect_timeout_s;
   while (!quit_ && !s && now() < deadline) {
     try {
-      s.emplace(TcpStream::connect(o_.host, port, 0.5));
+      s.emplace(TcpStream::connect(o_.host, o_.port_base + 1, 0.5));
     } catch (const std::runtime_error&) {
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
@@ -154,11 +182,15 @@ void ArdroneLink::video_loop(int port) {
       auto img = decoder.decode(*f, arrival);
       std::lock_guard lk(mutex_);
       stats_.video_errors = decoder.errors();
+      video_frame_ = f->frame_number;
+      cv_.notify_all();  // lockstep: a packet may be waiting for this frame, decoded or not
       if (!img || clock_offset_ > 1e299) continue;
       ++stats_.images;
       image_q_.push_back({1e-3 * static_cast<double>(img->timestamp_ms) + clock_offset_, std::move(img->bgr)});
-      while (image_q_.size() > 2) image_q_.pop_front();  // late images are worth less than the newest
-      cv_.notify_all();
+      // Late images are worth less than the newest; in lockstep each is handed on before the
+      // packet that announces it, so none waits long.
+      if (!o_.lockstep)
+        while (image_q_.size() > 2) image_q_.pop_front();
     }
   }
 }
@@ -173,11 +205,15 @@ void ArdroneLink::keepalive_loop() {
 }
 
 bool ArdroneLink::wait_nav(double timeout_s, Nav* out) {
+  sync();
   std::unique_lock lk(mutex_);
   if (!cv_.wait_for(lk, std::chrono::duration<double>(timeout_s), [&] { return !nav_q_.empty() || quit_; }) || nav_q_.empty())
     return false;
   *out = nav_q_.back();
   nav_q_.clear();
+  if (o_.lockstep) image_q_.clear();  // nobody flies on these (connecting, taking off, landing)
+  unsynced_ = out->sequence;
+  handed_on_ = true;
   return true;
 }
 
@@ -218,6 +254,7 @@ bool ArdroneLink::receive(LinkInput& in) {
     if (!request_realtime()) realtime_ = false;
   }
   in = LinkInput{};
+  sync();
   std::unique_lock lk(mutex_);
   for (;;) {
     if (stop_) {
@@ -226,6 +263,16 @@ bool ArdroneLink::receive(LinkInput& in) {
     }
     cv_.wait_for(lk, std::chrono::milliseconds(20), [&] { return !nav_q_.empty() || !image_q_.empty() || stop_.load(); });
     const double t = now();
+    // Lockstep: a packet goes after the frames it announces (a frame still on its way holds it).
+    if (o_.lockstep && image_q_.empty() && !nav_q_.empty() && o_.video && nav_q_.front().frames > video_frame_) {
+      const std::uint32_t frame = nav_q_.front().frames;
+      if (t - nav_q_.front().arrival > o_.lockstep_timeout_s) {
+        end_reason_ = "lockstep: video frame " + std::to_string(frame) + " never came";
+        return false;
+      }
+      cv_.wait_for(lk, std::chrono::milliseconds(20), [&] { return video_frame_ >= frame || stop_.load(); });
+      continue;
+    }
     if (!image_q_.empty()) {
       in.t = t;
       in.image = std::move(image_q_.front());
@@ -250,11 +297,21 @@ bool ArdroneLink::receive(LinkInput& in) {
       in.t = n.t;
       in.nav = n.s;
       delivered_arrival_ = n.arrival;
+      unsynced_ = n.sequence;
       in.event = std::move(pending_event_);
       pending_event_.clear();
       return true;
     }
-    // Nothing came: the navdata failsafes.
+    // Nothing came: the navdata failsafes. In lockstep the emulator waits for us, so silence only
+    // means it has gone.
+    if (o_.lockstep) {
+      if (have_nav_ && t - last_nav_.arrival > o_.lockstep_timeout_s) {
+        end_reason_ = "lockstep: no navdata from the emulator for " + format_double(o_.lockstep_timeout_s) + " s";
+        return false;
+      }
+      cv_.wait_for(lk, std::chrono::milliseconds(20));
+      continue;
+    }
     const double silent = have_nav_ ? t - last_nav_.t : 0.0;
     if (silent > o_.navdata_land_s) {
       end_reason_ = "navdata silent for " + format_double(o_.navdata_land_s) + " s";

@@ -83,6 +83,11 @@ class LogReader {
 /// Reads a whole log (see LogReader for the errors).
 FlightLog read_log(const std::filesystem::path& path);
 
+/// The flight log with the gt group of `truth` (the emulator's own log, same clock): each row takes
+/// the truth row nearest its t. Throws InputError naming both files when truth has no gt group or
+/// a row has no truth row within tolerance_s (s).
+FlightLog with_truth(const FlightLog& flight, const FlightLog& truth, double tolerance_s);
+
 struct LogWriterOptions {
   int precision = 9;              ///< significant digits of every value but t and vis_t (exact)
   double flush_interval_s = 0.1;  ///< s of log time between flushes to the operating system

@@ -11,6 +11,7 @@
 
 #include "colibri/core/params.hpp"
 #include "colibri/core/types.hpp"
+#include "colibri/missions/mission.hpp"
 
 namespace colibri::emulator {
 
@@ -41,9 +42,26 @@ struct EmulatorOptions {
   double watchdog_hover_s = 2.0;        ///< no AT command for this long: hover
   double watchdog_land_s = 5.0;         ///< and for this long after that: land
   double duration_s = 0.0;              ///< s of emulator time, then stop; 0: until stopped
+  /// Lockstep: no wall clock. The emulator steps only while a client is connected, and after each
+  /// navdata packet waits for the client's AT*COLIBRI_SYNC naming it (the link's lockstep mode), so
+  /// a flight is the same on every run and goes as fast as both sides compute. Needs no link
+  /// faults but the silence and freeze windows (which then pass in emulator time).
+  bool lockstep = false;
+  double lockstep_timeout_s = 10.0;  ///< s of wall time without the client's sync: it has gone
+  /// The emulator's own flight log (empty: none): per navdata packet, at its drone time, the sample
+  /// as measured (before the wire's rounding), the command applied and the ground truth.
+  std::string truth_log;
   Faults faults;
-  /// Sets the landed drone where a mission's reference starts: x, y and yaw of X_d(0).
-  void place_at(const Pose4& x_d0) { start_x = x_d0(0), start_y = x_d0(1), start_yaw = x_d0(3); }
+  /// Pushes (the mission's, docs/missions.md), t in s from the start of the mission: the first
+  /// command that is not a hover after take-off.
+  std::vector<Push> pushes;
+  /// Sets the landed drone where a mission's reference starts (x, y and yaw of X_d(0)) and takes
+  /// its pushes.
+  void set_mission(const missions::Mission& m) {
+    const Pose4 x_d0 = m.at(0.0).x;
+    start_x = x_d0(0), start_y = x_d0(1), start_yaw = x_d0(3);
+    pushes = m.pushes();
+  }
   void validate() const;  ///< throws InputError naming the bad field
 };
 
@@ -52,7 +70,7 @@ struct EmulatorStats {
   std::uint64_t take_offs = 0, landings = 0, watchdog_hovers = 0, watchdog_landings = 0;
 };
 
-/// Runs until `stop` is set or duration_s has passed, in real time (200 Hz physics). Throws
+/// Runs until `stop` is set or duration_s has passed, in real time (200 Hz physics) or lockstep. Throws
 /// std::runtime_error when a port cannot be bound; `listening`, when given, is called once every
 /// port is bound. Needs the sim, camera and marker sections.
 EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std::atomic<bool>& stop,

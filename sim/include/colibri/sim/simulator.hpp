@@ -49,6 +49,9 @@ class Simulator {
   SimOutput reset(const TruthState& s0);
   /// Applies the command u (issued now) for one step, then returns what the sensors give.
   SimOutput step(const Vec4& u);
+  /// A push now (dv_w, m/s, world frame), on top of the scheduled `sim.pushes`: for a driver that
+  /// times pushes on its own clock (the emulator, from the start of a mission).
+  void push(const Vec3& dv_w) { plant_->push(dv_w); }
 
   double time() const { return static_cast<double>(k_) * dt_; }
   double dt() const { return dt_; }

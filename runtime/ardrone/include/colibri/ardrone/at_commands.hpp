@@ -55,6 +55,10 @@ class AtEncoder {
   std::string config_ids(std::string_view session, std::string_view user, std::string_view application);
   std::string comwdg();                                     ///< AT*COMWDG (resets the link watchdog)
   std::string ctrl(int mode, int arg = 0);                  ///< AT*CTRL (5: acknowledge a config, 4: get the config)
+  /// AT*COLIBRI_SYNC=seq,navseq: colibri's own command, for the emulator's lockstep mode only (a real
+  /// drone ignores commands it does not know): everything sent in answer to navdata packet navseq
+  /// has been sent, and the emulator may take its next step.
+  std::string sync(std::uint32_t navdata_sequence);
 
   std::uint32_t next_sequence() const { return seq_; }
 

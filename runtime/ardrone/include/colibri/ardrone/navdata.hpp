@@ -37,6 +37,9 @@ struct DemoRaw {
   float theta_mdeg = 0, phi_mdeg = 0, psi_mdeg = 0;  ///< pitch (+ nose up), roll (+ right down), yaw (+ clockwise)
   std::int32_t altitude_mm = 0;
   float vx_mm_s = 0, vy_mm_s = 0, vz_mm_s = 0;  ///< x forward, y right, z down
+  /// The SDK's "streamed frame index", which its firmware leaves unused; the emulator's lockstep
+  /// mode puts there the number of the last video frame sent (0 when absent).
+  std::uint32_t num_frames = 0;
 };
 
 /// One decoded packet.

@@ -33,6 +33,14 @@ struct ArdroneLinkOptions {
   double navdata_hover_s = 0.25;   ///< navdata silent this long: hover (PCMD flag 0)
   double navdata_land_s = 2.0;     ///< and this long: land
   double low_battery_percent = 15.0;  ///< land below it (or on the drone's low-battery bit)
+  /// Lockstep with `colibri emulate --lockstep` on this machine (a 127.x.x.x host only): every
+  /// navdata packet is answered, its commands then AT*COLIBRI_SYNC naming it; a packet waits for
+  /// the video frames it announces (its demo option's frame index); the drone's clock is the
+  /// link's; no keep-alive and no hover on silence (the emulator stands still while we think).
+  /// The same flight on every run, as fast as both sides compute.
+  bool lockstep = false;
+  double lockstep_timeout_s = 10.0;  ///< s of wall time without the emulator's navdata or frame: end
+  void validate() const;  ///< throws InputError naming the bad field
 };
 
 /// Link statistics, for the flight's summary.
@@ -78,6 +86,8 @@ class ArdroneLink : public Link {
     NavSample s;
     std::uint32_t state;
     std::uint32_t battery;
+    std::uint32_t sequence;
+    std::uint32_t frames;  // the last video frame sent before it (lockstep)
   };
   ArdroneLinkOptions o_;
   std::chrono::steady_clock::time_point t0_;
@@ -92,6 +102,9 @@ class ArdroneLink : public Link {
   Nav last_nav_{};
   bool have_nav_ = false;
   double clock_offset_ = 1e300;  // link clock minus drone clock, the smallest seen (s)
+  std::uint32_t video_frame_ = 0;  // number of the last PaVE frame read
+  std::uint32_t unsynced_ = 0;     // lockstep: the navdata packet handed on but not yet answered (consumer's thread)
+  bool handed_on_ = false;         // a packet has been handed on (consumer's thread)
   ArdroneLinkStats stats_;
   std::atomic<bool> stop_{false}, quit_{false};
   std::atomic<bool> hover_only_{false};
@@ -113,7 +126,10 @@ class ArdroneLink : public Link {
   void send_commands(const std::string& text);
   void send_pcmd_locked(double t);
   void navdata_loop();
-  void video_loop(int port);
+  /// Reads the video stream (connecting first when s is empty), decodes, and queues images.
+  void video_loop(std::optional<ardrone::TcpStream> s);
+  /// Lockstep: the answer to the packet handed on last is complete.
+  void sync();
   void keepalive_loop();
   bool wait_nav(double timeout_s, Nav* out);
   /// Calls send (under the AT lock) every every_s until a navdata sample satisfies done; false

@@ -1,0 +1,58 @@
+// Helpers of the tests that fly the emulator over loopback: ports of their own, the emulator on a
+// thread, and the options of an emulator and of a link to it.
+#pragma once
+
+#include <unistd.h>
+
+#include <atomic>
+#include <thread>
+
+#include "colibri/core/params.hpp"
+#include "colibri/emulator/emulator.hpp"
+#include "colibri/flight/ardrone_link.hpp"
+#include "colibri/missions/mission.hpp"
+
+namespace colibri::testing {
+
+// A port base of this process's own (tests run in parallel processes).
+inline int port_base(int k) { return 20000 + static_cast<int>(::getpid() % 2500) * 15 + 3 * k; }
+
+inline Params drone_params() { return read_params(std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml"); }
+
+// The emulator on its own thread for the life of the object.
+class Drone {
+ public:
+  explicit Drone(emulator::EmulatorOptions o) : o_(std::move(o)) {
+    thread_ = std::thread([this] { stats_ = emulator::run_emulator(p_, o_, stop_); });
+  }
+  ~Drone() { finish(); }
+  const emulator::EmulatorStats& finish() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+    return stats_;
+  }
+
+ private:
+  Params p_ = drone_params();
+  emulator::EmulatorOptions o_;
+  std::atomic<bool> stop_{false};
+  emulator::EmulatorStats stats_;
+  std::thread thread_;
+};
+
+inline emulator::EmulatorOptions emulator_at(int base, const missions::Mission& m) {
+  emulator::EmulatorOptions o;
+  o.port_base = base;
+  o.set_mission(m);
+  o.duration_s = 60.0;
+  return o;
+}
+
+inline flight::ArdroneLinkOptions link_to(int base) {
+  flight::ArdroneLinkOptions l;
+  l.host = "127.0.0.1";
+  l.port_base = base;
+  return l;
+}
+
+}  // namespace colibri::testing

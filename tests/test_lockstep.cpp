@@ -1,0 +1,120 @@
+// The runtime over the AR.Drone protocol against the emulator in lockstep: the same flight on every
+// run, the mission's pushes on the mission's clock, the emulator's truth joined to the log, and the
+// refusals (link faults with lockstep, lockstep to a drone that is not on this machine). Lockstep
+// needs no wall clock, so these run under the sanitizers too.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "colibri/core/error.hpp"
+#include "colibri/core/flight_log.hpp"
+#include "colibri/emulator/emulator.hpp"
+#include "colibri/flight/ardrone_link.hpp"
+#include "colibri/flight/runtime.hpp"
+#include "colibri/missions/mission.hpp"
+#include "emulator_helpers.hpp"
+#include "test_helpers.hpp"
+
+namespace colibri::flight {
+namespace {
+
+using colibri::testing::Drone;
+using colibri::testing::emulator_at;
+using colibri::testing::link_to;
+using colibri::testing::port_base;
+
+struct LockstepFlight {
+  FlightSummary summary;
+  emulator::EmulatorStats emulator;
+  std::filesystem::path log, truth;
+};
+
+// `colibri emulate --lockstep --truth` and `colibri fly --lockstep`, on this process's ports k.
+LockstepFlight fly_lockstep(int k, const missions::Mission& m, double duration_s, const colibri::testing::TempDir& dir) {
+  LockstepFlight f;
+  const std::string tag = "flight" + std::to_string(k);
+  f.log = dir / (tag + ".csv");
+  f.truth = dir / (tag + "_truth.csv");
+  emulator::EmulatorOptions eo = emulator_at(port_base(k), m);
+  eo.duration_s = 0.0;
+  eo.lockstep = true;
+  eo.truth_log = f.truth.string();
+  Drone drone(eo);
+  ArdroneLinkOptions lo = link_to(eo.port_base);
+  lo.lockstep = true;
+  ArdroneLink link(lo);
+  link.take_off();
+  FlightOptions o;
+  o.duration_s = duration_s;
+  LogGroups g = flight_log_groups();
+  g.gt = false;
+  LogWriter w(f.log, g);
+  f.summary = fly(link, m, colibri::testing::drone_params(), o, &w);
+  w.close();
+  link.land();
+  f.emulator = drone.finish();
+  return f;
+}
+
+TEST(Lockstep, TheSameFlightOnEveryRunWithPushesOnTheMissionsClock) {
+  colibri::testing::TempDir dir;
+  const auto m = missions::builtin("hover");  // its first push: 0.5 m/s along x at 10 s
+  const LockstepFlight a = fly_lockstep(0, *m, 10.5, dir);
+  const LockstepFlight b = fly_lockstep(1, *m, 10.5, dir);
+  EXPECT_EQ(a.summary.end_reason, "");
+  EXPECT_GE(a.summary.cycles, 2090u);       // every navdata packet at 200 Hz for 10.5 s
+  EXPECT_GT(a.summary.filter.fixes, 150u);  // images handed on before the packets announcing them
+  EXPECT_EQ(a.emulator.at_errors, 0u);
+  EXPECT_EQ(a.emulator.at_out_of_sequence, 0u);
+  EXPECT_EQ(a.emulator.watchdog_hovers, 0u);
+  EXPECT_EQ(a.emulator.take_offs, 1u);
+  EXPECT_EQ(a.emulator.landings, 1u);
+  // Byte for byte: no wall time in either log.
+  EXPECT_EQ(colibri::testing::read_text(a.log), colibri::testing::read_text(b.log));
+  EXPECT_EQ(colibri::testing::read_text(a.truth), colibri::testing::read_text(b.truth));
+
+  // The truth joins row for row, on one clock: the estimate is within centimetres of it.
+  const FlightLog joined = with_truth(read_log(a.log), read_log(a.truth), 5e-4);
+  ASSERT_EQ(joined.rows.size(), a.summary.cycles);
+  double sq = 0.0;
+  for (const LogRow& r : joined.rows) sq += (r.est.head<2>() - r.gt.head<2>()).squaredNorm();
+  EXPECT_LT(std::sqrt(sq / static_cast<double>(joined.rows.size())), 0.03);
+
+  // The push: a step of 0.5 m/s in the true vx, 10 s after the mission's first row.
+  const FlightLog truth = read_log(a.truth);
+  double t_push = -1.0;
+  for (std::size_t i = 1; i < truth.rows.size() && t_push < 0.0; ++i)
+    if (truth.rows[i].gt(kXDot) - truth.rows[i - 1].gt(kXDot) > 0.3) t_push = truth.rows[i].t;
+  ASSERT_GT(t_push, 0.0) << "no push in the truth";
+  EXPECT_NEAR(t_push - joined.rows.front().t, 10.0, 0.011);
+}
+
+TEST(Lockstep, RefusesLinkFaultsAndADroneElsewhere) {
+  emulator::EmulatorOptions eo;
+  eo.lockstep = true;
+  eo.faults.navdata_loss = 0.01;
+  try {
+    eo.validate();
+    ADD_FAILURE() << "lockstep took a lossy link";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--lockstep waits for the answer to every navdata packet"), std::string::npos) << e.what();
+  }
+  eo.faults.navdata_loss = 0.0;
+  eo.faults.navdata_silent_from_s = 5.0;  // silence and freezes pass in emulator time: fine
+  eo.faults.navdata_silent_to_s = 6.0;
+  EXPECT_NO_THROW(eo.validate());
+
+  ArdroneLinkOptions lo;  // 192.168.1.1: a real drone
+  lo.lockstep = true;
+  try {
+    ArdroneLink link(lo);
+    ADD_FAILURE() << "lockstep to a real drone";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--lockstep is for the emulator on this machine (a 127.x.x.x address), not 192.168.1.1"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace colibri::flight
