@@ -331,6 +331,8 @@ TEST(CliLink, BadEmulatorAndFlightArgumentsExitTwoAndWriteNothing) {
   for (const std::string& args : {std::string("emulate --navdata-loss 2 --duration 1"), std::string("emulate --port-base 0 --duration 1"),
                                  std::string("emulate --burst-rate 0 --duration 1"), std::string("emulate --navdata-silent 5,2 --duration 1"),
                                  std::string("emulate --video-freeze 3,3 --duration 1"),
+                                 std::string("emulate --lockstep --navdata-jitter 0.01 --duration 1"),
+                                 "fly hover --params " + std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml --lockstep --out " + out.string(),
                                  "fly hover --params " + (dir / "missing.yaml").string() + " --out " + out.string(),
                                  "fly nowhere --params " + std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml --out " + out.string(),
                                  "fly hover --params " + std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml --box 1,0,0,1,0,1 --out " + out.string()}) {
@@ -339,6 +341,29 @@ TEST(CliLink, BadEmulatorAndFlightArgumentsExitTwoAndWriteNothing) {
     EXPECT_EQ(lines(r.err), 1) << args << ": " << r.err;
     EXPECT_FALSE(std::filesystem::exists(out)) << args;
   }
+}
+
+TEST(CliLink, AddingTruthNeedsATruthRowForEveryRowAndWritesNothingElse) {
+  TempDir dir;
+  const std::string header = "t,u_vx,u_vy,u_z,u_yaw,vx,vy,z,roll,pitch,yaw";
+  write_text(dir / "flight.csv", header + "\n0.005,0,0,0,0,0,0,1,0,0,0\n0.010,0,0,0,0,0,0,1,0,0,0\n");
+  write_text(dir / "navdata_only.csv", header + "\n0.005,0,0,0,0,0,0,1,0,0,0\n");
+  const std::string gt = ",gt_x,gt_y,gt_z,gt_yaw,gt_vx,gt_vy,gt_vz,gt_yawrate";
+  write_text(dir / "truth.csv", header + gt + "\n0.005,0,0,0,0,0,0,1,0,0,0,1,2,1,0,0,0,0,0\n0.0102,0,0,0,0,0,0,1,0,0,0,1,2,1,0,0,0,0,0\n");
+  write_text(dir / "short.csv", header + gt + "\n0.005,0,0,0,0,0,0,1,0,0,0,1,2,1,0,0,0,0,0\n");
+  const auto out = dir / "joined.csv";
+  for (const std::string truth : {"navdata_only.csv", "short.csv"}) {
+    const auto r = run("log add-truth " + (dir / "flight.csv").string() + " --truth " + (dir / truth).string() + " --out " + out.string(), dir);
+    EXPECT_EQ(r.status, 2) << truth << ": " << r.err;
+    EXPECT_EQ(lines(r.err), 1) << r.err;
+    EXPECT_NE(r.err.find(truth), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(out)) << truth;
+  }
+  const auto r = run("log add-truth " + (dir / "flight.csv").string() + " --truth " + (dir / "truth.csv").string() + " --out " + out.string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto joined = run("log check " + out.string(), dir);
+  EXPECT_NE(joined.out.find("2 rows, 0.005 s"), std::string::npos) << joined.out;
+  EXPECT_NE(joined.out.find("groups: gt"), std::string::npos) << joined.out;
 }
 
 TEST(CliLink, FlyingToADroneThatDoesNotAnswerFailsWithOneLineAndWritesNothing) {
