@@ -65,6 +65,27 @@ TEST(Filter, NavdataUpdateWrapsTheYawInnovation) {
   EXPECT_NEAR(r.log_det_s, expect, 1e-9);
 }
 
+TEST(Filter, AReplaysUpdateFromTheStoredMeasurementIsTheSameUpdate) {
+  // The replay of late fusion reuses each sample's measurement and skips the figures: the state
+  // must come out bit for bit as the cycle's own update made it.
+  FilterState s;
+  s.x << 0.3, -0.2, 1.1, 2.9, 0.4, -0.1, 0.05, 0.2;
+  s.P = Mat8::Identity() * 0.02;
+  s.P(kXDot, kPsi) = s.P(kPsi, kXDot) = 0.003;
+  NavSample nav;
+  nav.yaw = -3.05;
+  nav.z = 1.13;
+  nav.vx_b = 0.35;
+  nav.vy_b = -0.2;
+  const UpdateResult direct = update_navdata(s, nav, params());
+  const UpdateResult replay = update_navdata(s, navdata_measurement(nav, params()), false);
+  EXPECT_EQ(replay.s.x, direct.s.x);
+  EXPECT_EQ(replay.s.P, direct.s.P);
+  EXPECT_EQ(replay.nis, 0.0);
+  EXPECT_EQ(replay.log_det_s, 0.0);
+  EXPECT_GT(direct.nis, 0.0);
+}
+
 TEST(Filter, BodyVelocitiesAreRotatedIntoTheWorldFrame) {
   // GIVEN a drone heading +90 degrees that reports 1 m/s forward (eq. (7))
   FilterState s;

@@ -2,6 +2,7 @@
 #include "colibri/sim/camera.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -25,12 +26,13 @@ cv::Mat dist_coeffs(const CameraParams& c) {
           c.distortion[4]);
 }
 
+// A camera-frame point the lens model holds for: in front, and not too far off axis.
+bool projectable(const cv::Point3d& p) { return p.z > 0.05 && std::hypot(p.x, p.y) <= kMaxTanOffAxis * p.z; }
+
 // Projects camera-frame points; false if any is unusable.
 bool project_all(const CameraParams& cam, const std::vector<cv::Point3d>& pts_c, std::vector<cv::Point2d>& px) {
-  for (const auto& p : pts_c) {
-    if (p.z <= 0.05) return false;
-    if (std::hypot(p.x, p.y) > kMaxTanOffAxis * p.z) return false;
-  }
+  for (const auto& p : pts_c)
+    if (!projectable(p)) return false;
   static const cv::Mat zero = cv::Mat::zeros(3, 1, CV_64F);
   cv::projectPoints(pts_c, zero, zero, camera_matrix(cam), dist_coeffs(cam), px);
   return true;
@@ -64,15 +66,26 @@ MarkVisibility mark_visibility(const CameraParams& cam, const MarkerParams& mark
                                const CameraPose& pose) {
   MarkVisibility v;
   const auto pts_w = marker_points_w(mark);
+  // The blobs in range and in front of the lens, projected in one call (OpenCV's set-up costs
+  // more than a point's projection).
+  std::vector<cv::Point3d> usable;
+  std::array<std::size_t, 4> blob{};
   for (std::size_t i = 0; i < 4; ++i) {
     const Vec3 p_c = pose.R_c_w * pts_w[i] + pose.t_c_w;
     if (p_c.norm() > sim.max_range) continue;
-    const auto px = project_point(cam, p_c);
-    if (!px) continue;
-    if ((*px)(0) < 0.0 || (*px)(1) < 0.0 || (*px)(0) > cam.width - 1.0 || (*px)(1) > cam.height - 1.0) continue;
+    const cv::Point3d q(p_c(0), p_c(1), p_c(2));
+    if (!projectable(q)) continue;
+    blob[usable.size()] = i;
+    usable.push_back(q);
+  }
+  std::vector<cv::Point2d> px;
+  if (usable.empty() || !project_all(cam, usable, px)) return v;
+  for (std::size_t j = 0; j < usable.size(); ++j) {
+    const std::size_t i = blob[j];
+    if (px[j].x < 0.0 || px[j].y < 0.0 || px[j].x > cam.width - 1.0 || px[j].y > cam.height - 1.0) continue;
     if (segment_hits_quad(pose.p_w_c, pts_w[i], sim.occluder_w)) continue;
     v.seen[i] = true;
-    v.centre_px[i] = *px;
+    v.centre_px[i] = Vec2(px[j].x, px[j].y);
     ++v.count;
   }
   return v;

@@ -34,41 +34,55 @@ ControlOutput inverse_dynamics(const Vec8& x, const Reference& r, const Controll
 }
 
 void CommandHistory::push(double t, const Vec4& u) {
-  if (!cmds_.empty() && cmds_.back().t >= t) cmds_.back().u = u;
+  if (size() > 0 && cmds_.back().t >= t) cmds_.back().u = u;
   else cmds_.push_back({t, u});
 }
 
-std::deque<Command>::const_iterator CommandHistory::after(double t) const {
-  return std::upper_bound(cmds_.begin(), cmds_.end(), t, [](double v, const Command& c) { return v < c.t; });
+std::size_t CommandHistory::after(double t) const {
+  const auto live = cmds_.begin() + static_cast<std::ptrdiff_t>(head_);
+  return static_cast<std::size_t>(std::upper_bound(live, cmds_.end(), t, [](double v, const Command& c) { return v < c.t; }) - live);
 }
 
 Vec4 CommandHistory::at(double t) const {
-  const auto it = after(t);  // the times increase: the one in force is the one before
-  return it == cmds_.begin() ? Vec4::Zero() : std::prev(it)->u;
+  const std::size_t i = after(t);  // the times increase: the one in force is the one before
+  return i == 0 ? Vec4::Zero() : cmd(i - 1).u;
 }
 
 Vec4 CommandHistory::delayed(double t, const Vec4& delay_s) const {
   Vec4 u;
-  for (int a = 0; a < 4; ++a) u(a) = at(t - delay_s(a))(a);
+  std::array<std::size_t, 4> i{};
+  for (int a = 0; a < 4; ++a) {
+    // Axes with the same delay (z and yaw, usually) share one search.
+    int same = -1;
+    for (int b = 0; b < a && same < 0; ++b)
+      if (delay_s(b) == delay_s(a)) same = b;
+    i[static_cast<std::size_t>(a)] = same >= 0 ? i[static_cast<std::size_t>(same)] : after(t - delay_s(a));
+    const std::size_t k = i[static_cast<std::size_t>(a)];
+    u(a) = k == 0 ? 0.0 : cmd(k - 1).u(a);
+  }
   return u;
 }
 
 void CommandHistory::trim(double t, double keep_s) {
   // Keep the newest command older than t - keep_s: it is still in force there.
-  while (cmds_.size() > 1 && cmds_[1].t <= t - keep_s) cmds_.pop_front();
+  while (size() > 1 && cmd(1).t <= t - keep_s) ++head_;
+  if (head_ > 64 && 2 * head_ > cmds_.size()) {
+    cmds_.erase(cmds_.begin(), cmds_.begin() + static_cast<std::ptrdiff_t>(head_));
+    head_ = 0;
+  }
 }
 
 CommandHistory::Reader::Reader(const CommandHistory& h, const Vec4& delay_s) : h_(h), delay_s_(delay_s) {}
 
 Vec4 CommandHistory::Reader::delayed(double t) {
-  const auto n = static_cast<std::ptrdiff_t>(h_.cmds_.size());
+  const auto n = static_cast<std::ptrdiff_t>(h_.size());
   Vec4 u;
   for (int a = 0; a < 4; ++a) {
     std::ptrdiff_t& i = next_[static_cast<std::size_t>(a)];
     const double ta = t - delay_s_(a);
-    if (i < 0) i = h_.after(ta) - h_.cmds_.begin();  // the first lookup searches
-    while (i < n && h_.cmds_[static_cast<std::size_t>(i)].t <= ta) ++i;
-    u(a) = i == 0 ? 0.0 : h_.cmds_[static_cast<std::size_t>(i - 1)].u(a);
+    if (i < 0) i = static_cast<std::ptrdiff_t>(h_.after(ta));  // the first lookup searches
+    while (i < n && h_.cmd(static_cast<std::size_t>(i)).t <= ta) ++i;
+    u(a) = i == 0 ? 0.0 : h_.cmd(static_cast<std::size_t>(i - 1)).u(a);
   }
   return u;
 }

@@ -62,7 +62,7 @@ RowMat8 times_jacobian(const Jacobian& a, const RowMat8& m) {
 // based: at these sizes Eigen's blocked matrix product spends most of its time packing.
 template <int M>
 UpdateResult joseph_update(const FilterState& s, const std::array<int, M>& idx, const Eigen::Matrix<double, M, 1>& nu,
-                           const Eigen::Matrix<double, M, M>& r, double gate_chi2) {
+                           const Eigen::Matrix<double, M, M>& r, double gate_chi2, bool figures = true) {
   UpdateResult out;
   out.s = s;
   out.dof = M;
@@ -73,8 +73,8 @@ UpdateResult joseph_update(const FilterState& s, const std::array<int, M>& idx, 
   // S is at most 4x4 and symmetric positive definite (R > 0): Eigen's closed-form fixed-size
   // inverse is exact enough and several times cheaper than a factorization's triangular solves.
   const Eigen::Matrix<double, M, M> s_inv = S.inverse();
-  out.nis = nu.dot(s_inv * nu);
-  out.log_det_s = std::log(S.determinant());
+  if (figures || gate_chi2 > 0.0) out.nis = nu.dot(s_inv * nu);
+  if (figures) out.log_det_s = std::log(S.determinant());
   if (gate_chi2 > 0.0 && !(out.nis <= gate_chi2)) {
     out.accepted = false;
     return out;
@@ -140,20 +140,29 @@ FilterState predict(const FilterState& s, double t, const FilterParams& f, const
   return out;
 }
 
-UpdateResult update_navdata(const FilterState& s, const NavSample& nav, const FilterParams& f) {
-  const std::array<int, 4> h{kZ, kPsi, kXDot, kYDot};  // the rows of eq. (8)
+NavMeasurement navdata_measurement(const NavSample& nav, const FilterParams& f) {
+  NavMeasurement m;
   const Vec2 v_w = rotate_yaw(nav.yaw, Vec2(nav.vx_b, nav.vy_b));  // eq. (7)
-  Vec4 nu(nav.z - s.x(kZ), wrap_angle(nav.yaw - s.x(kPsi)), v_w(0) - s.x(kXDot), v_w(1) - s.x(kYDot));
-  Eigen::Matrix4d r = Eigen::Matrix4d::Zero();
-  r(0, 0) = f.meas_z * f.meas_z;
-  r(1, 1) = f.meas_yaw * f.meas_yaw;
+  m.z << nav.z, nav.yaw, v_w(0), v_w(1);
+  m.r(0, 0) = f.meas_z * f.meas_z;
+  m.r(1, 1) = f.meas_yaw * f.meas_yaw;
   // Body-frame velocity noise seen in the world frame: R(psi) diag(sx^2, sy^2) R(psi)^T.
   const double c = std::cos(nav.yaw), sn = std::sin(nav.yaw);
   Eigen::Matrix2d rot;
   rot << c, -sn, sn, c;
   const Eigen::Matrix2d rb = Eigen::Vector2d(f.meas_vx * f.meas_vx, f.meas_vy * f.meas_vy).asDiagonal();
-  r.block<2, 2>(2, 2) = rot * rb * rot.transpose();
-  return joseph_update<4>(s, h, nu, r, 0.0);
+  m.r.block<2, 2>(2, 2) = rot * rb * rot.transpose();
+  return m;
+}
+
+UpdateResult update_navdata(const FilterState& s, const NavMeasurement& m, bool figures) {
+  const std::array<int, 4> h{kZ, kPsi, kXDot, kYDot};  // the rows of eq. (8)
+  const Vec4 nu(m.z(0) - s.x(kZ), wrap_angle(m.z(1) - s.x(kPsi)), m.z(2) - s.x(kXDot), m.z(3) - s.x(kYDot));
+  return joseph_update<4>(s, h, nu, m.r, 0.0, figures);
+}
+
+UpdateResult update_navdata(const FilterState& s, const NavSample& nav, const FilterParams& f) {
+  return update_navdata(s, navdata_measurement(nav, f));
 }
 
 UpdateResult update_fix(const FilterState& s, const VisualFix& fix, const FilterParams& f, double gate_chi2) {
@@ -192,11 +201,12 @@ void KalmanFilter::reset(double t, const Vec8& x0, const Vec8& p0_std) {
 }
 
 void KalmanFilter::add_navdata(const NavSample& nav, const Vec4& u_delayed) {
+  const NavMeasurement m = navdata_measurement(nav, f_);
   if (opt_.late_fusion) {
-    history_.push_back({s_, nav, u_delayed});
+    history_.push_back({s_, nav, m, u_delayed});
     while (!history_.empty() && nav.t - history_.front().nav.t > opt_.history_s) history_.pop_front();
   }
-  const UpdateResult r = update_navdata(predict(s_, nav.t, f_, pm_, u_delayed), nav, f_);
+  const UpdateResult r = update_navdata(predict(s_, nav.t, f_, pm_, u_delayed), m);
   s_ = r.s;
   nav_nis_ = r.nis;
   nav_logdet_ = r.log_det_s;
@@ -236,7 +246,7 @@ bool KalmanFilter::add_fix(const VisualFix& fix) {
   FilterState s = r.s;
   for (std::size_t j = k; j < history_.size(); ++j) {
     history_[j].before = s;
-    s = update_navdata(predict(s, history_[j].nav.t, f_, pm_, history_[j].u), history_[j].nav, f_).s;
+    s = update_navdata(predict(s, history_[j].nav.t, f_, pm_, history_[j].u), history_[j].m, false).s;
   }
   s_ = s;
   return true;

@@ -4,7 +4,7 @@
 #pragma once
 
 #include <array>
-#include <deque>
+#include <vector>
 
 #include "colibri/core/model.hpp"
 #include "colibri/core/params.hpp"
@@ -58,9 +58,15 @@ class CommandHistory {
   };
 
  private:
-  std::deque<Command> cmds_;
-  // The first command sent after t (cmds_.end() if none).
-  std::deque<Command>::const_iterator after(double t) const;
+  // The live commands are cmds_[head_], cmds_[head_ + 1], ...: trimming moves head_ on, and the
+  // dead front goes once it is the larger part. Contiguous, so that a search is a plain binary
+  // search (a deque's blocks cost each probe an indirection).
+  std::vector<Command> cmds_;
+  std::size_t head_ = 0;
+  std::size_t size() const { return cmds_.size() - head_; }
+  const Command& cmd(std::size_t i) const { return cmds_[head_ + i]; }
+  // Index (among the live ones) of the first command sent after t; size() if none.
+  std::size_t after(double t) const;
 };
 
 /// Delay compensation (a Smith predictor over model (3)): the state at time t + h, from the

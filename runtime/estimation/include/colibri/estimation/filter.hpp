@@ -58,6 +58,17 @@ struct UpdateResult {
 /// with the body frame. Joseph form; yaw innovation wrapped.
 UpdateResult update_navdata(const FilterState& s, const NavSample& nav, const FilterParams& f);
 
+/// What a navdata sample measures, eqs. (7)-(8): z1 = [z, psi, xdot, ydot] (world frame) and its
+/// covariance R. It depends on the sample and `f` alone, so a replay makes it once.
+struct NavMeasurement {
+  Vec4 z = Vec4::Zero();
+  Eigen::Matrix<double, 4, 4> r = Eigen::Matrix<double, 4, 4>::Zero();
+};
+NavMeasurement navdata_measurement(const NavSample& nav, const FilterParams& f);
+/// update_navdata with the measurement made; `figures` false leaves nis and log_det_s at 0 (a
+/// replay, which needs the state alone).
+UpdateResult update_navdata(const FilterState& s, const NavMeasurement& m, bool figures = true);
+
 /// Visual update: the x_w, y_w rows of eqs. (9)-(10) (the other rows of z2 are navdata, fused by
 /// update_navdata in the same cycle; fusing them twice would count them twice). With gate_chi2 > 0
 /// a fix whose NIS exceeds it is rejected and s returned unchanged.
@@ -125,6 +136,7 @@ class KalmanFilter {
   struct Entry {
     FilterState before;  // estimate before this navdata sample's prediction
     NavSample nav;
+    NavMeasurement m;  // what it measures, for the replays
     Vec4 u = Vec4::Zero();
   };
   FilterParams f_;
