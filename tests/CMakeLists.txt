@@ -61,6 +61,10 @@ target_link_libraries(test_capture PRIVATE colibri::ardrone colibri::ident colib
 colibri_test(test_emulator test_emulator.cpp LABELS no-sanitizer)
 target_link_libraries(test_emulator PRIVATE colibri::emulator colibri::ardrone colibri::flight colibri::missions colibri::core)
 add_dependencies(test_emulator colibri)
+# The main job as the README runs it (about 90 s): plain build only.
+colibri_test(test_demo test_demo.cpp LABELS no-sanitizer)
+add_dependencies(test_demo colibri)
+
 # Lockstep flights over loopback: no wall clock, so the sanitizers may slow them down.
 colibri_test(test_lockstep test_lockstep.cpp)
 target_link_libraries(test_lockstep PRIVATE colibri::emulator colibri::ardrone colibri::flight colibri::missions colibri::core)

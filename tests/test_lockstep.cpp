@@ -29,21 +29,37 @@ struct LockstepFlight {
   std::filesystem::path log, truth;
 };
 
+// `colibri emulate --lockstep` for mission m on this process's ports k (until stopped).
+emulator::EmulatorOptions lockstep_drone(int k, const missions::Mission& m) {
+  emulator::EmulatorOptions eo = emulator_at(port_base(k), m);
+  eo.duration_s = 0.0;
+  eo.lockstep = true;
+  return eo;
+}
+
+// `colibri fly --lockstep` to that drone, airborne.
+struct LockstepLink {
+  ArdroneLink link;
+  explicit LockstepLink(const emulator::EmulatorOptions& eo) : link([&] {
+    ArdroneLinkOptions lo = link_to(eo.port_base);
+    lo.lockstep = true;
+    return lo;
+  }()) {
+    link.take_off();
+  }
+};
+
 // `colibri emulate --lockstep --truth` and `colibri fly --lockstep`, on this process's ports k.
 LockstepFlight fly_lockstep(int k, const missions::Mission& m, double duration_s, const colibri::testing::TempDir& dir) {
   LockstepFlight f;
   const std::string tag = "flight" + std::to_string(k);
   f.log = dir / (tag + ".csv");
   f.truth = dir / (tag + "_truth.csv");
-  emulator::EmulatorOptions eo = emulator_at(port_base(k), m);
-  eo.duration_s = 0.0;
-  eo.lockstep = true;
+  emulator::EmulatorOptions eo = lockstep_drone(k, m);
   eo.truth_log = f.truth.string();
   Drone drone(eo);
-  ArdroneLinkOptions lo = link_to(eo.port_base);
-  lo.lockstep = true;
-  ArdroneLink link(lo);
-  link.take_off();
+  LockstepLink up(eo);
+  ArdroneLink& link = up.link;
   FlightOptions o;
   o.duration_s = duration_s;
   LogGroups g = flight_log_groups();
@@ -87,6 +103,25 @@ TEST(Lockstep, TheSameFlightOnEveryRunWithPushesOnTheMissionsClock) {
     if (truth.rows[i].gt(kXDot) - truth.rows[i - 1].gt(kXDot) > 0.3) t_push = truth.rows[i].t;
   ASSERT_GT(t_push, 0.0) << "no push in the truth";
   EXPECT_NEAR(t_push - joined.rows.front().t, 10.0, 0.011);
+}
+
+TEST(Lockstep, ADroneWithoutVideoFliesOnNavdataAlone) {
+  // The link asks for video, the drone's state says it streams none: nothing to wait for.
+  emulator::EmulatorOptions eo = lockstep_drone(2, *missions::builtin("hover"));
+  eo.video = false;
+  Drone drone(eo);
+  LockstepLink up(eo);
+  ArdroneLink& link = up.link;
+  FlightOptions o;
+  o.duration_s = 2.0;
+  o.land_after_hover_s = 60.0;  // no fixes: the position std grows past its limit and hovers
+  const FlightSummary s = fly(link, *missions::builtin("hover"), colibri::testing::drone_params(), o, nullptr);
+  link.land();
+  EXPECT_EQ(s.end_reason, "");
+  EXPECT_GE(s.cycles, 390u);  // 200 Hz for 2 s, less the simulated navdata loss (about 0.5 %)
+  EXPECT_EQ(s.filter.fixes, 0u);
+  EXPECT_EQ(link.stats().images, 0u);
+  EXPECT_EQ(drone.finish().landings, 1u);
 }
 
 TEST(Lockstep, RefusesLinkFaultsAndADroneElsewhere) {

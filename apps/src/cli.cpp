@@ -326,7 +326,8 @@ void run_demo(const std::string& dir_s, std::uint64_t seed, bool in_process, con
     md << "\n![" << m << "](" << m << "/axes.png)\n\n![" << m << " top view](" << m << "/topview.png)\n\n";
   }
   md << "## 5. Experiments 1 and 2\n\n[hover](hover/report.md) (three pushes of 0.5 m/s), "
-        "[waypoints](waypoints/report.md) (the house).\n\n![hover](hover/axes.png)\n\n![house](waypoints/topview.png)\n\n";
+        "[waypoints](waypoints/report.md) (the house).\n\n![hover](hover/axes.png)\n\n![hover top view](hover/topview.png)\n\n"
+        "![house](waypoints/axes.png)\n\n![house top view](waypoints/topview.png)\n\n";
   md << "## 6. Odometry, filter, vision and truth (Figs. 3 and 12)\n\n![eight](eight/estimation.png)\n\n";
   md << "## Parameter files\n\n[model.yaml](model.yaml): the default parameter file with the identified `model`; "
         "[filter.yaml](filter.yaml): that with the tuned `filter`; [tuned.yaml](tuned.yaml): that with the tuned "

@@ -61,12 +61,18 @@ void ArdroneLink::connect() {
     send_commands(cmds);
   };
   if (!repeat_until(deadline, 0.2, configure, [](const Nav& n) { return (n.state & kStateCommandAck) != 0; }))
-    throw std::runtime_error("AR.Drone at " + o_.host + ": configuration not acknowledged");
-  if (!repeat_until(deadline, 0.2, [&] { send_commands(at_->ctrl(5, 0)); },
-                    [](const Nav& n) { return !(n.state & kStateCommandAck) && !(n.state & kStateNavdataDemo); }))
+    throw std::runtime_error("AR.Drone at " + o_.host + ": configuration not acknowledged" +
+                             (o_.lockstep || o_.host.rfind("127.", 0) != 0 ? "" : " (an emulator in lockstep answers fly --lockstep only)"));
+  bool video_enabled = false;
+  if (!repeat_until(deadline, 0.2, [&] { send_commands(at_->ctrl(5, 0)); }, [&](const Nav& n) {
+        video_enabled = (n.state & kStateVideoEnabled) != 0;
+        return !(n.state & kStateCommandAck) && !(n.state & kStateNavdataDemo);
+      }))
     throw std::runtime_error("AR.Drone at " + o_.host + ": still in navdata demo mode after the acknowledgement");
   if (!o_.lockstep) keepalive_thread_ = std::thread([this] { keepalive_loop(); });
-  if (o_.video) {
+  // Lockstep waits for every frame announced, so it connects only to a drone that streams.
+  video_ = o_.video && (video_enabled || !o_.lockstep);
+  if (video_) {
     // Lockstep: connected before take-off, so that the emulator streams from the same step on
     // every run.
     std::optional<TcpStream> s;
@@ -264,7 +270,7 @@ bool ArdroneLink::receive(LinkInput& in) {
     cv_.wait_for(lk, std::chrono::milliseconds(20), [&] { return !nav_q_.empty() || !image_q_.empty() || stop_.load(); });
     const double t = now();
     // Lockstep: a packet goes after the frames it announces (a frame still on its way holds it).
-    if (o_.lockstep && image_q_.empty() && !nav_q_.empty() && o_.video && nav_q_.front().frames > video_frame_) {
+    if (o_.lockstep && image_q_.empty() && !nav_q_.empty() && video_ && nav_q_.front().frames > video_frame_) {
       const std::uint32_t frame = nav_q_.front().frames;
       if (t - nav_q_.front().arrival > o_.lockstep_timeout_s) {
         end_reason_ = "lockstep: video frame " + std::to_string(frame) + " never came";

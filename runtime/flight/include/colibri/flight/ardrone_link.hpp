@@ -105,6 +105,7 @@ class ArdroneLink : public Link {
   std::uint32_t video_frame_ = 0;  // number of the last PaVE frame read
   std::uint32_t unsynced_ = 0;     // lockstep: the navdata packet handed on but not yet answered (consumer's thread)
   bool handed_on_ = false;         // a packet has been handed on (consumer's thread)
+  bool video_ = false;             // the video stream is read (set by connect())
   ArdroneLinkStats stats_;
   std::atomic<bool> stop_{false}, quit_{false};
   std::atomic<bool> hover_only_{false};
