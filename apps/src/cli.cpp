@@ -756,7 +756,8 @@ int run(int argc, char** argv) {
     std::signal(SIGTERM, [](int) { stop = true; });
     const emulator::EmulatorStats st = emulator::run_emulator(p, emu, stop, [&] {
       std::cerr << "emulate: AR.Drone on " << emu.host << ", navdata " << emu.port_base << ", video " << emu.port_base + 1 << ", AT "
-                << emu.port_base + 2 << (emu.duration_s > 0 ? "" : "; Ctrl-C stops") << "\n";
+                << emu.port_base + 2 << (emu.lockstep ? "; lockstep: steps only for colibri fly --lockstep" : "")
+                << (emu.duration_s > 0 ? "" : "; Ctrl-C stops") << "\n";
     });
     std::cout << "emulated: " << st.at_commands << " AT commands (" << st.at_errors << " malformed, " << st.at_out_of_sequence
               << " out of sequence), " << st.navdata_sent
