@@ -40,9 +40,10 @@ emulator::EmulatorOptions lockstep_drone(int k, const missions::Mission& m) {
 // `colibri fly --lockstep` to that drone, airborne.
 struct LockstepLink {
   ArdroneLink link;
-  explicit LockstepLink(const emulator::EmulatorOptions& eo) : link([&] {
+  explicit LockstepLink(const emulator::EmulatorOptions& eo, double low_battery_percent = 15.0) : link([&] {
     ArdroneLinkOptions lo = link_to(eo.port_base);
     lo.lockstep = true;
+    lo.low_battery_percent = low_battery_percent;
     return lo;
   }()) {
     link.take_off();
@@ -121,6 +122,23 @@ TEST(Lockstep, ADroneWithoutVideoFliesOnNavdataAlone) {
   EXPECT_GE(s.cycles, 390u);  // 200 Hz for 2 s, less the simulated navdata loss (about 0.5 %)
   EXPECT_EQ(s.filter.fixes, 0u);
   EXPECT_EQ(link.stats().images, 0u);
+  EXPECT_EQ(drone.finish().landings, 1u);
+}
+
+TEST(Lockstep, AFlightEndedByTheDronesStateStillLands) {
+  // The packet that ends the flight (a battery below the link's limit) must be answered too, or
+  // the emulator would wait for it and never see the landing.
+  emulator::EmulatorOptions eo = lockstep_drone(3, *missions::builtin("hover"));
+  eo.video = false;
+  eo.battery_percent = 40.0;
+  Drone drone(eo);
+  LockstepLink up(eo, 50.0);
+  FlightOptions o;
+  o.duration_s = 5.0;
+  const FlightSummary s = fly(up.link, *missions::builtin("hover"), colibri::testing::drone_params(), o, nullptr);
+  up.link.land(5.0);
+  EXPECT_EQ(up.link.end_reason().rfind("low battery (3", 0), 0u) << up.link.end_reason();  // 40 % less the take-off's drain
+  EXPECT_EQ(s.cycles, 0u);
   EXPECT_EQ(drone.finish().landings, 1u);
 }
 

@@ -288,6 +288,7 @@ bool ArdroneLink::receive(LinkInput& in) {
     if (!nav_q_.empty()) {
       const Nav n = nav_q_.front();
       nav_q_.pop_front();
+      unsynced_ = n.sequence;  // answered (lockstep) even when it ends the flight: landing follows
       if ((n.state & kStateLowBattery) || static_cast<double>(n.battery) < o_.low_battery_percent) {
         end_reason_ = "low battery (" + std::to_string(n.battery) + " %)";
         return false;
@@ -303,7 +304,6 @@ bool ArdroneLink::receive(LinkInput& in) {
       in.t = n.t;
       in.nav = n.s;
       delivered_arrival_ = n.arrival;
-      unsynced_ = n.sequence;
       in.event = std::move(pending_event_);
       pending_event_.clear();
       return true;
