@@ -53,7 +53,10 @@ bool logged_event(const std::filesystem::path& path, const std::string& what) {
 TEST(Emulator, HoverFromTakeOffToLandingOverTheProtocol) {
   const auto m = missions::builtin("hover");
   const int base = port_base(0);
-  Airborne up(emulator_at(base, *m));
+  colibri::testing::TempDir dir;
+  emulator::EmulatorOptions eo = emulator_at(base, *m);
+  eo.truth_log = (dir / "truth.csv").string();
+  Airborne up(eo);
   auto& [drone, link] = up;
   FlightOptions o;
   o.duration_s = 8.0;
@@ -72,6 +75,12 @@ TEST(Emulator, HoverFromTakeOffToLandingOverTheProtocol) {
   EXPECT_EQ(es.landings, 1u);
   EXPECT_EQ(es.at_errors, 0u);
   EXPECT_EQ(es.watchdog_hovers, 0u);
+  // The emulator's own log reads back (its times increase through the landing): a row a packet,
+  // but the landing's first, stamped as the last flying one.
+  const FlightLog truth = read_log(dir / "truth.csv");
+  EXPECT_TRUE(truth.groups.gt);
+  EXPECT_GE(truth.rows.size() + 1, es.navdata_sent);
+  EXPECT_GT(truth.rows.size() + 5, es.navdata_sent);
 }
 
 TEST(Emulator, NavdataSilenceHoversAndResumesThenLands) {

@@ -115,6 +115,7 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
   double last_cmd_t = 0.0, sim_t0 = 0.0, battery = o.battery_percent, next_packet_t = 0.0;
   std::uint32_t nav_seq = 0, frame_no = 0;
   double last_packet_time = 0.0;  // s, drone time of the last navdata packet made
+  double last_truth_t = -1.0;     // s, of the truth log's last row
   double mission_t0 = -1.0;       // s, drone time the mission began (its first command that is not a hover)
   std::vector<Push> pushes = o.pushes;
   std::stable_sort(pushes.begin(), pushes.end(), [](const Push& a, const Push& b) { return a.t < b.t; });
@@ -287,7 +288,10 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
       last_packet_time = c.drone_time_s;
       c.battery_mv = static_cast<std::uint32_t>(9000 + 33 * battery);
       std::vector<std::uint8_t> b = encode_navdata(c);
-      if (truth_log) {
+      // Real time stamps a landing's first packet as the last flying one (the flying drone's clock
+      // runs a step ahead): a log's times must increase, so that row is left out.
+      if (truth_log && c.drone_time_s > last_truth_t) {
+        last_truth_t = c.drone_time_s;
         LogRow r;
         r.t = c.drone_time_s;
         r.u = u_applied;
