@@ -5,8 +5,10 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <filesystem>
 #include <thread>
 
+#include "colibri/core/flight_log.hpp"
 #include "colibri/core/params.hpp"
 #include "colibri/emulator/emulator.hpp"
 #include "colibri/flight/ardrone_link.hpp"
@@ -46,6 +48,17 @@ inline emulator::EmulatorOptions emulator_at(int base, const missions::Mission& 
   o.set_mission(m);
   o.duration_s = 60.0;
   return o;
+}
+
+// Flies m over the link, logging to `path` (no gt_* columns: the link has no ground truth).
+inline flight::FlightSummary fly_logged(flight::ArdroneLink& link, const missions::Mission& m, const flight::FlightOptions& o,
+                                        const std::filesystem::path& path) {
+  LogGroups g = flight::flight_log_groups();
+  g.gt = false;
+  LogWriter w(path, g);
+  const flight::FlightSummary s = flight::fly(link, m, drone_params(), o, &w);
+  w.close();
+  return s;
 }
 
 inline flight::ArdroneLinkOptions link_to(int base) {

@@ -21,6 +21,7 @@ namespace {
 
 using colibri::testing::Drone;
 using colibri::testing::emulator_at;
+using colibri::testing::fly_logged;
 using colibri::testing::link_to;
 using colibri::testing::port_base;
 
@@ -33,15 +34,6 @@ struct Airborne {
   explicit Airborne(const emulator::EmulatorOptions& eo) : drone(eo), link(link_to(eo.port_base)) { link.take_off(); }
 };
 
-// Flies m over the link, logging to `path` (no gt_* columns: the link has no ground truth).
-FlightSummary fly_logged(ArdroneLink& link, const missions::Mission& m, const FlightOptions& o, const std::filesystem::path& path) {
-  LogGroups g = flight_log_groups();
-  g.gt = false;
-  LogWriter w(path, g);
-  const FlightSummary s = fly(link, m, params(), o, &w);
-  w.close();
-  return s;
-}
 
 // Whether any row of the log at `path` has `what` in its event column.
 bool logged_event(const std::filesystem::path& path, const std::string& what) {
@@ -75,12 +67,11 @@ TEST(Emulator, HoverFromTakeOffToLandingOverTheProtocol) {
   EXPECT_EQ(es.landings, 1u);
   EXPECT_EQ(es.at_errors, 0u);
   EXPECT_EQ(es.watchdog_hovers, 0u);
-  // The emulator's own log reads back (its times increase through the landing): a row a packet,
-  // but the landing's first, stamped as the last flying one.
+  // The emulator's own log reads back (its times increase through take-off and landing), a row
+  // a packet.
   const FlightLog truth = read_log(dir / "truth.csv");
   EXPECT_TRUE(truth.groups.gt);
-  EXPECT_GE(truth.rows.size() + 1, es.navdata_sent);
-  EXPECT_GT(truth.rows.size() + 5, es.navdata_sent);
+  EXPECT_EQ(truth.rows.size(), es.navdata_sent);
 }
 
 TEST(Emulator, NavdataSilenceHoversAndResumesThenLands) {

@@ -63,11 +63,7 @@ LockstepFlight fly_lockstep(int k, const missions::Mission& m, double duration_s
   ArdroneLink& link = up.link;
   FlightOptions o;
   o.duration_s = duration_s;
-  LogGroups g = flight_log_groups();
-  g.gt = false;
-  LogWriter w(f.log, g);
-  f.summary = fly(link, m, colibri::testing::drone_params(), o, &w);
-  w.close();
+  f.summary = colibri::testing::fly_logged(link, m, o, f.log);
   link.land();
   f.emulator = drone.finish();
   return f;

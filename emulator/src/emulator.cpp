@@ -115,7 +115,6 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
   double last_cmd_t = 0.0, sim_t0 = 0.0, battery = o.battery_percent, next_packet_t = 0.0;
   std::uint32_t nav_seq = 0, frame_no = 0;
   double last_packet_time = 0.0;  // s, drone time of the last navdata packet made
-  double last_truth_t = -1.0;     // s, of the truth log's last row
   double mission_t0 = -1.0;       // s, drone time the mission began (its first command that is not a hover)
   std::vector<Push> pushes = o.pushes;
   std::stable_sort(pushes.begin(), pushes.end(), [](const Push& a, const Push& b) { return a.t < b.t; });
@@ -221,7 +220,7 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
     if (phase == Phase::kLanded || phase == Phase::kEmergency) {
       truth = ground;
       NavSample n;
-      n.t = te - sim_t0;
+      n.t = te + dt - sim_t0;  // a step's packet has the time at its end, flying or not
       n.yaw = ground.s(kPsi);
       nav = n;
     } else {
@@ -288,10 +287,7 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
       last_packet_time = c.drone_time_s;
       c.battery_mv = static_cast<std::uint32_t>(9000 + 33 * battery);
       std::vector<std::uint8_t> b = encode_navdata(c);
-      // Real time stamps a landing's first packet as the last flying one (the flying drone's clock
-      // runs a step ahead): a log's times must increase, so that row is left out.
-      if (truth_log && c.drone_time_s > last_truth_t) {
-        last_truth_t = c.drone_time_s;
+      if (truth_log) {
         LogRow r;
         r.t = c.drone_time_s;
         r.u = u_applied;
@@ -332,6 +328,7 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
     // Lockstep: the client's answer to this step's packet, up to its sync, acts before the next
     // step. No sync for lockstep_timeout_s: the client has gone (the next wake-up brings one back).
     if (o.lockstep && awaited > 0) {
+      te = static_cast<double>(k + 1) * dt;  // they act from the next step, as in real time: its time
       const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                                    std::chrono::duration<double>(o.lockstep_timeout_s));
       for (std::uint32_t synced = 0; synced < awaited && !stop.load();) {
