@@ -117,9 +117,7 @@ TEST(Capture, NavdataOnlyImportsWithEmptyCommandsWhichIdentRefuses) {
   ASSERT_EQ(c.log.rows.size(), 50u);
   for (const LogRow& r : c.log.rows) EXPECT_FALSE(r.has_u);
   // written and read back: the u_* cells are empty, not zero
-  LogWriter w(dir / "navonly.csv", LogGroups{});
-  for (const LogRow& r : c.log.rows) w.write(r);
-  w.close();
+  write_log(dir / "navonly.csv", c.log);
   const std::string text = colibri::testing::read_text(dir / "navonly.csv");
   EXPECT_NE(text.find("\n0,,,,,"), std::string::npos) << text.substr(0, 200);
   const FlightLog back = read_log(dir / "navonly.csv");

@@ -240,27 +240,26 @@ void run_demo(const std::string& dir_s, std::uint64_t seed, bool in_process, con
     std::cerr << demo_prefix() << "colibri emulate --lockstep --mission " << m << " --seed " << seed_s << " --port-base " << eo.port_base
               << " --truth " << eo.truth_log << " (on a thread)\n";
     std::atomic<bool> stop{false};
-    std::exception_ptr failed;
+    std::exception_ptr drone_failed, fly_failed;
     const Params ep = read_params(params);
     std::thread drone([&] {
       try {
         emulator::run_emulator(ep, eo, stop);
       } catch (...) {
-        failed = std::current_exception();
+        drone_failed = std::current_exception();
       }
     });
     try {
       run_step({"fly", m, "--params", params, "--drone", "127.0.0.1", "--port-base", std::to_string(eo.port_base), "--lockstep",
                 "--out", path(out + "_link.csv")});
     } catch (...) {
-      stop = true;
-      drone.join();
-      if (failed) std::rethrow_exception(failed);
-      throw;
+      fly_failed = std::current_exception();
     }
     stop = true;
     drone.join();
-    if (failed) std::rethrow_exception(failed);
+    // The emulator's failure (a port taken, say) is the cause of the flight's.
+    for (const std::exception_ptr& e : {drone_failed, fly_failed})
+      if (e) std::rethrow_exception(e);
     run_step({"log", "add-truth", path(out + "_link.csv"), "--truth", eo.truth_log, "--out", path(out + ".csv")});
   };
   const std::vector<std::string> experiments = {"hover", "waypoints", "circle", "eight"};
@@ -415,9 +414,7 @@ int run(int argc, char** argv) {
     // 0.5 ms: navdata carries its time to the microsecond, and packets are 5 ms apart.
     const FlightLog joined = with_truth(read_log(join_log), read_log(join_truth), 5e-4);
     ensure_parent_dir(join_out);
-    LogWriter w(join_out, joined.groups);
-    for (const LogRow& r : joined.rows) w.write(r);
-    w.close();
+    write_log(join_out, joined);
     std::cout << "wrote " << join_out << ": " << joined.rows.size() << " rows with ground truth\n";
   });
 
@@ -838,9 +835,7 @@ int run(int argc, char** argv) {
   import->callback([&] {
     const ardrone::ImportedCapture c = ardrone::import_capture(capture_file, capture_opt);
     ensure_parent_dir(capture_out);
-    LogWriter w(capture_out, LogGroups{});
-    for (const LogRow& r : c.log.rows) w.write(r);
-    w.close();
+    write_log(capture_out, c.log);
     const ardrone::CaptureStats& s = c.stats;
     std::cout << c.log.rows.size() << " navdata samples over " << fmt(c.log.rows.back().t, 2) << " s from " << s.frames
               << " frames; navdata lost " << s.sequence.lost << ", reordered " << s.sequence.reordered << ", duplicated "

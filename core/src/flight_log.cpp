@@ -440,4 +440,10 @@ void LogWriter::close() {
   if (ec) throw InputError(path_.string() + ": cannot move the finished log into place: " + ec.message());
 }
 
+void write_log(const std::filesystem::path& path, const FlightLog& log) {
+  LogWriter w(path, log.groups);
+  for (const LogRow& r : log.rows) w.write(r);
+  w.close();
+}
+
 }  // namespace colibri

@@ -121,6 +121,9 @@ class LogWriter {
   double last_flush_t_ = -1e300;
 };
 
+/// Writes a whole log with its groups (through LogWriter: complete or not at all at `path`).
+void write_log(const std::filesystem::path& path, const FlightLog& log);
+
 /// Column names of the header the writer emits for these groups, in order.
 std::vector<std::string> log_columns(const LogGroups& groups);
 
