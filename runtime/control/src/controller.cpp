@@ -48,20 +48,7 @@ Vec4 CommandHistory::at(double t) const {
   return i == 0 ? Vec4::Zero() : cmd(i - 1).u;
 }
 
-Vec4 CommandHistory::delayed(double t, const Vec4& delay_s) const {
-  Vec4 u;
-  std::array<std::size_t, 4> i{};
-  for (int a = 0; a < 4; ++a) {
-    // Axes with the same delay (z and yaw, usually) share one search.
-    int same = -1;
-    for (int b = 0; b < a && same < 0; ++b)
-      if (delay_s(b) == delay_s(a)) same = b;
-    i[static_cast<std::size_t>(a)] = same >= 0 ? i[static_cast<std::size_t>(same)] : after(t - delay_s(a));
-    const std::size_t k = i[static_cast<std::size_t>(a)];
-    u(a) = k == 0 ? 0.0 : cmd(k - 1).u(a);
-  }
-  return u;
-}
+Vec4 CommandHistory::delayed(double t, const Vec4& delay_s) const { return Reader(*this, delay_s).delayed(t); }
 
 void CommandHistory::trim(double t, double keep_s) {
   // Keep the newest command older than t - keep_s: it is still in force there.
@@ -80,7 +67,12 @@ Vec4 CommandHistory::Reader::delayed(double t) {
   for (int a = 0; a < 4; ++a) {
     std::ptrdiff_t& i = next_[static_cast<std::size_t>(a)];
     const double ta = t - delay_s_(a);
-    if (i < 0) i = static_cast<std::ptrdiff_t>(h_.after(ta));  // the first lookup searches
+    if (i < 0) {
+      // The first lookup searches, once for axes with the same delay (z and yaw, usually).
+      for (int b = 0; b < a && i < 0; ++b)
+        if (delay_s_(b) == delay_s_(a)) i = next_[static_cast<std::size_t>(b)];
+      if (i < 0) i = static_cast<std::ptrdiff_t>(h_.after(ta));
+    }
     while (i < n && h_.cmd(static_cast<std::size_t>(i)).t <= ta) ++i;
     u(a) = i == 0 ? 0.0 : h_.cmd(static_cast<std::size_t>(i - 1)).u(a);
   }
