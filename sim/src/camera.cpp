@@ -26,7 +26,8 @@ cv::Mat dist_coeffs(const CameraParams& c) {
           c.distortion[4]);
 }
 
-// A camera-frame point the lens model holds for: in front, and not too far off axis.
+// A camera-frame point the lens model (OpenCV's plumb_bob) holds for: in front, and not farther
+// off axis than kMaxTanOffAxis, beyond which the polynomial distortion means nothing.
 bool projectable(const cv::Point3d& p) { return p.z > 0.05 && std::hypot(p.x, p.y) <= kMaxTanOffAxis * p.z; }
 
 // Projects camera-frame points; false if any is unusable.
@@ -55,12 +56,6 @@ bool segment_hits_quad(const Vec3& a, const Vec3& b, const std::vector<Vec3>& q)
 }
 
 }  // namespace
-
-std::optional<Vec2> project_point(const CameraParams& cam, const Vec3& p_c) {
-  std::vector<cv::Point2d> px;
-  if (!project_all(cam, {cv::Point3d(p_c(0), p_c(1), p_c(2))}, px)) return std::nullopt;
-  return Vec2(px[0].x, px[0].y);
-}
 
 MarkVisibility mark_visibility(const CameraParams& cam, const MarkerParams& mark, const CameraSimParams& sim,
                                const CameraPose& pose) {

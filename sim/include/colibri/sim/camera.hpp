@@ -14,11 +14,6 @@
 
 namespace colibri::sim {
 
-/// Projects camera-frame points (m) to distorted pixels with OpenCV's plumb_bob model. Points
-/// behind the camera or farther than 60 degrees off axis give nullopt (the polynomial distortion
-/// is not meaningful there).
-std::optional<Vec2> project_point(const CameraParams& cam, const Vec3& p_c);
-
 /// What the camera can see of the mark from a pose, without rendering.
 struct MarkVisibility {
   std::array<bool, 4> seen{};           ///< blob i is in the image, in front, in range, unoccluded
