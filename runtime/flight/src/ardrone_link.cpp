@@ -21,12 +21,14 @@ namespace {
 constexpr double kCommandPeriod = 0.03;  // s: the drone wants a command at least this often
 // navdata_options: the demo, time and raw-measures options (bits of their tags)
 constexpr std::uint32_t kNavdataOptions = (1u << kTagDemo) | (1u << kTagTime) | (1u << kTagRawMeasures);
+// This machine: where an emulator runs, and the only place lockstep may fly.
+bool loopback(const std::string& host) { return host.rfind("127.", 0) == 0; }
 }  // namespace
 
 void ArdroneLinkOptions::validate() const {
   if (port_base < 1 || port_base > 65533) throw InputError("fly: --port-base must be in [1, 65533]");
   if (!(connect_timeout_s > 0.0) || !(lockstep_timeout_s > 0.0)) throw InputError("fly: link timeouts must be > 0 s");
-  if (lockstep && host.rfind("127.", 0) != 0)
+  if (lockstep && !loopback(host))
     throw InputError("fly: --lockstep is for the emulator on this machine (a 127.x.x.x address), not " + host +
                      ": it turns off the keep-alive and the hover on navdata silence");
 }
@@ -62,7 +64,7 @@ void ArdroneLink::connect() {
   };
   if (!repeat_until(deadline, 0.2, configure, [](const Nav& n) { return (n.state & kStateCommandAck) != 0; }))
     throw std::runtime_error("AR.Drone at " + o_.host + ": configuration not acknowledged" +
-                             (o_.lockstep || o_.host.rfind("127.", 0) != 0 ? "" : " (an emulator in lockstep answers fly --lockstep only)"));
+                             (o_.lockstep || !loopback(o_.host) ? "" : " (an emulator in lockstep answers fly --lockstep only)"));
   bool video_enabled = false;
   if (!repeat_until(deadline, 0.2, [&] { send_commands(at_->ctrl(5, 0)); }, [&](const Nav& n) {
         video_enabled = (n.state & kStateVideoEnabled) != 0;
