@@ -6,6 +6,8 @@
 
 #include <cmath>
 
+#include "colibri/ardrone/navdata.hpp"
+#include "colibri/ardrone/socket.hpp"
 #include "colibri/core/error.hpp"
 #include "colibri/core/flight_log.hpp"
 #include "colibri/emulator/emulator.hpp"
@@ -136,6 +138,35 @@ TEST(Lockstep, AFlightEndedByTheDronesStateStillLands) {
   EXPECT_EQ(up.link.end_reason().rfind("low battery (3", 0), 0u) << up.link.end_reason();  // 40 % less the take-off's drain
   EXPECT_EQ(s.cycles, 0u);
   EXPECT_EQ(drone.finish().landings, 1u);
+}
+
+TEST(Lockstep, AMalformedSyncIsCountedAndTheEmulatorWaitsForAGoodOne) {
+  // A client speaking the protocol by hand: wake-up, then syncs for the first packet.
+  emulator::EmulatorOptions eo = lockstep_drone(4, *missions::builtin("hover"));
+  eo.video = false;
+  emulator::EmulatorStats st;
+  {
+    Drone drone(eo);
+    ardrone::UdpSocket client("127.0.0.1", 0);
+    const auto nav = ardrone::Endpoint::of("127.0.0.1", eo.port_base), at = ardrone::Endpoint::of("127.0.0.1", eo.port_base + 2);
+    std::optional<std::vector<std::uint8_t>> first;
+    for (int i = 0; i < 50 && !first; ++i) {  // until the emulator listens
+      const std::uint8_t wake[4] = {1, 0, 0, 0};
+      client.send_to(nav, wake);
+      first = client.receive(0.1);
+    }
+    ASSERT_TRUE(first) << "no navdata for the wake-up";
+    const std::uint32_t seq = ardrone::decode_navdata(*first).sequence;
+    client.send_to(at, "AT*COLIBRI_SYNC=1,first\r");  // not a number: an error, and no step
+    EXPECT_FALSE(client.receive(0.3)) << "the emulator stepped on a malformed sync";
+    client.send_to(at, "AT*COLIBRI_SYNC=2," + std::to_string(seq) + "\r");
+    const auto next = client.receive(2.0);  // demo mode: the next packet 1/15 s of emulator time on
+    ASSERT_TRUE(next) << "no step after the good sync";
+    EXPECT_GT(ardrone::decode_navdata(*next).sequence, seq);
+    st = drone.finish();
+  }
+  EXPECT_EQ(st.at_errors, 1u);
+  EXPECT_EQ(st.at_commands, 2u);
 }
 
 TEST(Lockstep, RefusesLinkFaultsAndADroneElsewhere) {
