@@ -255,6 +255,119 @@ TEST(Filter, GateReopensWhenTheEstimateHasLostTheMark) {
   EXPECT_NEAR(kf.state().x(kX), 1.0, 0.05);
 }
 
+// A random symmetric positive definite P; with `coupled` false it has no covariance between
+// {z, zdot} and the other states, the structure a flight's P keeps.
+Mat8 random_covariance(std::mt19937_64& rng, bool coupled) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  Mat8 l;
+  for (int i = 0; i < 8; ++i)
+    for (int j = 0; j < 8; ++j) l(i, j) = 0.1 * n(rng);
+  Mat8 p = l * l.transpose() + 0.01 * Mat8::Identity();
+  if (!coupled)
+    for (int i : {kX, kY, kPsi, kXDot, kYDot, kPsiDot})
+      for (int j : {kZ, kZDot}) p(i, j) = p(j, i) = 0.0;
+  return p;
+}
+
+// The textbook Joseph-form update with dense matrices: x + K nu and (I - K H) P (I - K H)^T + K R K^T.
+template <int M>
+void textbook_update(const FilterState& s, const Eigen::Matrix<double, M, 8>& h, const Eigen::Matrix<double, M, 1>& nu,
+                     const Eigen::Matrix<double, M, M>& r, Vec8& x, Mat8& p, double& nis) {
+  const Eigen::Matrix<double, M, M> sm = h * s.P * h.transpose() + r;
+  const Eigen::Matrix<double, 8, M> k = s.P * h.transpose() * sm.inverse();
+  const Mat8 ikh = Mat8::Identity() - k * h;
+  x = s.x + k * nu;
+  p = ikh * s.P * ikh.transpose() + k * r * k.transpose();
+  nis = nu.dot(sm.inverse() * nu);
+}
+
+TEST(Filter, UpdatesAndPredictionsAreTheTextbookOnesWhetherOrNotZIsCoupled) {
+  // The filter updates z and zdot apart from the other states when P allows it, and the whole P
+  // otherwise: both must be the textbook filter.
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const FilterParams f = params();
+  for (int coupled = 0; coupled < 2; ++coupled) {
+    for (int trial = 0; trial < 20; ++trial) {
+      FilterState s;
+      for (int i = 0; i < 8; ++i) s.x(i) = 0.5 * n(rng);
+      s.P = random_covariance(rng, coupled);
+      NavSample nav;
+      nav.z = s.x(kZ) + 0.1 * n(rng);
+      nav.yaw = wrap_angle(s.x(kPsi) + 0.1 * n(rng));
+      nav.vx_b = n(rng);
+      nav.vy_b = n(rng);
+      const NavMeasurement m = navdata_measurement(nav, f);
+      // Navdata, eq. (8): H selects z, psi, xdot, ydot.
+      Eigen::Matrix<double, 4, 8> h8 = Eigen::Matrix<double, 4, 8>::Zero();
+      h8(0, kZ) = h8(1, kPsi) = h8(2, kXDot) = h8(3, kYDot) = 1.0;
+      const Vec4 nu(m.z(0) - s.x(kZ), wrap_angle(m.z(1) - s.x(kPsi)), m.z(2) - s.x(kXDot), m.z(3) - s.x(kYDot));
+      Vec8 x;
+      Mat8 p;
+      double nis = 0;
+      textbook_update<4>(s, h8, nu, m.r, x, p, nis);
+      const UpdateResult r = update_navdata(s, m);
+      EXPECT_LT((r.s.x - x).norm(), 1e-12) << coupled << " " << trial;
+      EXPECT_LT((r.s.P - p).norm(), 1e-12 * p.norm()) << coupled << " " << trial;
+      EXPECT_NEAR(r.nis, nis, 1e-10 * nis);
+      EXPECT_NEAR(r.log_det_s, std::log((h8 * s.P * h8.transpose() + m.r).determinant()), 1e-10);
+      // Fix, eq. (10): H selects x, y.
+      const VisualFix fix{0.0, s.x(kX) + 0.05 * n(rng), s.x(kY) + 0.05 * n(rng)};
+      Eigen::Matrix<double, 2, 8> h2 = Eigen::Matrix<double, 2, 8>::Zero();
+      h2(0, kX) = h2(1, kY) = 1.0;
+      const Eigen::Matrix2d r2 = Eigen::Vector2d(f.meas_vis_x * f.meas_vis_x, f.meas_vis_y * f.meas_vis_y).asDiagonal();
+      textbook_update<2>(s, h2, Vec2(fix.x_w - s.x(kX), fix.y_w - s.x(kY)), r2, x, p, nis);
+      const UpdateResult rf = update_fix(s, fix, f, 0.0);
+      x(kPsi) = wrap_angle(x(kPsi));
+      EXPECT_LT((rf.s.x - x).norm(), 1e-12);
+      EXPECT_LT((rf.s.P - p).norm(), 1e-12 * p.norm());
+      EXPECT_NEAR(rf.nis, nis, 1e-10 * nis);
+      // Constant-velocity prediction, eq. (6): F = [I, dt I; 0, I], Q per axis.
+      const double dt = 0.005;
+      Mat8 fm = Mat8::Identity();
+      fm.topRightCorner<4, 4>() = dt * Eigen::Matrix4d::Identity();
+      Mat8 q = Mat8::Zero();
+      for (int i = 0; i < 4; ++i) {
+        const double q2 = f.process_accel(i) * f.process_accel(i);
+        q(i, i) = q2 * dt * dt * dt / 3.0;
+        q(i, i + 4) = q(i + 4, i) = q2 * dt * dt / 2.0;
+        q(i + 4, i + 4) = q2 * dt;
+      }
+      q(kX, kX) += f.position_walk * f.position_walk * dt;
+      q(kY, kY) += f.position_walk * f.position_walk * dt;
+      const FilterState pr = predict(s, s.t + dt, f);
+      EXPECT_LT((pr.P - (fm * s.P * fm.transpose() + q)).norm(), 1e-12 * s.P.norm());
+      if (!coupled) {
+        // The structure holds: no covariance between {z, zdot} and the rest, exactly.
+        for (const Mat8* out : {&r.s.P, &rf.s.P, &pr.P})
+          for (int i : {kX, kY, kPsi, kXDot, kYDot, kPsiDot})
+            for (int j : {kZ, kZDot}) EXPECT_EQ((*out)(i, j), 0.0);
+      }
+    }
+  }
+}
+
+TEST(Filter, ModelPredictionOfADecoupledCovarianceIsTheWholeMatrixOne) {
+  // With the model, the Jacobian couples psi and the velocities; z stays apart. The same P with a
+  // negligible coupling goes through the whole 8x8: both must agree to rounding.
+  std::mt19937_64 rng(12);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const ModelParams model = *default_params().model;
+  for (int trial = 0; trial < 20; ++trial) {
+    FilterState s;
+    for (int i = 0; i < 8; ++i) s.x(i) = 0.5 * n(rng);
+    s.P = random_covariance(rng, false);
+    FilterState nudged = s;
+    nudged.P(kX, kZ) = nudged.P(kZ, kX) = 1e-300;
+    const Vec4 u(0.3 * n(rng), 0.3 * n(rng), 0.2 * n(rng), 0.5 * n(rng));
+    const FilterState a = predict(s, 0.01, params(), PredictionModel{&model}, u);
+    const FilterState b = predict(nudged, 0.01, params(), PredictionModel{&model}, u);
+    EXPECT_EQ(a.x, b.x);
+    EXPECT_LT((a.P - b.P).norm(), 1e-14 * a.P.norm()) << trial;
+    EXPECT_GT(std::abs(a.P(kX, kPsi)), 0.0);  // the heading's coupling is carried
+  }
+}
+
 TEST(Filter, NonPositiveStandardDeviationsAreRefusedByName) {
   FilterParams f = params();
   f.meas_vis_x = 0.0;

@@ -43,52 +43,148 @@ Jacobian model_jacobian(const Vec8& x, const Vec4& u, const ModelGains<double>& 
   return a;
 }
 
-// A m, row by row over A's non-zeros (a dense 8x8 product costs several times as much); row-major
-// so that each row is contiguous.
-using RowMat8 = Eigen::Matrix<double, 8, 8, Eigen::RowMajor>;
-RowMat8 times_jacobian(const Jacobian& a, const RowMat8& m) {
-  RowMat8 out;
-  out.topRows<4>() = m.bottomRows<4>();
-  out.row(kXDot) = a.xd_psi * m.row(kPsi) + a.xd_xd * m.row(kXDot) + a.xd_yd * m.row(kYDot);
-  out.row(kYDot) = a.yd_psi * m.row(kPsi) + a.yd_xd * m.row(kXDot) + a.yd_yd * m.row(kYDot);
-  out.row(kZDot) = a.zd_zd * m.row(kZDot);
-  out.row(kPsiDot) = a.psid_psid * m.row(kPsiDot);
+// The covariance's blocks. z and zdot meet no other state: model (3)'s z row is K5 u_z - K6 zdot
+// alone, Q is per axis, and no measurement's noise couples z to another channel (R's z row is
+// diagonal). A P that starts block-diagonal in {x, y, psi, xdot, ydot, psidot} and {z, zdot} stays
+// so through every prediction and update, and the filter's products then run over a 6x6 and a 2x2
+// block: about half the arithmetic of the whole 8x8, which a late fix's replay repeats 20 times.
+template <int N>
+struct Block {
+  std::array<int, N> states;  // the block's eq. (5) indices, ascending
+  std::array<int, 8> at;      // each eq. (5) state's place in the block, -1 when not in it
+};
+constexpr Block<8> kWhole{{kX, kY, kZ, kPsi, kXDot, kYDot, kZDot, kPsiDot}, {0, 1, 2, 3, 4, 5, 6, 7}};
+constexpr Block<6> kPlanar{{kX, kY, kPsi, kXDot, kYDot, kPsiDot}, {0, 1, -1, 2, 3, 4, -1, 5}};
+constexpr Block<2> kVertical{{kZ, kZDot}, {-1, -1, 0, -1, -1, -1, 1, -1}};
+
+// Whether P has no covariance between the planar and the vertical block, so that each can be
+// predicted and updated on its own.
+bool separable(const Mat8& p) {
+  for (int i : kPlanar.states)
+    for (int j : kVertical.states)
+      if (p(i, j) != 0.0 || p(j, i) != 0.0) return false;
+  return true;
+}
+
+template <int N>
+using BlockMat = Eigen::Matrix<double, N, N>;
+template <int N>
+using RowBlockMat = Eigen::Matrix<double, N, N, Eigen::RowMajor>;
+
+template <int N, const Block<N>& B, typename Out>
+void gather(const Mat8& p, Out& out) {
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j < N; ++j) out(i, j) = p(B.states[i], B.states[j]);
+}
+template <int N, const Block<N>& B, typename In>
+void scatter(const In& in, Mat8& p) {
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j < N; ++j) p(B.states[i], B.states[j]) = in(i, j);
+}
+
+// A m over a block, row by row over A's non-zeros (a dense product costs several times as much);
+// row-major so that each row is contiguous. A block holds every state its rows of A read.
+template <int N, const Block<N>& B>
+RowBlockMat<N> times_jacobian(const Jacobian& a, const RowBlockMat<N>& m) {
+  constexpr const std::array<int, 8>& at = B.at;
+  RowBlockMat<N> out;
+  for (int i = 0; i < 4; ++i)  // d(position)/d(rate) = I
+    if (at[i] >= 0) out.row(at[i]) = m.row(at[i + 4]);
+  if constexpr (at[kXDot] >= 0) {
+    out.row(at[kXDot]) = a.xd_psi * m.row(at[kPsi]) + a.xd_xd * m.row(at[kXDot]) + a.xd_yd * m.row(at[kYDot]);
+    out.row(at[kYDot]) = a.yd_psi * m.row(at[kPsi]) + a.yd_xd * m.row(at[kXDot]) + a.yd_yd * m.row(at[kYDot]);
+  }
+  if constexpr (at[kZDot] >= 0) out.row(at[kZDot]) = a.zd_zd * m.row(at[kZDot]);
+  if constexpr (at[kPsiDot] >= 0) out.row(at[kPsiDot]) = a.psid_psid * m.row(at[kPsiDot]);
   return out;
 }
 
-// Joseph-form update for a measurement of the states idx (H has one 1 per row, at column idx[i]:
-// every row of eqs. (8) and (10) is such a selection); nu is the innovation. The products exploit
-// that selection (H P is M rows of P, (I - K H) A is A - K times M rows of A) and are coefficient-
-// based: at these sizes Eigen's blocked matrix product spends most of its time packing.
-template <int M>
-UpdateResult joseph_update(const FilterState& s, const std::array<int, M>& idx, const Eigen::Matrix<double, M, 1>& nu,
-                           const Eigen::Matrix<double, M, M>& r, double gate_chi2, bool figures = true) {
+// A block of F P F^T + Q over dt, F = I + G with G = A dt + A^2 dt^2 / 2 (the second-order
+// transition; exact for eq. (6), where A^2 = 0): F P F^T = P + G P + (G P)^T + G (G P)^T, P
+// symmetric. Q from the white-noise-acceleration densities per axis, plus the position walk.
+template <int N, const Block<N>& B>
+void propagate(const Mat8& p_in, const Jacobian& a, double dt, const FilterParams& f, Mat8& p_out) {
+  constexpr const std::array<int, 8>& at = B.at;
+  RowBlockMat<N> q = RowBlockMat<N>::Zero();
+  for (int i = 0; i < 4; ++i) {
+    if (at[i] < 0) continue;
+    const double q2 = f.process_accel(i) * f.process_accel(i);
+    q(at[i], at[i]) = q2 * dt * dt * dt / 3.0;
+    q(at[i], at[i + 4]) = q(at[i + 4], at[i]) = q2 * dt * dt / 2.0;
+    q(at[i + 4], at[i + 4]) = q2 * dt;
+  }
+  for (int i : {kX, kY})
+    if (at[i] >= 0) q(at[i], at[i]) += f.position_walk * f.position_walk * dt;
+  const auto times_g = [&](const RowBlockMat<N>& m) -> RowBlockMat<N> {
+    const RowBlockMat<N> am = times_jacobian<N, B>(a, m);
+    return dt * am + (0.5 * dt * dt) * times_jacobian<N, B>(a, am);
+  };
+  RowBlockMat<N> p0;
+  gather<N, B>(p_in, p0);
+  const RowBlockMat<N> gp = times_g(p0);
+  const RowBlockMat<N> pgt = gp.transpose();
+  const RowBlockMat<N> p1 = p0 + gp + pgt + times_g(pgt) + q;
+  scatter<N, B>(RowBlockMat<N>(0.5 * (p1 + p1.transpose())), p_out);
+}
+
+// The part of a measurement update that falls in one block: M of its states, idx (block-local; H
+// has one 1 per row, at column idx[i]: every row of eqs. (8) and (10) is such a selection), their
+// innovation nu and noise r. The products exploit the selection (H P is M rows of P, (I - K H) A
+// is A - K times M rows of A) and are coefficient-based: at these sizes Eigen's blocked matrix
+// product spends most of its time packing.
+template <int N, const Block<N>& B, int M>
+struct BlockUpdate {
+  std::array<int, M> idx;
+  Eigen::Matrix<double, M, 1> nu;
+  Eigen::Matrix<double, M, M> r;
+  BlockMat<N> p;                  // the block of P
+  Eigen::Matrix<double, M, N> hp;  // H P
+  Eigen::Matrix<double, M, M> s;  // H P H^T + R
+  Eigen::Matrix<double, M, M> s_inv;
+
+  // `states`: the measured eq. (5) indices.
+  BlockUpdate(const Mat8& p_full, const std::array<int, M>& states, const Eigen::Matrix<double, M, 1>& nu_,
+              const Eigen::Matrix<double, M, M>& r_)
+      : nu(nu_), r(r_) {
+    for (int i = 0; i < M; ++i) idx[i] = B.at[states[i]];
+    gather<N, B>(p_full, p);
+    for (int i = 0; i < M; ++i) hp.row(i) = p.row(idx[i]);
+    s = r;
+    for (int j = 0; j < M; ++j) s.col(j) += hp.col(idx[j]);
+    // S is at most 4x4 and symmetric positive definite (R > 0): Eigen's closed-form fixed-size
+    // inverse is exact enough and several times cheaper than a factorization's triangular solves.
+    s_inv = s.inverse();
+  }
+  double nis() const { return nu.dot(s_inv * nu); }
+  // Joseph form: (I - K H) P (I - K H)^T + K R K^T, and x + K nu.
+  void apply(FilterState& out) const {
+    const Eigen::Matrix<double, N, M> k = hp.transpose().lazyProduct(s_inv);  // P H^T S^-1 (P symmetric)
+    const Eigen::Matrix<double, N, 1> dx = k.lazyProduct(nu);
+    for (int i = 0; i < N; ++i) out.x(B.states[i]) += dx(i);
+    const BlockMat<N> a = p - k.lazyProduct(hp);  // (I - K H) P
+    Eigen::Matrix<double, N, M> ah;              // A H^T: the columns idx of A
+    for (int i = 0; i < M; ++i) ah.col(i) = a.col(idx[i]);
+    const Eigen::Matrix<double, N, M> ah_kr = ah - k.lazyProduct(r);  // A H^T - K R
+    const BlockMat<N> pn = a - ah_kr.lazyProduct(k.transpose());
+    scatter<N, B>(BlockMat<N>(0.5 * (pn + pn.transpose())), out.P);
+  }
+};
+
+// Applies the update's parts (one per block, their S together block-diagonal) to s: NIS and log
+// det S add over the parts. With gate_chi2 > 0 an update whose NIS exceeds it is not applied.
+template <typename... Parts>
+UpdateResult update(const FilterState& s, double gate_chi2, bool figures, const Parts&... parts) {
   UpdateResult out;
   out.s = s;
-  out.dof = M;
-  Eigen::Matrix<double, M, 8> hp;  // H P
-  for (int i = 0; i < M; ++i) hp.row(i) = s.P.row(idx[i]);
-  Eigen::Matrix<double, M, M> S = r;  // H P H^T + R
-  for (int j = 0; j < M; ++j) S.col(j) += hp.col(idx[j]);
-  // S is at most 4x4 and symmetric positive definite (R > 0): Eigen's closed-form fixed-size
-  // inverse is exact enough and several times cheaper than a factorization's triangular solves.
-  const Eigen::Matrix<double, M, M> s_inv = S.inverse();
-  if (figures || gate_chi2 > 0.0) out.nis = nu.dot(s_inv * nu);
-  if (figures) out.log_det_s = std::log(S.determinant());
+  out.dof = (0 + ... + static_cast<int>(parts.nu.size()));
+  if (figures || gate_chi2 > 0.0) out.nis = (0.0 + ... + parts.nis());
+  if (figures) out.log_det_s = std::log((1.0 * ... * parts.s.determinant()));
   if (gate_chi2 > 0.0 && !(out.nis <= gate_chi2)) {
     out.accepted = false;
     return out;
   }
-  const Eigen::Matrix<double, 8, M> K = hp.transpose().lazyProduct(s_inv);  // P H^T S^-1 (P symmetric)
-  out.s.x = s.x + K.lazyProduct(nu);
+  (parts.apply(out.s), ...);
   out.s.x(kPsi) = wrap_angle(out.s.x(kPsi));
-  // (I - K H) P (I - K H)^T + K R K^T
-  Mat8 a = s.P - K.lazyProduct(hp);  // (I - K H) P
-  Eigen::Matrix<double, 8, M> ah;    // A H^T: the columns idx of A
-  for (int i = 0; i < M; ++i) ah.col(i) = a.col(idx[i]);
-  const Eigen::Matrix<double, 8, M> ah_kr = ah - K.lazyProduct(r);  // A H^T - K R
-  out.s.P = a - ah_kr.lazyProduct(K.transpose());
-  out.s.P = 0.5 * (out.s.P + out.s.P.transpose());
   return out;
 }
 
@@ -116,27 +212,13 @@ FilterState predict(const FilterState& s, double t, const FilterParams& f, const
     for (int i = 0; i < 4; ++i) out.x(i) += dt * s.x(i + 4);
   }
   out.x(kPsi) = wrap_angle(out.x(kPsi));
-  // White-noise acceleration per axis (x, y, z, yaw).
-  Mat8 Q = Mat8::Zero();
-  for (int i = 0; i < 4; ++i) {
-    const double q2 = f.process_accel(i) * f.process_accel(i);
-    Q(i, i) = q2 * dt * dt * dt / 3.0;
-    Q(i, i + 4) = Q(i + 4, i) = q2 * dt * dt / 2.0;
-    Q(i + 4, i + 4) = q2 * dt;
+  if (separable(s.P)) {
+    out.P.setZero();
+    propagate<6, kPlanar>(s.P, a, dt, f, out.P);
+    propagate<2, kVertical>(s.P, a, dt, f, out.P);
+  } else {
+    propagate<8, kWhole>(s.P, a, dt, f, out.P);
   }
-  Q(kX, kX) += f.position_walk * f.position_walk * dt;
-  Q(kY, kY) += f.position_walk * f.position_walk * dt;
-  // F = I + G with G = A dt + A^2 dt^2 / 2 (the second-order transition; exact for eq. (6), where
-  // A^2 = 0). F P F^T = P + G P + (G P)^T + G (G P)^T, P symmetric.
-  const auto times_g = [&](const RowMat8& p) -> RowMat8 {
-    const RowMat8 am = times_jacobian(a, p);
-    return dt * am + (0.5 * dt * dt) * times_jacobian(a, am);
-  };
-  const RowMat8 p0 = s.P;
-  const RowMat8 gp = times_g(p0);
-  const RowMat8 pgt = gp.transpose();
-  out.P = p0 + gp + pgt + times_g(pgt) + Q;
-  out.P = 0.5 * (out.P + out.P.transpose());
   return out;
 }
 
@@ -156,9 +238,16 @@ NavMeasurement navdata_measurement(const NavSample& nav, const FilterParams& f) 
 }
 
 UpdateResult update_navdata(const FilterState& s, const NavMeasurement& m, bool figures) {
-  const std::array<int, 4> h{kZ, kPsi, kXDot, kYDot};  // the rows of eq. (8)
   const Vec4 nu(m.z(0) - s.x(kZ), wrap_angle(m.z(1) - s.x(kPsi)), m.z(2) - s.x(kXDot), m.z(3) - s.x(kYDot));
-  return joseph_update<4>(s, h, nu, m.r, 0.0, figures);
+  // The rows of eq. (8): z in the vertical block, psi and the velocities in the planar one, when
+  // nothing couples them.
+  const bool r_separable = m.r.block<1, 3>(0, 1).isZero(0.0) && m.r.block<3, 1>(1, 0).isZero(0.0);
+  if (r_separable && separable(s.P)) {
+    const BlockUpdate<2, kVertical, 1> v(s.P, {kZ}, nu.head<1>(), m.r.topLeftCorner<1, 1>());
+    const BlockUpdate<6, kPlanar, 3> h(s.P, {kPsi, kXDot, kYDot}, nu.tail<3>(), m.r.bottomRightCorner<3, 3>());
+    return update(s, 0.0, figures, v, h);
+  }
+  return update(s, 0.0, figures, BlockUpdate<8, kWhole, 4>(s.P, {kZ, kPsi, kXDot, kYDot}, nu, m.r));
 }
 
 UpdateResult update_navdata(const FilterState& s, const NavSample& nav, const FilterParams& f) {
@@ -166,10 +255,11 @@ UpdateResult update_navdata(const FilterState& s, const NavSample& nav, const Fi
 }
 
 UpdateResult update_fix(const FilterState& s, const VisualFix& fix, const FilterParams& f, double gate_chi2) {
-  const std::array<int, 2> h{kX, kY};  // rows 1-2 of eq. (10)
+  // Rows 1-2 of eq. (10), in the planar block.
   const Vec2 nu(fix.x_w - s.x(kX), fix.y_w - s.x(kY));
   const Eigen::Matrix2d r = Eigen::Vector2d(f.meas_vis_x * f.meas_vis_x, f.meas_vis_y * f.meas_vis_y).asDiagonal();
-  return joseph_update<2>(s, h, nu, r, gate_chi2);
+  if (separable(s.P)) return update(s, gate_chi2, true, BlockUpdate<6, kPlanar, 2>(s.P, {kX, kY}, nu, r));
+  return update(s, gate_chi2, true, BlockUpdate<8, kWhole, 2>(s.P, {kX, kY}, nu, r));
 }
 
 Vec8 start_std() { return (Vec8() << 0.3, 0.3, 0.05, 0.05, 0.1, 0.1, 0.1, 0.1).finished(); }
