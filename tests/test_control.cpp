@@ -101,6 +101,10 @@ TEST(CommandHistory, AReaderGivesWhatDelayedGivesAtEachStep) {
   // and a reader that starts late searches its first lookup
   CommandHistory::Reader late(h, delay);
   EXPECT_EQ(late.delayed(1.25), Vec4(128, 1128, 2152, 3160));  // sent at 1, 1, 1.1875, 1.25
+  // and one of z and yaw alone reads those and 0 for the others
+  CommandHistory::Reader vertical(h, delay, {false, false, true, true});
+  EXPECT_EQ(vertical.delayed(1.25), Vec4(0, 0, 2152, 3160));
+  EXPECT_EQ(vertical.delayed(1.5), Vec4(0, 0, h.delayed(1.5, delay)(2), h.delayed(1.5, delay)(3)));
 }
 
 TEST(CommandHistory, ACommandStampedBeforeTheNewestReplacesIt) {

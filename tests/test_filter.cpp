@@ -185,6 +185,32 @@ TEST(Filter, LateFixAtItsCaptureTimeEqualsFusingItInOrder) {
   EXPECT_GT((as_current.state().x - late.state().x).norm(), 1e-3);
 }
 
+TEST(Filter, ALateFixLeavesTheVerticalEstimateAsItWas) {
+  // GIVEN two filters with the model's prediction fed the same navdata and commands (climbing,
+  // turning), one of which gets a fix captured between samples 30 and 31, 25 samples late
+  const ModelParams model = *default_params().model;
+  KalmanFilter with_fix(params(), FilterOptions{}, model), without(params(), FilterOptions{}, model);
+  with_fix.reset(0.0, Vec8::Zero(), Vec8::Constant(0.2));
+  without.reset(0.0, Vec8::Zero(), Vec8::Constant(0.2));
+  const Vec4 u(0.2, -0.1, 0.5, 0.3);
+  for (int k = 1; k <= 55; ++k) {
+    NavSample n = nav_at(k);
+    n.z = 1.0 + 0.01 * k;
+    n.yaw = 0.002 * k;
+    with_fix.add_navdata(n, u);
+    without.add_navdata(n, u);
+  }
+  ASSERT_TRUE(with_fix.add_fix({0.005 * 30.5, 0.05, -0.03}));
+  // THEN the fix moved the horizontal estimate, and z, zdot and their covariance not at all: the
+  // fix says nothing of them, and nothing couples them to x and y
+  EXPECT_GT(std::abs(with_fix.state().x(kX) - without.state().x(kX)), 1e-3);
+  for (int i : {kZ, kZDot}) {
+    EXPECT_EQ(with_fix.state().x(i), without.state().x(i));
+    for (int j : {kZ, kZDot}) EXPECT_EQ(with_fix.state().P(i, j), without.state().P(i, j));
+    for (int j : {kX, kY, kPsi, kXDot, kYDot, kPsiDot}) EXPECT_EQ(with_fix.state().P(i, j), 0.0);
+  }
+}
+
 TEST(Filter, FixOlderThanTheHistoryIsFusedAsCurrentAndCounted) {
   FilterOptions o;
   o.history_s = 0.05;

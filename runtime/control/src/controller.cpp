@@ -59,12 +59,14 @@ void CommandHistory::trim(double t, double keep_s) {
   }
 }
 
-CommandHistory::Reader::Reader(const CommandHistory& h, const Vec4& delay_s) : h_(h), delay_s_(delay_s) {}
+CommandHistory::Reader::Reader(const CommandHistory& h, const Vec4& delay_s, std::array<bool, 4> axes)
+    : h_(h), delay_s_(delay_s), axes_(axes) {}
 
 Vec4 CommandHistory::Reader::delayed(double t) {
   const auto n = static_cast<std::ptrdiff_t>(h_.size());
-  Vec4 u;
+  Vec4 u = Vec4::Zero();
   for (int a = 0; a < 4; ++a) {
+    if (!axes_[static_cast<std::size_t>(a)]) continue;
     std::ptrdiff_t& i = next_[static_cast<std::size_t>(a)];
     const double ta = t - delay_s_(a);
     if (i < 0) {
@@ -85,7 +87,7 @@ DelayPredictor::DelayPredictor(const ModelParams& m, double step_s)
 Vec8 DelayPredictor::ahead(const Vec8& x, double t, double h, const CommandHistory& sent, bool horizontal) const {
   Vec8 s = x;
   double tau = 0.0;
-  CommandHistory::Reader commands(sent, m_.delay_s);
+  CommandHistory::Reader commands(sent, m_.delay_s, {horizontal, horizontal, true, true});
   while (tau < h - 1e-12) {
     const double dt = std::min(step_s_, h - tau);
     const Vec4 u = commands.delayed(t + tau);

@@ -188,6 +188,60 @@ UpdateResult update(const FilterState& s, double gate_chi2, bool figures, const 
   return out;
 }
 
+// The state predicted dt > 0 ahead (psi wrapped), and in `a` the Jacobian at s.x (all zero for
+// eq. (6)).
+Vec8 predicted_state(const Vec8& x, double dt, const PredictionModel& m, const Vec4& u_delayed, Jacobian& a) {
+  Vec8 out;
+  if (m.model) {
+    // Model (3), the same step function the simulator's linear plant flies.
+    if (dt != m.cached_dt || m.model != m.cached_for) {
+      m.cached = model_discretization<double>(m.model->K, dt);
+      m.cached_dt = dt;
+      m.cached_for = m.model;
+    }
+    out = model_step<double>(x, u_delayed, m.cached, Vec2::Zero());
+    a = model_jacobian(x, u_delayed, m.model->K);
+  } else {
+    // Eq. (6): constant velocity.
+    out = x;
+    for (int i = 0; i < 4; ++i) out(i) += dt * x(i + 4);
+  }
+  out(kPsi) = wrap_angle(out(kPsi));
+  return out;
+}
+
+// The innovation of eq. (8)'s rows z, psi (wrapped), xdot, ydot.
+Vec4 navdata_innovation(const Vec8& x, const NavMeasurement& m) {
+  return Vec4(m.z(0) - x(kZ), wrap_angle(m.z(1) - x(kPsi)), m.z(2) - x(kXDot), m.z(3) - x(kYDot));
+}
+
+// One navdata cycle (predict to t under u, fuse m) on the planar block of s alone, in place; the
+// vertical block of s is left as it is, stale. A late fix's replay needs no more when P is
+// separable and m's z row uncoupled (navdata_measurement's always is): the fix moves no vertical
+// state or covariance, so the stored estimates' vertical blocks stay right.
+void planar_cycle(FilterState& s, double t, const FilterParams& f, const PredictionModel& pm, const Vec4& u,
+                  const NavMeasurement& m) {
+  const double dt = t - s.t;
+  if (dt > 0.0) {
+    Jacobian a;
+    const Vec8 x = predicted_state(s.x, dt, pm, u, a);
+    for (int i : kPlanar.states) s.x(i) = x(i);
+    propagate<6, kPlanar>(s.P, a, dt, f, s.P);  // reads the block before it writes it
+    s.t = t;
+  }
+  BlockUpdate<6, kPlanar, 3>(s.P, {kPsi, kXDot, kYDot}, navdata_innovation(s.x, m).tail<3>(), m.r.bottomRightCorner<3, 3>())
+      .apply(s);
+  s.x(kPsi) = wrap_angle(s.x(kPsi));
+}
+
+// Copies the planar block's states and covariance from `from` into `to`.
+void copy_planar(const FilterState& from, FilterState& to) {
+  for (int i : kPlanar.states) {
+    to.x(i) = from.x(i);
+    for (int j : kPlanar.states) to.P(i, j) = from.P(i, j);
+  }
+}
+
 }  // namespace
 
 FilterState predict(const FilterState& s, double t, const FilterParams& f, const PredictionModel& m,
@@ -197,21 +251,7 @@ FilterState predict(const FilterState& s, double t, const FilterParams& f, const
   FilterState out;
   out.t = t;
   Jacobian a;
-  if (m.model) {
-    // Model (3), the same step function the simulator's linear plant flies.
-    if (dt != m.cached_dt || m.model != m.cached_for) {
-      m.cached = model_discretization<double>(m.model->K, dt);
-      m.cached_dt = dt;
-      m.cached_for = m.model;
-    }
-    out.x = model_step<double>(s.x, u_delayed, m.cached, Vec2::Zero());
-    a = model_jacobian(s.x, u_delayed, m.model->K);
-  } else {
-    // Eq. (6): constant velocity.
-    out.x = s.x;
-    for (int i = 0; i < 4; ++i) out.x(i) += dt * s.x(i + 4);
-  }
-  out.x(kPsi) = wrap_angle(out.x(kPsi));
+  out.x = predicted_state(s.x, dt, m, u_delayed, a);
   if (separable(s.P)) {
     out.P.setZero();
     propagate<6, kPlanar>(s.P, a, dt, f, out.P);
@@ -238,7 +278,7 @@ NavMeasurement navdata_measurement(const NavSample& nav, const FilterParams& f) 
 }
 
 UpdateResult update_navdata(const FilterState& s, const NavMeasurement& m, bool figures) {
-  const Vec4 nu(m.z(0) - s.x(kZ), wrap_angle(m.z(1) - s.x(kPsi)), m.z(2) - s.x(kXDot), m.z(3) - s.x(kYDot));
+  const Vec4 nu = navdata_innovation(s.x, m);
   // The rows of eq. (8): z in the vertical block, psi and the velocities in the planar one, when
   // nothing couples them.
   const bool r_separable = m.r.block<1, 3>(0, 1).isZero(0.0) && m.r.block<3, 1>(1, 0).isZero(0.0);
@@ -334,6 +374,15 @@ bool KalmanFilter::add_fix(const VisualFix& fix) {
   if (!r.accepted) return reject(fix);
   rejected_in_a_row_ = 0;
   FilterState s = r.s;
+  if (separable(s.P)) {
+    // The planar block alone (planar_cycle): the stored measurements come from navdata_measurement.
+    for (std::size_t j = k; j < history_.size(); ++j) {
+      copy_planar(s, history_[j].before);
+      planar_cycle(s, history_[j].nav.t, f_, pm_, history_[j].u, history_[j].m);
+    }
+    copy_planar(s, s_);
+    return true;
+  }
   for (std::size_t j = k; j < history_.size(); ++j) {
     history_[j].before = s;
     s = update_navdata(predict(s, history_[j].nav.t, f_, pm_, history_[j].u), history_[j].m, false).s;

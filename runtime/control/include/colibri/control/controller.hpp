@@ -48,12 +48,14 @@ class CommandHistory {
   /// last instead of searching again. The history must not change while a reader is in use.
   class Reader {
    public:
-    Reader(const CommandHistory& h, const Vec4& delay_s);
+    /// `axes`: the axes looked up; the others read 0 (a z-and-yaw prediction needs no more).
+    Reader(const CommandHistory& h, const Vec4& delay_s, std::array<bool, 4> axes = {true, true, true, true});
     Vec4 delayed(double t);
 
    private:
     const CommandHistory& h_;
     Vec4 delay_s_;
+    std::array<bool, 4> axes_;
     std::array<std::ptrdiff_t, 4> next_{-1, -1, -1, -1};  // per axis: the first command not yet in force (-1: not looked up)
   };
 
