@@ -188,7 +188,7 @@ UpdateResult update(const FilterState& s, double gate_chi2, bool figures, const 
   return out;
 }
 
-// The state predicted dt > 0 ahead (psi wrapped), and in `a` the Jacobian at s.x (all zero for
+// The state x predicted dt > 0 ahead (psi wrapped), and in `a` the Jacobian at x (all zero for
 // eq. (6)).
 Vec8 predicted_state(const Vec8& x, double dt, const PredictionModel& m, const Vec4& u_delayed, Jacobian& a) {
   Vec8 out;
