@@ -2,6 +2,7 @@
 #include "colibri/estimation/filter.hpp"
 
 #include <array>
+#include <cassert>
 #include <cmath>
 #include <string>
 
@@ -215,6 +216,12 @@ Vec4 navdata_innovation(const Vec8& x, const NavMeasurement& m) {
   return Vec4(m.z(0) - x(kZ), wrap_angle(m.z(1) - x(kPsi)), m.z(2) - x(kXDot), m.z(3) - x(kYDot));
 }
 
+// The planar block's part of the navdata update: eq. (8)'s rows psi, xdot, ydot of the innovation
+// nu (all four rows) and of m's noise.
+BlockUpdate<6, kPlanar, 3> planar_navdata_part(const Mat8& p, const Vec4& nu, const NavMeasurement& m) {
+  return BlockUpdate<6, kPlanar, 3>(p, {kPsi, kXDot, kYDot}, nu.tail<3>(), m.r.bottomRightCorner<3, 3>());
+}
+
 // One navdata cycle (predict to t under u, fuse m) on the planar block of s alone, in place; the
 // vertical block of s is left as it is, stale. A late fix's replay needs no more when P is
 // separable and m's z row uncoupled (navdata_measurement's always is): the fix moves no vertical
@@ -229,8 +236,7 @@ void planar_cycle(FilterState& s, double t, const FilterParams& f, const Predict
     propagate<6, kPlanar>(s.P, a, dt, f, s.P);  // reads the block before it writes it
     s.t = t;
   }
-  BlockUpdate<6, kPlanar, 3>(s.P, {kPsi, kXDot, kYDot}, navdata_innovation(s.x, m).tail<3>(), m.r.bottomRightCorner<3, 3>())
-      .apply(s);
+  planar_navdata_part(s.P, navdata_innovation(s.x, m), m).apply(s);
   s.x(kPsi) = wrap_angle(s.x(kPsi));
 }
 
@@ -284,8 +290,7 @@ UpdateResult update_navdata(const FilterState& s, const NavMeasurement& m, bool 
   const bool r_separable = m.r.block<1, 3>(0, 1).isZero(0.0) && m.r.block<3, 1>(1, 0).isZero(0.0);
   if (r_separable && separable(s.P)) {
     const BlockUpdate<2, kVertical, 1> v(s.P, {kZ}, nu.head<1>(), m.r.topLeftCorner<1, 1>());
-    const BlockUpdate<6, kPlanar, 3> h(s.P, {kPsi, kXDot, kYDot}, nu.tail<3>(), m.r.bottomRightCorner<3, 3>());
-    return update(s, 0.0, figures, v, h);
+    return update(s, 0.0, figures, v, planar_navdata_part(s.P, nu, m));
   }
   return update(s, 0.0, figures, BlockUpdate<8, kWhole, 4>(s.P, {kZ, kPsi, kXDot, kYDot}, nu, m.r));
 }
@@ -373,21 +378,16 @@ bool KalmanFilter::add_fix(const VisualFix& fix) {
   fix_logdet_ = r.log_det_s;
   if (!r.accepted) return reject(fix);
   rejected_in_a_row_ = 0;
+  // The planar block alone (planar_cycle). The filter's P is always separable: reset() makes it
+  // diagonal, and every prediction and update keeps it so; the stored measurements come from
+  // navdata_measurement.
   FilterState s = r.s;
-  if (separable(s.P)) {
-    // The planar block alone (planar_cycle): the stored measurements come from navdata_measurement.
-    for (std::size_t j = k; j < history_.size(); ++j) {
-      copy_planar(s, history_[j].before);
-      planar_cycle(s, history_[j].nav.t, f_, pm_, history_[j].u, history_[j].m);
-    }
-    copy_planar(s, s_);
-    return true;
-  }
+  assert(separable(s.P));
   for (std::size_t j = k; j < history_.size(); ++j) {
-    history_[j].before = s;
-    s = update_navdata(predict(s, history_[j].nav.t, f_, pm_, history_[j].u), history_[j].m, false).s;
+    copy_planar(s, history_[j].before);
+    planar_cycle(s, history_[j].nav.t, f_, pm_, history_[j].u, history_[j].m);
   }
-  s_ = s;
+  copy_planar(s, s_);
   return true;
 }
 
