@@ -59,7 +59,40 @@ TEST(FilterTuning, TruthObjectiveRecoversFromStandardDeviationsTenTimesOff) {
     EXPECT_LE(r.after.position_rmse, 1.1 * reference) << "start x" << k << ": before " << r.before.position_rmse;
     EXPECT_LT(r.cost_after, r.cost_before);
     EXPECT_LE(r.evaluations, 151);
+    // and the mean NIS of the navdata and of the fixes lie inside their 95 % bands: the scales
+    // put the z row at 1 and the planar rows at 3, the ratio's penalty the fixes at about 2
+    EXPECT_TRUE(r.after.nav_nis.mean_inside()) << "start x" << k << ": navdata NIS " << r.after.nav_nis.mean;
+    EXPECT_TRUE(r.after.fix_nis.mean_inside()) << "start x" << k << ": fix NIS " << r.after.fix_nis.mean;
+    EXPECT_NEAR(r.after.nav_z_nis.mean, 1.0, 0.01);
+    EXPECT_NEAR(r.after.nav_planar_nis.mean, 3.0, 0.03);
+    EXPECT_EQ(r.replays, 2 * r.evaluations + 1 + kCalibrationPasses);
   }
+}
+
+TEST(FilterTuning, ScalingABlockScalesItsInnovationsAndLeavesTheEstimates) {
+  // GIVEN a flown circle replayed without the fixes' gate (the one part of the filter that a
+  // scale moves), by the defaults and by the defaults with the vertical block's variances x4 and
+  // the planar block's x0.25
+  TempDir dir;
+  const std::vector<FlightLog> logs{circle_log(dir)};
+  estimation::FilterOptions fo;
+  fo.gate = false;
+  Params p = identified();
+  const ReplayFigures a = replay(logs, p, fo);
+  p.filter = scaled(*p.filter, BlockScales{4.0, 0.25});
+  const ReplayFigures b = replay(logs, p, fo);
+  // THEN the estimates are those of the defaults but for the start's covariance, which is the same
+  // in both; each block's innovations scale by the inverse of its factor
+  EXPECT_NEAR(b.position_rmse, a.position_rmse, 1e-3 * a.position_rmse);
+  EXPECT_NEAR(b.z_rmse, a.z_rmse, 1e-3 * a.z_rmse);
+  EXPECT_NEAR(b.yaw_rmse, a.yaw_rmse, 1e-3 * a.yaw_rmse);
+  EXPECT_NEAR(b.nav_z_nis.mean, a.nav_z_nis.mean / 4.0, 0.01 * a.nav_z_nis.mean / 4.0);
+  EXPECT_NEAR(b.nav_planar_nis.mean, a.nav_planar_nis.mean * 4.0, 0.01 * a.nav_planar_nis.mean * 4.0);
+  EXPECT_NEAR(b.fix_nis.mean, a.fix_nis.mean * 4.0, 0.01 * a.fix_nis.mean * 4.0);
+  // and the scales that calibration derives put each block's navdata rows at their dof
+  const BlockScales s = consistency_scales(a);
+  EXPECT_DOUBLE_EQ(s.vertical, a.nav_z_nis.mean);
+  EXPECT_DOUBLE_EQ(s.planar, a.nav_planar_nis.mean / 3.0);
 }
 
 TEST(FilterTuning, LikelihoodFindsTheNavdataNoiseWithoutTruth) {

@@ -629,7 +629,8 @@ int run(int argc, char** argv) {
           << " rad; NEES mean " << fmt(f.nees.mean, 2) << " (95 % band " << fmt(f.nees.mean_lo, 2) << "-" << fmt(f.nees.mean_hi, 2)
           << ", " << fmt(100 * f.nees.share_in_band, 1) << " % of samples in band); ";
       o << "navdata NIS mean " << fmt(f.nav_nis.mean, 2) << " (band " << fmt(f.nav_nis.mean_lo, 2) << "-" << fmt(f.nav_nis.mean_hi, 2)
-        << ", " << fmt(100 * f.nav_nis.share_in_band, 1) << " % in band), visual NIS mean " << fmt(f.fix_nis.mean, 2) << " (band "
+        << ", " << fmt(100 * f.nav_nis.share_in_band, 1) << " % in band; z " << fmt(f.nav_z_nis.mean, 2) << " of 1, yaw and velocity "
+        << fmt(f.nav_planar_nis.mean, 2) << " of 3), visual NIS mean " << fmt(f.fix_nis.mean, 2) << " (band "
         << fmt(f.fix_nis.mean_lo, 2) << "-" << fmt(f.fix_nis.mean_hi, 2) << ", " << fmt(100 * f.fix_nis.share_in_band, 1)
         << " % in band); nll " << fmt(f.nll, 4) << "\n";
       return o.str();
@@ -643,7 +644,7 @@ int run(int argc, char** argv) {
     }
     write_params(tune_out, p);
     std::cout << line("before", r.before) << line("after", r.after) << "objective " << tune_objective << ": "
-              << fmt(r.cost_before, 5) << " -> " << fmt(r.cost_after, 5) << " in " << r.evaluations << " replays ("
+              << fmt(r.cost_before, 5) << " -> " << fmt(r.cost_after, 5) << " in " << r.evaluations << " candidates, " << r.replays << " replays ("
               << tfo.algorithm << "); wrote " << tune_out << "\n";
   });
 

@@ -17,7 +17,9 @@ namespace {
 // Chi-square quantiles (2.5 % and 97.5 %) for the degrees of freedom used here.
 std::array<double, 2> chi2_band(int dof) {
   switch (dof) {
+    case 1: return {0.000982, 5.0239};
     case 2: return {0.0506, 7.3778};
+    case 3: return {0.2158, 9.3484};
     case 4: return {0.4844, 11.1433};
     default: return {2.1797, 17.5345};  // 8
   }
@@ -88,7 +90,7 @@ ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const 
   ReplayFigures out;
   out.has_truth = !logs.empty();
   for (const auto& l : logs) out.has_truth = out.has_truth && l.groups.gt;
-  Acc nav{4}, fix{2}, nees{8};
+  Acc nav{4}, fix{2}, nees{8}, nav_z{1}, nav_planar{3};
   double se_pos = 0, se_z = 0, se_yaw = 0, nll = 0;
   std::size_t n = 0, updates = 0;
   const double log2pi = std::log(2.0 * std::numbers::pi);
@@ -119,6 +121,8 @@ ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const 
       sent.push(r.t, r.u);
       sent.trim(r.t, 1.5);
       nav.add(kf.last_navdata_nis());
+      nav_z.add(kf.last_navdata_vertical_nis());
+      nav_planar.add(kf.last_navdata_nis() - kf.last_navdata_vertical_nis());
       nll += 0.5 * (kf.last_navdata_nis() + kf.last_navdata_log_det_s() + 4 * log2pi);
       ++updates;
       if (r.has_gt) {
@@ -142,12 +146,39 @@ ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const 
   out.nav_nis = nav.get();
   out.fix_nis = fix.get();
   out.nees = nees.get();
+  out.nav_z_nis = nav_z.get();
+  out.nav_planar_nis = nav_planar.get();
   return out;
+}
+
+double planar_consistency_penalty(const ReplayFigures& r) {
+  if (r.nav_planar_nis.n == 0 || r.fix_nis.n == 0 || !(r.nav_planar_nis.mean > 0) || !(r.fix_nis.mean > 0)) return 0.0;
+  // The planar scale puts the navdata's planar rows at their 3 dof; the fixes then sit at 2 / rho.
+  const double rho = (r.nav_planar_nis.mean / 3.0) / (r.fix_nis.mean / 2.0);
+  const double d = std::abs(std::log(rho)) - kPlanarRatioSlack;
+  return d > 0.0 ? d * d : 0.0;
 }
 
 double cost(const ReplayFigures& r, Objective o) {
   if (o == Objective::kNll) return r.nll;
-  return r.position_rmse + r.z_rmse + 1.0 * r.yaw_rmse;  // m, m, rad at 1 m/rad
+  return r.position_rmse + r.z_rmse + 1.0 * r.yaw_rmse  // m, m, rad at 1 m/rad
+         + kConsistencyWeight * planar_consistency_penalty(r);
+}
+
+BlockScales consistency_scales(const ReplayFigures& r) {
+  BlockScales s;
+  if (r.nav_z_nis.n > 0 && r.nav_z_nis.mean > 0) s.vertical = r.nav_z_nis.mean / r.nav_z_nis.dof;
+  if (r.nav_planar_nis.n > 0 && r.nav_planar_nis.mean > 0) s.planar = r.nav_planar_nis.mean / r.nav_planar_nis.dof;
+  return s;
+}
+
+FilterParams scaled(FilterParams f, const BlockScales& s) {
+  const double v = std::sqrt(s.vertical), h = std::sqrt(s.planar);  // on standard deviations
+  f.process_accel(2) *= v;
+  f.meas_z *= v;
+  for (int a : {0, 1, 3}) f.process_accel(a) *= h;
+  for (double* sd : {&f.position_walk, &f.meas_yaw, &f.meas_vx, &f.meas_vy, &f.meas_vis_x, &f.meas_vis_y}) *sd *= h;
+  return f;
 }
 
 FilterTuningResult tune_filter(const std::vector<FlightLog>& logs, const Params& p, const FilterTuningOptions& o) {
@@ -167,16 +198,36 @@ FilterTuningResult tune_filter(const std::vector<FlightLog>& logs, const Params&
     hi[i] = std::log(vals[i].hi);
     x[i] = std::clamp(std::log(*ptr[i]), lo[i], hi[i]);
   }
-  const estimation::FilterOptions fo;
-  FilterTuningResult res;
-  Params q = p;
-  auto eval = [&](const std::vector<double>& v) {
+  auto candidate = [&](const std::vector<double>& v) {
     FilterParams f = start;
     auto fp = fields(f);
     for (std::size_t i = 0; i < v.size(); ++i) *fp[i] = std::exp(v[i]);
+    return f;
+  };
+  const estimation::FilterOptions fo;
+  FilterTuningResult res;
+  Params q = p;
+  auto run = [&](const FilterParams& f) {
     q.filter = f;
+    ++res.replays;
+    return replay(logs, q, fo);
+  };
+  // With the truth objective the scales follow from each replay's innovations (consistency_scales):
+  // a candidate is its ratios, flown at the scales its own innovations give, so that the fixes'
+  // gate, which does not scale, sees it as it will fly. A scale moves the estimates only through
+  // the gate and the start's covariance, which it leaves as it was: each pass nears the fixed point.
+  auto calibrate = [&](FilterParams& f, ReplayFigures& r, int passes) {
+    for (int i = 0; i < passes && o.objective == Objective::kTruth; ++i) {
+      f = scaled(f, consistency_scales(r));
+      r = run(f);
+    }
+  };
+  auto eval = [&](const std::vector<double>& v) {
+    FilterParams f = candidate(v);
     ++res.evaluations;
-    const double c = cost(replay(logs, q, fo), o.objective);
+    ReplayFigures r = run(f);
+    calibrate(f, r, 1);
+    const double c = cost(r, o.objective);
     return std::isfinite(c) ? c : 1e30;
   };
   res.before = replay(logs, p, fo);
@@ -187,12 +238,10 @@ FilterTuningResult tune_filter(const std::vector<FlightLog>& logs, const Params&
   opt.set_maxeval(o.max_evaluations);
   opt.set_xtol_rel(o.relative_tolerance);
   minimize(opt, x, eval);
-  FilterParams tuned = start;
-  auto tp = fields(tuned);
-  for (std::size_t i = 0; i < x.size(); ++i) *tp[i] = std::exp(x[i]);
+  FilterParams tuned = candidate(x);
+  res.after = run(tuned);
+  calibrate(tuned, res.after, kCalibrationPasses);
   res.tuned = tuned;
-  q.filter = tuned;
-  res.after = replay(logs, q, fo);
   res.cost_after = cost(res.after, o.objective);
   return res;
 }

@@ -4,6 +4,7 @@
 #include <array>
 #include <cassert>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include <Eigen/Dense>
@@ -290,9 +291,13 @@ UpdateResult update_navdata(const FilterState& s, const NavMeasurement& m, bool 
   const bool r_separable = m.r.block<1, 3>(0, 1).isZero(0.0) && m.r.block<3, 1>(1, 0).isZero(0.0);
   if (r_separable && separable(s.P)) {
     const BlockUpdate<2, kVertical, 1> v(s.P, {kZ}, nu.head<1>(), m.r.topLeftCorner<1, 1>());
-    return update(s, 0.0, figures, v, planar_navdata_part(s.P, nu, m));
+    UpdateResult out = update(s, 0.0, figures, v, planar_navdata_part(s.P, nu, m));
+    if (figures) out.vertical_nis = v.nis();
+    return out;
   }
-  return update(s, 0.0, figures, BlockUpdate<8, kWhole, 4>(s.P, {kZ, kPsi, kXDot, kYDot}, nu, m.r));
+  UpdateResult out = update(s, 0.0, figures, BlockUpdate<8, kWhole, 4>(s.P, {kZ, kPsi, kXDot, kYDot}, nu, m.r));
+  out.vertical_nis = std::numeric_limits<double>::quiet_NaN();
+  return out;
 }
 
 UpdateResult update_navdata(const FilterState& s, const NavSample& nav, const FilterParams& f) {
@@ -344,6 +349,7 @@ void KalmanFilter::add_navdata(const NavSample& nav, const Vec4& u_delayed) {
   const UpdateResult r = update_navdata(predict(s_, nav.t, f_, pm_, u_delayed), m);
   s_ = r.s;
   nav_nis_ = r.nis;
+  nav_vertical_nis_ = r.vertical_nis;
   nav_logdet_ = r.log_det_s;
   ++stats_.navdata;
 }

@@ -33,6 +33,9 @@ struct ReplayFigures {
   double yaw_rmse = 0.0;       ///< rad
   double nll = 0.0;            ///< negative log-likelihood of every innovation, per update
   Consistency nav_nis, fix_nis, nees;  ///< NEES over the 8 states, with truth
+  /// nav_nis split into its z row (1 dof, the vertical block) and its yaw and velocity rows (3
+  /// dof, the planar block), for a filter whose P keeps the two blocks apart.
+  Consistency nav_z_nis, nav_planar_nis;
 };
 
 /// Replays every log through the runtime's filter (navdata, and the logged fixes at their
@@ -62,11 +65,38 @@ struct FilterTuningResult {
   FilterParams tuned;
   ReplayFigures before, after;
   double cost_before = 0.0, cost_after = 0.0;
-  int evaluations = 0;
+  int evaluations = 0;  ///< candidates the search tried
+  int replays = 0;      ///< replays of the logs, the truth objective's calibration passes counted
 };
 
-/// Cost of a replay: truth, position RMSE + z RMSE + 1 m/rad x yaw RMSE; nll, the mean negative
-/// log-likelihood.
+// The truth objective and the covariances' scale. Model (3) couples no state of the vertical
+// block {z, zdot} with the planar rest {x, y, psi, xdot, ydot, psidot}, and neither does any Q or
+// R of the filter. Multiplying every variance of one block (its process noises and the
+// measurement noises of its rows) by s multiplies the block's P and S by s and leaves K, and so
+// every estimate, as it was: the RMSE cannot see the two scales, the innovations can. So the
+// search picks the ratios by the RMSE, and then each block's scale is set so that its navdata
+// rows' mean NIS equals their degrees of freedom (z: 1, yaw and velocities: 3). What one scale
+// cannot do, put the fixes' NIS at its 2 dof as well, is the ratio's job: the cost adds
+// kConsistencyWeight x (|log rho| - kPlanarRatioSlack)^2 outside the slack, rho the ratio of the
+// planar navdata rows' and the fixes' mean NIS, each per degree of freedom.
+
+/// Variance factors of the two blocks.
+struct BlockScales {
+  double vertical = 1.0, planar = 1.0;
+};
+inline constexpr double kConsistencyWeight = 0.1;   ///< m per squared log-ratio
+inline constexpr double kPlanarRatioSlack = 0.022;   ///< half the fixes' band, in log ratio, at 1800 fixes
+inline constexpr int kCalibrationPasses = 3;
+
+/// (|log rho| - kPlanarRatioSlack)^2 outside the slack, else 0 (and 0 without fixes).
+double planar_consistency_penalty(const ReplayFigures& r);
+/// The factors that put each block's navdata rows' mean NIS at its degrees of freedom.
+BlockScales consistency_scales(const ReplayFigures& r);
+/// f with each block's standard deviations multiplied by the square root of its factor.
+FilterParams scaled(FilterParams f, const BlockScales& s);
+
+/// Cost of a replay: truth, position RMSE + z RMSE + 1 m/rad x yaw RMSE + the planar consistency
+/// penalty; nll, the mean negative log-likelihood.
 double cost(const ReplayFigures& r, Objective o);
 
 /// Tunes p.filter's standard deviations (filter_tuning_values()) from p.filter's.

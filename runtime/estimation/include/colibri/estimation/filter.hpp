@@ -48,6 +48,9 @@ FilterState predict(const FilterState& s, double t, const FilterParams& f, const
 struct UpdateResult {
   FilterState s;
   double nis = 0.0;        ///< normalized innovation squared, nu^T S^-1 nu
+  /// Navdata: the z row's share of nis when z meets no other state (the vertical block's own
+  /// S), else NaN. Fixes: 0.
+  double vertical_nis = 0.0;
   double log_det_s = 0.0;  ///< log det S, for the innovations' likelihood
   int dof = 0;             ///< its degrees of freedom (measurement dimension)
   bool accepted = true;    ///< false: gated out, s unchanged
@@ -126,6 +129,7 @@ class KalmanFilter {
   const FilterOptions& options() const { return opt_; }
   /// NIS of the last navdata (4 dof) and visual (2 dof) updates, and log det S of each.
   double last_navdata_nis() const { return nav_nis_; }
+  double last_navdata_vertical_nis() const { return nav_vertical_nis_; }  ///< UpdateResult::vertical_nis
   double last_fix_nis() const { return fix_nis_; }
   double last_navdata_log_det_s() const { return nav_logdet_; }
   double last_fix_log_det_s() const { return fix_logdet_; }
@@ -146,7 +150,7 @@ class KalmanFilter {
   FilterState s_;
   std::deque<Entry> history_;
   FilterStats stats_;
-  double nav_nis_ = 0.0, fix_nis_ = 0.0, nav_logdet_ = 0.0, fix_logdet_ = 0.0;
+  double nav_nis_ = 0.0, nav_vertical_nis_ = 0.0, fix_nis_ = 0.0, nav_logdet_ = 0.0, fix_logdet_ = 0.0;
   int rejected_in_a_row_ = 0;
   bool reject(const VisualFix& fix);  // counts a gated fix; true when it reopened the gate and fused it
 };
