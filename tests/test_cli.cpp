@@ -276,6 +276,7 @@ TEST(CliTune, BadFilterTuningExitsTwoAndWritesNothing) {
   for (const std::string& args : {"tune filter " + log + " --params " + params + " --algorithm LN_NOSUCH --out " + out.string(),
                                   "tune filter " + log + " --params " + params + " --algorithm LD_MMA --out " + out.string(),
                                   "tune filter " + log + " --params " + params + " --objective rmse --out " + out.string(),
+                                  "tune filter " + log + " --params " + params + " --consistency-weight -1 --out " + out.string(),
                                   "tune filter " + log + " --params " + (dir / "none.yaml").string() + " --out " + out.string(),
                                   "tune gains --params " + params + " --seeds 4-1 --out " + out.string(),
                                   "tune gains --params " + params + " --missions circle,nowhere --out " + out.string(),

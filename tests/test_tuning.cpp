@@ -125,6 +125,10 @@ TEST(FilterTuning, BadOptionsAreRefusedByName) {
   EXPECT_THROW(o.validate(), InputError);
   o.algorithm = "GN_CRS2_LM";
   EXPECT_NO_THROW(o.validate());
+  o.consistency_weight = -0.1;
+  EXPECT_THROW(o.validate(), InputError);
+  o.consistency_weight = 0.0;  // the RMSE alone
+  EXPECT_NO_THROW(o.validate());
   EXPECT_THROW(parse_objective("rmse"), InputError);
   // the truth objective needs truth
   FlightLog no_truth;

@@ -608,7 +608,10 @@ int run(int argc, char** argv) {
   tfilter->add_option("--objective", tune_objective, "truth (RMSE against gt_* columns) or nll (innovations' likelihood)")
       ->capture_default_str();
   tfilter->add_option("--algorithm", tfo.algorithm, "NLopt derivative-free algorithm")->capture_default_str();
-  tfilter->add_option("--max-evals", tfo.max_evaluations, "largest number of replays")->capture_default_str();
+  tfilter->add_option("--max-evals", tfo.max_evaluations, "largest number of candidates")->capture_default_str();
+  tfilter->add_option("--consistency-weight", tfo.consistency_weight,
+                      "truth objective: m per squared log ratio of the planar navdata's and the fixes' NIS (0: the RMSE alone)")
+      ->capture_default_str();
   tfilter->callback([&] {
     tfo.objective = tuning::parse_objective(tune_objective);
     tfo.validate();

@@ -82,6 +82,8 @@ void FilterTuningOptions::validate() const {
   derivative_free_algorithm(algorithm);
   if (max_evaluations < 1) throw InputError("tune filter: max_evaluations must be >= 1");
   if (!(relative_tolerance > 0)) throw InputError("tune filter: relative_tolerance must be > 0");
+  if (!(consistency_weight >= 0) || !std::isfinite(consistency_weight))
+    throw InputError("tune filter: --consistency-weight must be a finite number >= 0, got " + std::to_string(consistency_weight));
 }
 
 ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const estimation::FilterOptions& fo) {
@@ -155,14 +157,15 @@ double planar_consistency_penalty(const ReplayFigures& r) {
   if (r.nav_planar_nis.n == 0 || r.fix_nis.n == 0 || !(r.nav_planar_nis.mean > 0) || !(r.fix_nis.mean > 0)) return 0.0;
   // The planar scale puts the navdata's planar rows at their 3 dof; the fixes then sit at 2 / rho.
   const double rho = (r.nav_planar_nis.mean / 3.0) / (r.fix_nis.mean / 2.0);
-  const double d = std::abs(std::log(rho)) - kPlanarRatioSlack;
+  const double slack = kPlanarRatioSlack * std::log(r.fix_nis.mean_hi / r.fix_nis.dof);
+  const double d = std::abs(std::log(rho)) - slack;
   return d > 0.0 ? d * d : 0.0;
 }
 
-double cost(const ReplayFigures& r, Objective o) {
+double cost(const ReplayFigures& r, Objective o, double consistency_weight) {
   if (o == Objective::kNll) return r.nll;
   return r.position_rmse + r.z_rmse + 1.0 * r.yaw_rmse  // m, m, rad at 1 m/rad
-         + kConsistencyWeight * planar_consistency_penalty(r);
+         + consistency_weight * planar_consistency_penalty(r);
 }
 
 BlockScales consistency_scales(const ReplayFigures& r) {
@@ -227,11 +230,11 @@ FilterTuningResult tune_filter(const std::vector<FlightLog>& logs, const Params&
     ++res.evaluations;
     ReplayFigures r = run(f);
     calibrate(f, r, 1);
-    const double c = cost(r, o.objective);
+    const double c = cost(r, o.objective, o.consistency_weight);
     return std::isfinite(c) ? c : 1e30;
   };
   res.before = replay(logs, p, fo);
-  res.cost_before = cost(res.before, o.objective);
+  res.cost_before = cost(res.before, o.objective, o.consistency_weight);
   nlopt::opt opt(derivative_free_algorithm(o.algorithm), static_cast<unsigned>(x.size()));
   opt.set_lower_bounds(lo);
   opt.set_upper_bounds(hi);
@@ -242,7 +245,7 @@ FilterTuningResult tune_filter(const std::vector<FlightLog>& logs, const Params&
   res.after = run(tuned);
   calibrate(tuned, res.after, kCalibrationPasses);
   res.tuned = tuned;
-  res.cost_after = cost(res.after, o.objective);
+  res.cost_after = cost(res.after, o.objective, o.consistency_weight);
   return res;
 }
 

@@ -58,6 +58,9 @@ struct FilterTuningOptions {
   std::string algorithm = "LN_SBPLX";  ///< any NLopt algorithm name that needs no gradient
   int max_evaluations = 300;
   double relative_tolerance = 1e-4;    ///< on the log-space parameters
+  /// truth: the weight of the planar consistency penalty (m per squared log ratio; 0: the RMSE
+  /// alone, the scales still calibrated).
+  double consistency_weight = 0.1;
   void validate() const;               ///< throws InputError naming the bad field
 };
 
@@ -77,27 +80,27 @@ struct FilterTuningResult {
 // search picks the ratios by the RMSE, and then each block's scale is set so that its navdata
 // rows' mean NIS equals their degrees of freedom (z: 1, yaw and velocities: 3). What one scale
 // cannot do, put the fixes' NIS at its 2 dof as well, is the ratio's job: the cost adds
-// kConsistencyWeight x (|log rho| - kPlanarRatioSlack)^2 outside the slack, rho the ratio of the
-// planar navdata rows' and the fixes' mean NIS, each per degree of freedom.
+// FilterTuningOptions::consistency_weight x (|log rho| - slack)^2 outside the slack, rho the ratio of the planar
+// navdata rows' and the fixes' mean NIS, each per degree of freedom, the slack kPlanarRatioSlack
+// of the fixes' band (its upper end over 2, in log): the more fixes, the narrower.
 
 /// Variance factors of the two blocks.
 struct BlockScales {
   double vertical = 1.0, planar = 1.0;
 };
-inline constexpr double kConsistencyWeight = 0.1;   ///< m per squared log-ratio
-inline constexpr double kPlanarRatioSlack = 0.022;   ///< half the fixes' band, in log ratio, at 1800 fixes
+inline constexpr double kPlanarRatioSlack = 0.5;  ///< share of the fixes' band, in log ratio
 inline constexpr int kCalibrationPasses = 3;
 
-/// (|log rho| - kPlanarRatioSlack)^2 outside the slack, else 0 (and 0 without fixes).
+/// (|log rho| - slack)^2 outside the slack, else 0 (and 0 without fixes).
 double planar_consistency_penalty(const ReplayFigures& r);
 /// The factors that put each block's navdata rows' mean NIS at its degrees of freedom.
 BlockScales consistency_scales(const ReplayFigures& r);
 /// f with each block's standard deviations multiplied by the square root of its factor.
 FilterParams scaled(FilterParams f, const BlockScales& s);
 
-/// Cost of a replay: truth, position RMSE + z RMSE + 1 m/rad x yaw RMSE + the planar consistency
-/// penalty; nll, the mean negative log-likelihood.
-double cost(const ReplayFigures& r, Objective o);
+/// Cost of a replay: truth, position RMSE + z RMSE + 1 m/rad x yaw RMSE + consistency_weight x the
+/// planar consistency penalty; nll, the mean negative log-likelihood.
+double cost(const ReplayFigures& r, Objective o, double consistency_weight);
 
 /// Tunes p.filter's standard deviations (filter_tuning_values()) from p.filter's.
 FilterTuningResult tune_filter(const std::vector<FlightLog>& logs, const Params& p, const FilterTuningOptions& o);
