@@ -68,7 +68,7 @@ struct NavMeasurement {
   Eigen::Matrix<double, 4, 4> r = Eigen::Matrix<double, 4, 4>::Zero();
 };
 NavMeasurement navdata_measurement(const NavSample& nav, const FilterParams& f);
-/// update_navdata with the measurement made; `figures` false leaves nis and log_det_s at 0 (a
+/// update_navdata with the measurement made; `figures` false leaves nis, vertical_nis and log_det_s at 0 (a
 /// replay, which needs the state alone).
 UpdateResult update_navdata(const FilterState& s, const NavMeasurement& m, bool figures = true);
 
