@@ -1,6 +1,7 @@
 // The `colibri` executable: exit statuses, one-line errors, and no half-written outputs.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <regex>
@@ -266,6 +267,35 @@ TEST(CliRuntime, VisionLocatePrintsJsonLinesAndAnnotates) {
 }  // namespace
 
 namespace {
+
+// The named figure `name` of a parameter file's meta, NaN when absent.
+double meta_figure(const std::string& yaml, const std::string& name) {
+  std::smatch m;
+  if (!std::regex_search(yaml, m, std::regex("\\n    " + name + ": ([-+0-9.eE]+)"))) return std::nan("");
+  return std::stod(m[1].str());
+}
+
+TEST(CliTune, FilterTuningWritesTheCalibratedFilterAndItsInnovationsFigures) {
+  // GIVEN a short simulated circle with ground truth
+  TempDir dir;
+  const std::filesystem::path src(COLIBRI_SOURCE_DIR);
+  const auto params = (src / "datasets" / "ardrone_model.yaml").string();
+  const auto log = dir / "circle.csv";
+  ASSERT_EQ(run("simulate circle --geometric --params " + params + " --seed 2 --duration 20 --out " + log.string(), dir).status, 0);
+  // WHEN the filter is tuned by the truth objective, with only a few candidates
+  const auto out = dir / "tuned.yaml";
+  const auto r = run("tune filter " + log.string() + " --params " + params + " --max-evals 8 --out " + out.string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  // THEN the scales are calibrated all the same: the navdata's mean NIS at its 4 dof, which the
+  // defaults leave far below; the file says so, with the weight it was tuned with
+  EXPECT_NE(r.out.find("z 1.00 of 1, yaw and velocity 3.00 of 3"), std::string::npos) << r.out;
+  const std::string yaml = read_text(out);
+  EXPECT_NEAR(meta_figure(yaml, "navdata_nis_mean_after"), 4.0, 0.05) << yaml;
+  EXPECT_GT(meta_figure(yaml, "fix_nis_mean_after"), 0.0);
+  EXPECT_DOUBLE_EQ(meta_figure(yaml, "consistency_weight"), 0.1);
+  EXPECT_DOUBLE_EQ(meta_figure(yaml, "tune_evaluations"), 8.0);
+  EXPECT_NE(r.out.find("in 8 candidates, 20 replays"), std::string::npos) << r.out;
+}
 
 TEST(CliTune, BadFilterTuningExitsTwoAndWritesNothing) {
   TempDir dir;

@@ -641,6 +641,9 @@ int run(int argc, char** argv) {
     p.filter = r.tuned;
     p.meta = new_meta(cmdline, inputs);
     add_tuning_figures(p.meta, r.evaluations, r.cost_before, r.cost_after);
+    if (tfo.objective == tuning::Objective::kTruth) p.meta.figures.emplace_back("consistency_weight", tfo.consistency_weight);
+    p.meta.figures.emplace_back("navdata_nis_mean_after", r.after.nav_nis.mean);
+    p.meta.figures.emplace_back("fix_nis_mean_after", r.after.fix_nis.mean);
     for (const auto& v : tuning::filter_tuning_values()) {
       p.meta.figures.emplace_back(std::string("bound_lo_") + v.name, v.lo);
       p.meta.figures.emplace_back(std::string("bound_hi_") + v.name, v.hi);
