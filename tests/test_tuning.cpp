@@ -30,13 +30,6 @@ FlightLog circle_log(const TempDir& dir) {
   return read_log(dir / "circle.csv");
 }
 
-FilterParams scaled(FilterParams f, double k) {
-  f.process_accel *= k;
-  f.position_walk *= k;
-  for (double* v : {&f.meas_z, &f.meas_yaw, &f.meas_vx, &f.meas_vy, &f.meas_vis_x, &f.meas_vis_y}) *v *= k;
-  return f;
-}
-
 TEST(FilterTuning, TruthObjectiveRecoversFromStandardDeviationsTenTimesOff) {
   // GIVEN a flown circle and, as reference, the filter with the simulator's true sensor noise
   TempDir dir;
@@ -51,7 +44,7 @@ TEST(FilterTuning, TruthObjectiveRecoversFromStandardDeviationsTenTimesOff) {
   for (double k : {10.0, 0.1}) {
     // WHEN tuning starts from every standard deviation scaled by k
     Params p = identified();
-    p.filter = scaled(*p.filter, k);
+    p.filter = scaled(*p.filter, BlockScales{k * k, k * k});  // both blocks: all eleven values
     FilterTuningOptions o;
     o.max_evaluations = 150;
     const FilterTuningResult r = tune_filter(logs, p, o);

@@ -156,7 +156,7 @@ ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const 
 double planar_consistency_penalty(const ReplayFigures& r) {
   if (r.nav_planar_nis.n == 0 || r.fix_nis.n == 0 || !(r.nav_planar_nis.mean > 0) || !(r.fix_nis.mean > 0)) return 0.0;
   // The planar scale puts the navdata's planar rows at their 3 dof; the fixes then sit at 2 / rho.
-  const double rho = (r.nav_planar_nis.mean / 3.0) / (r.fix_nis.mean / 2.0);
+  const double rho = (r.nav_planar_nis.mean / r.nav_planar_nis.dof) / (r.fix_nis.mean / r.fix_nis.dof);
   const double slack = kPlanarRatioSlack * std::log(r.fix_nis.mean_hi / r.fix_nis.dof);
   const double d = std::abs(std::log(rho)) - slack;
   return d > 0.0 ? d * d : 0.0;

@@ -80,9 +80,10 @@ struct FilterTuningResult {
 // search picks the ratios by the RMSE, and then each block's scale is set so that its navdata
 // rows' mean NIS equals their degrees of freedom (z: 1, yaw and velocities: 3). What one scale
 // cannot do, put the fixes' NIS at its 2 dof as well, is the ratio's job: the cost adds
-// FilterTuningOptions::consistency_weight x (|log rho| - slack)^2 outside the slack, rho the ratio of the planar
-// navdata rows' and the fixes' mean NIS, each per degree of freedom, the slack kPlanarRatioSlack
-// of the fixes' band (its upper end over 2, in log): the more fixes, the narrower.
+// FilterTuningOptions::consistency_weight x (|log rho| - slack)^2 outside the slack, rho the
+// ratio of the planar navdata rows' and the fixes' mean NIS, each per degree of freedom, the
+// slack kPlanarRatioSlack of the fixes' band (its upper end over 2, in log): the more fixes, the
+// narrower.
 
 /// Variance factors of the two blocks.
 struct BlockScales {
