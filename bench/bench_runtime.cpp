@@ -3,11 +3,14 @@
 // rendered 640x360 image, and a whole geometric-fix closed-loop step (what tuning pays per step).
 #include <benchmark/benchmark.h>
 
+#include <memory>
+
 #include "colibri/control/controller.hpp"
 #include "colibri/estimation/filter.hpp"
 #include "colibri/flight/runtime.hpp"
 #include "colibri/missions/mission.hpp"
 #include "colibri/sim/camera.hpp"
+#include "colibri/sim/random.hpp"
 #include "colibri/vision/marker.hpp"
 
 namespace {
@@ -82,7 +85,9 @@ void BM_LocateMark(benchmark::State& state) {
 }
 BENCHMARK(BM_LocateMark)->Unit(benchmark::kMillisecond);
 
-// A 60 s geometric-fix circle through the whole loop, per simulated step.
+// A 60 s geometric-fix circle through the whole loop, per simulated step; with `replay`, the
+// simulator's draws come from a recording of the same seed, as gain tuning's candidates fly them
+// (sim/random.hpp's NoiseRecording).
 void BM_ClosedLoopGeometric60s(benchmark::State& state) {
   const Params p = read_params(std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml");
   const auto m = missions::builtin("circle");
@@ -90,10 +95,16 @@ void BM_ClosedLoopGeometric60s(benchmark::State& state) {
   so.render = false;
   flight::FlightOptions o;
   o.duration_s = 60.0;
+  if (state.range(0)) {
+    so.record_noise = std::make_shared<sim::NoiseRecording>();
+    flight::simulate_mission(p, *m, so, o, nullptr);
+    so.record_noise->complete = true;
+    so.replay_noise = std::move(so.record_noise);
+  }
   std::uint64_t cycles = 0;
   for (auto _ : state) cycles += flight::simulate_mission(p, *m, so, o, nullptr).cycles;
   state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(cycles), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_ClosedLoopGeometric60s)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ClosedLoopGeometric60s)->ArgName("replay")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 }  // namespace

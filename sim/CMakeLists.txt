@@ -3,6 +3,7 @@ add_library(colibri_sim
   src/camera.cpp
   src/excite.cpp
   src/plant.cpp
+  src/random.cpp
   src/sensors.cpp
   src/simulator.cpp)
 add_library(colibri::sim ALIAS colibri_sim)

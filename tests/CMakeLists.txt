@@ -39,7 +39,7 @@ target_link_libraries(test_runtime PRIVATE colibri::estimation colibri::control 
 # The paper's experiments flown through the whole runtime with rendered images: minutes under the
 # sanitizers, so (like identification) only in the plain build.
 colibri_test(test_flight test_flight.cpp LABELS no-sanitizer)
-target_link_libraries(test_flight PRIVATE colibri::flight colibri::missions colibri::core)
+target_link_libraries(test_flight PRIVATE colibri::flight colibri::missions colibri::sim colibri::core)
 
 colibri_test(test_vision test_vision.cpp)
 target_link_libraries(test_vision PRIVATE colibri::vision colibri::sim colibri::core opencv_imgproc)

@@ -5,11 +5,17 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <memory>
+#include <stdexcept>
+#include <string>
 
 #include "colibri/core/params.hpp"
 #include "colibri/flight/analysis.hpp"
 #include "colibri/flight/runtime.hpp"
 #include "colibri/missions/mission.hpp"
+#include "colibri/sim/random.hpp"
 #include "test_helpers.hpp"
 
 namespace colibri::flight {
@@ -186,6 +192,51 @@ TEST(Flight, LostEstimateCommandsAHoverAndLogsIt) {
     if (r.t > hover_from) {
       ASSERT_EQ(r.u, Vec4::Zero()) << r.t;
     }
+}
+
+// The bytes of a file.
+std::string contents(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+TEST(Flight, AFlightReplayingAnotherFlightsNoiseIsTheFlightThatDrawsItsOwn) {
+  // Gain tuning's candidates replay the draws of the first candidate's flight of the same seed.
+  // The recording flight has other gains, so the vehicle goes elsewhere; the draws must not care.
+  const TempDir dir;
+  Params p = identified();
+  const auto m = missions::load("eight");
+  FlightOptions o;
+  o.duration_s = 20.0;
+  const auto fly = [&](const Params& q, const SimulateOptions& so, const std::string& name) {
+    LogWriter w(dir / name, flight_log_groups());
+    const FlightSummary s = simulate_mission(q, *m, so, o, &w);
+    w.close();
+    return s;
+  };
+  SimulateOptions so;
+  so.seed = 4;
+  so.render = false;
+  so.record_noise = std::make_shared<sim::NoiseRecording>();
+  const FlightSummary a = fly(p, so, "record.csv");
+  so.record_noise->complete = true;
+  Params q = p;
+  q.controller->kp *= 1.6;
+  q.controller->kd *= 0.7;
+  SimulateOptions live = so;
+  live.record_noise.reset();
+  const FlightSummary b = fly(q, live, "live.csv");
+  SimulateOptions replay = live;
+  replay.replay_noise = so.record_noise;
+  const FlightSummary c = fly(q, replay, "replay.csv");
+  EXPECT_NE(a.tracking_rmse(0), b.tracking_rmse(0));  // the gains moved the vehicle
+  EXPECT_EQ(b.tracking_rmse, c.tracking_rmse);
+  EXPECT_EQ(b.cycles, c.cycles);
+  EXPECT_EQ(contents(dir / "live.csv"), contents(dir / "replay.csv"));
+  // A recording of another seed is refused rather than replayed.
+  SimulateOptions wrong = replay;
+  wrong.seed = 5;
+  EXPECT_THROW(fly(q, wrong, "wrong.csv"), std::logic_error);
 }
 
 }  // namespace

@@ -103,7 +103,7 @@ TEST(Render, AnOccluderHidesTheBlobsBehindIt) {
   const auto fr = r.render(0.0, pose(0.0, 0.0, 1.2, 0, 0, 0));
   EXPECT_EQ(fr.visibility.count, 2);
   EXPECT_EQ(blob_centroids(fr.bgr).size(), 2u);
-  GeometricFixModel g(*f.p.camera, *f.p.marker, cs, 1);
+  GeometricFixModel g(*f.p.camera, *f.p.marker, cs, Rng(1));
   EXPECT_FALSE(g.capture(0.0, pose(0.0, 0.0, 1.2, 0, 0, 0)).has_value());
 }
 
@@ -122,7 +122,7 @@ TEST(Render, FramesAreDeterministicAndNoisy) {
 
 TEST(GeometricFix, NoisyAroundTheTruthWhenTheMarkIsInView) {
   Fixture f;
-  GeometricFixModel g(*f.p.camera, *f.p.marker, f.p.sim->camera, 4);
+  GeometricFixModel g(*f.p.camera, *f.p.marker, f.p.sim->camera, Rng(4));
   double se = 0;
   int n = 0;
   for (int i = 0; i < 2000; ++i) {

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <stdexcept>
 #include <vector>
 
 #include "colibri/core/odometry.hpp"
@@ -34,7 +35,7 @@ TEST(Navdata, WhiteNoiseHasTheConfiguredStandardDeviation) {
   p.velocity_bias = 0.0;
   p.yaw_drift = 0.0;
   p.loss_probability = 0.0;
-  NavdataSensor s(p, 101, 202);
+  NavdataSensor s(p, Rng(101), Rng(202));
   const TruthState t = hover();
   std::vector<double> z, vx, vy, roll, pitch, yaw;
   for (int i = 0; i < 10000; ++i) {
@@ -59,7 +60,7 @@ double mean_drift_after(double seconds, const NavdataSimParams& p, int seeds) {
   double sum = 0;
   const TruthState t = hover();
   for (int seed = 0; seed < seeds; ++seed) {
-    NavdataSensor s(p, 1000 + static_cast<std::uint64_t>(seed), 7);
+    NavdataSensor s(p, Rng(1000 + static_cast<std::uint64_t>(seed)), Rng(7));
     DeadReckoner dr(t.s.head<2>());
     const int n = static_cast<int>(seconds / 0.005);
     for (int i = 0; i <= n; ++i)
@@ -84,7 +85,7 @@ TEST(Navdata, AltitudeOutliersComeAtTheConfiguredRate) {
   NavdataSimParams p = default_params().sim->navdata;
   p.altitude_outlier_probability = 0.01;
   p.loss_probability = 0.0;
-  NavdataSensor s(p, 5, 6);
+  NavdataSensor s(p, Rng(5), Rng(6));
   int outliers = 0;
   for (int i = 0; i < 20000; ++i)
     if (auto n = s.sample(i * 0.005, hover()); n && std::abs(n->z - 1.2) > 0.05) ++outliers;
@@ -96,7 +97,7 @@ TEST(Navdata, AltitudeOutliersComeAtTheConfiguredRate) {
 TEST(Navdata, IndependentLossDropsTheConfiguredShare) {
   NavdataSimParams p = default_params().sim->navdata;
   p.loss_probability = 0.1;
-  NavdataSensor s(p, 1, 2);
+  NavdataSensor s(p, Rng(1), Rng(2));
   for (int i = 0; i < 20000; ++i) s.sample(i * 0.005, hover());
   EXPECT_EQ(s.stats().scheduled, 20000u);
   EXPECT_NEAR(static_cast<double>(s.stats().delivered) / 20000.0, 0.9, 0.01);
@@ -106,7 +107,7 @@ TEST(Navdata, BurstsDropTheRateToAFewHertz) {
   NavdataSimParams p = default_params().sim->navdata;
   p.loss_probability = 0.0;
   p.burst_rate = 0.05;  // one burst every 20 s on average
-  NavdataSensor s(p, 1, 3);
+  NavdataSensor s(p, Rng(1), Rng(3));
   std::vector<double> times;
   for (int i = 0; i < 200 * 120; ++i)
     if (s.sample(i * 0.005, hover())) times.push_back(i * 0.005);
@@ -122,7 +123,7 @@ TEST(Navdata, DemoModeRateIsRespected) {
   NavdataSimParams p = default_params().sim->navdata;
   p.rate = 15.0;
   p.loss_probability = 0.0;
-  NavdataSensor s(p, 1, 2);
+  NavdataSensor s(p, Rng(1), Rng(2));
   int n = 0;
   for (int i = 0; i < 200 * 60; ++i)
     if (s.sample(i * 0.005, hover())) ++n;
@@ -131,12 +132,53 @@ TEST(Navdata, DemoModeRateIsRespected) {
 
 TEST(Wind, GustsHaveTheConfiguredSpreadAndCanBeTurnedOff) {
   WindParams p = default_params().sim->wind;
-  Wind w(p, 9, true);
+  Wind w(p, Rng(9), true);
   std::vector<double> x;
   for (int i = 0; i < 200 * 2000; ++i) x.push_back(w.advance(0.005)(0));
   EXPECT_NEAR(sample_std(x), p.gust_std, 0.1 * p.gust_std);
-  Wind off(p, 9, false);
+  Wind off(p, Rng(9), false);
   EXPECT_EQ(off.advance(0.005).norm(), 0.0);
+}
+
+// A mixed sequence of draws: an odd count of normals before the tape's end, so that the normal
+// distribution's spare value (it makes them in pairs) is what decides the draw after it.
+std::vector<double> draws(Rng& r, int n) {
+  std::vector<double> v;
+  for (int i = 0; i < n; ++i) {
+    if (i % 4 == 3)
+      v.push_back(r.uniform(-2.0, 3.0));
+    else if (i % 7 == 5)
+      v.push_back(static_cast<double>(r.bits() >> 11));
+    else
+      v.push_back(r.normal());
+  }
+  return v;
+}
+
+TEST(Rng, AReplayReturnsTheRecordedDrawsAndGoesOnAsTheRecordingGeneratorWould) {
+  Rng live(77);
+  const std::vector<double> expected = draws(live, 60);
+  DrawTape tape;
+  Rng rec = Rng::recording(77, &tape);
+  const std::vector<double> recorded = draws(rec, 25);
+  ASSERT_EQ(tape.values.size(), 25u);
+  EXPECT_EQ(recorded, std::vector<double>(expected.begin(), expected.begin() + 25));
+  // The replay: 25 from the tape, then 35 regenerated past its end.
+  Rng replay = Rng::replaying(77, &tape);
+  EXPECT_EQ(draws(replay, 60), expected);
+  // A generator of another seed would have drawn otherwise: the comparison can fail.
+  Rng other(78);
+  EXPECT_NE(draws(other, 60), expected);
+}
+
+TEST(Rng, AReplayAskedForAnotherKindOfDrawThrows) {
+  DrawTape tape;
+  Rng rec = Rng::recording(5, &tape);
+  rec.normal();
+  rec.uniform();
+  Rng replay = Rng::replaying(5, &tape);
+  replay.normal();
+  EXPECT_THROW(replay.normal(), std::logic_error);
 }
 
 }  // namespace

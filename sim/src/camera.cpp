@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <numbers>
+#include <utility>
 #include <vector>
 
 #include <opencv2/calib3d.hpp>
@@ -184,8 +185,8 @@ RenderedFrame MarkRenderer::render(double t, const TruthState& truth) {
 }
 
 GeometricFixModel::GeometricFixModel(const CameraParams& cam, const MarkerParams& mark, const CameraSimParams& sim,
-                                     std::uint64_t seed)
-    : cam_(cam), mark_(mark), sim_(sim), rng_(seed) {}
+                                     Rng rng)
+    : cam_(cam), mark_(mark), sim_(sim), rng_(std::move(rng)) {}
 
 std::optional<VisualFix> GeometricFixModel::capture(double t, const TruthState& truth) {
   // Two draws per capture, seen or not, so visibility does not shift later noise.

@@ -2,13 +2,14 @@
 #include "colibri/sim/sensors.hpp"
 
 #include <cmath>
+#include <utility>
 
 #include "colibri/core/angles.hpp"
 
 namespace colibri::sim {
 
-NavdataSensor::NavdataSensor(const NavdataSimParams& p, std::uint64_t noise_seed, std::uint64_t loss_seed)
-    : p_(p), noise_(noise_seed), loss_(loss_seed), period_(1.0 / p.rate) {
+NavdataSensor::NavdataSensor(const NavdataSimParams& p, Rng noise, Rng loss)
+    : p_(p), noise_(std::move(noise)), loss_(std::move(loss)), period_(1.0 / p.rate) {
   // The bias starts from its stationary distribution, so dead reckoning drifts from the first second.
   bias_b_ = Vec2(noise_.normal(), noise_.normal()) * p_.velocity_bias;
   yaw_rate_bias_ = noise_.normal() * p_.yaw_drift;
@@ -75,7 +76,7 @@ std::optional<NavSample> NavdataSensor::sample(double t, const TruthState& truth
   return n;
 }
 
-Wind::Wind(const WindParams& p, std::uint64_t seed, bool enabled) : p_(p), rng_(seed), enabled_(enabled) {
+Wind::Wind(const WindParams& p, Rng rng, bool enabled) : p_(p), rng_(std::move(rng)), enabled_(enabled) {
   if (!enabled_) {
     p_.mean_w.setZero();
     p_.gust_std = 0.0;

@@ -1,23 +1,43 @@
 // One clock for the plant, the sensors, the wind, the pushes and the camera.
 #include "colibri/sim/simulator.hpp"
 
+#include <stdexcept>
+#include <string>
+
 #include "colibri/core/error.hpp"
 
 namespace colibri::sim {
 namespace {
 const SimParams& sim_section(const Params& p) { return require_section(p.sim, p, "sim", "the simulator"); }
+
+// The options, checked: a replay needs a complete recording of the same seed.
+const SimOptions& checked(const SimOptions& o) {
+  if (o.replay_noise && (!o.replay_noise->complete || o.replay_noise->seed != o.seed))
+    throw std::logic_error("simulator: the noise to replay is not a complete recording of seed " + std::to_string(o.seed));
+  if (o.record_noise && o.replay_noise) throw std::logic_error("simulator: noise both recorded and replayed");
+  if (o.record_noise) o.record_noise->seed = o.seed;
+  return o;
+}
 }  // namespace
+
+Rng Simulator::rng(Source source) const {
+  const std::uint64_t seed = derive_seed(opt_.seed, source);
+  const auto i = static_cast<std::size_t>(source);
+  if (opt_.record_noise) return Rng::recording(seed, &opt_.record_noise->by_source.at(i));
+  if (opt_.replay_noise) return Rng::replaying(seed, &opt_.replay_noise->by_source.at(i));
+  return Rng(seed);
+}
 
 Simulator::Simulator(const Params& p, const SimOptions& o)
     : params_(p),
-      opt_(o),
+      opt_(checked(o)),
       dt_(sim_section(p).step),
       plant_(make_plant(o.plant, p, dt_)),
-      nav_(p.sim->navdata, derive_seed(o.seed, Source::kNavdataNoise), derive_seed(o.seed, Source::kNavdataLoss)),
-      wind_(p.sim->wind, derive_seed(o.seed, Source::kWind), o.wind),
+      nav_(p.sim->navdata, rng(Source::kNavdataNoise), rng(Source::kNavdataLoss)),
+      wind_(p.sim->wind, rng(Source::kWind), o.wind),
       fix_model_(require_section(p.camera, p, "camera", "the simulator"),
                  require_section(p.marker, p, "marker", "the simulator"), p.sim->camera,
-                 derive_seed(o.seed, Source::kCameraFix)) {
+                 rng(Source::kCameraFix)) {
   if (1.0 / p.sim->camera.rate < dt_)
     throw InputError(p.source + ": sim.camera.rate: the camera cannot be faster than the physics step");
   if (1.0 / p.sim->navdata.rate < dt_ * (1.0 - 1e-9))

@@ -11,6 +11,7 @@
 #include "colibri/flight/runtime.hpp"
 #include "colibri/missions/mission.hpp"
 #include "colibri/sim/plant.hpp"
+#include "colibri/sim/random.hpp"
 #include "nlopt_search.hpp"
 
 namespace colibri::tuning {
@@ -30,6 +31,10 @@ namespace {
 struct Job {
   const missions::Mission* mission;
   std::uint64_t seed;
+  // The simulator's draws on this job, recorded by its first flight and replayed by the later
+  // ones (common random numbers are the same numbers: no need to draw them again). Each job is
+  // flown by one thread at a time, and fly_jobs joins its threads before the next candidate.
+  std::shared_ptr<sim::NoiseRecording> noise;
 };
 
 // What one flight scored (reference minus truth, after the settling time).
@@ -49,11 +54,16 @@ flight::SimulateOptions tuning_sim(const GainTuningOptions& o, std::uint64_t see
 }
 
 FlightTerms fly_job(const Params& p, const Job& j, const GainTuningOptions& o) {
-  const flight::SimulateOptions so = tuning_sim(o, j.seed);
+  flight::SimulateOptions so = tuning_sim(o, j.seed);
+  if (j.noise && j.noise->complete)
+    so.replay_noise = j.noise;
+  else
+    so.record_noise = j.noise;
   flight::FlightOptions fo;
   fo.duration_s = o.duration_s;
   fo.score_after_s = o.settle_s;
   const flight::FlightSummary s = flight::simulate_mission(p, *j.mission, so, fo, nullptr);
+  if (so.record_noise) so.record_noise->complete = true;
   FlightTerms t;
   if (s.scored_cycles == 0) return t;
   t.rmse = s.tracking_rmse;
@@ -123,7 +133,7 @@ Flights make_flights(const Params& p, const GainTuningOptions& o) {
       throw InputError("mission " + m->name() + " saturates the drone from its first second (" +
                        std::to_string(100 * s.scored_saturated / s.scored_cycles) +
                        " % of the cycles at a command limit): slow it down or start it where the drone is");
-    for (std::uint64_t seed : o.seeds) f.jobs.push_back({m.get(), seed});
+    for (std::uint64_t seed : o.seeds) f.jobs.push_back({m.get(), seed, std::make_shared<sim::NoiseRecording>()});
   }
   return f;
 }

@@ -342,6 +342,8 @@ FlightSummary simulate_mission(const Params& p, const missions::Mission& m, cons
   opt.wind = so.wind;
   opt.render = so.render;
   opt.geometric_fixes = !so.render;
+  opt.record_noise = so.record_noise;
+  opt.replay_noise = so.replay_noise;
   sim::Simulator simulator(q, opt);
   TruthState s0;
   s0.s.head<4>() = m.at(0.0).x;

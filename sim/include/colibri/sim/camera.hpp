@@ -54,7 +54,7 @@ class MarkRenderer {
 /// white noise of fix_noise (m) per axis; otherwise nothing.
 class GeometricFixModel {
  public:
-  GeometricFixModel(const CameraParams& cam, const MarkerParams& mark, const CameraSimParams& sim, std::uint64_t seed);
+  GeometricFixModel(const CameraParams& cam, const MarkerParams& mark, const CameraSimParams& sim, Rng rng);
   std::optional<VisualFix> capture(double t, const TruthState& truth);
 
  private:

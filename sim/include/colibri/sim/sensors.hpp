@@ -21,7 +21,7 @@ struct NavdataStats {
 class NavdataSensor {
  public:
   /// Noise and loss draw from separate generators, so that changing the loss leaves the noise as it was.
-  NavdataSensor(const NavdataSimParams& p, std::uint64_t noise_seed, std::uint64_t loss_seed);
+  NavdataSensor(const NavdataSimParams& p, Rng noise, Rng loss);
 
   /// Called at every physics step time t (s) with the truth at t. Returns a sample when a packet is
   /// due at t and arrives. The error processes advance at every due packet, lost or not.
@@ -52,7 +52,7 @@ class NavdataSensor {
 /// correlation time gust_time), advanced exactly over each step.
 class Wind {
  public:
-  Wind(const WindParams& p, std::uint64_t seed, bool enabled);
+  Wind(const WindParams& p, Rng rng, bool enabled);
   /// Advances dt seconds and returns the wind (m/s, world frame) to hold over the next step.
   Vec2 advance(double dt);
   Vec2 current() const { return p_.mean_w + gust_; }

@@ -22,6 +22,12 @@ struct SimOptions {
   bool wind = true;              ///< false: still air
   bool geometric_fixes = true;   ///< deliver VisualFix values from the geometric model
   bool render = false;           ///< deliver rendered images
+  /// Common random numbers without their cost (random.hpp): with `record_noise`, the flight keeps
+  /// every draw of its navdata, wind and fix generators in it (the caller sets `complete` once the
+  /// flight is over); with `replay_noise`, a complete recording of the same seed, it takes those
+  /// draws from it instead of drawing them: the same flight as without, bit for bit.
+  std::shared_ptr<NoiseRecording> record_noise;
+  std::shared_ptr<const NoiseRecording> replay_noise;
 };
 
 /// An image delivered by the camera.
@@ -65,6 +71,8 @@ class Simulator {
 
  private:
   SimOutput sense();
+  // The generator of `source` for opt_'s seed, recording or replaying as opt_ says.
+  Rng rng(Source source) const;
 
   Params params_;
   SimOptions opt_;

@@ -21,6 +21,10 @@
 #include "colibri/vision/marker.hpp"
 
 namespace colibri::sim {
+struct NoiseRecording;
+}
+
+namespace colibri::sim {
 class Simulator;
 }
 
@@ -129,6 +133,10 @@ struct SimulateOptions {
   /// Render every camera image and find the mark in it (the whole runtime); false: the simulator's
   /// geometric fix model, no images (fast, for tuning).
   bool render = true;
+  /// The simulator's draws kept for, or taken from, another flight of the same seed (sim/random.hpp's
+  /// NoiseRecording; geometric fixes only): what gain tuning's candidates share.
+  std::shared_ptr<sim::NoiseRecording> record_noise;
+  std::shared_ptr<const sim::NoiseRecording> replay_noise;
 };
 FlightSummary simulate_mission(const Params& p, const missions::Mission& m, const SimulateOptions& so,
                                const FlightOptions& o, LogWriter* log);
