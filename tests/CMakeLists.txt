@@ -17,7 +17,7 @@ function(colibri_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS "${T_LABELS}")
 endfunction()
 
-colibri_test(test_core test_model.cpp test_angles.cpp test_flight_log.cpp test_params.cpp)
+colibri_test(test_core test_model.cpp test_angles.cpp test_flight_log.cpp test_params.cpp test_ring.cpp)
 target_link_libraries(test_core PRIVATE colibri::core yaml-cpp)
 add_dependencies(test_core colibri)
 

@@ -6,7 +6,7 @@
 
 namespace colibri::sim {
 
-double Rng::replayed(DrawTape::Kind kind) {
+double Rng::replayed_slowly(DrawTape::Kind kind) {
   if (next_ < replay_->values.size()) {
     if (replay_->kinds[next_] != kind)
       throw std::logic_error("random draws replayed out of order: draw " + std::to_string(next_) +

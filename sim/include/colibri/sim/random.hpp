@@ -97,7 +97,12 @@ class Rng {
     }
     return v;
   }
-  double replayed(DrawTape::Kind kind);
+  double replayed(DrawTape::Kind kind) {
+    if (next_ < replay_->values.size() && replay_->kinds[next_] == kind) return replay_->values[next_++];
+    return replayed_slowly(kind);
+  }
+  // A draw of the wrong kind (throws) or past the tape's end.
+  double replayed_slowly(DrawTape::Kind kind);
 
   std::uint64_t seed_;
   std::mt19937_64 eng_;

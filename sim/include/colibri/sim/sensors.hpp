@@ -43,6 +43,9 @@ class NavdataSensor {
   Vec2 bias_b_ = Vec2::Zero();
   double yaw_drift_ = 0.0;       // rad, accumulated yaw error
   double yaw_rate_bias_ = 0.0;   // rad/s
+  // The Gauss-Markov processes' exact discretization over decay_dt_ (s): decay exp(-dt/T), and
+  // the kick sigma sqrt(1 - decay^2) that keeps the stationary spread sigma.
+  double decay_dt_ = -1.0, bias_decay_ = 0.0, bias_kick_ = 0.0, yaw_decay_ = 0.0, yaw_kick_ = 0.0;
   double burst_until_ = -1.0;
   double next_burst_delivery_ = 0.0;
   NavdataStats stats_;
@@ -62,6 +65,7 @@ class Wind {
   Rng rng_;
   bool enabled_;
   Vec2 gust_ = Vec2::Zero();
+  double decay_dt_ = -1.0, decay_ = 0.0, kick_ = 0.0;  // as NavdataSensor's, for the gusts
 };
 
 }  // namespace colibri::sim

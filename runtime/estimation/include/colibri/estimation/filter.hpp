@@ -4,14 +4,16 @@
 // prediction with the identified K (docs/math.md).
 #pragma once
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
-#include <deque>
 #include <optional>
 
 #include <Eigen/Core>
 
 #include "colibri/core/model.hpp"
 #include "colibri/core/params.hpp"
+#include "colibri/core/ring.hpp"
 #include "colibri/core/types.hpp"
 
 namespace colibri::estimation {
@@ -30,11 +32,19 @@ struct FilterState {
 /// in its Algorithm 1) or model (3) with the identified K driven by the commands (the B u term).
 struct PredictionModel {
   const ModelParams* model = nullptr;  ///< null: constant velocity
-  /// The discretization of the last dt predicted over, kept: nearly every prediction spans one
-  /// navdata period, and the discretization's exponentials cost as much as the state's step.
-  mutable const ModelParams* cached_for = nullptr;
-  mutable double cached_dt = -1.0;
-  mutable ModelDiscretization<double> cached{};
+  /// The discretizations of the last few dt predicted over, kept: nearly every prediction spans one
+  /// navdata period, and the discretization's exponentials cost as much as the state's step. A
+  /// few, not one: a period's length as a difference of two time stamps takes several values in
+  /// its last bits, and a late fix's prediction to its capture time spans a part of a period.
+  struct CachedDiscretization {
+    const ModelParams* model = nullptr;
+    double dt = -1.0;
+    ModelDiscretization<double> q{};
+  };
+  mutable std::array<CachedDiscretization, 4> cache{};
+  mutable std::size_t cache_next = 0;  ///< the slot a miss replaces (round robin)
+  /// The discretization of `model` over dt, from the cache or made and cached.
+  const ModelDiscretization<double>& discretization(double dt) const;
 };
 
 /// Predicts s forward to time t (t >= s.t) under the constant-velocity model (6) or, with a model,
@@ -148,7 +158,7 @@ class KalmanFilter {
   std::optional<ModelParams> model_;
   PredictionModel pm_;
   FilterState s_;
-  std::deque<Entry> history_;
+  Ring<Entry> history_;
   FilterStats stats_;
   double nav_nis_ = 0.0, nav_vertical_nis_ = 0.0, fix_nis_ = 0.0, nav_logdet_ = 0.0, fix_logdet_ = 0.0;
   int rejected_in_a_row_ = 0;
