@@ -60,22 +60,29 @@ void CommandHistory::trim(double t, double keep_s) {
 }
 
 CommandHistory::Reader::Reader(const CommandHistory& h, const Vec4& delay_s, std::array<bool, 4> axes)
-    : h_(h), delay_s_(delay_s), axes_(axes) {}
+    : h_(h), delay_s_(delay_s), axes_(axes) {
+  // An axis with the same delay as an earlier looked-up one (z and yaw, usually) reads the
+  // command that one found: the same time, the same command.
+  for (std::size_t a = 0; a < 4; ++a)
+    for (std::size_t b = 0; b < a && same_as_[a] < 0; ++b)
+      if (axes_[a] && axes_[b] && delay_s_(static_cast<int>(b)) == delay_s_(static_cast<int>(a)))
+        same_as_[a] = static_cast<int>(b);
+}
 
 Vec4 CommandHistory::Reader::delayed(double t) {
   const auto n = static_cast<std::ptrdiff_t>(h_.size());
   Vec4 u = Vec4::Zero();
   for (int a = 0; a < 4; ++a) {
-    if (!axes_[static_cast<std::size_t>(a)]) continue;
-    std::ptrdiff_t& i = next_[static_cast<std::size_t>(a)];
-    const double ta = t - delay_s_(a);
-    if (i < 0) {
-      // The first lookup searches, once for axes with the same delay (z and yaw, usually).
-      for (int b = 0; b < a && i < 0; ++b)
-        if (delay_s_(b) == delay_s_(a)) i = next_[static_cast<std::size_t>(b)];
-      if (i < 0) i = static_cast<std::ptrdiff_t>(h_.after(ta));
+    const auto k = static_cast<std::size_t>(a);
+    if (!axes_[k]) continue;
+    std::ptrdiff_t& i = next_[k];
+    if (same_as_[k] >= 0) {
+      i = next_[static_cast<std::size_t>(same_as_[k])];
+    } else {
+      const double ta = t - delay_s_(a);
+      if (i < 0) i = static_cast<std::ptrdiff_t>(h_.after(ta));  // the first lookup searches
+      while (i < n && h_.cmd(static_cast<std::size_t>(i)).t <= ta) ++i;
     }
-    while (i < n && h_.cmd(static_cast<std::size_t>(i)).t <= ta) ++i;
     u(a) = i == 0 ? 0.0 : h_.cmd(static_cast<std::size_t>(i - 1)).u(a);
   }
   return u;

@@ -57,6 +57,7 @@ class CommandHistory {
     Vec4 delay_s_;
     std::array<bool, 4> axes_;
     std::array<std::ptrdiff_t, 4> next_{-1, -1, -1, -1};  // per axis: the first command not yet in force (-1: not looked up)
+    std::array<int, 4> same_as_{-1, -1, -1, -1};  // per axis: an earlier looked-up axis of the same delay, or -1
   };
 
  private:
