@@ -22,7 +22,7 @@ target_link_libraries(test_core PRIVATE colibri::core yaml-cpp)
 add_dependencies(test_core colibri)
 
 colibri_test(test_sim test_plant.cpp test_sensors.cpp test_render.cpp test_excite.cpp)
-target_link_libraries(test_sim PRIVATE colibri::sim colibri::core opencv_imgproc)
+target_link_libraries(test_sim PRIVATE colibri::sim colibri::core opencv_imgproc opencv_calib3d)
 
 colibri_test(test_cli test_cli.cpp)
 target_link_libraries(test_cli PRIVATE colibri::core)

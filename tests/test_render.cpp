@@ -2,6 +2,11 @@
 // occluder hide blobs; the geometric fix model agrees with what is drawn.
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
+#include <vector>
+
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "colibri/sim/camera.hpp"
@@ -118,6 +123,39 @@ TEST(Render, FramesAreDeterministicAndNoisy) {
   EXPECT_EQ(fa.bgr.cols, 640);
   EXPECT_EQ(fa.bgr.rows, 360);
   EXPECT_EQ(fa.bgr.type(), CV_8UC3);
+}
+
+TEST(Visibility, BlobCentresAreOpenCvsProjectionToTheLastBit) {
+  // mark_visibility projects the centres with its own plumb_bob arithmetic (OpenCV's order);
+  // every term of the distortion is on, and the poses sweep the image out to its edges.
+  Fixture f;
+  for (const std::array<double, 5>& dist :
+       {f.p.camera->distortion, std::array<double, 5>{-0.31, 0.12, 0.0013, -0.0021, -0.025}}) {
+    CameraParams cam = *f.p.camera;
+    cam.distortion = dist;
+    const cv::Mat k = (cv::Mat_<double>(3, 3) << cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
+    const cv::Mat d = (cv::Mat_<double>(1, 5) << cam.distortion[0], cam.distortion[1], cam.distortion[2],
+                       cam.distortion[3], cam.distortion[4]);
+    const cv::Mat zero = cv::Mat::zeros(3, 1, CV_64F);
+    const auto pts_w = marker_points_w(*f.p.marker);
+    int compared = 0;
+    for (int i = 0; i < 400; ++i) {
+      const TruthState t = pose(-0.5 + 0.004 * i, 0.9 * std::sin(0.37 * i), 0.6 + 0.002 * i, 0.1 * std::sin(0.11 * i),
+                                0.1 * std::cos(0.13 * i), 0.6 * std::sin(0.07 * i));
+      const CameraPose cp = camera_pose(cam, t.s.head<3>(), t.roll, t.pitch, t.s(kPsi));
+      const MarkVisibility v = mark_visibility(cam, *f.p.marker, f.p.sim->camera, cp);
+      for (std::size_t b = 0; b < 4; ++b) {
+        if (!v.seen[b]) continue;
+        const Vec3 p_c = cp.R_c_w * pts_w[b] + cp.t_c_w;
+        std::vector<cv::Point2d> px;
+        cv::projectPoints(std::vector<cv::Point3d>{{p_c(0), p_c(1), p_c(2)}}, zero, zero, k, d, px);
+        EXPECT_EQ(v.centre_px[b](0), px[0].x) << "pose " << i << ", blob " << b;
+        EXPECT_EQ(v.centre_px[b](1), px[0].y) << "pose " << i << ", blob " << b;
+        ++compared;
+      }
+    }
+    EXPECT_GT(compared, 600);
+  }
 }
 
 TEST(GeometricFix, NoisyAroundTheTruthWhenTheMarkIsInView) {

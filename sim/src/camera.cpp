@@ -40,6 +40,25 @@ bool project_all(const CameraParams& cam, const std::vector<cv::Point3d>& pts_c,
   return true;
 }
 
+// The pixel of a camera-frame point under the plumb_bob model (k1, k2, p1, p2, k3), with the
+// arithmetic of OpenCV's cv::projectPoints in its order (its x * (1 / z), its distortion terms),
+// so that the two agree to the last bit (a test compares them). Hand-written for the visibility
+// test alone, which projects four points at every camera capture of every simulated flight:
+// there cv::projectPoints' set-up (conversions of its arguments to matrices, about 4,000
+// instructions a call) was a tenth of a geometric flight's time. Drawing, which projects
+// hundreds of points a frame, and the vision keep OpenCV's.
+cv::Point2d plumb_bob_pixel(const CameraParams& cam, const cv::Point3d& p) {
+  const double iz = p.z != 0.0 ? 1.0 / p.z : 1.0;
+  const double x = p.x * iz, y = p.y * iz;
+  const double r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
+  const double a1 = 2 * x * y, a2 = r2 + 2 * x * x, a3 = r2 + 2 * y * y;
+  const auto& k = cam.distortion;  // k1, k2, p1, p2, k3
+  const double cdist = 1 + k[0] * r2 + k[1] * r4 + k[4] * r6;
+  const double xd = x * cdist + k[2] * a1 + k[3] * a2;
+  const double yd = y * cdist + k[2] * a3 + k[3] * a1;
+  return {xd * cam.fx + cam.cx, yd * cam.fy + cam.cy};
+}
+
 // True if the segment a-b crosses the planar convex quad q (corners in order).
 bool segment_hits_quad(const Vec3& a, const Vec3& b, const std::vector<Vec3>& q) {
   if (q.size() != 4) return false;
@@ -62,26 +81,17 @@ MarkVisibility mark_visibility(const CameraParams& cam, const MarkerParams& mark
                                const CameraPose& pose) {
   MarkVisibility v;
   const auto pts_w = marker_points_w(mark);
-  // The blobs in range and in front of the lens, projected in one call (OpenCV's set-up costs
-  // more than a point's projection).
-  std::vector<cv::Point3d> usable;
-  std::array<std::size_t, 4> blob{};
+  // The blobs in range and in front of the lens.
   for (std::size_t i = 0; i < 4; ++i) {
     const Vec3 p_c = pose.R_c_w * pts_w[i] + pose.t_c_w;
     if (p_c.norm() > sim.max_range) continue;
     const cv::Point3d q(p_c(0), p_c(1), p_c(2));
     if (!projectable(q)) continue;
-    blob[usable.size()] = i;
-    usable.push_back(q);
-  }
-  std::vector<cv::Point2d> px;
-  if (usable.empty() || !project_all(cam, usable, px)) return v;
-  for (std::size_t j = 0; j < usable.size(); ++j) {
-    const std::size_t i = blob[j];
-    if (px[j].x < 0.0 || px[j].y < 0.0 || px[j].x > cam.width - 1.0 || px[j].y > cam.height - 1.0) continue;
+    const cv::Point2d px = plumb_bob_pixel(cam, q);
+    if (px.x < 0.0 || px.y < 0.0 || px.x > cam.width - 1.0 || px.y > cam.height - 1.0) continue;
     if (segment_hits_quad(pose.p_w_c, pts_w[i], sim.occluder_w)) continue;
     v.seen[i] = true;
-    v.centre_px[i] = Vec2(px[j].x, px[j].y);
+    v.centre_px[i] = Vec2(px.x, px.y);
     ++v.count;
   }
   return v;
