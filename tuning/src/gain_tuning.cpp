@@ -2,8 +2,10 @@
 #include "colibri/tuning/gain_tuning.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <memory>
 #include <thread>
 
@@ -97,13 +99,23 @@ std::vector<FlightTerms> fly_jobs(const Params& p, const std::vector<Job>& jobs,
   const std::size_t n = std::min<std::size_t>(jobs.size(), o.threads > 0 ? static_cast<std::size_t>(o.threads) : hw);
   std::vector<FlightTerms> terms(jobs.size());
   std::atomic<std::size_t> next{0};
-  auto work = [&] {
-    for (std::size_t i; (i = next++) < jobs.size();) terms[i] = fly_job(p, jobs[i], o);
+  // A flight's exception (a bad mission file's, say) ends every thread's work and is rethrown
+  // here, on the caller's thread, instead of terminating the program from a worker.
+  std::vector<std::exception_ptr> failed(n);
+  auto work = [&](std::size_t thread) {
+    try {
+      for (std::size_t i; (i = next++) < jobs.size();) terms[i] = fly_job(p, jobs[i], o);
+    } catch (...) {
+      failed[thread] = std::current_exception();
+      next = jobs.size();
+    }
   };
   std::vector<std::thread> pool;
-  for (std::size_t t = 1; t < n; ++t) pool.emplace_back(work);
-  work();
+  for (std::size_t t = 1; t < n; ++t) pool.emplace_back(work, t);
+  work(0);
   for (auto& t : pool) t.join();
+  for (const std::exception_ptr& e : failed)
+    if (e) std::rethrow_exception(e);
   return terms;
 }
 
