@@ -126,6 +126,10 @@ class KalmanFilter {
   /// `model`: identified constants for the model-based prediction (ignored when the option is off
   /// or null). Throws InputError on non-positive standard deviations.
   KalmanFilter(const FilterParams& f, const FilterOptions& o, std::optional<ModelParams> model);
+  // Not copyable: the prediction model points at this filter's own copy of the model constants,
+  // and a copy's would point into the original.
+  KalmanFilter(const KalmanFilter&) = delete;
+  KalmanFilter& operator=(const KalmanFilter&) = delete;
 
   /// Starts from a state known to within `p0_std` (per component, eq. (5) units) at time t.
   void reset(double t, const Vec8& x0, const Vec8& p0_std);
