@@ -89,7 +89,7 @@ Vec4 CommandHistory::Reader::delayed(double t) {
 }
 
 DelayPredictor::DelayPredictor(const ModelParams& m, double step_s)
-    : m_(m), step_s_(step_s), full_(model_discretization<double>(m.K, step_s)) {}
+    : m_(m), step_s_(step_s) {}
 
 Vec8 DelayPredictor::ahead(const Vec8& x, double t, double h, const CommandHistory& sent, bool horizontal) const {
   Vec8 s = x;
@@ -98,11 +98,7 @@ Vec8 DelayPredictor::ahead(const Vec8& x, double t, double h, const CommandHisto
   while (tau < h - 1e-12) {
     const double dt = std::min(step_s_, h - tau);
     const Vec4 u = commands.delayed(t + tau);
-    if (dt != step_s_ && dt != part_dt_) {
-      part_ = model_discretization<double>(m_.K, dt);
-      part_dt_ = dt;
-    }
-    const ModelDiscretization<double>& q = dt == step_s_ ? full_ : part_;
+    const ModelDiscretization<double>& q = discretizations_.get(m_.K, dt);
     if (horizontal) {
       s = model_step<double>(s, u, q, Vec2::Zero());
     } else {

@@ -196,7 +196,7 @@ Vec8 predicted_state(const Vec8& x, double dt, const PredictionModel& m, const V
   Vec8 out;
   if (m.model) {
     // Model (3), the same step function the simulator's linear plant flies.
-    out = model_step<double>(x, u_delayed, m.discretization(dt), Vec2::Zero());
+    out = model_step<double>(x, u_delayed, m.discretizations.get(m.model->K, dt), Vec2::Zero());
     a = model_jacobian(x, u_delayed, m.model->K);
   } else {
     // Eq. (6): constant velocity.
@@ -245,15 +245,6 @@ void copy_planar(const FilterState& from, FilterState& to) {
 }
 
 }  // namespace
-
-const ModelDiscretization<double>& PredictionModel::discretization(double dt) const {
-  for (const CachedDiscretization& c : cache)
-    if (c.dt == dt && c.model == model) return c.q;
-  CachedDiscretization& c = cache[cache_next];
-  cache_next = (cache_next + 1) % cache.size();
-  c = {model, dt, model_discretization<double>(model->K, dt)};
-  return c.q;
-}
 
 FilterState predict(const FilterState& s, double t, const FilterParams& f, const PredictionModel& m,
                     const Vec4& u_delayed) {

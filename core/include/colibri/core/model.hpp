@@ -3,7 +3,9 @@
 // model-based prediction and Ceres' automatic differentiation in identification (docs/math.md).
 #pragma once
 
+#include <array>
 #include <cmath>
+#include <cstddef>
 
 #include <Eigen/Core>
 
@@ -161,6 +163,31 @@ ModelDiscretization<T> model_discretization(const ModelGains<T>& k, const T& dt)
           axis_discretization<T>(k(7), dt), axis_discretization<T>(k(7), T(0.5) * dt),
           k(0) / k(1), k(2) / k(3), k(4) / k(5), k(6) / k(7)};
 }
+
+/// model_discretization of K over the last few step lengths, kept: a loop that steps at one period
+/// (and now and then over a part of one) pays the discretization's exponentials once per length
+/// rather than once per step. A few, not one: a period's length as a difference of two time
+/// stamps takes several values in its last bits. Keyed by K's values and dt, bit for bit.
+class DiscretizationCache {
+ public:
+  const ModelDiscretization<double>& get(const ModelGains<double>& k, double dt) {
+    for (const Slot& s : slots_)
+      if (s.dt == dt && s.k == k) return s.q;
+    Slot& s = slots_[next_];
+    next_ = (next_ + 1) % slots_.size();
+    s = {k, dt, model_discretization<double>(k, dt)};
+    return s.q;
+  }
+
+ private:
+  struct Slot {
+    ModelGains<double> k = ModelGains<double>::Zero();
+    double dt = -1.0;
+    ModelDiscretization<double> q{};
+  };
+  std::array<Slot, 4> slots_{};
+  std::size_t next_ = 0;  // the slot a miss replaces (round robin)
+};
 
 /// One step of eq. (3) with the command and wind held, its discretization precomputed: z and yaw
 /// exactly, the horizontal axes by horizontal_step at the mid-step heading of the exact yaw

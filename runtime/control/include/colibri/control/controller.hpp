@@ -86,10 +86,8 @@ class DelayPredictor {
  private:
   const ModelParams& m_;
   double step_s_;
-  ModelDiscretization<double> full_;  // of a step_s step, computed once
-  // The last shorter step's, kept: every cycle ends its horizon with the same remainder.
-  mutable double part_dt_ = -1.0;
-  mutable ModelDiscretization<double> part_{};
+  // The step's discretization and the horizon's remainder's: every cycle has the same ones.
+  mutable DiscretizationCache discretizations_;
 };
 
 /// DelayPredictor(m, step_s).ahead(x, t, h, sent, horizontal), for a single prediction.

@@ -4,8 +4,6 @@
 // prediction with the identified K (docs/math.md).
 #pragma once
 
-#include <array>
-#include <cstddef>
 #include <cstdint>
 #include <optional>
 
@@ -32,19 +30,10 @@ struct FilterState {
 /// in its Algorithm 1) or model (3) with the identified K driven by the commands (the B u term).
 struct PredictionModel {
   const ModelParams* model = nullptr;  ///< null: constant velocity
-  /// The discretizations of the last few dt predicted over, kept: nearly every prediction spans one
-  /// navdata period, and the discretization's exponentials cost as much as the state's step. A
-  /// few, not one: a period's length as a difference of two time stamps takes several values in
-  /// its last bits, and a late fix's prediction to its capture time spans a part of a period.
-  struct CachedDiscretization {
-    const ModelParams* model = nullptr;
-    double dt = -1.0;
-    ModelDiscretization<double> q{};
-  };
-  mutable std::array<CachedDiscretization, 4> cache{};
-  mutable std::size_t cache_next = 0;  ///< the slot a miss replaces (round robin)
-  /// The discretization of `model` over dt, from the cache or made and cached.
-  const ModelDiscretization<double>& discretization(double dt) const;
+  /// The discretizations of the last few dt predicted over: nearly every prediction spans one
+  /// navdata period (a late fix's, to its capture time, a part of one), and the discretization's
+  /// exponentials cost as much as the state's step.
+  mutable DiscretizationCache discretizations{};
 };
 
 /// Predicts s forward to time t (t >= s.t) under the constant-velocity model (6) or, with a model,
