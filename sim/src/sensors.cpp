@@ -32,16 +32,11 @@ std::optional<NavSample> NavdataSensor::sample(double t, const TruthState& truth
   // Error processes: exact discretization of the velocity bias and of the yaw-rate bias (both
   // Gauss-Markov); the yaw error integrates the latter, a gyro's bias instability.
   if (dt > 0.0) {
-    if (dt != decay_dt_) {  // the same few periods over and over: their exponentials kept
-      decay_dt_ = dt;
-      bias_decay_ = std::exp(-dt / p_.velocity_bias_time);
-      bias_kick_ = p_.velocity_bias * std::sqrt(1.0 - bias_decay_ * bias_decay_);
-      yaw_decay_ = std::exp(-dt / p_.yaw_drift_time);
-      yaw_kick_ = p_.yaw_drift * std::sqrt(1.0 - yaw_decay_ * yaw_decay_);
-    }
-    bias_b_ = bias_decay_ * bias_b_ + bias_kick_ * Vec2(noise_.normal(), noise_.normal());
+    bias_step_.over(dt, p_.velocity_bias_time, p_.velocity_bias);
+    bias_b_ = bias_step_.decay * bias_b_ + bias_step_.kick * Vec2(noise_.normal(), noise_.normal());
     yaw_drift_ += yaw_rate_bias_ * dt;
-    yaw_rate_bias_ = yaw_decay_ * yaw_rate_bias_ + yaw_kick_ * noise_.normal();
+    yaw_rate_step_.over(dt, p_.yaw_drift_time, p_.yaw_drift);
+    yaw_rate_bias_ = yaw_rate_step_.decay * yaw_rate_bias_ + yaw_rate_step_.kick * noise_.normal();
   }
   const Vec8& s = truth.s;
   const double psi = s(kPsi);
@@ -89,12 +84,8 @@ Wind::Wind(const WindParams& p, Rng rng, bool enabled) : p_(p), rng_(std::move(r
 }
 
 Vec2 Wind::advance(double dt) {
-  if (dt != decay_dt_) {  // one step length, nearly always: its exponential kept
-    decay_dt_ = dt;
-    decay_ = std::exp(-dt / p_.gust_time);
-    kick_ = p_.gust_std * std::sqrt(1.0 - decay_ * decay_);
-  }
-  gust_ = decay_ * gust_ + kick_ * Vec2(rng_.normal(), rng_.normal());
+  gust_step_.over(dt, p_.gust_time, p_.gust_std);
+  gust_ = gust_step_.decay * gust_ + gust_step_.kick * Vec2(rng_.normal(), rng_.normal());
   return current();
 }
 

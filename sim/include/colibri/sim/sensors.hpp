@@ -2,6 +2,7 @@
 // packet loss, and the horizontal wind (docs/simulator.md).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <optional>
 
@@ -16,6 +17,26 @@ struct NavdataStats {
   std::uint64_t scheduled = 0;  ///< packets the drone sent
   std::uint64_t delivered = 0;  ///< packets that arrived
   std::uint64_t in_burst = 0;   ///< packets sent while the link was degraded
+};
+
+/// The exact discretization of a first-order Gauss-Markov process over a step dt: x' = decay x +
+/// kick n, n standard normal, decay = exp(-dt / time) and kick = sigma sqrt(1 - decay^2), which keeps
+/// the stationary spread sigma. The factors of the last dt are kept: the same few step lengths
+/// recur, and the exponential dominates the step.
+class GaussMarkovStep {
+ public:
+  /// Sets the factors for dt (s), correlation time `time` (s) and spread `sigma` (which must stay
+  /// the same between calls).
+  void over(double dt, double time, double sigma) {
+    if (dt == dt_) return;
+    dt_ = dt;
+    decay = std::exp(-dt / time);
+    kick = sigma * std::sqrt(1.0 - decay * decay);
+  }
+  double decay = 0.0, kick = 0.0;
+
+ private:
+  double dt_ = -1.0;
 };
 
 class NavdataSensor {
@@ -43,9 +64,7 @@ class NavdataSensor {
   Vec2 bias_b_ = Vec2::Zero();
   double yaw_drift_ = 0.0;       // rad, accumulated yaw error
   double yaw_rate_bias_ = 0.0;   // rad/s
-  // The Gauss-Markov processes' exact discretization over decay_dt_ (s): decay exp(-dt/T), and
-  // the kick sigma sqrt(1 - decay^2) that keeps the stationary spread sigma.
-  double decay_dt_ = -1.0, bias_decay_ = 0.0, bias_kick_ = 0.0, yaw_decay_ = 0.0, yaw_kick_ = 0.0;
+  GaussMarkovStep bias_step_, yaw_rate_step_;
   double burst_until_ = -1.0;
   double next_burst_delivery_ = 0.0;
   NavdataStats stats_;
@@ -65,7 +84,7 @@ class Wind {
   Rng rng_;
   bool enabled_;
   Vec2 gust_ = Vec2::Zero();
-  double decay_dt_ = -1.0, decay_ = 0.0, kick_ = 0.0;  // as NavdataSensor's, for the gusts
+  GaussMarkovStep gust_step_;
 };
 
 }  // namespace colibri::sim
