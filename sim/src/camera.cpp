@@ -44,8 +44,8 @@ bool project_all(const CameraParams& cam, const std::vector<cv::Point3d>& pts_c,
 // arithmetic of OpenCV's cv::projectPoints in its order (its x * (1 / z), its distortion terms),
 // so that the two agree to the last bit (a test compares them). Hand-written for the visibility
 // test alone, which projects four points at every camera capture of every simulated flight:
-// there cv::projectPoints' set-up (conversions of its arguments to matrices, about 4,000
-// instructions a call) was a tenth of a geometric flight's time. Drawing, which projects
+// there cv::projectPoints' set-up (conversions of its arguments to matrices, about 17,000
+// instructions a call of four points) was a tenth of a geometric flight's time. Drawing, which projects
 // hundreds of points a frame, and the vision keep OpenCV's.
 cv::Point2d plumb_bob_pixel(const CameraParams& cam, const cv::Point3d& p) {
   const double iz = p.z != 0.0 ? 1.0 / p.z : 1.0;

@@ -10,7 +10,8 @@ namespace colibri::sim {
 namespace {
 const SimParams& sim_section(const Params& p) { return require_section(p.sim, p, "sim", "the simulator"); }
 
-// The options, checked: a replay needs a complete recording of the same seed.
+// The options, checked: a replay needs a complete recording of the same seed. A recording is
+// stamped with the seed it is made with.
 const SimOptions& checked(const SimOptions& o) {
   if (o.replay_noise && (!o.replay_noise->complete || o.replay_noise->seed != o.seed))
     throw std::logic_error("simulator: the noise to replay is not a complete recording of seed " + std::to_string(o.seed));

@@ -99,8 +99,9 @@ std::vector<FlightTerms> fly_jobs(const Params& p, const std::vector<Job>& jobs,
   const std::size_t n = std::min<std::size_t>(jobs.size(), o.threads > 0 ? static_cast<std::size_t>(o.threads) : hw);
   std::vector<FlightTerms> terms(jobs.size());
   std::atomic<std::size_t> next{0};
-  // A flight's exception (a bad mission file's, say) ends every thread's work and is rethrown
-  // here, on the caller's thread, instead of terminating the program from a worker.
+  // A flight's exception (a noise replay's logic_error, say: make_flights has already flown
+  // every mission once on this thread) ends every thread's work and is rethrown here, on the
+  // caller's thread, instead of terminating the program from a worker.
   std::vector<std::exception_ptr> failed(n);
   auto work = [&](std::size_t thread) {
     try {

@@ -3,6 +3,7 @@
 
 #include <array>
 #include <bit>
+#include <cstddef>
 #include <cstdint>
 #include <random>
 #include <vector>
@@ -40,11 +41,11 @@ struct DrawTape {
 /// not depend on the vehicle's state (every sensor draws a fixed count per sample, seen or not,
 /// delivered or not), so a flight of the same seed under other commands makes the same draws in
 /// the same order: gain tuning flies every candidate on the same seeds, and replaying a recording
-/// saves it drawing (about an eighth of a geometric flight's time) with the same numbers.
+/// saves it drawing (about a tenth of a geometric flight's time) with the same numbers.
 struct NoiseRecording {
   std::uint64_t seed = 0;  ///< the master seed it was recorded with
   bool complete = false;   ///< set by whoever recorded it once the flight is over; then read-only
-  std::array<DrawTape, 7> by_source;  ///< indexed by Source
+  std::array<DrawTape, static_cast<std::size_t>(Source::kExcitation) + 1> by_source;  ///< indexed by Source
 };
 
 /// A generator with the few draws the simulator needs. libstdc++'s distributions are

@@ -22,9 +22,6 @@
 
 namespace colibri::sim {
 struct NoiseRecording;
-}
-
-namespace colibri::sim {
 class Simulator;
 }
 
