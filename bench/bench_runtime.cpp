@@ -8,6 +8,7 @@
 #include "colibri/control/controller.hpp"
 #include "colibri/estimation/filter.hpp"
 #include "colibri/flight/runtime.hpp"
+#include "colibri/simflight/simulate.hpp"
 #include "colibri/missions/mission.hpp"
 #include "colibri/sim/camera.hpp"
 #include "colibri/sim/random.hpp"
@@ -91,18 +92,18 @@ BENCHMARK(BM_LocateMark)->Unit(benchmark::kMillisecond);
 void BM_ClosedLoopGeometric60s(benchmark::State& state) {
   const Params p = read_params(std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml");
   const auto m = missions::builtin("circle");
-  flight::SimulateOptions so;
+  simflight::SimulateOptions so;
   so.render = false;
   flight::FlightOptions o;
   o.duration_s = 60.0;
   if (state.range(0)) {
     so.record_noise = std::make_shared<sim::NoiseRecording>();
-    flight::simulate_mission(p, *m, so, o, nullptr);
+    simflight::simulate_mission(p, *m, so, o, nullptr);
     so.record_noise->complete = true;
     so.replay_noise = std::move(so.record_noise);
   }
   std::uint64_t cycles = 0;
-  for (auto _ : state) cycles += flight::simulate_mission(p, *m, so, o, nullptr).cycles;
+  for (auto _ : state) cycles += simflight::simulate_mission(p, *m, so, o, nullptr).cycles;
   state.counters["steps_per_s"] = benchmark::Counter(static_cast<double>(cycles), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_ClosedLoopGeometric60s)->ArgName("replay")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);

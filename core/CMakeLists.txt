@@ -3,8 +3,7 @@ add_library(colibri_core
   src/files.cpp
   src/flight_log.cpp
   src/odometry.cpp
-  src/params.cpp
-  src/plot.cpp)
+  src/params.cpp)
 add_library(colibri::core ALIAS colibri_core)
 target_include_directories(colibri_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(colibri_core PUBLIC Eigen3::Eigen PRIVATE yaml-cpp OpenSSL::Crypto)

@@ -39,14 +39,14 @@ target_link_libraries(test_runtime PRIVATE colibri::estimation colibri::control 
 # The paper's experiments flown through the whole runtime with rendered images: minutes under the
 # sanitizers, so (like identification) only in the plain build.
 colibri_test(test_flight test_flight.cpp LABELS no-sanitizer)
-target_link_libraries(test_flight PRIVATE colibri::flight colibri::missions colibri::sim colibri::core)
+target_link_libraries(test_flight PRIVATE colibri::report colibri::simflight colibri::flight colibri::missions colibri::sim colibri::core)
 
 colibri_test(test_vision test_vision.cpp)
 target_link_libraries(test_vision PRIVATE colibri::vision colibri::sim colibri::core opencv_imgproc)
 
 # Tuning replays minutes of flight hundreds of times: plain build only.
 colibri_test(test_tuning test_tuning.cpp LABELS no-sanitizer)
-target_link_libraries(test_tuning PRIVATE colibri::tuning colibri::flight colibri::missions colibri::core)
+target_link_libraries(test_tuning PRIVATE colibri::tuning colibri::simflight colibri::flight colibri::missions colibri::core)
 
 colibri_test(test_ardrone test_ardrone.cpp)
 target_link_libraries(test_ardrone PRIVATE colibri::ardrone colibri::core)
@@ -55,7 +55,7 @@ target_link_libraries(test_ardrone PRIVATE colibri::ardrone colibri::core)
 colibri_test(test_capture test_capture.cpp)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TEST_PCAP REQUIRED IMPORTED_TARGET libpcap)
-target_link_libraries(test_capture PRIVATE colibri::ardrone colibri::ident colibri::core PkgConfig::TEST_PCAP)
+target_link_libraries(test_capture PRIVATE colibri::capture colibri::ardrone colibri::ident colibri::core PkgConfig::TEST_PCAP)
 
 # Real-time flights over loopback sockets: too slow for the sanitizers' instrumentation to keep up.
 colibri_test(test_emulator test_emulator.cpp LABELS no-sanitizer)

@@ -5,12 +5,13 @@
 #include <pcap/pcap.h>
 
 #include "colibri/ardrone/at_commands.hpp"
-#include "colibri/ardrone/capture.hpp"
+#include "colibri/capture/capture.hpp"
 #include "colibri/core/error.hpp"
 #include "colibri/ident/identify.hpp"
 #include "test_helpers.hpp"
 
-namespace colibri::ardrone {
+namespace colibri::capture {
+using namespace colibri::ardrone;  // the protocol the capture is made of
 namespace {
 
 using colibri::testing::TempDir;
@@ -161,4 +162,4 @@ TEST(FlightLogCommands, PartlyEmptyCommandsAreAnError) {
 }
 
 }  // namespace
-}  // namespace colibri::ardrone
+}  // namespace colibri::capture

@@ -12,8 +12,10 @@
 #include <string>
 
 #include "colibri/core/params.hpp"
-#include "colibri/flight/analysis.hpp"
+#include "colibri/report/flight_figures.hpp"
+#include "colibri/report/paper.hpp"
 #include "colibri/flight/runtime.hpp"
+#include "colibri/simflight/simulate.hpp"
 #include "colibri/missions/mission.hpp"
 #include "colibri/sim/random.hpp"
 #include "test_helpers.hpp"
@@ -22,6 +24,10 @@ namespace colibri::flight {
 namespace {
 
 using colibri::testing::TempDir;
+using report::analyse;
+using report::FlightFigures;
+using simflight::simulate_mission;
+using simflight::SimulateOptions;
 
 Params identified() { return read_params(std::filesystem::path(COLIBRI_SOURCE_DIR) / "datasets" / "ardrone_model.yaml"); }
 
@@ -62,14 +68,14 @@ Vec4 mean_tracking_rmse(const std::string& mission, const FlightOptions& o, cons
 TEST(Flight, CircleBeatsThePapersTableOne) {
   TempDir dir;
   const Vec4 rmse = mean_tracking_rmse("circle", mission_length(), dir);
-  const Vec4 paper(0.0645, 0.0655, 0.0374, 0.0162);
+  const Vec4& paper = report::kTableI.rmse;
   for (int a = 0; a < 4; ++a) EXPECT_LE(rmse(a), paper(a)) << "axis " << kAxisNames[a];
 }
 
 TEST(Flight, EightBeatsThePapersTableTwo) {
   TempDir dir;
   const Vec4 rmse = mean_tracking_rmse("eight", mission_length(), dir);
-  const Vec4 paper(0.0570, 0.0554, 0.0827, 0.0211);
+  const Vec4& paper = report::kTableII.rmse;
   for (int a = 0; a < 4; ++a) EXPECT_LE(rmse(a), paper(a)) << "axis " << kAxisNames[a];
 }
 

@@ -6,6 +6,7 @@
 
 #include "colibri/core/error.hpp"
 #include "colibri/flight/runtime.hpp"
+#include "colibri/simflight/simulate.hpp"
 #include "colibri/missions/mission.hpp"
 #include "colibri/tuning/filter_tuning.hpp"
 #include "colibri/tuning/gain_tuning.hpp"
@@ -21,11 +22,11 @@ Params identified() { return read_params(std::filesystem::path(COLIBRI_SOURCE_DI
 FlightLog circle_log(const TempDir& dir) {
   const auto m = missions::builtin("circle");
   LogWriter w(dir / "circle.csv", flight::flight_log_groups());
-  flight::SimulateOptions so;
+  simflight::SimulateOptions so;
   so.render = false;
   flight::FlightOptions o;
   o.duration_s = 60.0;
-  flight::simulate_mission(identified(), *m, so, o, &w);
+  simflight::simulate_mission(identified(), *m, so, o, &w);
   w.close();
   return read_log(dir / "circle.csv");
 }

@@ -22,17 +22,19 @@
 #include "colibri/apps/marker_svg.hpp"
 #include "colibri/emulator/emulator.hpp"
 #include "colibri/flight/ardrone_link.hpp"
-#include "colibri/ardrone/capture.hpp"
+#include "colibri/capture/capture.hpp"
 #include "colibri/ardrone/navdata.hpp"
 #include "colibri/core/error.hpp"
 #include "colibri/core/files.hpp"
 #include "colibri/core/flight_log.hpp"
 #include "colibri/core/params.hpp"
-#include "colibri/flight/analysis.hpp"
-#include "colibri/flight/report.hpp"
+#include "colibri/report/demo_report.hpp"
+#include "colibri/report/flight_figures.hpp"
+#include "colibri/report/flight_report.hpp"
 #include "colibri/flight/runtime.hpp"
+#include "colibri/simflight/simulate.hpp"
 #include "colibri/ident/identify.hpp"
-#include "colibri/ident/report.hpp"
+#include "colibri/report/ident_report.hpp"
 #include "colibri/missions/mission.hpp"
 #include "colibri/tuning/filter_tuning.hpp"
 #include "colibri/tuning/gain_tuning.hpp"
@@ -263,80 +265,18 @@ void run_demo(const std::string& dir_s, std::uint64_t seed, bool in_process, con
     run_step({"log", "add-truth", path(out + "_link.csv"), "--truth", eo.truth_log, "--out", path(out + ".csv")});
   };
   const std::vector<std::string> experiments = {"hover", "waypoints", "circle", "eight"};
-  std::map<std::string, flight::FlightFigures> figs;
+  std::map<std::string, report::FlightFigures> figs;
   for (const auto& m : experiments) {
     fly_experiment(m, path("tuned.yaml"), m);
     run_step({"report", path(m + ".csv"), "--out", path(m)});
-    figs[m] = flight::analyse(read_log(path(m + ".csv")), 5.0);
+    figs[m] = report::analyse(read_log(path(m + ".csv")), 5.0);
   }
   for (const std::string m : {"circle", "eight"}) {
     fly_experiment(m, path("model.yaml"), m + "_untuned");
-    figs[m + "_untuned"] = flight::analyse(read_log(path(m + "_untuned.csv")), 5.0);
+    figs[m + "_untuned"] = report::analyse(read_log(path(m + "_untuned.csv")), 5.0);
   }
   // 4. the report that joins them
-  std::ostringstream md;
-  md << "# colibri demo\n\nMade by `" << cmdline << "`: every number below comes from this run (fixed seeds).\n\n";
-  md << "## 1. Identification (Fig. 2)\n\nA 90 s excitation flight of the `ardrone` plant fitted, a 60 s one held out: "
-        "[ident/report.md](ident/report.md), parameter file [model.yaml](model.yaml).\n\n";
-  md << "## 2. Tuning\n\nThe filter's standard deviations from a 60 s geometric-fix circle by the innovations' likelihood "
-        "([filter.yaml](filter.yaml)), then kp and kd over circle, eight and waypoints, seeds 1-4, 30 s each "
-        "([tuned.yaml](tuned.yaml)); each file's `meta` has the objective before and after. The experiments below fly "
-        "tuned.yaml; the untuned rows fly model.yaml (the identified model with the default filter and gains).\n\n";
-  md << "## 3. Flights\n\n" << (in_process ? "Every experiment flew the in-process simulator (`colibri simulate`, rendered "
-                                             "images, marker vision, filter, controller)."
-                                           : "Every experiment flew `colibri fly --lockstep` against `colibri emulate --lockstep` "
-                                             "on 127.0.0.1: AT commands and navdata over UDP, the camera as H.264 in PaVE "
-                                             "frames over TCP, the drone's state machine, take-off and landing. Lockstep: the "
-                                             "emulator waits for the answer to each navdata packet, so a flight is the same "
-                                             "on every run and faster than real time. The emulator's ground truth "
-                                             "(`emulate --truth`) is joined to each log by `colibri log add-truth`.")
-     << "\n\n";
-  md << "## 4. Tables I and II\n\nRMSE after 5 s, reference minus truth (what the vehicle did) and reference minus "
-        "estimate (what the paper could measure), against the paper's published numbers.\n\n";
-  const char* axis[4] = {"x (m)", "y (m)", "z (m)", "yaw (rad)"};
-  const double paper[2][4] = {{0.0645, 0.0655, 0.0374, 0.0162}, {0.0570, 0.0554, 0.0827, 0.0211}};
-  std::ostringstream tables;
-  for (int k = 0; k < 2; ++k) {
-    const std::string m = k == 0 ? "circle" : "eight";
-    const auto& f = figs[m];
-    tables << (k == 0 ? "Table I, circle" : "Table II, figure eight") << "\n";
-    md << "### " << (k == 0 ? "Table I: circle" : "Table II: figure eight") << "\n\n| RMSE |";
-    for (const char* a : axis) md << " " << a << " |";
-    md << "\n|---|---|---|---|---|\n";
-    auto row = [&](const std::string& name, const double* v) {
-      md << "| " << name << " |";
-      char line[160];
-      std::snprintf(line, sizeof line, "  %-22s %8.4f %8.4f %8.4f %9.4f\n", name.c_str(), v[0], v[1], v[2], v[3]);
-      tables << line;
-      for (int i = 0; i < 4; ++i) md << " " << fmt(v[i], 4) << " |";
-      md << "\n";
-    };
-    const auto& fu = figs[m + "_untuned"];
-    double vt[4], ve[4], vu[4];
-    for (int i = 0; i < 4; ++i) {
-      vt[i] = (*f.tracking_truth)[static_cast<std::size_t>(i)].rmse;
-      ve[i] = f.tracking_est[static_cast<std::size_t>(i)].rmse;
-      vu[i] = (*fu.tracking_truth)[static_cast<std::size_t>(i)].rmse;
-    }
-    row("tuned, vs truth", vt);
-    row("tuned, vs estimate", ve);
-    row("untuned, vs truth", vu);
-    row("paper", paper[k]);
-    md << "\n![" << m << "](" << m << "/axes.png)\n\n![" << m << " top view](" << m << "/topview.png)\n\n";
-  }
-  md << "## 5. Experiments 1 and 2\n\n[hover](hover/report.md) (three pushes of 0.5 m/s), "
-        "[waypoints](waypoints/report.md) (the house).\n\n![hover](hover/axes.png)\n\n![hover top view](hover/topview.png)\n\n"
-        "![house](waypoints/axes.png)\n\n![house top view](waypoints/topview.png)\n\n";
-  md << "## 6. Odometry, filter, vision and truth (Figs. 3 and 12)\n\n![eight](eight/estimation.png)\n\n";
-  md << "## Parameter files\n\n[model.yaml](model.yaml): the default parameter file with the identified `model`; "
-        "[filter.yaml](filter.yaml): that with the tuned `filter`; [tuned.yaml](tuned.yaml): that with the tuned "
-        "`controller`, the file the experiments flew. Each `meta` records the command, the inputs' SHA-256 and the "
-        "figures of its step.\n\n```yaml\n" << [&] {
-          const auto b = read_file_bytes(path("tuned.yaml"));
-          return std::string(b.begin(), b.end());
-        }() << "```\n";
-  write_file_atomic(dir / "report.md", md.str());
-  std::cout << tables.str() << "report: " << (dir / "report.md").string() << "\n";
+  std::cout << report::write_demo_report(dir, figs, in_process, cmdline) << "report: " << (dir / "report.md").string() << "\n";
   std::cerr << demo_prefix() << "done\n";
 }
 
@@ -422,7 +362,7 @@ int run(int argc, char** argv) {
   auto* simulate = app.add_subcommand("simulate", "Fly the bundled simulator (docs/simulator.md)");
   simulate->require_subcommand(0, 1);
   std::string mission_name, fly_params, fly_out;
-  flight::SimulateOptions fly_sim;
+  simflight::SimulateOptions fly_sim;
   flight::FlightOptions fly_opt;
   bool fly_no_wind = false, no_gate = false, no_late = false, no_model = false, no_heading = false, geometric = false;
   std::string delay_comp = "vertical";
@@ -469,7 +409,7 @@ int run(int argc, char** argv) {
     }
     ensure_parent_dir(fly_out);
     LogWriter w(fly_out, flight::flight_log_groups());
-    const auto sum = flight::simulate_mission(p, *mission, fly_sim, fly_opt, &w);
+    const auto sum = simflight::simulate_mission(p, *mission, fly_sim, fly_opt, &w);
     w.close();
     std::cout << "flew " << mission->name() << " for " << fmt(fly_opt.duration_s, 1) << " s: " << sum.cycles << " cycles, "
               << sum.filter.fixes << " visual fixes (" << sum.filter.fixes_rejected << " gated out), " << sum.saturated
@@ -588,10 +528,10 @@ int run(int argc, char** argv) {
         if (segs[i].t.size() > segs[longest].t.size()) longest = i;
       const std::string label = std::string(vsegs.empty() ? "training flight " : "validation flight ") +
                                 std::filesystem::path(segs[longest].source).filename().string();
-      ident::write_report(ident_report, r, vf, segs[longest], label, cmdline);
+      report::write_ident_report(ident_report, r, vf, segs[longest], label, cmdline);
     }
     write_params(ident_out, p);
-    std::cout << ident::figures_table(r, vf);
+    std::cout << report::ident_table(r, vf);
     std::cout << "wrote " << ident_out << (ident_report.empty() ? "" : " and " + ident_report + "/report.md") << "\n";
   });
 
@@ -714,9 +654,9 @@ int run(int argc, char** argv) {
   report->callback([&] {
     if (!(report_skip >= 0)) throw InputError("--skip must be >= 0 s");
     const FlightLog fl = read_log(report_log);
-    const auto figs = flight::analyse(fl, report_skip);
-    flight::write_flight_report(report_out, fl, figs, report_skip, cmdline);
-    std::cout << flight::figures_table(figs) << "wrote " << (std::filesystem::path(report_out) / "report.md").string() << "\n";
+    const auto figs = report::analyse(fl, report_skip);
+    report::write_flight_report(report_out, fl, figs, report_skip, cmdline);
+    std::cout << report::flight_table(figs) << "wrote " << (std::filesystem::path(report_out) / "report.md").string() << "\n";
   });
 
   // emulate
@@ -833,17 +773,17 @@ int run(int argc, char** argv) {
 
   // import
   std::string capture_file, capture_out;
-  ardrone::CaptureOptions capture_opt;
+  capture::CaptureOptions capture_opt;
   auto* import = app.add_subcommand("import", "Turn a capture (tcpdump, Wireshark) of a session with an AR.Drone into a flight log");
   import->add_option("CAPTURE", capture_file, "pcap file")->required();
   import->add_option("--out", capture_out, "flight log to write (atomically)")->required();
   import->add_option("--navdata-port", capture_opt.navdata_port, "UDP port the drone sends navdata from")->capture_default_str();
   import->add_option("--at-port", capture_opt.at_port, "UDP port the drone takes AT commands on")->capture_default_str();
   import->callback([&] {
-    const ardrone::ImportedCapture c = ardrone::import_capture(capture_file, capture_opt);
+    const capture::ImportedCapture c = capture::import_capture(capture_file, capture_opt);
     ensure_parent_dir(capture_out);
     write_log(capture_out, c.log);
-    const ardrone::CaptureStats& s = c.stats;
+    const capture::CaptureStats& s = c.stats;
     std::cout << c.log.rows.size() << " navdata samples over " << fmt(c.log.rows.back().t, 2) << " s from " << s.frames
               << " frames; navdata lost " << s.sequence.lost << ", reordered " << s.sequence.reordered << ", duplicated "
               << s.sequence.duplicates << ", rejected " << s.navdata_rejected << "; " << s.pcmd << " AT*PCMD in "

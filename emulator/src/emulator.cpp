@@ -15,6 +15,7 @@
 #include "colibri/ardrone/video_decoder.hpp"
 #include "colibri/core/error.hpp"
 #include "colibri/core/flight_log.hpp"
+#include "colibri/missions/mission.hpp"
 #include "colibri/sim/simulator.hpp"
 
 namespace colibri::emulator {
@@ -116,8 +117,7 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
   std::uint32_t nav_seq = 0, frame_no = 0;
   double last_packet_time = 0.0;  // s, drone time of the last navdata packet made
   double mission_t0 = -1.0;       // s, drone time the mission began (its first command that is not a hover)
-  std::vector<Push> pushes = o.pushes;
-  std::stable_sort(pushes.begin(), pushes.end(), [](const Push& a, const Push& b) { return a.t < b.t; });
+  const std::vector<Push> pushes = missions::sorted_pushes(o.pushes);
   std::size_t next_push = 0;
   TruthState ground;
   ground.s(kX) = o.start_x;

@@ -11,6 +11,7 @@
 
 #include "colibri/core/error.hpp"
 #include "colibri/flight/runtime.hpp"
+#include "colibri/simflight/simulate.hpp"
 #include "colibri/missions/mission.hpp"
 #include "colibri/sim/plant.hpp"
 #include "colibri/sim/random.hpp"
@@ -47,8 +48,8 @@ struct FlightTerms {
 };
 
 // A tuning flight's simulator: the chosen plant and seed, geometric fixes (no rendering).
-flight::SimulateOptions tuning_sim(const GainTuningOptions& o, std::uint64_t seed) {
-  flight::SimulateOptions so;
+simflight::SimulateOptions tuning_sim(const GainTuningOptions& o, std::uint64_t seed) {
+  simflight::SimulateOptions so;
   so.plant = o.plant;
   so.seed = seed;
   so.render = false;
@@ -56,7 +57,7 @@ flight::SimulateOptions tuning_sim(const GainTuningOptions& o, std::uint64_t see
 }
 
 FlightTerms fly_job(const Params& p, const Job& j, const GainTuningOptions& o) {
-  flight::SimulateOptions so = tuning_sim(o, j.seed);
+  simflight::SimulateOptions so = tuning_sim(o, j.seed);
   if (j.noise && j.noise->complete)
     so.replay_noise = j.noise;
   else
@@ -64,7 +65,7 @@ FlightTerms fly_job(const Params& p, const Job& j, const GainTuningOptions& o) {
   flight::FlightOptions fo;
   fo.duration_s = o.duration_s;
   fo.score_after_s = o.settle_s;
-  const flight::FlightSummary s = flight::simulate_mission(p, *j.mission, so, fo, nullptr);
+  const flight::FlightSummary s = simflight::simulate_mission(p, *j.mission, so, fo, nullptr);
   if (so.record_noise) so.record_noise->complete = true;
   FlightTerms t;
   if (s.scored_cycles == 0) return t;
@@ -137,11 +138,11 @@ Flights make_flights(const Params& p, const GainTuningOptions& o) {
   for (const auto& name : o.missions) f.missions.push_back(missions::load(name));
   for (const auto& m : f.missions) {
     // A mission that pins the commands at their limits from its start cannot be tuned for.
-    const flight::SimulateOptions so = tuning_sim(o, o.seeds.front());
+    const simflight::SimulateOptions so = tuning_sim(o, o.seeds.front());
     flight::FlightOptions fo;
     fo.duration_s = 1.0;
     fo.score_after_s = 0.0;
-    const auto s = flight::simulate_mission(p, *m, so, fo, nullptr);
+    const auto s = simflight::simulate_mission(p, *m, so, fo, nullptr);
     if (s.scored_cycles && s.scored_saturated > 0.9 * static_cast<double>(s.scored_cycles))
       throw InputError("mission " + m->name() + " saturates the drone from its first second (" +
                        std::to_string(100 * s.scored_saturated / s.scored_cycles) +

@@ -1,4 +1,4 @@
-// The flight loop and the simulator backend (runtime.hpp).
+// The flight loop (runtime.hpp).
 #include "colibri/flight/runtime.hpp"
 
 #include <algorithm>
@@ -14,28 +14,8 @@
 #include "colibri/core/files.hpp"
 #include "colibri/estimation/heading_bias.hpp"
 #include "colibri/flight/scheduling.hpp"
-#include "colibri/sim/simulator.hpp"
 
 namespace colibri::flight {
-
-SimLink::SimLink(sim::Simulator& sim, double end_s) : sim_(sim), end_s_(end_s) {}
-
-bool SimLink::receive(LinkInput& in) {
-  while (sim_.time() < end_s_ - 1e-9) {
-    sim::SimOutput o = sim_.step(u_);
-    if (!o.nav && !o.fix && !o.frame) continue;
-    in = LinkInput{};
-    in.t = o.t;
-    in.nav = o.nav;
-    in.fix = o.fix;
-    if (o.frame) in.image = LinkInput::Image{o.frame->t_capture, std::move(o.frame->bgr)};
-    in.truth = sim_.truth();
-    return true;
-  }
-  return false;
-}
-
-void SimLink::send(double /*t*/, const Vec4& u) { u_ = u; }
 
 void add_event(std::string& events, std::string_view e) {
   if (e.empty()) return;
@@ -327,30 +307,6 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
   sum.filter = filter.stats();
   sum.heading_offset = heading.offset();
   return sum;
-}
-
-FlightSummary simulate_mission(const Params& p, const missions::Mission& m, const SimulateOptions& so,
-                               const FlightOptions& o, LogWriter* log) {
-  o.validate();
-  Params q = p;
-  require_section(q.sim, q, "sim", "simulate");
-  for (const Push& push : m.pushes()) q.sim->pushes.push_back(push);
-  std::sort(q.sim->pushes.begin(), q.sim->pushes.end(), [](const Push& a, const Push& b) { return a.t < b.t; });
-  sim::SimOptions opt;
-  opt.plant = sim::parse_plant(so.plant);
-  opt.seed = so.seed;
-  opt.wind = so.wind;
-  opt.render = so.render;
-  opt.geometric_fixes = !so.render;
-  opt.record_noise = so.record_noise;
-  opt.replay_noise = so.replay_noise;
-  sim::Simulator simulator(q, opt);
-  TruthState s0;
-  s0.s.head<4>() = m.at(0.0).x;
-  simulator.reset(s0);
-  // A little past the mission's end: the loop stops itself at o.duration_s of navdata time.
-  SimLink link(simulator, o.duration_s + 1.0);
-  return fly(link, m, q, o, log);
 }
 
 }  // namespace colibri::flight

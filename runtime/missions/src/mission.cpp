@@ -1,11 +1,13 @@
 // The paper's four experiments and user missions from YAML (mission.hpp, docs/missions.md).
 #include "colibri/missions/mission.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <numbers>
 #include <set>
 #include <sstream>
+#include <utility>
 
 #include <yaml-cpp/yaml.h>
 
@@ -13,11 +15,21 @@
 
 namespace colibri::missions {
 
+std::vector<Push> sorted_pushes(std::vector<Push> pushes) {
+  std::stable_sort(pushes.begin(), pushes.end(), [](const Push& a, const Push& b) { return a.t < b.t; });
+  return pushes;
+}
+
+std::vector<Push> push_schedule(const Mission& m, std::vector<Push> base) {
+  for (const Push& p : m.pushes()) base.push_back(p);
+  return sorted_pushes(std::move(base));
+}
+
 ParametricMission::ParametricMission(std::string name, std::array<AxisSignal, 4> axes, double duration_s)
     : name_(std::move(name)), axes_(std::move(axes)), duration_(duration_s) {}
 
-control::Reference ParametricMission::at(double t) const {
-  control::Reference r;
+Reference ParametricMission::at(double t) const {
+  Reference r;
   for (int a = 0; a < 4; ++a) {
     const AxisSignal& s = axes_[static_cast<std::size_t>(a)];
     r.x(a) = s.offset;
@@ -36,8 +48,8 @@ WaypointMission::WaypointMission(std::string name, std::vector<Waypoint> wps, st
   if (wps_.empty()) throw InputError("mission " + name_ + ": no waypoints");
 }
 
-control::Reference WaypointMission::at(double t) const {
-  control::Reference r;
+Reference WaypointMission::at(double t) const {
+  Reference r;
   double t_end = 0.0;
   r.x = wps_.back().x;
   for (const Waypoint& w : wps_) {
@@ -71,8 +83,8 @@ SetpointMission::SetpointMission(std::string name, std::vector<double> t, std::v
   if (t_.size() < 2 || t_.size() != x_.size()) throw InputError("mission " + name_ + ": needs at least two set-points");
 }
 
-control::Reference SetpointMission::at(double t) const {
-  control::Reference r;
+Reference SetpointMission::at(double t) const {
+  Reference r;
   if (t <= t_.front()) {
     r.x = x_.front();
     return r;

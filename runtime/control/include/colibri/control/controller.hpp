@@ -9,16 +9,11 @@
 #include "colibri/core/model.hpp"
 #include "colibri/core/params.hpp"
 #include "colibri/core/types.hpp"
+#include "colibri/missions/reference.hpp"
 
 namespace colibri::control {
 
-/// Desired pose X_d = [x, y, z, psi] (world frame, m and rad) with its first and second time
-/// derivatives (feed-forward; analytic for parametric trajectories).
-struct Reference {
-  Vec4 x = Vec4::Zero();
-  Vec4 xd = Vec4::Zero();
-  Vec4 xdd = Vec4::Zero();
-};
+using missions::Reference;
 
 struct ControlOutput {
   Vec4 u = Vec4::Zero();                  ///< [u_vx, u_vy, u_z, u_yaw], each in [-u_max, u_max]

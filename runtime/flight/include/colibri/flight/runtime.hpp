@@ -5,7 +5,6 @@
 
 #include <array>
 #include <cstdint>
-#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -19,11 +18,6 @@
 #include "colibri/estimation/filter.hpp"
 #include "colibri/missions/mission.hpp"
 #include "colibri/vision/marker.hpp"
-
-namespace colibri::sim {
-struct NoiseRecording;
-class Simulator;
-}
 
 namespace colibri::flight {
 
@@ -52,23 +46,6 @@ class Link {
   virtual bool receive(LinkInput& in) = 0;
   /// Sends u (each in [-1, 1]) at link time t; in force until the next one.
   virtual void send(double t, const Vec4& u) = 0;
-};
-
-/// The in-process simulator behind the Link interface: deterministic, faster than real time. Each
-/// receive() steps the simulator (with the last command sent) until navdata, a fix or an image
-/// arrives (images when the simulator renders, geometric fixes otherwise).
-class SimLink : public Link {
- public:
-  /// `sim` must outlive the link; `end_s`: receive() returns false past this time.
-  SimLink(sim::Simulator& sim, double end_s);
-  bool receive(LinkInput& in) override;
-  void send(double t, const Vec4& u) override;
-
- private:
-  sim::Simulator& sim_;
-  double end_s_;
-  Vec4 u_ = Vec4::Zero();
-  bool started_ = false;
 };
 
 struct FlightOptions {
@@ -120,23 +97,6 @@ struct FlightSummary {
 /// safety, send, and log the row (every column group but vis, which is written when a fix arrives).
 /// Needs the `model`, `filter` and `controller` sections of p.
 FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const FlightOptions& o, LogWriter* log);
-
-/// A mission flown in the bundled simulator: the vehicle placed at rest at X_d(0), the mission's
-/// pushes scheduled, navdata and fixes (geometric, from the camera model) through SimLink.
-struct SimulateOptions {
-  std::string plant = "ardrone";  ///< linear | ardrone
-  std::uint64_t seed = 1;
-  bool wind = true;
-  /// Render every camera image and find the mark in it (the whole runtime); false: the simulator's
-  /// geometric fix model, no images (fast, for tuning).
-  bool render = true;
-  /// The simulator's draws kept for, or taken from, another flight of the same seed (sim/random.hpp's
-  /// NoiseRecording; geometric fixes only): what gain tuning's candidates share.
-  std::shared_ptr<sim::NoiseRecording> record_noise;
-  std::shared_ptr<const sim::NoiseRecording> replay_noise;
-};
-FlightSummary simulate_mission(const Params& p, const missions::Mission& m, const SimulateOptions& so,
-                               const FlightOptions& o, LogWriter* log);
 
 /// Groups the flight loop logs.
 LogGroups flight_log_groups();

@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "colibri/control/controller.hpp"
 #include "colibri/core/params.hpp"
 #include "colibri/core/types.hpp"
+#include "colibri/missions/reference.hpp"
 
 namespace colibri::missions {
 
@@ -18,7 +18,7 @@ namespace colibri::missions {
 class Mission {
  public:
   virtual ~Mission() = default;
-  virtual control::Reference at(double t) const = 0;
+  virtual Reference at(double t) const = 0;
   virtual double duration() const = 0;  ///< s, the mission's natural length
   virtual std::string name() const = 0;
   /// Disturbance pushes the mission schedules on the simulated vehicle (experiment 1).
@@ -30,6 +30,11 @@ class Mission {
   };
   virtual std::vector<Corner> corners() const { return {}; }
 };
+
+/// Pushes in time order, those of equal time in the order given: what a simulator schedules.
+std::vector<Push> sorted_pushes(std::vector<Push> pushes);
+/// `base` (a parameter file's sim.pushes) and the mission's own pushes, in time order.
+std::vector<Push> push_schedule(const Mission& m, std::vector<Push> base);
 
 /// One axis of a parametric mission: offset + sum of amplitude sin(omega t + phase).
 struct Sinusoid {
@@ -46,7 +51,7 @@ struct AxisSignal {
 class ParametricMission : public Mission {
  public:
   ParametricMission(std::string name, std::array<AxisSignal, 4> axes, double duration_s);
-  control::Reference at(double t) const override;
+  Reference at(double t) const override;
   double duration() const override { return duration_; }
   std::string name() const override { return name_; }
 
@@ -65,7 +70,7 @@ class WaypointMission : public Mission {
     double dwell_s = 0.0;   ///< s, > 0
   };
   WaypointMission(std::string name, std::vector<Waypoint> wps, std::vector<Push> pushes = {});
-  control::Reference at(double t) const override;
+  Reference at(double t) const override;
   double duration() const override;
   std::string name() const override { return name_; }
   std::vector<Push> pushes() const override { return pushes_; }
@@ -82,7 +87,7 @@ class WaypointMission : public Mission {
 class SetpointMission : public Mission {
  public:
   SetpointMission(std::string name, std::vector<double> t, std::vector<Vec4> x);
-  control::Reference at(double t) const override;
+  Reference at(double t) const override;
   double duration() const override { return t_.back(); }
   std::string name() const override { return name_; }
 

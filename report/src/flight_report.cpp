@@ -1,5 +1,5 @@
-// Flight report: tables and gnuplot figures (report.hpp).
-#include "colibri/flight/report.hpp"
+// Flight report: tables and gnuplot figures (flight_report.hpp).
+#include "colibri/report/flight_report.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -7,23 +7,21 @@
 
 #include "colibri/core/files.hpp"
 #include "colibri/core/odometry.hpp"
-#include "colibri/core/plot.hpp"
+#include "colibri/report/paper.hpp"
+#include "colibri/report/plot.hpp"
 
-namespace colibri::flight {
+namespace colibri::report {
 
 namespace {
 
 constexpr const char* kAxis[4] = {"x", "y", "z", "yaw"};
 constexpr const char* kUnit[4] = {"m", "m", "m", "rad"};
-// The paper's published errors: Table I (circle) and Table II (figure eight), RMSE and maximum.
-constexpr double kTable1[2][4] = {{0.0645, 0.0655, 0.0374, 0.0162}, {0.1481, 0.1404, 0.0944, 0.0296}};
-constexpr double kTable2[2][4] = {{0.0570, 0.0554, 0.0827, 0.0211}, {0.1368, 0.2139, 0.1571, 0.0722}};
 
 std::string num(double v, int p = 4) { return format_fixed(v, p); }
 
 }  // namespace
 
-std::string figures_table(const FlightFigures& f) {
+std::string flight_table(const FlightFigures& f) {
   std::ostringstream o;
   char head[160];
   std::snprintf(head, sizeof head, "%-50s %8s %8s %8s %9s\n", ("errors after the settling time, " + std::to_string(f.rows) + " rows").c_str(), "x (m)", "y (m)", "z (m)", "yaw (rad)");
@@ -41,8 +39,12 @@ std::string figures_table(const FlightFigures& f) {
   row("RMSE, reference - estimate (the paper's measure)", f.tracking_est, false);
   row("max error, reference - estimate", f.tracking_est, true);
   if (f.estimation) row("RMSE, estimate - truth", *f.estimation, false);
-  const std::array<ErrorFigures, 4> t1{{{kTable1[0][0], 0}, {kTable1[0][1], 0}, {kTable1[0][2], 0}, {kTable1[0][3], 0}}};
-  const std::array<ErrorFigures, 4> t2{{{kTable2[0][0], 0}, {kTable2[0][1], 0}, {kTable2[0][2], 0}, {kTable2[0][3], 0}}};
+  auto rmse_only = [](const PaperTable& t) {
+    std::array<ErrorFigures, 4> e{};
+    for (int a = 0; a < 4; ++a) e[static_cast<std::size_t>(a)].rmse = t.rmse(a);
+    return e;
+  };
+  const std::array<ErrorFigures, 4> t1 = rmse_only(kTableI), t2 = rmse_only(kTableII);
   row("the paper's Table I (circle), RMSE", t1, false);
   row("the paper's Table II (figure eight), RMSE", t2, false);
   if (f.position_rmse_est)
@@ -137,7 +139,8 @@ void write_flight_report(const std::filesystem::path& dir, const FlightLog& log,
   md << "### The paper's published errors\n\n| | x (m) | y (m) | z (m) | yaw (rad) |\n|---|---|---|---|---|\n";
   const char* names[4] = {"Table I (circle) RMSE", "Table I max error", "Table II (figure eight) RMSE", "Table II max error"};
   for (int k = 0; k < 4; ++k) {
-    const double* v = k < 2 ? kTable1[k] : kTable2[k - 2];
+    const PaperTable& t = k < 2 ? kTableI : kTableII;
+    const Vec4& v = k % 2 == 0 ? t.rmse : t.max;
     md << "| " << names[k] << " | " << num(v[0]) << " | " << num(v[1]) << " | " << num(v[2]) << " | " << num(v[3]) << " |\n";
   }
   md << "\n";
@@ -156,4 +159,4 @@ void write_flight_report(const std::filesystem::path& dir, const FlightLog& log,
   write_file_atomic(dir / "report.md", md.str());
 }
 
-}  // namespace colibri::flight
+}  // namespace colibri::report

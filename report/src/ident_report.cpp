@@ -1,14 +1,14 @@
 // Identification report: markdown table and Fig. 2-style plots through gnuplot.
-#include "colibri/ident/report.hpp"
+#include "colibri/report/ident_report.hpp"
 
 #include <cstdio>
 #include <fstream>
 #include <sstream>
 
 #include "colibri/core/files.hpp"
-#include "colibri/core/plot.hpp"
+#include "colibri/report/plot.hpp"
 
-namespace colibri::ident {
+namespace colibri::report {
 namespace {
 
 constexpr const char* kChannel[4] = {"vx", "vy", "z", "yaw"};
@@ -21,7 +21,7 @@ constexpr int kGain[4] = {0, 2, 4, 6};
 
 }  // namespace
 
-std::string figures_table(const IdentResult& r, const std::optional<Figures>& v) {
+std::string ident_table(const IdentResult& r, const std::optional<Figures>& v) {
   std::ostringstream o;
   o << "axis  gain K (+-1 sigma)    damping K (+-1 sigma)  delay s  fit % train  VAF % train  fit10s % train  VAF10s % train";
   if (v) o << "  fit % valid  VAF % valid  fit10s % valid  VAF10s % valid";
@@ -46,7 +46,7 @@ std::string figures_table(const IdentResult& r, const std::optional<Figures>& v)
   return o.str();
 }
 
-void write_report(const std::filesystem::path& dir, const IdentResult& r, const std::optional<Figures>& validation,
+void write_ident_report(const std::filesystem::path& dir, const IdentResult& r, const std::optional<Figures>& validation,
                   const Segment& shown, const std::string& shown_label, const std::string& command) {
   std::filesystem::create_directories(dir);
   const Simulated sim = simulate_segment(shown, r.model);
@@ -123,4 +123,4 @@ void write_report(const std::filesystem::path& dir, const IdentResult& r, const 
   write_file_atomic(dir / "report.md", md.str());
 }
 
-}  // namespace colibri::ident
+}  // namespace colibri::report

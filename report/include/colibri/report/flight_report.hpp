@@ -7,15 +7,15 @@
 #include <string>
 
 #include "colibri/core/flight_log.hpp"
-#include "colibri/flight/analysis.hpp"
+#include "colibri/report/flight_figures.hpp"
 
-namespace colibri::flight {
+namespace colibri::report {
 
 /// The figures as a text table (stdout).
-std::string figures_table(const FlightFigures& f);
+std::string flight_table(const FlightFigures& f);
 
 /// Writes report.md, axes.{png,svg}, topview.{png,svg} and estimation.{png,svg} into dir.
 void write_flight_report(const std::filesystem::path& dir, const FlightLog& log, const FlightFigures& f, double skip_s,
                          const std::string& command);
 
-}  // namespace colibri::flight
+}  // namespace colibri::report

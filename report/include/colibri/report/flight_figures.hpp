@@ -7,7 +7,7 @@
 
 #include "colibri/core/flight_log.hpp"
 
-namespace colibri::flight {
+namespace colibri::report {
 
 struct ErrorFigures {
   double rmse = 0.0;  ///< m or rad
@@ -31,4 +31,4 @@ struct FlightFigures {
 /// file and the missing group.
 FlightFigures analyse(const FlightLog& log, double skip_s);
 
-}  // namespace colibri::flight
+}  // namespace colibri::report

@@ -1,11 +1,11 @@
 // gnuplot runner (plot.hpp).
-#include "colibri/core/plot.hpp"
+#include "colibri/report/plot.hpp"
 
 #include <cstdio>
 #include <stdexcept>
 #include <string>
 
-namespace colibri {
+namespace colibri::report {
 
 void run_gnuplot(const std::filesystem::path& script) {
   const std::string cmd = "gnuplot '" + script.string() + "' 2>&1";
@@ -18,4 +18,4 @@ void run_gnuplot(const std::filesystem::path& script) {
   if (rc != 0) throw std::runtime_error("gnuplot failed (install gnuplot-nox): " + msg.substr(0, 200));
 }
 
-}  // namespace colibri
+}  // namespace colibri::report

@@ -4,9 +4,9 @@
 
 #include <filesystem>
 
-namespace colibri {
+namespace colibri::report {
 
 /// Runs gnuplot on `script`; throws std::runtime_error with gnuplot's first words when it fails.
 void run_gnuplot(const std::filesystem::path& script);
 
-}  // namespace colibri
+}  // namespace colibri::report

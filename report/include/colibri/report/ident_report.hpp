@@ -9,14 +9,20 @@
 
 #include "colibri/ident/identify.hpp"
 
-namespace colibri::ident {
+namespace colibri::report {
+
+using ident::Figures;
+using ident::IdentResult;
+using ident::Segment;
+using ident::Simulated;
+
 
 /// The figures as a plain-text table (one row per channel), for the terminal.
-std::string figures_table(const IdentResult& r, const std::optional<Figures>& validation);
+std::string ident_table(const IdentResult& r, const std::optional<Figures>& validation);
 
 /// Writes DIR/report.md and DIR/fig2_<axis>.png/.svg for the flight `shown` (a validation flight
 /// when there is one). Throws std::runtime_error when gnuplot cannot be run.
-void write_report(const std::filesystem::path& dir, const IdentResult& r, const std::optional<Figures>& validation,
+void write_ident_report(const std::filesystem::path& dir, const IdentResult& r, const std::optional<Figures>& validation,
                   const Segment& shown, const std::string& shown_label, const std::string& command);
 
-}  // namespace colibri::ident
+}  // namespace colibri::report

@@ -1,5 +1,5 @@
-// Flight figures from a log (analysis.hpp).
-#include "colibri/flight/analysis.hpp"
+// Flight figures from a log (flight_figures.hpp).
+#include "colibri/report/flight_figures.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include "colibri/core/error.hpp"
 #include "colibri/core/odometry.hpp"
 
-namespace colibri::flight {
+namespace colibri::report {
 
 namespace {
 
@@ -64,4 +64,4 @@ FlightFigures analyse(const FlightLog& log, double skip_s) {
   return f;
 }
 
-}  // namespace colibri::flight
+}  // namespace colibri::report

@@ -9,7 +9,7 @@
 #include "colibri/ardrone/navdata.hpp"
 #include "colibri/core/flight_log.hpp"
 
-namespace colibri::ardrone {
+namespace colibri::capture {
 
 struct CaptureOptions {
   int navdata_port = 5554;  ///< UDP, from the drone
@@ -22,7 +22,7 @@ struct CaptureStats {
   std::uint64_t navdata_packets = 0;    ///< datagrams from the navdata port
   std::uint64_t navdata_rejected = 0;   ///< of those, malformed or with a bad checksum
   std::uint64_t navdata_without_demo = 0;
-  SequenceStats sequence;               ///< of the accepted navdata
+  ardrone::SequenceStats sequence;               ///< of the accepted navdata
   std::uint64_t at_datagrams = 0, pcmd = 0, at_errors = 0;
   std::string first_rejection;          ///< the first rejected navdata's message, for the user
 };
@@ -36,4 +36,4 @@ struct ImportedCapture {
 /// type is not Ethernet, Linux cooked, raw IP or BSD loopback, or it holds no navdata sample.
 ImportedCapture import_capture(const std::string& path, const CaptureOptions& o = {});
 
-}  // namespace colibri::ardrone
+}  // namespace colibri::capture

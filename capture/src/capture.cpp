@@ -1,6 +1,6 @@
 // Capture import with libpcap (capture.hpp). libpcap hands over link-layer frames; the few bytes
 // of Ethernet/IPv4/UDP framing down to the datagram are read here.
-#include "colibri/ardrone/capture.hpp"
+#include "colibri/capture/capture.hpp"
 
 #include <pcap/pcap.h>
 
@@ -12,7 +12,7 @@
 #include "colibri/ardrone/at_commands.hpp"
 #include "colibri/core/error.hpp"
 
-namespace colibri::ardrone {
+namespace colibri::capture {
 
 namespace {
 
@@ -77,8 +77,8 @@ ImportedCapture import_capture(const std::string& path, const CaptureOptions& o)
   ImportedCapture out;
   out.log.source = path;
   CaptureStats& st = out.stats;
-  NavdataStream navdata;
-  AtSequence sequence;  // what the drone ignored, the import ignores
+  ardrone::NavdataStream navdata;
+  ardrone::AtSequence sequence;  // what the drone ignored, the import ignores
   Vec4 u = Vec4::Zero();
   bool any_pcmd = false;
   std::optional<double> t0;
@@ -95,14 +95,14 @@ ImportedCapture import_capture(const std::string& path, const CaptureOptions& o)
     }
     if (d->dst_port == o.at_port) {
       ++st.at_datagrams;
-      const AtParse p = parse_at(std::string_view(reinterpret_cast<const char*>(d->payload.data()), d->payload.size()));
+      const ardrone::AtParse p = ardrone::parse_at(std::string_view(reinterpret_cast<const char*>(d->payload.data()), d->payload.size()));
       st.at_errors += p.errors.size();
-      for (const AtCommand& c : p.commands) {
+      for (const ardrone::AtCommand& c : p.commands) {
         if (!sequence.accept(c.sequence)) continue;
         if (c.name != "PCMD" && c.name != "PCMD_MAG") continue;
         try {
-          const PcmdCommand pc_cmd = read_pcmd(c);
-          u = pc_cmd.hover ? Vec4::Zero() : command_from_pcmd(pc_cmd.p);
+          const ardrone::PcmdCommand pc_cmd = read_pcmd(c);
+          u = pc_cmd.hover ? Vec4::Zero() : ardrone::command_from_pcmd(pc_cmd.p);
           ++st.pcmd;
           any_pcmd = true;
         } catch (const InputError&) {
@@ -110,13 +110,13 @@ ImportedCapture import_capture(const std::string& path, const CaptureOptions& o)
         }
       }
     } else if (d->src_port == o.navdata_port) {
-      const std::optional<NavdataPacket> p = navdata.accept(d->payload);
+      const std::optional<ardrone::NavdataPacket> p = navdata.accept(d->payload);
       if (!p) continue;
       if (!t0) t0 = t;
       LogRow row;
       row.t = t - *t0;
       if (!out.log.rows.empty() && !(row.t > out.log.rows.back().t)) continue;  // same capture time stamp
-      row.nav = to_nav_sample(*p->demo, row.t);
+      row.nav = ardrone::to_nav_sample(*p->demo, row.t);
       row.u = u;
       out.log.rows.push_back(row);
     } else {
@@ -124,7 +124,7 @@ ImportedCapture import_capture(const std::string& path, const CaptureOptions& o)
     }
   }
   if (r == -1) throw InputError(path + ": capture read error after frame " + std::to_string(st.frames) + ": " + pcap_geterr(pc.get()));
-  const NavdataStreamStats& ns = navdata.stats();
+  const ardrone::NavdataStreamStats& ns = navdata.stats();
   st.navdata_packets = ns.datagrams;
   st.navdata_rejected = ns.rejected;
   st.navdata_without_demo = ns.without_demo;
@@ -138,4 +138,4 @@ ImportedCapture import_capture(const std::string& path, const CaptureOptions& o)
   return out;
 }
 
-}  // namespace colibri::ardrone
+}  // namespace colibri::capture
