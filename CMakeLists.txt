@@ -16,6 +16,7 @@ option(COLIBRI_TESTS "Build the test suite in tests/" ON)
 option(COLIBRI_FUZZ "Build the libFuzzer targets in fuzz/ (clang; fuzz/run.sh)" OFF)
 
 include(cmake/Warnings.cmake)
+include(cmake/LinkCheck.cmake)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
@@ -34,6 +35,13 @@ add_subdirectory(report)
 add_subdirectory(capture)
 add_subdirectory(emulator)
 add_subdirectory(apps)
+
+# What `colibri fly` needs to fly a real drone links neither the simulator, nor the reports (gnuplot),
+# nor Ceres, nor NLopt.
+foreach(runtime_lib colibri_flight colibri_estimation colibri_control colibri_missions colibri_vision colibri_ardrone)
+  colibri_forbid_links(${runtime_lib} colibri_sim colibri_simflight colibri_report colibri_ident colibri_tuning Ceres::ceres
+                       NLopt::nlopt)
+endforeach()
 
 if(COLIBRI_BENCH)
   find_package(benchmark REQUIRED)

@@ -58,7 +58,7 @@ BENCHMARK(BM_FilterLateFix100ms);
 void BM_ControllerWithDelayCompensation(benchmark::State& state) {
   const Params p = read_params(std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml");
   const auto m = missions::builtin("eight");
-  control::CommandHistory h;
+  CommandHistory h;
   for (int i = 0; i < 100; ++i) h.push(-0.5 + 0.005 * i, Vec4(0.1, -0.1, 0.0, 0.05));
   Vec8 x = Vec8::Zero();
   x(kZ) = 1.2;

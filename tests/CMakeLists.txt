@@ -38,6 +38,8 @@ target_link_libraries(test_runtime PRIVATE colibri::estimation colibri::control 
 
 # The paper's experiments flown through the whole runtime with rendered images: minutes under the
 # sanitizers, so (like identification) only in the plain build.
+colibri_test(test_stages test_stages.cpp)
+target_link_libraries(test_stages PRIVATE colibri::simflight colibri::flight colibri::estimation colibri::missions colibri::core)
 colibri_test(test_flight test_flight.cpp LABELS no-sanitizer)
 target_link_libraries(test_flight PRIVATE colibri::report colibri::simflight colibri::flight colibri::missions colibri::sim colibri::core)
 

@@ -168,8 +168,7 @@ TEST(Emulator, LeavingTheBoxHoversEndsTheFlightAndLands) {
   FlightOptions o;
   o.duration_s = 20.0;
   o.vision_thread = true;
-  o.box_min = Vec3(-0.5, -0.5, 0.2);  // the circle leaves it near x = 0.5, about 0.7 s in
-  o.box_max = Vec3(0.5, 2.0, 3.0);
+  o.safety.box = Box{Vec3(-0.5, -0.5, 0.2), Vec3(0.5, 2.0, 3.0)};  // the circle leaves it near x = 0.5, about 0.7 s in
   const FlightSummary s = fly_logged(link, *m, o, dir / "f.csv");
   link.land();
   EXPECT_EQ(s.end_reason.rfind("outside the box at (0.5", 0), 0u) << s.end_reason;
@@ -192,8 +191,8 @@ TEST(Emulator, AFrozenVideoLosesTheEstimateHoversThenLands) {
   o.duration_s = 40.0;
   o.vision_thread = true;
   // A tight limit so that dead reckoning on navdata passes it in seconds, not minutes.
-  o.max_position_std = 0.03;
-  o.land_after_hover_s = 2.0;
+  o.safety.max_position_std = 0.03;
+  o.safety.land_after_hover_s = 2.0;
   const FlightSummary s = fly_logged(link, *m, o, dir / "f.csv");
   link.land();
   EXPECT_EQ(s.end_reason, "hovered 2.0 s on a lost estimate: land");

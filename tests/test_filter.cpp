@@ -405,3 +405,36 @@ TEST(Filter, NonPositiveStandardDeviationsAreRefusedByName) {
 
 }  // namespace
 }  // namespace colibri::estimation
+
+namespace colibri::estimation {
+namespace {
+
+TEST(ModelJacobian, IsTheDerivativeOfTheModelFunction) {
+  // GIVEN model (3) with unequal drags (K2 != K4 couples the axes through the heading) at random
+  // states and commands
+  ModelGains<double> k;
+  k << 4.7, 0.4, 6.2, 0.9, 2.0, 2.8, 3.5, 2.0;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> d(-1.0, 1.0);
+  for (int trial = 0; trial < 50; ++trial) {
+    Vec8 x;
+    Vec4 u;
+    for (int i = 0; i < 8; ++i) x(i) = d(rng);
+    x(kPsi) *= 3.0;
+    for (int i = 0; i < 4; ++i) u(i) = d(rng);
+    // WHEN each column is differentiated numerically (central differences)
+    const Mat8 j = model_jacobian(x, u, k);
+    for (int c = 0; c < 8; ++c) {
+      const double h = 1e-6;
+      Vec8 xp = x, xm = x;
+      xp(c) += h;
+      xm(c) -= h;
+      const Vec8 num = (model_derivative<double>(xp, u, k) - model_derivative<double>(xm, u, k)) / (2 * h);
+      // THEN the hand-written Jacobian agrees, entry by entry
+      for (int r = 0; r < 8; ++r) EXPECT_NEAR(j(r, c), num(r), 1e-6) << "row " << r << " column " << c << " trial " << trial;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace colibri::estimation

@@ -125,8 +125,7 @@ TEST(Flight, FilterBeatsDeadReckoningAndRidesOutAHiddenMark) {
   EXPECT_GT(*f.odometry_end_error, 0.3);
   EXPECT_LE(*f.position_rmse_est, 0.05);
   // The mark hidden from 60 to 63 s: the error stays under 0.15 m and is back within 1 s.
-  o.vision_off_from_s = 60.0;
-  o.vision_off_to_s = 63.0;
+  o.vision_off = TimeWindow{60.0, 63.0};
   const FlightLog log = fly_log("eight", 1, o, dir);
   double during = 0.0, after = 0.0, before = 0.0;
   for (const LogRow& r : log.rows) {
@@ -142,7 +141,7 @@ TEST(Flight, FilterBeatsDeadReckoningAndRidesOutAHiddenMark) {
 TEST(Flight, LateFixesFusedAtCaptureTimeBeatFusingThemAsCurrent) {
   TempDir dir;
   FlightOptions late, paper;
-  paper.filter.late_fusion = false;
+  paper.estimator.filter.late_fusion = false;
   late.duration_s = paper.duration_s = 60.0;
   double rmse_late = 0.0, rmse_paper = 0.0;
   for (std::uint64_t seed = 1; seed <= 5; ++seed) {
@@ -157,7 +156,7 @@ TEST(Flight, HeadingFromTheMarkRemovesTheNavdataYawDrift) {
   // from the mark's heading
   TempDir dir;
   FlightOptions with, paper;
-  paper.filter.heading_bias = false;
+  paper.estimator.heading_bias = false;
   with.duration_s = paper.duration_s = 120.0;
   const FlightFigures a = analyse(fly_log("eight", 2, with, dir), 5.0), b = analyse(fly_log("eight", 2, paper, dir), 5.0);
   EXPECT_LT((*a.estimation)[3].rmse, 0.5 * (*b.estimation)[3].rmse);
@@ -179,9 +178,8 @@ TEST(Flight, LostEstimateCommandsAHoverAndLogsIt) {
   TempDir dir;
   FlightOptions o;
   o.duration_s = 30.0;
-  o.max_position_std = 0.06;
-  o.vision_off_from_s = 10.0;
-  o.vision_off_to_s = 1e9;
+  o.safety.max_position_std = 0.06;
+  o.vision_off = TimeWindow{10.0, 1e9};
   const FlightLog log = fly_log("circle", 1, o, dir, false);
   // THEN once the uncertainty passes the limit the commands are all zero, and the log says why
   bool event = false;

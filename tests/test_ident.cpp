@@ -143,5 +143,37 @@ TEST(Ident, SegmentsNeverSpanAGap) {
   EXPECT_NEAR(segs[1].yaw.back() - segs[1].yaw.front(), 0.002 * 49, 1e-9);
 }
 
+TEST(Ident, TheFitAndTheRuntimeReadTheSameCommandAtSampleBoundaries) {
+  // GIVEN a log at 200 Hz whose times carry the rounding of a running sum, with a new command on
+  // every row, and delays of whole periods (what the delay search tries)
+  FlightLog log;
+  double t = 0.0;
+  for (int i = 0; i < 400; ++i) {
+    LogRow r;
+    r.t = t;
+    r.u = Vec4::Constant(0.001 * i);
+    log.rows.push_back(r);
+    t += 0.005;
+  }
+  const auto segs = ident::make_segments({log}, 0.0, 1.5, 10);
+  ASSERT_EQ(segs.size(), 1u);
+  // the runtime's history, as fly() fills it: each command pushed at its row's time
+  CommandHistory flown;
+  for (const LogRow& r : log.rows) flown.push(r.t, r.u);
+  for (int k = 1; k <= 100; ++k) {
+    const double delay = k * 0.005;
+    int off = 0;
+    for (std::size_t i = static_cast<std::size_t>(k); i < log.rows.size(); ++i) {
+      // WHEN both look up the command acting at each sample, `delay` after it was sent
+      const Vec4 fit = segs[0].commands->delayed(log.rows[i].t, Vec4::Constant(delay));
+      const Vec4 run = flown.delayed(log.rows[i].t, Vec4::Constant(delay));
+      // THEN both read the same command: the one of the row k periods back, not its neighbour
+      EXPECT_EQ(fit, run) << "row " << i << " delay " << delay;
+      off += fit != log.rows[i - static_cast<std::size_t>(k)].u ? 1 : 0;
+    }
+    EXPECT_EQ(off, 0) << "delay " << delay;
+  }
+}
+
 }  // namespace
 }  // namespace colibri

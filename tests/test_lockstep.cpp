@@ -113,7 +113,7 @@ TEST(Lockstep, ADroneWithoutVideoFliesOnNavdataAlone) {
   ArdroneLink& link = up.link;
   FlightOptions o;
   o.duration_s = 2.0;
-  o.land_after_hover_s = 60.0;  // no fixes: the position std grows past its limit and hovers
+  o.safety.land_after_hover_s = 60.0;  // no fixes: the position std grows past its limit and hovers
   const FlightSummary s = fly(link, *missions::builtin("hover"), colibri::testing::drone_params(), o, nullptr);
   link.land();
   EXPECT_EQ(s.end_reason, "");

@@ -41,7 +41,7 @@ TEST(FilterTuning, TruthObjectiveRecoversFromStandardDeviationsTenTimesOff) {
   truth_noise.filter->meas_yaw = s.navdata.yaw_noise;
   truth_noise.filter->meas_vx = truth_noise.filter->meas_vy = s.navdata.velocity_noise;
   truth_noise.filter->meas_vis_x = truth_noise.filter->meas_vis_y = s.camera.fix_noise;
-  const double reference = replay(logs, truth_noise, estimation::FilterOptions{}).position_rmse;
+  const double reference = replay(logs, truth_noise, estimation::EstimatorOptions{}).position_rmse;
   for (double k : {10.0, 0.1}) {
     // WHEN tuning starts from every standard deviation scaled by k
     Params p = identified();
@@ -69,8 +69,8 @@ TEST(FilterTuning, ScalingABlockScalesItsInnovationsAndLeavesTheEstimates) {
   // the planar block's x0.25
   TempDir dir;
   const std::vector<FlightLog> logs{circle_log(dir)};
-  estimation::FilterOptions fo;
-  fo.gate = false;
+  estimation::EstimatorOptions fo;
+  fo.filter.gate = false;
   Params p = identified();
   const ReplayFigures a = replay(logs, p, fo);
   p.filter = scaled(*p.filter, BlockScales{4.0, 0.25});

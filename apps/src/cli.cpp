@@ -393,19 +393,18 @@ int run(int argc, char** argv) {
     const auto mission = missions::load(mission_name);
     if (simulate->count("--duration") == 0) fly_opt.duration_s = mission->duration();
     fly_sim.wind = !fly_no_wind;
-    fly_opt.filter.gate = !no_gate;
-    fly_opt.filter.late_fusion = !no_late;
-    fly_opt.filter.model_prediction = !no_model;
-    if (delay_comp == "none") fly_opt.delay_compensation = {false, false, false};
-    else if (delay_comp == "vertical") fly_opt.delay_compensation = {false, true, true};
-    else if (delay_comp == "all") fly_opt.delay_compensation = {true, true, true};
+    fly_opt.estimator.filter.gate = !no_gate;
+    fly_opt.estimator.filter.late_fusion = !no_late;
+    fly_opt.estimator.filter.model_prediction = !no_model;
+    if (delay_comp == "none") fly_opt.delay_compensation = {.horizontal = false, .z = false, .yaw = false};
+    else if (delay_comp == "vertical") fly_opt.delay_compensation = {.horizontal = false, .z = true, .yaw = true};
+    else if (delay_comp == "all") fly_opt.delay_compensation = {.horizontal = true, .z = true, .yaw = true};
     else throw InputError("--delay-compensation: unknown value \"" + delay_comp + "\" (expected none, vertical or all)");
-    fly_opt.filter.heading_bias = !no_heading;
+    fly_opt.estimator.heading_bias = !no_heading;
     fly_sim.render = !geometric;
     if (!vision_off.empty()) {
       if (!(vision_off[1] > vision_off[0])) throw InputError("--vision-off: TO must be after FROM");
-      fly_opt.vision_off_from_s = vision_off[0];
-      fly_opt.vision_off_to_s = vision_off[1];
+      fly_opt.vision_off = flight::TimeWindow{vision_off[0], vision_off[1]};
     }
     ensure_parent_dir(fly_out);
     LogWriter w(fly_out, flight::flight_log_groups());
@@ -728,9 +727,7 @@ int run(int argc, char** argv) {
     const auto mission = missions::load(real_mission);
     if (flyc->count("--duration") == 0) real_opt.duration_s = mission->duration();
     if (!real_box.empty()) {
-      real_opt.box_min = Vec3(real_box[0], real_box[2], real_box[4]);
-      real_opt.box_max = Vec3(real_box[1], real_box[3], real_box[5]);
-      if (!(real_opt.box_min.array() < real_opt.box_max.array()).all()) throw InputError("--box: each min must be below its max");
+      real_opt.safety.box = flight::Box{Vec3(real_box[0], real_box[2], real_box[4]), Vec3(real_box[1], real_box[3], real_box[5])};
     }
     real_opt.vision_thread = !real_link.lockstep;  // lockstep: each image before the packet that announces it
     real_opt.validate();

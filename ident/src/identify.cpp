@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <numeric>
 #include <sstream>
@@ -46,25 +47,16 @@ double median(std::vector<double> v) {
 
 }  // namespace
 
-std::size_t CommandTimeline::at(double time) const {
-  const auto it = std::upper_bound(t.begin(), t.end(), time + 1e-9);
-  return it == t.begin() ? 0 : static_cast<std::size_t>(it - t.begin() - 1);
-}
-
 namespace {
 
 // The command of `axis` in force at each of a segment's samples shifted back by `shift_s` (s),
-// the rule of CommandTimeline::at, found by one walk along the log's timeline.
+// read along the log's timeline by one walk.
 void delayed_commands(const Segment& s, double shift_s, int axis, std::vector<double>& out) {
-  const CommandTimeline& tl = *s.commands;
   out.resize(s.t.size());
-  if (s.t.empty()) return;
-  std::size_t row = tl.at(s.t.front() - shift_s);
-  for (std::size_t i = 0; i < s.t.size(); ++i) {
-    const double when = s.t[i] - shift_s + 1e-9;
-    while (row + 1 < tl.t.size() && tl.t[row + 1] <= when) ++row;
-    out[i] = tl.u[row](axis);
-  }
+  std::array<bool, 4> axes{};
+  axes[static_cast<std::size_t>(axis)] = true;
+  CommandHistory::Reader commands(*s.commands, Vec4::Constant(shift_s), axes);
+  for (std::size_t i = 0; i < s.t.size(); ++i) out[i] = commands.delayed(s.t[i])(axis);
 }
 
 }  // namespace
@@ -77,11 +69,9 @@ std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, double ma
     std::vector<double> dts;
     for (std::size_t i = 1; i < log.rows.size(); ++i) dts.push_back(log.rows[i].t - log.rows[i - 1].t);
     const double gap = max_gap_s > 0.0 ? max_gap_s : gap_factor * median(dts);
-    auto timeline = std::make_shared<CommandTimeline>();
-    for (const auto& r : log.rows) {
-      timeline->t.push_back(r.t);
-      timeline->u.push_back(r.u);
-    }
+    auto timeline = std::make_shared<CommandHistory>();
+    timeline->push(std::numeric_limits<double>::lowest(), log.rows.front().u);
+    for (const auto& r : log.rows) timeline->push(r.t, r.u);
     Segment seg;
     double yaw_prev = 0.0, yaw_unwrapped = 0.0;
     auto flush = [&] {

@@ -5,7 +5,6 @@
 #include <cmath>
 #include <numbers>
 
-#include "colibri/control/controller.hpp"
 #include "colibri/core/angles.hpp"
 #include "colibri/core/error.hpp"
 #include "nlopt_search.hpp"
@@ -86,7 +85,7 @@ void FilterTuningOptions::validate() const {
     throw InputError("tune filter: --consistency-weight must be a finite number >= 0, got " + std::to_string(consistency_weight));
 }
 
-ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const estimation::FilterOptions& fo) {
+ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const estimation::EstimatorOptions& fo) {
   const ModelParams& model = require_section(p.model, p, "model", "filter replay");
   const FilterParams& fp = require_section(p.filter, p, "filter", "filter replay");
   ReplayFigures out;
@@ -98,30 +97,28 @@ ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const 
   const double log2pi = std::log(2.0 * std::numbers::pi);
   for (const FlightLog& log : logs) {
     if (log.rows.empty()) continue;
-    // The heading offset needs the mark's own heading, which logs do not carry: replay without it.
-    estimation::FilterOptions o = fo;
-    o.heading_bias = false;
+    // The runtime's own estimation stage, driven as fly() drives it. Logs carry no mark heading,
+    // so the heading offset stays at zero and the navdata yaw goes in as reported.
+    estimation::EstimatorOptions o = fo;
     // Without the commands (an imported navdata-only capture) the model has nothing to predict
     // from: the paper's constant-velocity prediction instead.
-    if (std::any_of(log.rows.begin(), log.rows.end(), [](const LogRow& r) { return !r.has_u; })) o.model_prediction = false;
-    estimation::KalmanFilter kf(fp, o, model);
-    control::CommandHistory sent;
+    if (std::any_of(log.rows.begin(), log.rows.end(), [](const LogRow& r) { return !r.has_u; })) o.filter.model_prediction = false;
+    estimation::Estimator est(fp, o, model);
+    const estimation::KalmanFilter& kf = est.filter();
     const LogRow& r0 = log.rows.front();
-    Vec8 x0 = Vec8::Zero();
-    x0 << (r0.has_est ? r0.est(0) : 0.0), (r0.has_est ? r0.est(1) : 0.0), r0.nav.z, r0.nav.yaw, 0, 0, 0, 0;
-    kf.reset(r0.t, x0, estimation::start_std());
+    // Where the flight started: its first estimate (the take-off spot), else the origin.
+    est.start(r0.nav, r0.has_est ? Vec2(r0.est(0), r0.est(1)) : Vec2::Zero());
     for (const LogRow& r : log.rows) {
       if (r.has_vis) {
-        kf.add_fix(r.vis);
+        est.add_fix(r.vis);
         fix.add(kf.last_fix_nis());
         // Gated fixes count too: otherwise a tiny visual noise, which gates every fix out, would
         // look likely.
         nll += 0.5 * (kf.last_fix_nis() + kf.last_fix_log_det_s() + 2 * log2pi);
         ++updates;
       }
-      kf.add_navdata(r.nav, sent.delayed(r.t, model.delay_s));
-      sent.push(r.t, r.u);
-      sent.trim(r.t, 1.5);
+      est.add_navdata(r.nav);
+      est.sent(r.t, r.u);
       nav.add(kf.last_navdata_nis());
       nav_z.add(kf.last_navdata_vertical_nis());
       nav_planar.add(kf.last_navdata_nis() - kf.last_navdata_vertical_nis());
@@ -207,7 +204,7 @@ FilterTuningResult tune_filter(const std::vector<FlightLog>& logs, const Params&
     for (std::size_t i = 0; i < v.size(); ++i) *fp[i] = std::exp(v[i]);
     return f;
   };
-  const estimation::FilterOptions fo;
+  const estimation::EstimatorOptions fo;
   FilterTuningResult res;
   Params q = p;
   auto run = [&](const FilterParams& f) {

@@ -27,7 +27,7 @@ struct Jacobian {
   double zd_zd = 0, psid_psid = 0;
 };
 
-Jacobian model_jacobian(const Vec8& x, const Vec4& u, const ModelGains<double>& k) {
+Jacobian sparse_jacobian(const Vec8& x, const Vec4& u, const ModelGains<double>& k) {
   const double c = std::cos(x(kPsi)), s = std::sin(x(kPsi));
   const double vxb = c * x(kXDot) + s * x(kYDot), vyb = -s * x(kXDot) + c * x(kYDot);
   const double axb = k(0) * u(0) - k(1) * vxb, ayb = k(2) * u(1) - k(3) * vyb;
@@ -197,7 +197,7 @@ Vec8 predicted_state(const Vec8& x, double dt, const PredictionModel& m, const V
   if (m.model) {
     // Model (3), the same step function the simulator's linear plant flies.
     out = model_step<double>(x, u_delayed, m.discretizations.get(m.model->K, dt), Vec2::Zero());
-    a = model_jacobian(x, u_delayed, m.model->K);
+    a = sparse_jacobian(x, u_delayed, m.model->K);
   } else {
     // Eq. (6): constant velocity.
     out = x;
@@ -305,6 +305,21 @@ UpdateResult update_fix(const FilterState& s, const VisualFix& fix, const Filter
   const Eigen::Matrix2d r = Eigen::Vector2d(f.meas_vis_x * f.meas_vis_x, f.meas_vis_y * f.meas_vis_y).asDiagonal();
   if (separable(s.P)) return update(s, gate_chi2, true, BlockUpdate<6, kPlanar, 2>(s.P, {kX, kY}, nu, r));
   return update(s, gate_chi2, true, BlockUpdate<8, kWhole, 2>(s.P, {kX, kY}, nu, r));
+}
+
+Mat8 model_jacobian(const Vec8& x, const Vec4& u, const ModelGains<double>& k) {
+  const Jacobian a = sparse_jacobian(x, u, k);
+  Mat8 j = Mat8::Zero();
+  for (int i = 0; i < 4; ++i) j(i, i + 4) = 1.0;  // d(position)/d(rate)
+  j(kXDot, kPsi) = a.xd_psi;
+  j(kXDot, kXDot) = a.xd_xd;
+  j(kXDot, kYDot) = a.xd_yd;
+  j(kYDot, kPsi) = a.yd_psi;
+  j(kYDot, kXDot) = a.yd_xd;
+  j(kYDot, kYDot) = a.yd_yd;
+  j(kZDot, kZDot) = a.zd_zd;
+  j(kPsiDot, kPsiDot) = a.psid_psid;
+  return j;
 }
 
 Vec8 start_std() { return (Vec8() << 0.3, 0.3, 0.05, 0.05, 0.1, 0.1, 0.1, 0.1).finished(); }

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "colibri/core/command_history.hpp"
 #include "colibri/core/flight_log.hpp"
 #include "colibri/core/params.hpp"
 
@@ -30,19 +31,11 @@ struct IdentOptions {
   void validate() const;       ///< throws InputError naming the bad option
 };
 
-/// Every command of a log with its time: the delayed command in force at any time is looked up
-/// here, so a window can start right after a gap.
-struct CommandTimeline {
-  std::vector<double> t;
-  std::vector<Vec4> u;
-  /// Index of the row whose command is in force at time `time` (the first row before the log starts).
-  std::size_t at(double time) const;
-};
-
 /// One uninterrupted stretch of a log (no gap longer than asked for inside).
 struct Segment {
   std::string source;          ///< log file it comes from
-  std::shared_ptr<const CommandTimeline> commands;  ///< the whole log's commands
+  /// The whole log's commands; before its first row, that row's command is taken as in force.
+  std::shared_ptr<const CommandHistory> commands;
   std::vector<double> t;       ///< s
   std::vector<Vec4> u;         ///< command in force from t
   std::vector<Vec2> v_b;       ///< m/s, reported body-frame velocity

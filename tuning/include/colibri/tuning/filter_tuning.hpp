@@ -9,7 +9,7 @@
 
 #include "colibri/core/flight_log.hpp"
 #include "colibri/core/params.hpp"
-#include "colibri/estimation/filter.hpp"
+#include "colibri/estimation/estimator.hpp"
 
 namespace colibri::tuning {
 
@@ -38,10 +38,10 @@ struct ReplayFigures {
   Consistency nav_z_nis, nav_planar_nis;
 };
 
-/// Replays every log through the runtime's filter (navdata, and the logged fixes at their
-/// capture times), the commands delayed by the model's delays for the model-based prediction.
+/// Replays every log through the runtime's estimation stage (estimation::Estimator: navdata, the
+/// logged fixes at their capture times, the commands sent), as the flight loop drives it.
 /// Needs the model and filter sections.
-ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const estimation::FilterOptions& fo);
+ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const estimation::EstimatorOptions& fo);
 
 enum class Objective { kTruth, kNll };
 Objective parse_objective(const std::string& s);  ///< "truth" | "nll", else InputError

@@ -6,6 +6,7 @@
 #include <array>
 #include <vector>
 
+#include "colibri/core/command_history.hpp"
 #include "colibri/core/model.hpp"
 #include "colibri/core/params.hpp"
 #include "colibri/core/types.hpp"
@@ -25,47 +26,6 @@ struct ControlOutput {
 /// rotate the horizontal demand into the body frame by -psi and divide by K1, K3 (K5, K7 for z and
 /// yaw); f2 Xdot adds back the drag K2 vx_b, K4 vy_b, K6 zdot, K8 psidot. Each output saturated.
 ControlOutput inverse_dynamics(const Vec8& x, const Reference& r, const ControllerParams& c, const ModelGains<double>& k);
-
-/// Commands already sent, newest last, to predict what they will still do.
-class CommandHistory {
- public:
-  /// Records u sent at time t (in force until the next one). Times never go back: a command
-  /// stamped before the newest is taken as sent at the newest's time (it replaces it).
-  void push(double t, const Vec4& u);
-  /// The command in force at time t (zero before the first).
-  Vec4 at(double t) const;
-  /// Per axis, the command acting on the vehicle at time t: the one sent at t - delay.
-  Vec4 delayed(double t, const Vec4& delay_s) const;
-  /// Drops commands no longer needed for times after t - keep_s.
-  void trim(double t, double keep_s);
-
-  /// delayed() at times that never decrease (a predictor's steps), each lookup going on from the
-  /// last instead of searching again. The history must not change while a reader is in use.
-  class Reader {
-   public:
-    /// `axes`: the axes looked up; the others read 0 (a z-and-yaw prediction needs no more).
-    Reader(const CommandHistory& h, const Vec4& delay_s, std::array<bool, 4> axes = {true, true, true, true});
-    Vec4 delayed(double t);
-
-   private:
-    const CommandHistory& h_;
-    Vec4 delay_s_;
-    std::array<bool, 4> axes_;
-    std::array<std::ptrdiff_t, 4> next_{-1, -1, -1, -1};  // per axis: the first command not yet in force (-1: not looked up)
-    std::array<int, 4> same_as_{-1, -1, -1, -1};  // per axis: an earlier looked-up axis of the same delay, or -1
-  };
-
- private:
-  // The live commands are cmds_[head_], cmds_[head_ + 1], ...: trimming moves head_ on, and the
-  // dead front goes once it is the larger part. Contiguous, so that a search is a plain binary
-  // search (a deque's blocks cost each probe an indirection).
-  std::vector<Command> cmds_;
-  std::size_t head_ = 0;
-  std::size_t size() const { return cmds_.size() - head_; }
-  const Command& cmd(std::size_t i) const { return cmds_[head_ + i]; }
-  // Index (among the live ones) of the first command sent after t; size() if none.
-  std::size_t after(double t) const;
-};
 
 /// Delay compensation (a Smith predictor over model (3)): the state at time t + h, from the
 /// estimate x at t, with each axis driven by the commands it will still feel (those sent at

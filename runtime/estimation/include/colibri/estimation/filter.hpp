@@ -76,6 +76,10 @@ UpdateResult update_navdata(const FilterState& s, const NavMeasurement& m, bool 
 /// a fix whose NIS exceeds it is rejected and s returned unchanged.
 UpdateResult update_fix(const FilterState& s, const VisualFix& fix, const FilterParams& f, double gate_chi2);
 
+/// The Jacobian d f / d x of model (3)'s derivative (model_derivative, still air) at (x, u) with
+/// which the model-based prediction propagates P, written out by hand; dense, for checking.
+Mat8 model_jacobian(const Vec8& x, const Vec4& u, const ModelGains<double>& k);
+
 /// One-sigma uncertainty a flight's estimate starts with, eq. (5) order: 0.3 m horizontally (the
 /// take-off spot, before the first fix), 0.05 m and 0.05 rad (from the first navdata), 0.1 for
 /// each rate.
@@ -94,9 +98,6 @@ struct FilterOptions {
   bool late_fusion = true;
   double history_s = 0.6;  ///< s of navdata kept for replay (longer-late fixes are fused as current)
   bool model_prediction = true;  ///< use model (3) with K when a model is given
-  /// Correct the navdata yaw by its offset estimated from the mark's heading (HeadingBias) before
-  /// the navdata update and the vision's world transform. Off: navdata yaw as reported (the paper).
-  bool heading_bias = true;
   void validate() const;  ///< throws InputError naming the bad field
 };
 

@@ -3,7 +3,6 @@
 // safety, and logs every cycle (paper Fig. 7, docs/runtime.md).
 #pragma once
 
-#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -15,7 +14,8 @@
 #include "colibri/core/flight_log.hpp"
 #include "colibri/core/params.hpp"
 #include "colibri/core/types.hpp"
-#include "colibri/estimation/filter.hpp"
+#include "colibri/estimation/estimator.hpp"
+#include "colibri/flight/safety.hpp"
 #include "colibri/missions/mission.hpp"
 #include "colibri/vision/marker.hpp"
 
@@ -48,29 +48,36 @@ class Link {
   virtual void send(double t, const Vec4& u) = 0;
 };
 
+/// Per axis group, act on the state predicted over the group's input delay and on the reference
+/// there (a Smith predictor with model (3)); off: the paper's law on the current estimate. Default:
+/// z and yaw only, where model (3) is the plant to within 0.5 % VAF; horizontally the firmware's
+/// attitude loop is not a pure delay, and the prediction's error costs more than the delay it
+/// removes (docs/runtime.md has the figures).
+struct DelayCompensation {
+  bool horizontal = false;
+  bool z = true;
+  bool yaw = true;
+};
+
+/// A stretch of mission time, s: [from_s, to_s).
+struct TimeWindow {
+  double from_s = 0.0, to_s = 0.0;
+  bool contains(double t) const { return t >= from_s && t < to_s; }
+};
+
 struct FlightOptions {
-  estimation::FilterOptions filter;
-  /// Per axis group (horizontal, z, yaw): act on the state predicted over the group's input delay
-  /// and on the reference there (a Smith predictor with model (3)); off: the paper's law on the
-  /// current estimate. Default: z and yaw only, where model (3) is the plant to within 0.5 % VAF;
-  /// horizontally the firmware's attitude loop is not a pure delay, and the prediction's error
-  /// costs more than the delay it removes (docs/runtime.md has the figures).
-  std::array<bool, 3> delay_compensation{false, true, true};
-  /// m: a horizontal position standard deviation above this commands a hover (all zeros).
-  double max_position_std = 0.5;
+  estimation::EstimatorOptions estimator;
+  DelayCompensation delay_compensation;
+  SafetyOptions safety;
   double duration_s = 60.0;  ///< s, mission time flown
-  /// Vision hidden between these times (mission time, s): fixes dropped before the filter.
-  double vision_off_from_s = -1.0, vision_off_to_s = -1.0;
+  /// Vision hidden over this window of mission time (the images' capture times): fixes dropped
+  /// before the filter.
+  std::optional<TimeWindow> vision_off;
   vision::VisionOptions vision;
   /// Run the marker vision on its own thread, off the control path (a real link: images come in
   /// real time and a cycle must not wait 2 ms for one). Off: in the loop, deterministic (simulation).
   bool vision_thread = false;
   double score_after_s = 5.0;  ///< s, settling time left out of the summary's tracking figures
-  /// The safety's hover (position std above its limit) lasting this long ends the flight: land.
-  double land_after_hover_s = 10.0;
-  /// World-frame box the estimate must stay in (m): outside it, hover and end the flight. Empty
-  /// (min > max): no box.
-  Vec3 box_min = Vec3::Constant(1.0), box_max = Vec3::Constant(-1.0);
   void validate() const;  ///< throws InputError naming the bad field
 };
 

@@ -1,0 +1,52 @@
+// The flight loop's safety stage: a state machine over the estimate, run once a cycle. A lost or
+// broken estimate hovers until it recovers and lands when it lasts; leaving the box hovers and
+// lands at once. The link's own failsafes (navdata silence, battery) live in the link.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "colibri/core/types.hpp"
+
+namespace colibri::flight {
+
+/// A world-frame box (m) the estimate must stay in.
+struct Box {
+  Vec3 min = Vec3::Zero(), max = Vec3::Zero();
+  bool contains(const Vec3& p_w) const { return (p_w.array() >= min.array()).all() && (p_w.array() <= max.array()).all(); }
+  void validate() const;  ///< throws InputError unless each min lies below its max
+};
+
+struct SafetyOptions {
+  /// m: a horizontal position standard deviation above this commands a hover (all zeros).
+  double max_position_std = 0.5;
+  /// s: that hover lasting this long ends the flight: land.
+  double land_after_hover_s = 10.0;
+  std::optional<Box> box;  ///< none: no box
+  void validate() const;   ///< throws InputError naming the bad field
+};
+
+/// What the safety says of one cycle.
+struct SafetyVerdict {
+  bool lost = false;   ///< the estimate is lost or broken: hover (the command all zeros)
+  bool hover = false;  ///< lost, or outside the box: command all zeros
+  std::string event;   ///< a hover begun or ended, for the log's event column
+  std::string end;     ///< non-empty: end the flight (land), and why
+};
+
+class Safety {
+ public:
+  explicit Safety(const SafetyOptions& o) : o_(o) {}
+  /// The cycle at time t (s) with the estimate x (eq. (5) order, world frame) and its horizontal
+  /// position standard deviation (m).
+  SafetyVerdict check(double t, const Vec8& x, double position_std);
+  std::uint64_t hovers() const { return hovers_; }  ///< cycles hovered on a lost estimate
+
+ private:
+  SafetyOptions o_;
+  std::optional<double> hover_since_;  // s, when the hover on a lost estimate began
+  std::uint64_t hovers_ = 0;
+};
+
+}  // namespace colibri::flight

@@ -1,0 +1,40 @@
+// The tracking score and the cycle's log row (tracking.hpp).
+#include "colibri/flight/tracking.hpp"
+
+#include "colibri/core/angles.hpp"
+
+namespace colibri::flight {
+
+void TrackingScore::add(const Vec4& ref, const TruthState& truth, bool saturated) {
+  Vec4 e = ref - truth.s.head<4>();
+  e(3) = wrap_angle(e(3));
+  sq_ += e.cwiseAbs2();
+  max_ = max_.cwiseMax(e.cwiseAbs());
+  ++n_;
+  if (saturated) ++saturated_;
+}
+
+Vec4 TrackingScore::rmse() const { return n_ ? Vec4((sq_ / static_cast<double>(n_)).cwiseSqrt()) : Vec4::Zero(); }
+
+LogRow log_row(const CycleRecord& c) {
+  LogRow row;
+  if (c.fix) {
+    row.has_vis = true;
+    row.vis = *c.fix;
+  }
+  row.t = c.nav.t;
+  row.u = c.u;
+  row.nav = c.nav;
+  row.has_est = true;
+  row.est = c.est;
+  row.has_ref = true;
+  row.ref = c.ref;
+  if (c.truth) {
+    row.has_gt = true;
+    row.gt = c.truth->s;
+  }
+  row.event = c.event;
+  return row;
+}
+
+}  // namespace colibri::flight
