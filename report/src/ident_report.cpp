@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "colibri/core/error.hpp"
 #include "colibri/core/files.hpp"
 #include "colibri/report/plot.hpp"
 
@@ -46,8 +47,10 @@ std::string ident_table(const IdentResult& r, const std::optional<Figures>& v) {
   return o.str();
 }
 
-void write_ident_report(const std::filesystem::path& dir, const IdentResult& r, const std::optional<Figures>& validation,
-                  const Segment& shown, const std::string& shown_label, const std::string& command) {
+namespace {
+
+void write_shown(const std::filesystem::path& dir, const IdentResult& r, const std::optional<Figures>& validation,
+                 const Segment& shown, const std::string& shown_label, const std::string& command) {
   std::filesystem::create_directories(dir);
   const Simulated sim = simulate_segment(shown, r.model);
   // Data for the plots: t, then measured and simulated per channel.
@@ -121,6 +124,19 @@ void write_ident_report(const std::filesystem::path& dir, const IdentResult& r, 
   for (int a = 0; a < 4; ++a)
     md << "![" << kChannel[a] << "](fig2_" << kChannel[a] << ".png)\n\n";
   write_file_atomic(dir / "report.md", md.str());
+}
+
+}  // namespace
+
+void write_ident_report(const std::filesystem::path& dir, const IdentResult& r, const std::optional<Figures>& validation,
+                        const std::vector<Segment>& segments, bool held_out, const std::string& command) {
+  if (segments.empty()) throw InputError("ident report: no segment of the flights to show");
+  std::size_t longest = 0;
+  for (std::size_t i = 1; i < segments.size(); ++i)
+    if (segments[i].t.size() > segments[longest].t.size()) longest = i;
+  const std::string label = std::string(held_out ? "validation flight " : "training flight ") +
+                            std::filesystem::path(segments[longest].source).filename().string();
+  write_shown(dir, r, validation, segments[longest], label, command);
 }
 
 }  // namespace colibri::report

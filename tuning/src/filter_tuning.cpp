@@ -246,4 +246,16 @@ FilterTuningResult tune_filter(const std::vector<FlightLog>& logs, const Params&
   return res;
 }
 
+std::vector<std::pair<std::string, double>> meta_figures(const FilterTuningResult& r, const FilterTuningOptions& o) {
+  auto f = tuning_figures(r.evaluations, r.cost_before, r.cost_after);
+  if (o.objective == Objective::kTruth) f.emplace_back("consistency_weight", o.consistency_weight);
+  f.emplace_back("navdata_nis_mean_after", r.after.nav_nis.mean);
+  f.emplace_back("fix_nis_mean_after", r.after.fix_nis.mean);
+  for (const auto& v : filter_tuning_values()) {
+    f.emplace_back(std::string("bound_lo_") + v.name, v.lo);
+    f.emplace_back(std::string("bound_hi_") + v.name, v.hi);
+  }
+  return f;
+}
+
 }  // namespace colibri::tuning

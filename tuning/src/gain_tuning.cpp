@@ -242,4 +242,16 @@ GainTuningResult tune_gains(const Params& p, const GainTuningOptions& o, const s
   return res;
 }
 
+std::vector<std::pair<std::string, double>> meta_figures(const GainTuningResult& r, const GainTuningOptions& o) {
+  auto f = tuning_figures(r.evaluations, r.cost_before, r.cost_after);
+  f.emplace_back("absolute_cost_before", r.absolute_before);
+  f.emplace_back("absolute_cost_after", r.absolute_after);
+  for (std::size_t i = 0; i < o.seeds.size(); ++i) f.emplace_back("seed_" + std::to_string(i + 1), static_cast<double>(o.seeds[i]));
+  f.emplace_back("bound_kp_min", kKpMin);
+  f.emplace_back("bound_kp_max", kKpMax);
+  f.emplace_back("bound_kd_min", kKdMin);
+  f.emplace_back("bound_kd_max", kKdMax);
+  return f;
+}
+
 }  // namespace colibri::tuning

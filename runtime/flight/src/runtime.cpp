@@ -22,6 +22,13 @@ void add_event(std::string& events, std::string_view e) {
   events += e;
 }
 
+DelayCompensation parse_delay_compensation(const std::string& s) {
+  if (s == "none") return {.horizontal = false, .z = false, .yaw = false};
+  if (s == "vertical") return {.horizontal = false, .z = true, .yaw = true};
+  if (s == "all") return {.horizontal = true, .z = true, .yaw = true};
+  throw InputError("--delay-compensation: unknown value \"" + s + "\" (expected none, vertical or all)");
+}
+
 void FlightOptions::validate() const {
   estimator.validate();
   vision.validate();

@@ -5,7 +5,9 @@
 
 #include <array>
 #include <memory>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "colibri/core/command_history.hpp"
@@ -70,6 +72,8 @@ struct IdentResult {
   std::vector<std::string> warnings;     ///< ill-conditioning and similar, one line each
   std::size_t samples = 0;               ///< samples used
   std::size_t windows = 0;               ///< multiple-shooting windows per axis
+  /// model with sigma_K set: what a parameter file's `model` section records.
+  ModelParams model_with_sigma() const;
 };
 
 /// Fits the model to the logs. Throws InputError when an axis is not excited (naming it and what is
@@ -87,5 +91,9 @@ Simulated simulate_segment(const Segment& s, const ModelParams& m);
 
 /// Figures of a model on flights (for `--validate`); segments as made with eval_gap_s.
 Figures evaluate(const std::vector<Segment>& segments, const ModelParams& m);
+
+/// The figures a parameter file's `meta` records of an identification: fit_pct_train_<axis>,
+/// fit_pct_validate_<axis> and the 10 s fits, per axis vx, vy, z, yaw.
+std::vector<std::pair<std::string, double>> meta_figures(const IdentResult& r, const std::optional<Figures>& validation);
 
 }  // namespace colibri::ident

@@ -20,9 +20,10 @@ using ident::Simulated;
 /// The figures as a plain-text table (one row per channel), for the terminal.
 std::string ident_table(const IdentResult& r, const std::optional<Figures>& validation);
 
-/// Writes DIR/report.md and DIR/fig2_<axis>.png/.svg for the flight `shown` (a validation flight
-/// when there is one). Throws std::runtime_error when gnuplot cannot be run.
+/// Writes DIR/report.md and DIR/fig2_<axis>.png/.svg, the plots of the longest of `segments`
+/// (held_out: they are validation flights, else training flights). Throws std::runtime_error when
+/// gnuplot cannot be run.
 void write_ident_report(const std::filesystem::path& dir, const IdentResult& r, const std::optional<Figures>& validation,
-                  const Segment& shown, const std::string& shown_label, const std::string& command);
+                        const std::vector<Segment>& segments, bool held_out, const std::string& command);
 
 }  // namespace colibri::report

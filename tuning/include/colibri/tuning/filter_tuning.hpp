@@ -5,6 +5,7 @@
 #include <array>
 #include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "colibri/core/flight_log.hpp"
@@ -105,5 +106,9 @@ double cost(const ReplayFigures& r, Objective o, double consistency_weight);
 
 /// Tunes p.filter's standard deviations (filter_tuning_values()) from p.filter's.
 FilterTuningResult tune_filter(const std::vector<FlightLog>& logs, const Params& p, const FilterTuningOptions& o);
+
+/// What a tuned file's `meta` records: candidates, the objective before and after, the
+/// consistency weight (truth), the mean NIS after, and the bounds.
+std::vector<std::pair<std::string, double>> meta_figures(const FilterTuningResult& r, const FilterTuningOptions& o);
 
 }  // namespace colibri::tuning

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "colibri/core/params.hpp"
@@ -50,6 +51,10 @@ struct GainTuningResult {
 
 /// Bounds of kp and kd, 1/s^2 and 1/s, every axis.
 inline constexpr double kKpMin = 0.2, kKpMax = 30.0, kKdMin = 0.2, kKdMax = 20.0;
+
+/// What a tuned file's `meta` records: candidates, the objective before and after (relative and
+/// absolute), the seeds flown and the bounds.
+std::vector<std::pair<std::string, double>> meta_figures(const GainTuningResult& r, const GainTuningOptions& o);
 
 /// The absolute cost: mean over missions and seeds of sum RMSE(x, y, z) + w_yaw RMSE(yaw) + w_max
 /// sum of the largest errors + w_saturation share of saturated cycles, each flight through the

@@ -58,6 +58,8 @@ struct DelayCompensation {
   bool z = true;
   bool yaw = true;
 };
+/// "none" (the paper's law as printed), "vertical" (z and yaw) or "all"; else InputError.
+DelayCompensation parse_delay_compensation(const std::string& s);
 
 /// A stretch of mission time, s: [from_s, to_s).
 struct TimeWindow {

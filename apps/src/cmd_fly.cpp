@@ -1,0 +1,90 @@
+// `colibri fly`: a mission flown on an AR.Drone 2.0 (or the emulator).
+#include "commands.hpp"
+
+#include <csignal>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "colibri/core/error.hpp"
+#include "colibri/flight/ardrone_link.hpp"
+#include "colibri/flight/runtime.hpp"
+#include "colibri/missions/mission.hpp"
+
+namespace colibri::apps {
+namespace {
+
+struct FlyCommands {
+  std::string cmdline;
+  std::string real_mission, real_params, real_out;
+  flight::ArdroneLinkOptions real_link;
+  flight::FlightOptions real_opt;
+  std::vector<double> real_box;
+  CLI::App* flyc = nullptr;
+  void add(CLI::App& app);
+};
+
+void FlyCommands::add(CLI::App& app) {
+  flyc = app.add_subcommand("fly", "Fly a mission on an AR.Drone 2.0 (or the emulator): take off, fly, land (docs/real-drone.md)");
+  flyc->add_option("MISSION", real_mission, "hover, waypoints, circle, eight or a mission file")->required();
+  flyc->add_option("--params", real_params, "parameter file (model, filter, controller, camera, marker)")->required();
+  flyc->add_option("--drone", real_link.host, "the drone's IPv4 address")->capture_default_str();
+  flyc->add_option("--port-base", real_link.port_base, "navdata port; video on +1, AT commands on +2")->capture_default_str();
+  flyc->add_option("--out", real_out, "flight log to write")->required();
+  flyc->add_option("--duration", real_opt.duration_s, "mission time flown, s (default: the mission's length)");
+  flyc->add_option("--box", real_box, "xmin,xmax,ymin,ymax,zmin,zmax (m): outside, hover and land")->expected(6)->delimiter(',');
+  flyc->add_flag("--lockstep", real_link.lockstep, "against `colibri emulate --lockstep` on 127.0.0.1: the same flight on every run, as fast as it computes");
+  flyc->callback([&] {
+    const Params p = read_params(real_params);
+    const auto mission = missions::load(real_mission);
+    if (flyc->count("--duration") == 0) real_opt.duration_s = mission->duration();
+    if (!real_box.empty()) {
+      real_opt.safety.box = flight::Box{Vec3(real_box[0], real_box[2], real_box[4]), Vec3(real_box[1], real_box[3], real_box[5])};
+    }
+    real_opt.vision_thread = !real_link.lockstep;  // lockstep: each image before the packet that announces it
+    real_opt.validate();
+    ensure_parent_dir(real_out);
+    static flight::ArdroneLink* active = nullptr;
+    flight::ArdroneLink link(real_link);
+    active = &link;
+    auto on_signal = [](int) {
+      if (active) active->stop();
+    };
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGTERM, on_signal);
+    LogGroups groups = flight::flight_log_groups();
+    groups.gt = false;  // a real drone has no ground truth
+    LogWriter w(real_out, groups);
+    std::cerr << "fly: taking off\n";
+    link.take_off();
+    std::cerr << "fly: flying " << mission->name() << " for " << fmt(real_opt.duration_s, 1) << " s; Ctrl-C lands\n";
+    flight::FlightSummary sum;
+    try {
+      sum = flight::fly(link, *mission, p, real_opt, &w);
+    } catch (...) {
+      link.land();
+      throw;
+    }
+    link.land();
+    if (!link.realtime())
+      std::cerr << "fly: note: no real-time scheduling for the control loop (needs CAP_SYS_NICE, or root); cycles may "
+                   "have waited for the video threads\n";
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    active = nullptr;
+    w.close();
+    const std::string reason = !link.end_reason().empty() ? link.end_reason() : sum.end_reason;
+    const auto ls = link.stats();
+    std::cout << (reason.empty() ? "flew " : "landed early (" + reason + "): flew ") << mission->name() << ": " << sum.cycles
+              << " cycles, " << sum.filter.fixes << " visual fixes from " << ls.images << " images, navdata lost " << ls.lost
+              << ", rejected " << ls.navdata_rejected << ", " << sum.safety_hovers << " safety hovers; wrote " << real_out << "\n";
+  });
+}
+
+}  // namespace
+
+std::shared_ptr<void> add_fly_commands(CLI::App& app, const std::string& cmdline) { return make_group<FlyCommands>(app, cmdline); }
+
+}  // namespace colibri::apps

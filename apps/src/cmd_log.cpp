@@ -1,0 +1,71 @@
+// `colibri log`: flight logs: check and add-truth.
+#include "commands.hpp"
+
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "colibri/core/error.hpp"
+#include "colibri/core/flight_log.hpp"
+
+namespace colibri::apps {
+namespace {
+
+struct LogCommands {
+  std::string cmdline;
+  CLI::App* log = nullptr;
+  std::vector<std::string> log_files;
+  CLI::App* lcheck = nullptr;
+  std::string join_log, join_truth, join_out;
+  CLI::App* ljoin = nullptr;
+  void add(CLI::App& app);
+};
+
+void LogCommands::add(CLI::App& app) {
+  log = app.add_subcommand("log", "Flight logs (docs/formats.md)");
+  log->require_subcommand(1);
+  lcheck = log->add_subcommand("check", "Validate flight logs and print a summary of each");
+  lcheck->add_option("FILE", log_files, "flight log(s)")->required();
+  lcheck->callback([&] {
+    for (const auto& f : log_files) {
+      LogReader r(f);
+      LogRow row;
+      std::size_t n = 0;
+      double t0 = 0, t1 = 0, max_gap = 0, prev = 0;
+      std::size_t fixes = 0;
+      while (r.next(row)) {
+        if (n == 0) t0 = row.t;
+        else max_gap = std::max(max_gap, row.t - prev);
+        prev = t1 = row.t;
+        fixes += row.has_vis ? 1 : 0;
+        ++n;
+      }
+      const auto& g = r.groups();
+      std::cout << f << ": " << n << " rows, " << fmt(t1 - t0, 3) << " s, "
+                << fmt(n > 1 ? static_cast<double>(n - 1) / (t1 - t0) : 0.0, 1) << " Hz mean, largest gap "
+                << fmt(max_gap, 3) << " s, " << fixes << " visual fixes; groups:" << (g.vis ? " vis" : "")
+                << (g.est ? " est" : "") << (g.ref ? " ref" : "") << (g.gt ? " gt" : "") << (g.event ? " event" : "")
+                << "\n";
+    }
+  });
+
+  ljoin = log->add_subcommand("add-truth", "Add the emulator's ground truth (emulate --truth) to a log flown against it");
+  ljoin->add_option("FILE", join_log, "flight log `colibri fly` wrote")->required();
+  ljoin->add_option("--truth", join_truth, "the emulator's own log of that flight")->required();
+  ljoin->add_option("--out", join_out, "flight log to write (atomically), with the gt columns")->required();
+  ljoin->callback([&] {
+    // 0.5 ms: navdata carries its time to the microsecond, and packets are 5 ms apart.
+    const FlightLog joined = with_truth(read_log(join_log), read_log(join_truth), 5e-4);
+    ensure_parent_dir(join_out);
+    write_log(join_out, joined);
+    std::cout << "wrote " << join_out << ": " << joined.rows.size() << " rows with ground truth\n";
+  });
+}
+
+}  // namespace
+
+std::shared_ptr<void> add_log_commands(CLI::App& app, const std::string& cmdline) { return make_group<LogCommands>(app, cmdline); }
+
+}  // namespace colibri::apps

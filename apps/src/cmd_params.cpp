@@ -1,0 +1,58 @@
+// `colibri params`: parameter files: defaults and check.
+#include "commands.hpp"
+
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "colibri/core/error.hpp"
+#include "colibri/core/files.hpp"
+#include "colibri/core/params.hpp"
+
+namespace colibri::apps {
+namespace {
+
+struct ParamsCommands {
+  std::string cmdline;
+  CLI::App* params = nullptr;
+  std::string defaults_out;
+  CLI::App* defaults = nullptr;
+  std::string check_file;
+  CLI::App* pcheck = nullptr;
+  void add(CLI::App& app);
+};
+
+void ParamsCommands::add(CLI::App& app) {
+  params = app.add_subcommand("params", "Parameter files (docs/formats.md)");
+  params->require_subcommand(1);
+  defaults = params->add_subcommand("defaults", "Print (or write) a complete default parameter file");
+  defaults->add_option("--out", defaults_out, "write here (atomically) instead of printing");
+  defaults->callback([&] {
+    Params p = default_params();
+    p.meta.created = utc_timestamp_now();
+    p.meta.command = cmdline;
+    if (defaults_out.empty()) std::cout << emit_params(p);
+    else write_params(defaults_out, p);
+  });
+  pcheck = params->add_subcommand("check", "Validate a parameter file and list its sections");
+  pcheck->add_option("FILE", check_file, "parameter file")->required();
+  pcheck->callback([&] {
+    const Params p = read_params(check_file);
+    std::cout << check_file << ": valid " << p.meta.schema << "; sections:";
+    if (p.model) std::cout << " model";
+    if (p.filter) std::cout << " filter";
+    if (p.controller) std::cout << " controller";
+    if (p.camera) std::cout << " camera";
+    if (p.marker) std::cout << " marker";
+    if (p.sim) std::cout << " sim";
+    std::cout << " meta\n";
+  });
+}
+
+}  // namespace
+
+std::shared_ptr<void> add_params_commands(CLI::App& app, const std::string& cmdline) { return make_group<ParamsCommands>(app, cmdline); }
+
+}  // namespace colibri::apps

@@ -1,0 +1,198 @@
+// `colibri simulate`: the bundled simulator: missions through the whole runtime, excitation flights, rendered images.
+#include "commands.hpp"
+
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "colibri/core/error.hpp"
+#include "colibri/core/files.hpp"
+#include "colibri/core/flight_log.hpp"
+#include "colibri/flight/runtime.hpp"
+#include "colibri/missions/mission.hpp"
+#include "colibri/sim/camera.hpp"
+#include "colibri/sim/excite.hpp"
+#include "colibri/sim/simulator.hpp"
+#include "colibri/simflight/simulate.hpp"
+
+namespace colibri::apps {
+namespace {
+
+std::string excite_summary_text(const sim::ExciteSummary& s, const std::string& out, const char* plant) {
+  std::ostringstream o;
+  o << "flight           " << out << " (plant " << plant << ")\n";
+  o << "duration         " << fmt(s.duration_s, 2) << " s, " << s.rows << " navdata rows\n";
+  o << "navdata lost     " << s.packets_lost << " of " << s.packets_sent << " packets ("
+    << fmt(100.0 * static_cast<double>(s.packets_lost) / static_cast<double>(std::max<std::uint64_t>(1, s.packets_sent)), 2)
+    << " %)\n";
+  o << "visual fixes     " << s.fixes << " (" << fmt(static_cast<double>(s.fixes) / std::max(1e-9, s.duration_s), 1)
+    << " per s)\n";
+  o << "true x range     " << fmt(s.min_w(0), 2) << " .. " << fmt(s.max_w(0), 2) << " m\n";
+  o << "true y range     " << fmt(s.min_w(1), 2) << " .. " << fmt(s.max_w(1), 2) << " m\n";
+  o << "true z range     " << fmt(s.min_w(2), 2) << " .. " << fmt(s.max_w(2), 2) << " m\n";
+  o << "command rms      u_vx " << fmt(s.u_rms(0)) << "  u_vy " << fmt(s.u_rms(1)) << "  u_z " << fmt(s.u_rms(2))
+    << "  u_yaw " << fmt(s.u_rms(3)) << "\n";
+  o << "dead reckoning   " << fmt(s.dead_reckoning_error_m, 3) << " m off the truth at the end\n";
+  return o.str();
+}
+
+struct ExciteArgs {
+  std::string plant = "ardrone";
+  double duration = 180.0;
+  std::uint64_t seed = 1;
+  std::string out;
+  std::string params;
+  double amplitude = 0.4;
+  bool no_wind = false;
+  double navdata_rate = 0.0;
+};
+
+sim::ExciteSummary run_excite(const ExciteArgs& a) {
+  const sim::PlantKind kind = sim::parse_plant(a.plant);
+  Params p = load_params(a.params);
+  require_section(p.sim, p, "sim", "simulate excite");
+  if (a.navdata_rate > 0.0) p.sim->navdata.rate = a.navdata_rate;
+  sim::ExciteOptions eo;
+  eo.duration_s = a.duration;
+  eo.amplitude = a.amplitude;
+  eo.validate();
+  sim::SimOptions so;
+  so.plant = kind;
+  so.seed = a.seed;
+  so.wind = !a.no_wind;
+  sim::Simulator simulator(p, so);
+  ensure_parent_dir(a.out);
+  LogWriter w(a.out, sim::excitation_log_groups());
+  const auto sum = sim::fly_excitation(simulator, eo, a.seed, w);
+  w.close();
+  return sum;
+}
+
+void add_excite_flags(CLI::App* c, ExciteArgs& a, bool out_required) {
+  c->add_option("--plant", a.plant, "linear (eq. (3) exactly) or ardrone (firmware loops)")
+      ->capture_default_str();
+  c->add_option("--duration", a.duration, "flight length, s")->capture_default_str();
+  c->add_option("--seed", a.seed, "master seed of every noise source")->capture_default_str();
+  auto* o = c->add_option("--out", a.out, "flight log to write (CSV, docs/formats.md)");
+  if (out_required) o->required();
+  c->add_option("--params", a.params, "parameter file (default: colibri params defaults)");
+  c->add_option("--amplitude", a.amplitude, "peak excitation per command channel, in (0, 1]")->capture_default_str();
+  c->add_flag("--no-wind", a.no_wind, "still air (no mean wind, no gusts)");
+  c->add_option("--navdata-rate", a.navdata_rate, "override sim.navdata.rate, Hz (200 full mode, 15 demo mode)");
+}
+
+struct SimulateCommands {
+  std::string cmdline;
+  CLI::App* simulate = nullptr;
+  std::string mission_name, fly_params, fly_out;
+  simflight::SimulateOptions fly_sim;
+  flight::FlightOptions fly_opt;
+  bool fly_no_wind = false, no_gate = false, no_late = false, no_model = false, no_heading = false, geometric = false;
+  std::string delay_comp = "vertical";
+  std::vector<double> vision_off;
+  ExciteArgs ex;
+  CLI::App* excite = nullptr;
+  std::vector<double> pose;
+  std::string render_out, render_params;
+  std::uint64_t render_seed = 1;
+  CLI::App* render = nullptr;
+  void add(CLI::App& app);
+};
+
+void SimulateCommands::add(CLI::App& app) {
+  simulate = app.add_subcommand("simulate", "Fly the bundled simulator (docs/simulator.md)");
+  simulate->require_subcommand(0, 1);
+  simulate->add_option("MISSION", mission_name,
+                       "fly a mission through the whole runtime: hover, waypoints, circle, eight, or a mission file "
+                       "(docs/missions.md)");
+  simulate->add_option("--params", fly_params, "parameter file (default: colibri params defaults)");
+  simulate->add_option("--seed", fly_sim.seed, "master seed of every noise source")->capture_default_str();
+  simulate->add_option("--out", fly_out, "flight log to write (CSV, every column group)");
+  simulate->add_option("--duration", fly_opt.duration_s, "mission time flown, s (default: the mission's length)");
+  simulate->add_option("--plant", fly_sim.plant, "linear or ardrone")->capture_default_str();
+  simulate->add_flag("--no-wind", fly_no_wind, "still air");
+  simulate->add_flag("--no-gate", no_gate, "fuse every visual fix (no chi-square gate)");
+  simulate->add_flag("--no-late-fusion", no_late, "fuse fixes as if captured now (the paper)");
+  simulate->add_flag("--no-model-prediction", no_model, "constant-velocity prediction (the paper's eq. (6))");
+  simulate->add_option("--delay-compensation", delay_comp,
+                       "predict over the input delays for: none (the paper's law as printed), vertical (z and yaw) or all")
+      ->capture_default_str();
+  simulate->add_flag("--no-heading-bias", no_heading, "navdata yaw as reported, not corrected from the mark's heading (the paper)");
+  simulate->add_flag("--geometric", geometric, "no rendering: the simulator's geometric fixes instead of the marker vision (fast)");
+  simulate->add_option("--vision-off", vision_off, "hide the mark from FROM to TO s of mission time")->expected(2)->delimiter(',');
+  simulate->callback([&] {
+    if (!simulate->get_subcommands().empty()) return;
+    if (mission_name.empty()) throw InputError("simulate: name a MISSION (hover, waypoints, circle, eight or a file) or a subcommand");
+    if (fly_out.empty()) throw InputError("simulate " + mission_name + ": --out FLIGHT.csv is required");
+    const Params p = load_params(fly_params);
+    const auto mission = missions::load(mission_name);
+    if (simulate->count("--duration") == 0) fly_opt.duration_s = mission->duration();
+    fly_sim.wind = !fly_no_wind;
+    fly_opt.estimator.filter.gate = !no_gate;
+    fly_opt.estimator.filter.late_fusion = !no_late;
+    fly_opt.estimator.filter.model_prediction = !no_model;
+    fly_opt.delay_compensation = flight::parse_delay_compensation(delay_comp);
+    fly_opt.estimator.heading_bias = !no_heading;
+    fly_sim.render = !geometric;
+    if (!vision_off.empty()) {
+      if (!(vision_off[1] > vision_off[0])) throw InputError("--vision-off: TO must be after FROM");
+      fly_opt.vision_off = flight::TimeWindow{vision_off[0], vision_off[1]};
+    }
+    ensure_parent_dir(fly_out);
+    LogWriter w(fly_out, flight::flight_log_groups());
+    const auto sum = simflight::simulate_mission(p, *mission, fly_sim, fly_opt, &w);
+    w.close();
+    std::cout << "flew " << mission->name() << " for " << fmt(fly_opt.duration_s, 1) << " s: " << sum.cycles << " cycles, "
+              << sum.filter.fixes << " visual fixes (" << sum.filter.fixes_rejected << " gated out), " << sum.saturated
+              << " cycles saturated, " << sum.safety_hovers << " safety hovers";
+    if (fly_sim.render) std::cout << "; " << sum.images << " images, " << sum.bad_observations << " without a fix";
+    std::cout << "; wrote " << fly_out << "\n";
+  });
+  excite = simulate->add_subcommand("excite", "Identification flight: a pilot holds the room, excitation on all four commands");
+  add_excite_flags(excite, ex, true);
+  excite->callback([&] {
+    const auto sum = run_excite(ex);
+    std::cout << excite_summary_text(sum, ex.out, ex.plant.c_str());
+  });
+
+  render = simulate->add_subcommand("render", "Render one front-camera image of the mark from a pose");
+  render->add_option("--pose", pose, "x,y,z,roll,pitch,yaw of the drone (m, rad, world frame)")
+      ->required()
+      ->delimiter(',')
+      ->expected(6);
+  render->add_option("--out", render_out, "image to write (PNG)")->required();
+  render->add_option("--params", render_params, "parameter file (default: colibri params defaults)");
+  render->add_option("--seed", render_seed, "seed of the image noise")->capture_default_str();
+  render->callback([&] {
+    Params p = load_params(render_params);
+    const auto& cam = require_section(p.camera, p, "camera", "simulate render");
+    const auto& mark = require_section(p.marker, p, "marker", "simulate render");
+    const auto& s = require_section(p.sim, p, "sim", "simulate render");
+    TruthState t;
+    t.s << pose[0], pose[1], pose[2], pose[5], 0, 0, 0, 0;
+    t.roll = pose[3];
+    t.pitch = pose[4];
+    sim::MarkRenderer r(cam, mark, s.camera, sim::derive_seed(render_seed, sim::Source::kCameraImage));
+    const auto f = r.render(0.0, t);
+    ensure_parent_dir(render_out);
+    std::vector<uchar> png;
+    if (!cv::imencode(".png", f.bgr, png)) throw std::runtime_error("PNG encoding failed");
+    write_file_atomic(render_out, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+    std::cout << render_out << ": " << f.visibility.count << " of 4 blobs in view";
+    for (std::size_t i = 0; i < 4; ++i)
+      if (f.visibility.seen[i])
+        std::cout << "; blob " << i << " at (" << fmt(f.visibility.centre_px[i](0), 1) << ", "
+                  << fmt(f.visibility.centre_px[i](1), 1) << ") px";
+    std::cout << "\n";
+  });
+}
+
+}  // namespace
+
+std::shared_ptr<void> add_simulate_commands(CLI::App& app, const std::string& cmdline) { return make_group<SimulateCommands>(app, cmdline); }
+
+}  // namespace colibri::apps

@@ -1,0 +1,123 @@
+// `colibri tune`: tuning with NLopt: the filter over logs, the gains in closed-loop simulation.
+#include "commands.hpp"
+
+#include <atomic>
+#include <csignal>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "colibri/core/error.hpp"
+#include "colibri/core/files.hpp"
+#include "colibri/tuning/filter_tuning.hpp"
+#include "colibri/tuning/gain_tuning.hpp"
+
+namespace colibri::apps {
+namespace {
+
+struct TuneCommands {
+  std::string cmdline;
+  CLI::App* tune = nullptr;
+  std::vector<std::string> tune_logs;
+  std::string tune_params, tune_out, tune_objective = "truth";
+  tuning::FilterTuningOptions tfo;
+  CLI::App* tfilter = nullptr;
+  std::string gains_params, gains_out, gains_missions = "circle,eight,waypoints", gains_seeds = "1-4";
+  tuning::GainTuningOptions tgo;
+  CLI::App* tgains = nullptr;
+  void add(CLI::App& app);
+};
+
+void TuneCommands::add(CLI::App& app) {
+  tune = app.add_subcommand("tune", "Tune the parameter file with NLopt (docs/tuning.md)");
+  tune->require_subcommand(1);
+  tfilter = tune->add_subcommand("filter", "Tune the filter's standard deviations by replaying logs through the runtime's filter");
+  tfilter->add_option("LOG", tune_logs, "flight logs (the runtime's, or any with navdata, commands and fixes)")->required();
+  tfilter->add_option("--params", tune_params, "parameter file to start from (model and filter sections)")->required();
+  tfilter->add_option("--out", tune_out, "parameter file to write (atomically): --params with its filter section tuned")->required();
+  tfilter->add_option("--objective", tune_objective, "truth (RMSE against gt_* columns) or nll (innovations' likelihood)")
+      ->capture_default_str();
+  tfilter->add_option("--algorithm", tfo.algorithm, "NLopt derivative-free algorithm")->capture_default_str();
+  tfilter->add_option("--max-evals", tfo.max_evaluations, "largest number of candidates")->capture_default_str();
+  tfilter->add_option("--consistency-weight", tfo.consistency_weight,
+                      "truth objective: m per squared log ratio of the planar navdata's and the fixes' NIS (0: the RMSE alone)")
+      ->capture_default_str();
+  tfilter->callback([&] {
+    tfo.objective = tuning::parse_objective(tune_objective);
+    tfo.validate();
+    Params p = read_params(tune_params);
+    std::vector<InputRecord> inputs{{tune_params, sha256_file(tune_params)}};
+    const std::vector<FlightLog> logs = read_hashed_logs(tune_logs, inputs);
+    ensure_parent_dir(tune_out);
+    const auto r = tuning::tune_filter(logs, p, tfo);
+    auto line = [](const char* name, const tuning::ReplayFigures& f) {
+      std::ostringstream o;
+      o << name << ": ";
+      if (f.has_truth)
+        o << "position RMSE " << fmt(f.position_rmse, 4) << " m, z " << fmt(f.z_rmse, 4) << " m, yaw " << fmt(f.yaw_rmse, 4)
+          << " rad; NEES mean " << fmt(f.nees.mean, 2) << " (95 % band " << fmt(f.nees.mean_lo, 2) << "-" << fmt(f.nees.mean_hi, 2)
+          << ", " << fmt(100 * f.nees.share_in_band, 1) << " % of samples in band); ";
+      o << "navdata NIS mean " << fmt(f.nav_nis.mean, 2) << " (band " << fmt(f.nav_nis.mean_lo, 2) << "-" << fmt(f.nav_nis.mean_hi, 2)
+        << ", " << fmt(100 * f.nav_nis.share_in_band, 1) << " % in band; z " << fmt(f.nav_z_nis.mean, 2) << " of 1, yaw and velocity "
+        << fmt(f.nav_planar_nis.mean, 2) << " of 3), visual NIS mean " << fmt(f.fix_nis.mean, 2) << " (band "
+        << fmt(f.fix_nis.mean_lo, 2) << "-" << fmt(f.fix_nis.mean_hi, 2) << ", " << fmt(100 * f.fix_nis.share_in_band, 1)
+        << " % in band); nll " << fmt(f.nll, 4) << "\n";
+      return o.str();
+    };
+    p.filter = r.tuned;
+    p.meta = new_meta(cmdline, inputs);
+    p.meta.figures = tuning::meta_figures(r, tfo);
+    write_params(tune_out, p);
+    std::cout << line("before", r.before) << line("after", r.after) << "objective " << tune_objective << ": "
+              << fmt(r.cost_before, 5) << " -> " << fmt(r.cost_after, 5) << " in " << r.evaluations << " candidates, " << r.replays << " replays ("
+              << tfo.algorithm << "); wrote " << tune_out << "\n";
+  });
+
+  tgains = tune->add_subcommand("gains", "Tune kp and kd in closed-loop simulation over missions and seeds");
+  tgains->add_option("--params", gains_params, "parameter file to start from (model and controller sections)")->required();
+  tgains->add_option("--out", gains_out, "parameter file to write (atomically): --params with its controller tuned")->required();
+  tgains->add_option("--missions", gains_missions, "comma-separated builtins or mission files")->capture_default_str();
+  tgains->add_option("--seeds", gains_seeds, "seeds, as A-B or a comma list (every candidate flies the same ones)")
+      ->capture_default_str();
+  tgains->add_option("--plant", tgo.plant, "linear (the model in --params) or ardrone")->capture_default_str();
+  tgains->add_option("--algorithm", tgo.algorithm, "NLopt derivative-free algorithm (LN_* local, GN_* global)")->capture_default_str();
+  tgains->add_option("--max-evals", tgo.max_evaluations, "largest number of candidates")->capture_default_str();
+  tgains->add_option("--duration", tgo.duration_s, "s flown per mission and seed")->capture_default_str();
+  tgains->callback([&] {
+    tgo.missions.clear();
+    std::stringstream ms(gains_missions);
+    for (std::string m; std::getline(ms, m, ',');)
+      if (!m.empty()) tgo.missions.push_back(m);
+    tgo.seeds = parse_seeds(gains_seeds);
+    tgo.validate();
+    Params p = read_params(gains_params);
+    const InputRecord input{gains_params, sha256_file(gains_params)};  // hashed as read, before the minutes of tuning
+    ensure_parent_dir(gains_out);
+    static std::atomic<bool> stop{false};
+    tgo.stop = &stop;
+    std::signal(SIGINT, [](int) { stop = true; });
+    const auto r = tuning::tune_gains(p, tgo, [](const tuning::GainTuningProgress& pr) {
+      std::cerr << "\rtune gains: " << pr.evaluations << "/" << pr.max_evaluations << " candidates, best " << fmt(pr.best, 5)
+                << ", " << fmt(pr.elapsed_s, 0) << " s elapsed, about " << fmt(pr.remaining_s, 0) << " s left   " << std::flush;
+    });
+    std::signal(SIGINT, SIG_DFL);
+    std::cerr << "\n";
+    p.controller = r.tuned;
+    p.meta = new_meta(cmdline, {input});
+    p.meta.figures = tuning::meta_figures(r, tgo);
+    write_params(gains_out, p);
+    std::cout << (r.stopped ? "stopped; best so far: " : "") << "cost " << fmt(r.cost_before, 5) << " -> " << fmt(r.cost_after, 5)
+              << " (mean flight cost " << fmt(r.absolute_before, 5) << " -> " << fmt(r.absolute_after, 5) << ") in " << r.evaluations << " candidates (" << tgo.algorithm << "); kp " << fmt(r.tuned.kp(0), 2) << ", "
+              << fmt(r.tuned.kp(1), 2) << ", " << fmt(r.tuned.kp(2), 2) << ", " << fmt(r.tuned.kp(3), 2) << "; kd "
+              << fmt(r.tuned.kd(0), 2) << ", " << fmt(r.tuned.kd(1), 2) << ", " << fmt(r.tuned.kd(2), 2) << ", "
+              << fmt(r.tuned.kd(3), 2) << "; wrote " << gains_out << "\n";
+  });
+}
+
+}  // namespace
+
+std::shared_ptr<void> add_tune_commands(CLI::App& app, const std::string& cmdline) { return make_group<TuneCommands>(app, cmdline); }
+
+}  // namespace colibri::apps

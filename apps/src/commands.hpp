@@ -1,0 +1,58 @@
+// The command line's groups and the helpers they share. Each group (cmd_*.cpp) registers its
+// subcommands on the app and returns what owns their options' storage, which must outlive parsing.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "colibri/core/flight_log.hpp"
+#include "colibri/core/params.hpp"
+
+namespace colibri::apps {
+
+/// "colibri ARG..." as typed, for `meta` and the reports.
+std::string command_line(int argc, char** argv);
+/// The parameter file at path, or the defaults when path is empty.
+Params load_params(const std::string& path);
+/// Throws InputError when the directory out is to go in does not exist.
+void ensure_parent_dir(const std::filesystem::path& out);
+/// A JSON string literal (quotes, backslashes and control characters escaped).
+std::string json_string(const std::string& v);
+/// A fresh `meta` for a parameter file this command writes: its time, command line and inputs.
+MetaParams new_meta(const std::string& command, std::vector<InputRecord> inputs);
+/// "1-4" or "1,3,7".
+std::vector<std::uint64_t> parse_seeds(const std::string& s);
+std::string fmt(double v, int prec = 3);
+/// Reads every log and records it (path, SHA-256) in inputs, so that bad input fails before any
+/// work and the hashes are of what was read.
+std::vector<FlightLog> read_hashed_logs(const std::vector<std::string>& paths, std::vector<InputRecord>& inputs);
+
+/// A group G (its options as members, `cmdline`, and add(app) registering its subcommands) made
+/// and registered; the pointer owns it.
+template <class G>
+std::shared_ptr<void> make_group(CLI::App& app, const std::string& cmdline) {
+  auto g = std::make_shared<G>();
+  g->cmdline = cmdline;
+  g->add(app);
+  return g;
+}
+
+std::shared_ptr<void> add_params_commands(CLI::App& app, const std::string& cmdline);
+std::shared_ptr<void> add_log_commands(CLI::App& app, const std::string& cmdline);
+std::shared_ptr<void> add_simulate_commands(CLI::App& app, const std::string& cmdline);
+std::shared_ptr<void> add_ident_commands(CLI::App& app, const std::string& cmdline);
+std::shared_ptr<void> add_tune_commands(CLI::App& app, const std::string& cmdline);
+std::shared_ptr<void> add_report_commands(CLI::App& app, const std::string& cmdline);
+std::shared_ptr<void> add_emulate_commands(CLI::App& app, const std::string& cmdline);
+std::shared_ptr<void> add_fly_commands(CLI::App& app, const std::string& cmdline);
+std::shared_ptr<void> add_import_commands(CLI::App& app, const std::string& cmdline);
+std::shared_ptr<void> add_navdata_commands(CLI::App& app, const std::string& cmdline);
+std::shared_ptr<void> add_vision_commands(CLI::App& app, const std::string& cmdline);
+std::shared_ptr<void> add_demo_commands(CLI::App& app, const std::string& cmdline);
+
+}  // namespace colibri::apps

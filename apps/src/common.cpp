@@ -1,0 +1,88 @@
+// The helpers every command group shares (commands.hpp).
+#include "commands.hpp"
+
+#include <cstdio>
+#include <sstream>
+
+#include "colibri/core/error.hpp"
+#include "colibri/core/files.hpp"
+
+namespace colibri::apps {
+
+std::string command_line(int argc, char** argv) {
+  std::string s = "colibri";
+  for (int i = 1; i < argc; ++i) {
+    s += ' ';
+    s += argv[i];
+  }
+  return s;
+}
+
+Params load_params(const std::string& path) { return path.empty() ? default_params() : read_params(path); }
+
+void ensure_parent_dir(const std::filesystem::path& out) {
+  if (out.has_parent_path() && !std::filesystem::exists(out.parent_path()))
+    throw InputError(out.string() + ": directory " + out.parent_path().string() + " does not exist");
+}
+
+// A JSON string literal (quotes, backslashes and control characters escaped).
+std::string json_string(const std::string& v) {
+  std::string o = "\"";
+  for (const char ch : v) {
+    const auto c = static_cast<unsigned char>(ch);
+    if (c == '"' || c == '\\') {
+      o += '\\';
+      o += ch;
+    } else if (c < 0x20) {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\u%04x", c);
+      o += b;
+    } else {
+      o += ch;
+    }
+  }
+  return o + "\"";
+}
+
+// A fresh `meta` for a parameter file this command writes: its time, command line and inputs.
+MetaParams new_meta(const std::string& command, std::vector<InputRecord> inputs) {
+  MetaParams m;
+  m.created = utc_timestamp_now();
+  m.command = command;
+  m.inputs = std::move(inputs);
+  return m;
+}
+
+// "1-4" or "1,3,7".
+std::vector<std::uint64_t> parse_seeds(const std::string& s) {
+  std::vector<std::uint64_t> out;
+  auto num = [&](const std::string& t) {
+    if (t.empty() || t.find_first_not_of("0123456789") != std::string::npos)
+      throw InputError("--seeds: \"" + s + "\" is not A-B or a comma list of seeds");
+    return std::stoull(t);
+  };
+  const auto dash = s.find('-');
+  if (dash != std::string::npos) {
+    const auto a = num(s.substr(0, dash)), b = num(s.substr(dash + 1));
+    if (b < a || b - a > 1000) throw InputError("--seeds: bad range \"" + s + "\"");
+    for (auto k = a; k <= b; ++k) out.push_back(k);
+  } else {
+    std::stringstream ss(s);
+    for (std::string t; std::getline(ss, t, ',');) out.push_back(num(t));
+  }
+  if (out.empty()) throw InputError("--seeds: no seeds in \"" + s + "\"");
+  return out;
+}
+
+std::string fmt(double v, int prec) { return format_fixed(v, prec); }
+
+std::vector<FlightLog> read_hashed_logs(const std::vector<std::string>& paths, std::vector<InputRecord>& inputs) {
+  std::vector<FlightLog> logs;
+  for (const auto& f : paths) {
+    logs.push_back(read_log(f));
+    inputs.push_back({f, sha256_file(f)});
+  }
+  return logs;
+}
+
+}  // namespace colibri::apps

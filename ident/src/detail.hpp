@@ -1,0 +1,72 @@
+// What identification's parts share inside the library: the three groups of model (3) fitted
+// apart, the window fitter's interface, the delayed-command walk.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <memory>
+#include <vector>
+
+#include "colibri/ident/identify.hpp"
+
+namespace colibri::ident {
+
+double median(std::vector<double> v);
+
+// The command of `axis` in force at each of a segment's samples shifted back by `shift_s` (s),
+// read along the log's timeline by one walk.
+void delayed_commands(const Segment& s, double shift_s, int axis, std::vector<double>& out);
+
+/// Throws InputError naming an axis the logs do not excite, or a row without commands.
+void check_excitation(const std::vector<FlightLog>& logs, const IdentOptions& opt);
+
+enum class Group { kHorizontal, kZ, kYaw };
+// Windows the delay search fits (the whole logs when they hold fewer): 30 windows of 2 s are a
+// minute of flight, enough to place a delay within a few samples; the choice is then checked
+// on many more.
+inline constexpr std::size_t kSearchWindows = 30;
+inline constexpr int kParams[3] = {4, 2, 2};
+// Free initial state per window that Ceres sees (horizontal: velocity; z, yaw: rate), and the
+// per-window terms that enter the residuals linearly and additively, eliminated in closed form
+// inside each evaluation (variable projection: the same minimum and the same marginal covariance
+// of k, with narrower Jets): horizontal, a body-frame velocity offset; z, the start height; yaw,
+// the start heading and a drift rate.
+inline constexpr int kStates[3] = {2, 1, 1};
+inline constexpr int kEliminated[3] = {2, 1, 2};
+inline constexpr int kFirstK[3] = {0, 4, 6};
+
+struct Fit {
+  std::array<double, 4> k{};
+  double cost = 0.0;
+  std::array<double, 2> axis_cost{};  // the cost's share of each axis (horizontal: body x, y)
+  std::array<double, 16> cov{};  // row-major covariance of k (size kParams^2)
+  bool cov_ok = false;
+  std::size_t residuals = 0;
+};
+
+// Multiple-shooting fits of one group's constants over windows cut from the segments
+// (window_fitter.cpp).
+class GroupFitter {
+ public:
+  GroupFitter(Group g, const std::vector<Segment>& segs, const IdentOptions& opt, double period, std::size_t n_win);
+  ~GroupFitter();
+  GroupFitter(const GroupFitter&) = delete;
+  GroupFitter& operator=(const GroupFitter&) = delete;
+  std::size_t windows() const;
+  // One Ceres solve with the given delays (samples) over every `stride`-th window, from constants
+  // k0 and each window's last initial state. With `covariance`, also the constants' covariance.
+  Fit solve(const std::array<int, 2>& delay, const std::array<double, 4>& k0, std::size_t stride, int max_iter, bool covariance);
+  // Robust weights from the residuals of the last fit at `delay` over all windows.
+  void reweight(const Fit& f, const std::array<int, 2>& delay);
+
+ private:
+  class Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The delays (samples, per axis of the group: the horizontal pair, or z or yaw twice) at which
+/// the group fits best, searched from constants k0 up to max_delay samples; f is left as the fit
+/// at those delays over the checking windows (delay_search.cpp).
+std::array<int, 2> search_delays(GroupFitter& fitter, Group g, const std::array<double, 4>& k0, int max_delay, Fit& f);
+
+}  // namespace colibri::ident

@@ -1,0 +1,111 @@
+// Logs into segments, the commands each sample felt, and the excitation check (detail.hpp).
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "colibri/core/angles.hpp"
+#include "colibri/core/error.hpp"
+#include "detail.hpp"
+
+namespace colibri::ident {
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
+  std::nth_element(v.begin(), mid, v.end());
+  return *mid;
+}
+
+// The command of `axis` in force at each of a segment's samples shifted back by `shift_s` (s),
+// read along the log's timeline by one walk.
+void delayed_commands(const Segment& s, double shift_s, int axis, std::vector<double>& out) {
+  out.resize(s.t.size());
+  std::array<bool, 4> axes{};
+  axes[static_cast<std::size_t>(axis)] = true;
+  CommandHistory::Reader commands(*s.commands, Vec4::Constant(shift_s), axes);
+  for (std::size_t i = 0; i < s.t.size(); ++i) out[i] = commands.delayed(s.t[i])(axis);
+}
+
+
+std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, double max_gap_s, double gap_factor,
+                                   std::size_t min_samples) {
+  std::vector<Segment> out;
+  for (const auto& log : logs) {
+    if (log.rows.size() < 2) continue;
+    std::vector<double> dts;
+    for (std::size_t i = 1; i < log.rows.size(); ++i) dts.push_back(log.rows[i].t - log.rows[i - 1].t);
+    const double gap = max_gap_s > 0.0 ? max_gap_s : gap_factor * median(dts);
+    auto timeline = std::make_shared<CommandHistory>();
+    timeline->push(std::numeric_limits<double>::lowest(), log.rows.front().u);
+    for (const auto& r : log.rows) timeline->push(r.t, r.u);
+    Segment seg;
+    double yaw_prev = 0.0, yaw_unwrapped = 0.0;
+    auto flush = [&] {
+      if (seg.t.size() >= min_samples) out.push_back(std::move(seg));
+      seg = Segment{};
+    };
+    for (std::size_t i = 0; i < log.rows.size(); ++i) {
+      const auto& r = log.rows[i];
+      if (!seg.t.empty() && r.t - seg.t.back() > gap) flush();
+      if (seg.t.empty()) {
+        seg.source = log.source;
+        seg.commands = timeline;
+        yaw_unwrapped = r.nav.yaw;
+      } else {
+        yaw_unwrapped += wrap_angle(r.nav.yaw - yaw_prev);
+      }
+      yaw_prev = r.nav.yaw;
+      seg.t.push_back(r.t);
+      seg.u.push_back(r.u);
+      seg.v_b.emplace_back(r.nav.vx_b, r.nav.vy_b);
+      seg.v_w.push_back(rotate_yaw<double>(r.nav.yaw, Vec2(r.nav.vx_b, r.nav.vy_b)));
+      seg.z.push_back(r.nav.z);
+      seg.yaw.push_back(yaw_unwrapped);
+    }
+    flush();
+  }
+  return out;
+}
+
+void check_excitation(const std::vector<FlightLog>& logs, const IdentOptions& opt) {
+  static const char* names[4] = {"u_vx", "u_vy", "u_z", "u_yaw"};
+  for (const auto& log : logs)
+    for (std::size_t i = 0; i < log.rows.size(); ++i)
+      if (!log.rows[i].has_u)
+        throw InputError(log.source + ": data row " + std::to_string(i + 1) +
+                         " has no command (u_* empty): identification needs the commands that were flown; a capture "
+                         "without the command port cannot be identified from");
+  for (int a = 0; a < 4; ++a) {
+    double s = 0, s2 = 0;
+    std::size_t n = 0;
+    int changes = 0;
+    for (const auto& log : logs) {
+      double prev = 0.0;
+      for (const auto& r : log.rows) {
+        const double u = r.u(a);
+        s += u;
+        s2 += u * u;
+        ++n;
+        if (u != 0.0) {
+          if (prev != 0.0 && (u > 0) != (prev > 0)) ++changes;
+          prev = u;
+        }
+      }
+    }
+    const double mean = n ? s / static_cast<double>(n) : 0.0;
+    const double sd = n ? std::sqrt(std::max(0.0, s2 / static_cast<double>(n) - mean * mean)) : 0.0;
+    const bool var_ok = sd >= opt.min_command_std, sign_ok = changes >= opt.min_sign_changes;
+    if (var_ok && sign_ok) continue;
+    std::ostringstream m;
+    m.precision(3);
+    m << "ident: axis " << names[a] << " is not excited in the given logs:";
+    if (!var_ok) m << " command standard deviation " << sd << " (needs >= " << opt.min_command_std << ")";
+    if (!var_ok && !sign_ok) m << " and";
+    if (!sign_ok) m << " " << changes << " sign changes (needs >= " << opt.min_sign_changes << ")";
+    m << "; fly with excitation on " << names[a] << " (colibri simulate excite shows one way)";
+    throw InputError(m.str());
+  }
+}
+
+}  // namespace colibri::ident

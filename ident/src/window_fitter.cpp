@@ -1,0 +1,389 @@
+// The multiple-shooting window fitter of one group, with Ceres (detail.hpp).
+#include <ceres/ceres.h>
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <numeric>
+#include <tuple>
+
+#include "colibri/core/angles.hpp"
+#include "colibri/core/model.hpp"
+#include "detail.hpp"
+
+namespace colibri::ident {
+
+namespace {
+
+// One segment's data in the form the residuals read, computed once per group: everything that
+// does not depend on the parameters is plain doubles, so that under autodiff only the
+// parameters' arithmetic is paid for.
+struct SegmentData {
+  std::vector<double> dt;            // s, step i to i + 1
+  std::vector<double> y0, y1;        // measurement: body vx, vy (m/s), or z (m) / unwrapped yaw (rad)
+  std::vector<double> c_yaw, s_yaw;  // reported heading at each sample (horizontal)
+  std::vector<double> c_mid, s_mid;  // heading at mid-step (horizontal)
+  std::vector<double> sw;            // sqrt(robust weight) / channel sigma, per sample
+  std::array<std::vector<double>, 2> u;  // delayed commands in force over step i, refilled per delay
+  std::array<int, 2> u_delay{-1, -1};    // samples of delay u was filled for
+};
+
+// A multiple-shooting window: samples i0 .. i0 + n - 1 of one segment.
+struct Window {
+  std::size_t seg;  // index into the fitter's segments
+  std::size_t i0;
+  std::size_t n;
+};
+
+// Residuals of one window for one group, templated for Ceres' automatic differentiation.
+// `k` holds the group's constants, `x0` the window's free initial state.
+template <Group G>
+struct WindowCost {
+  const SegmentData* d;
+  std::size_t i0, n;
+  double t0;           // s, the window's first time stamp
+  const double* t;     // s, the segment's time stamps
+  double unit_weight;  // when > 0: every sample weighs this (reweighting reads raw residuals)
+
+  // Flattened: GCC otherwise leaves the Jets' small Eigen loops as calls (measured 2x slower).
+  template <class T>
+  [[gnu::flatten]] bool operator()(const T* k, const T* x0, T* r) const {
+    const double* dt = d->dt.data() + i0;
+    const double* y0 = d->y0.data() + i0;
+    const double* u0 = d->u[0].data() + i0;
+    const double dt0 = dt[0];
+    auto weight = [&](std::size_t j) { return unit_weight > 0.0 ? unit_weight : d->sw[i0 + j]; };
+    if constexpr (G == Group::kHorizontal) {
+      const double* y1 = d->y1.data() + i0;
+      const double* u1 = d->u[1].data() + i0;
+      const T gx = k[0] / k[1], gy = k[2] / k[3];
+      const AxisDiscretization<T> qx0 = axis_discretization<T>(k[1], T(dt0));
+      const AxisDiscretization<T> qy0 = axis_discretization<T>(k[3], T(dt0));
+      const Eigen::Matrix<T, 2, 1> still = Eigen::Matrix<T, 2, 1>::Zero();
+      Eigen::Matrix<T, 2, 1> v(x0[0], x0[1]);  // world frame, m/s
+      double sw2 = 0.0;
+      T swr[2] = {T(0.0), T(0.0)};
+      for (std::size_t j = 0; j < n; ++j) {
+        const std::size_t i = i0 + j;
+        // Residual in the body frame (its norm is the world frame's): the model's velocity turned
+        // by the reported heading, plus the reported velocities' slowly wandering bias, within a
+        // window a constant body-frame offset, eliminated below.
+        const double c = d->c_yaw[i], sn = d->s_yaw[i], w = weight(j);
+        r[2 * j] = (c * v(0) + sn * v(1) - y0[j]) * w;
+        r[2 * j + 1] = (-sn * v(0) + c * v(1) - y1[j]) * w;
+        sw2 += w * w;
+        swr[0] += w * r[2 * j];
+        swr[1] += w * r[2 * j + 1];
+        if (j + 1 == n) break;
+        const double cm = d->c_mid[i], sm = d->s_mid[i];
+        const Eigen::Matrix<T, 4, 1> h =
+            dt[j] == dt0 ? horizontal_step<T, double, double>(v, cm, sm, u0[j], u1[j], gx, gy, qx0, qy0, still)
+                         : horizontal_step<T, double, double>(v, cm, sm, u0[j], u1[j], gx, gy,
+                                                              axis_discretization<T>(k[1], T(dt[j])),
+                                                              axis_discretization<T>(k[3], T(dt[j])), still);
+        v = Eigen::Matrix<T, 2, 1>(h(2), h(3));
+      }
+      // The offset b minimizing sum w^2 (e + b)^2 is -sum w r / sum w^2 (r = w e).
+      const T bx = -swr[0] / sw2, by = -swr[1] / sw2;
+      for (std::size_t j = 0; j < n; ++j) {
+        const double w = weight(j);
+        r[2 * j] += w * bx;
+        r[2 * j + 1] += w * by;
+      }
+    } else {
+      const T g = k[0] / k[1];
+      const AxisDiscretization<T> q0 = axis_discretization<T>(k[1], T(dt0));
+      T p = T(0.0), v = x0[0];  // position from 0: the start value is eliminated below
+      // Weighted sums for the eliminated terms: start value a (z, yaw) and drift rate b (yaw).
+      double s0 = 0.0, s1 = 0.0, s2 = 0.0;
+      T sr = T(0.0), str = T(0.0);
+      for (std::size_t j = 0; j < n; ++j) {
+        const double w = weight(j), tau = t[i0 + j] - t0;
+        r[j] = (p - y0[j]) * w;
+        s0 += w * w;
+        s1 += w * w * tau;
+        s2 += w * w * tau * tau;
+        sr += w * r[j];
+        str += w * tau * r[j];
+        if (j + 1 == n) break;
+        const AxisStep<T> a = dt[j] == dt0 ? axis_step<T, double>(p, v, u0[j], g, q0)
+                                           : axis_step<T, double>(p, v, u0[j], g, axis_discretization<T>(k[1], T(dt[j])));
+        p = a.p;
+        v = a.v;
+      }
+      if constexpr (G == Group::kYaw) {
+        // Reported yaw drifts (a random walk): within a window a ramp a + b tau, by weighted
+        // least squares: [s0 s1; s1 s2] [a; b] = -[sum w r; sum w tau r].
+        const double det = s0 * s2 - s1 * s1;
+        const T a = -(s2 * sr - s1 * str) / det, b = -(s0 * str - s1 * sr) / det;
+        for (std::size_t j = 0; j < n; ++j) r[j] += weight(j) * (a + b * (t[i0 + j] - t0));
+      } else {
+        const T a = -sr / s0;
+        for (std::size_t j = 0; j < n; ++j) r[j] += weight(j) * a;
+      }
+    }
+    return true;
+  }
+};
+
+// Slope of y over samples i0 .. i0 + m - 1 by least squares (an initial derivative estimate).
+double slope(const Segment& s, const std::vector<double>& y, std::size_t i0, std::size_t m) {
+  m = std::min(m, s.t.size() - i0);
+  double st = 0, sy = 0, stt = 0, sty = 0;
+  for (std::size_t i = i0; i < i0 + m; ++i) {
+    const double t = s.t[i] - s.t[i0];
+    st += t;
+    sy += y[i];
+    stt += t * t;
+    sty += t * y[i];
+  }
+  const double n = static_cast<double>(m);
+  const double den = n * stt - st * st;
+  return den > 0 ? (n * sty - st * sy) / den : 0.0;
+}
+
+// Robust noise level of a channel: MAD of first differences over sqrt(2).
+double noise_level(const std::vector<Segment>& segs, Group g) {
+  std::vector<double> d;
+  for (const auto& s : segs)
+    for (std::size_t i = 1; i < s.t.size(); ++i) {
+      if (g == Group::kHorizontal) d.push_back(s.v_w[i](0) - s.v_w[i - 1](0));
+      else if (g == Group::kZ) d.push_back(s.z[i] - s.z[i - 1]);
+      else d.push_back(s.yaw[i] - s.yaw[i - 1]);
+    }
+  const double m = median(d);
+  for (double& x : d) x = std::abs(x - m);
+  return std::max(1e-6, 1.4826 * median(d) / std::sqrt(2.0));
+}
+
+}  // namespace
+
+class GroupFitter::Impl {
+ public:
+  Impl(Group g, const std::vector<Segment>& segs, const IdentOptions& opt, double period, std::size_t n_win)
+      : g_(g), opt_(opt), segs_(segs), sigma_(noise_level(segs, g)), period_(period) {
+    // Windows of n_win samples cut from each segment; a remainder of at least a quarter window is
+    // a shorter window of its own.
+    const std::size_t min_len = std::max<std::size_t>(10, n_win / 4);
+    for (std::size_t si = 0; si < segs.size(); ++si) {
+      const Segment& s = segs[si];
+      data_.push_back(segment_data(s));
+      if (opt_.loss != Loss::kNone) prefilter_weights(data_.back());
+      for (std::size_t i0 = 0; i0 + min_len <= s.t.size(); i0 += n_win) {
+        windows_.push_back({si, i0, std::min(n_win, s.t.size() - i0)});
+        // Each window starts from its measured state; later solves start from the last one's.
+        if (g_ == Group::kHorizontal) x0_.push_back({s.v_w[i0](0), s.v_w[i0](1)});
+        else if (g_ == Group::kZ) x0_.push_back({slope(s, s.z, i0, 20), 0.0});
+        else x0_.push_back({slope(s, s.yaw, i0, 20), 0.0});
+      }
+    }
+  }
+  std::size_t windows() const { return windows_.size(); }
+
+  // One Ceres solve with the given delays (samples) over every `stride`-th window, from constants
+  // k0 and each window's last initial state. With `covariance`, also the constants' covariance.
+  Fit solve(const std::array<int, 2>& delay, const std::array<double, 4>& k0, std::size_t stride, int max_iter,
+            bool covariance) {
+    set_delay(delay);
+    Fit f;
+    f.k = k0;
+    const int np = kParams[static_cast<int>(g_)];
+    ceres::Problem::Options po;
+    po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+    ceres::Problem problem(po);
+    std::vector<std::size_t> used;
+    for (std::size_t wi = 0; wi < windows_.size(); wi += stride) {
+      used.push_back(wi);
+      problem.AddResidualBlock(make_cost(windows_[wi], 0.0), nullptr, f.k.data(), x0_[wi].data());
+      f.residuals += windows_[wi].n * (g_ == Group::kHorizontal ? 2 : 1);
+    }
+    for (int i = 0; i < np; ++i) {
+      problem.SetParameterLowerBound(f.k.data(), i, 1e-4);
+      problem.SetParameterUpperBound(f.k.data(), i, 1e3);
+    }
+    ceres::Solver::Options so;
+    so.linear_solver_type = ceres::DENSE_SCHUR;
+    so.max_num_iterations = max_iter;
+    so.num_threads = 1;
+    so.logging_type = ceres::SILENT;
+    // Tight where constants are reported or neighbouring delays compared, loose for ranking the
+    // search's candidates.
+    so.function_tolerance = stride == 1 ? 1e-8 : 1e-6;
+    ceres::Solver::Summary sum;
+    ceres::Solve(so, &problem, &sum);
+    f.cost = sum.final_cost;
+    f.axis_cost = {f.cost, 0.0};
+    if (g_ == Group::kHorizontal) {
+      // Residuals alternate body x, body y: split the cost between the axes for the delay search.
+      std::vector<double> r;
+      double unused = 0.0;
+      problem.Evaluate(ceres::Problem::EvaluateOptions(), &unused, &r, nullptr, nullptr);
+      f.axis_cost = {0.0, 0.0};
+      for (std::size_t i = 0; i < r.size(); ++i) f.axis_cost[i % 2] += 0.5 * r[i] * r[i];
+    }
+    if (covariance) covariance_of_k(used, f);
+    return f;
+  }
+
+  // Robust weights from the residuals of the last fit at `delay` over all windows (iteratively
+  // reweighted least squares: Ceres' LossFunction would act on a whole window's block).
+  void reweight(const Fit& f, const std::array<int, 2>& delay) {
+    if (opt_.loss == Loss::kNone) return;
+    set_delay(delay);
+    std::vector<double> r;
+    for (std::size_t wi = 0; wi < windows_.size(); ++wi) {
+      const Window& w = windows_[wi];
+      r.resize(w.n * (g_ == Group::kHorizontal ? 2 : 1));
+      std::unique_ptr<ceres::CostFunction> cf(make_cost(w, 1.0 / sigma_));
+      const double* params[2] = {f.k.data(), x0_[wi].data()};
+      cf->Evaluate(params, r.data(), nullptr);
+      for (std::size_t j = 0; j < w.n; ++j) {
+        const double e = g_ == Group::kHorizontal ? std::hypot(r[2 * j], r[2 * j + 1]) : std::abs(r[j]);
+        data_[w.seg].sw[w.i0 + j] = std::sqrt(robust_weight(e)) / sigma_;
+      }
+    }
+  }
+
+ private:
+  // IRLS weight of a residual of e standard deviations.
+  double robust_weight(double e) const {
+    const double c = opt_.loss_scale;
+    if (opt_.loss == Loss::kHuber) return e <= c ? 1.0 : c / e;
+    if (opt_.loss == Loss::kCauchy) return 1.0 / (1.0 + (e / c) * (e / c));
+    return 1.0;
+  }
+
+  // First robust weights, before any fit, so that outliers cannot steer the delay search: each
+  // sample's distance from the median of its neighbourhood (a Hampel identifier, 5 samples: runs
+  // of up to two outliers are caught),
+  // in standard deviations of the channel's noise. Smooth motion barely moves a running median;
+  // an isolated outlier does not move it at all.
+  void prefilter_weights(SegmentData& d) const {
+    constexpr std::size_t kHalf = 2;
+    const std::size_t n = d.y0.size();
+    std::array<double, 2 * kHalf + 1> buf{};
+    auto local_median = [&](const std::vector<double>& y, std::size_t i) {
+      const std::size_t lo = i >= kHalf ? i - kHalf : 0, hi = std::min(n, i + kHalf + 1);
+      std::size_t m = 0;
+      for (std::size_t j = lo; j < hi; ++j) buf[m++] = y[j];
+      const auto mid = buf.begin() + static_cast<std::ptrdiff_t>(m / 2);
+      std::nth_element(buf.begin(), mid, buf.begin() + static_cast<std::ptrdiff_t>(m));
+      return *mid;
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+      double e = std::abs(d.y0[i] - local_median(d.y0, i));
+      if (g_ == Group::kHorizontal) e = std::hypot(e, d.y1[i] - local_median(d.y1, i));
+      d.sw[i] = std::sqrt(robust_weight(e / sigma_)) / sigma_;
+    }
+  }
+
+  SegmentData segment_data(const Segment& s) const {
+    SegmentData d;
+    const std::size_t n = s.t.size();
+    d.sw.assign(n, 1.0 / sigma_);
+    for (std::size_t i = 0; i < n; ++i) {
+      d.dt.push_back(i + 1 < n ? s.t[i + 1] - s.t[i] : 0.0);
+      if (g_ == Group::kHorizontal) {
+        d.y0.push_back(s.v_b[i](0));
+        d.y1.push_back(s.v_b[i](1));
+        d.c_yaw.push_back(std::cos(s.yaw[i]));
+        d.s_yaw.push_back(std::sin(s.yaw[i]));
+        const double psi_mid = i + 1 < n ? 0.5 * (s.yaw[i] + s.yaw[i + 1]) : s.yaw[i];
+        d.c_mid.push_back(std::cos(psi_mid));
+        d.s_mid.push_back(std::sin(psi_mid));
+      } else {
+        d.y0.push_back(g_ == Group::kZ ? s.z[i] : s.yaw[i]);
+      }
+    }
+    return d;
+  }
+
+  // Fills every segment's delayed commands for `delay` (samples).
+  void set_delay(const std::array<int, 2>& delay) {
+    const int first_axis = g_ == Group::kHorizontal ? 0 : g_ == Group::kZ ? 2 : 3;
+    const std::size_t lanes = g_ == Group::kHorizontal ? 2 : 1;
+    for (std::size_t si = 0; si < segs_.size(); ++si) {
+      SegmentData& d = data_[si];
+      for (std::size_t lane = 0; lane < lanes; ++lane) {
+        if (d.u_delay[lane] == delay[lane]) continue;
+        delayed_commands(segs_[si], delay[lane] * period_, first_axis + static_cast<int>(lane), d.u[lane]);
+        d.u_delay[lane] = delay[lane];
+      }
+    }
+  }
+
+  ceres::CostFunction* make_cost(const Window& w, double unit_weight) const {
+    const int nr = static_cast<int>(w.n) * (g_ == Group::kHorizontal ? 2 : 1);
+    const Segment& s = segs_[w.seg];
+    const SegmentData* d = &data_[w.seg];
+    switch (g_) {
+      case Group::kHorizontal:
+        return new ceres::AutoDiffCostFunction<WindowCost<Group::kHorizontal>, ceres::DYNAMIC, 4, 2>(
+            new WindowCost<Group::kHorizontal>{d, w.i0, w.n, s.t[w.i0], s.t.data(), unit_weight}, nr);
+      case Group::kZ:
+        return new ceres::AutoDiffCostFunction<WindowCost<Group::kZ>, ceres::DYNAMIC, 2, 1>(
+            new WindowCost<Group::kZ>{d, w.i0, w.n, s.t[w.i0], s.t.data(), unit_weight}, nr);
+      default:
+        return new ceres::AutoDiffCostFunction<WindowCost<Group::kYaw>, ceres::DYNAMIC, 2, 1>(
+            new WindowCost<Group::kYaw>{d, w.i0, w.n, s.t[w.i0], s.t.data(), unit_weight}, nr);
+    }
+  }
+
+  // The constants' marginal covariance at the fit: the windows' initial states eliminated from the
+  // Gauss-Newton information by their Schur complement, window by window (the information is
+  // block-arrowhead), then scaled by the residual variance. This is what ceres::Covariance
+  // computes for the k block, without its sparse QR of the whole Jacobian (0.7 s on 10 minutes).
+  void covariance_of_k(const std::vector<std::size_t>& used, Fit& f) const {
+    const int np = kParams[static_cast<int>(g_)];
+    const int nx = kStates[static_cast<int>(g_)];
+    Eigen::MatrixXd info = Eigen::MatrixXd::Zero(np, np);
+    std::vector<double> r, jk, jx;
+    for (std::size_t wi : used) {
+      const Window& w = windows_[wi];
+      const int nr = static_cast<int>(w.n) * (g_ == Group::kHorizontal ? 2 : 1);
+      r.resize(static_cast<std::size_t>(nr));
+      jk.resize(static_cast<std::size_t>(nr * np));
+      jx.resize(static_cast<std::size_t>(nr * nx));
+      std::unique_ptr<ceres::CostFunction> cf(make_cost(w, 0.0));
+      const double* params[2] = {f.k.data(), x0_[wi].data()};
+      double* jac[2] = {jk.data(), jx.data()};
+      cf->Evaluate(params, r.data(), jac);
+      using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+      const Eigen::Map<const RowMajor> Jk(jk.data(), nr, np), Jx(jx.data(), nr, nx);
+      const Eigen::MatrixXd Hxx = Jx.transpose() * Jx, Hxk = Jx.transpose() * Jk;
+      info += Jk.transpose() * Jk - Hxk.transpose() * Hxx.ldlt().solve(Hxk);
+    }
+    Eigen::FullPivLU<Eigen::MatrixXd> lu(info);
+    if (!lu.isInvertible()) return;
+    const Eigen::MatrixXd cov = lu.inverse();
+    const double per_window = kStates[static_cast<int>(g_)] + kEliminated[static_cast<int>(g_)];
+    const double dof = std::max(1.0, static_cast<double>(f.residuals) - np - per_window * static_cast<double>(used.size()));
+    const double s2 = 2.0 * f.cost / dof;
+    for (int i = 0; i < np; ++i)
+      for (int j = 0; j < np; ++j) f.cov[static_cast<std::size_t>(i * np + j)] = s2 * cov(i, j);
+    f.cov_ok = true;
+  }
+
+  Group g_;
+  const IdentOptions& opt_;
+  const std::vector<Segment>& segs_;
+  double sigma_;
+  double period_;
+  std::vector<SegmentData> data_;
+  std::vector<Window> windows_;
+  std::vector<std::array<double, 2>> x0_;  // per window: free initial state (kStates of it)
+};
+
+GroupFitter::GroupFitter(Group g, const std::vector<Segment>& segs, const IdentOptions& opt, double period, std::size_t n_win)
+    : impl_(std::make_unique<Impl>(g, segs, opt, period, n_win)) {}
+GroupFitter::~GroupFitter() = default;
+std::size_t GroupFitter::windows() const { return impl_->windows(); }
+Fit GroupFitter::solve(const std::array<int, 2>& delay, const std::array<double, 4>& k0, std::size_t stride, int max_iter,
+                       bool covariance) {
+  return impl_->solve(delay, k0, stride, max_iter, covariance);
+}
+void GroupFitter::reweight(const Fit& f, const std::array<int, 2>& delay) { impl_->reweight(f, delay); }
+
+}  // namespace colibri::ident
