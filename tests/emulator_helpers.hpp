@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <filesystem>
+#include <string>
 #include <thread>
 
 #include "colibri/core/flight_log.hpp"
@@ -66,6 +67,20 @@ inline flight::ArdroneLinkOptions link_to(int base) {
   l.host = "127.0.0.1";
   l.port_base = base;
   return l;
+}
+
+// An emulated drone, a link to it, and a take-off: how every real-time flight starts.
+struct Airborne {
+  Drone drone;
+  flight::ArdroneLink link;
+  explicit Airborne(const emulator::EmulatorOptions& eo) : drone(eo), link(link_to(eo.port_base)) { link.take_off(); }
+};
+
+// Whether any row of the log at `path` has `what` in its event column.
+inline bool logged_event(const std::filesystem::path& path, const std::string& what) {
+  for (const LogRow& r : read_log(path).rows)
+    if (r.event.find(what) != std::string::npos) return true;
+  return false;
 }
 
 }  // namespace colibri::testing

@@ -19,28 +19,16 @@
 namespace colibri::flight {
 namespace {
 
+using colibri::testing::Airborne;
 using colibri::testing::Drone;
 using colibri::testing::emulator_at;
 using colibri::testing::fly_logged;
 using colibri::testing::link_to;
+using colibri::testing::logged_event;
 using colibri::testing::port_base;
 
 Params params() { return colibri::testing::drone_params(); }
 
-// An emulated drone, a link to it, and a take-off: how every flight below starts.
-struct Airborne {
-  Drone drone;
-  ArdroneLink link;
-  explicit Airborne(const emulator::EmulatorOptions& eo) : drone(eo), link(link_to(eo.port_base)) { link.take_off(); }
-};
-
-
-// Whether any row of the log at `path` has `what` in its event column.
-bool logged_event(const std::filesystem::path& path, const std::string& what) {
-  for (const LogRow& r : read_log(path).rows)
-    if (r.event.find(what) != std::string::npos) return true;
-  return false;
-}
 
 TEST(Emulator, HoverFromTakeOffToLandingOverTheProtocol) {
   const auto m = missions::builtin("hover");
@@ -87,14 +75,8 @@ TEST(Emulator, NavdataSilenceHoversAndResumesThenLands) {
   FlightOptions o;
   o.duration_s = 8.0;
   EXPECT_EQ(fly_logged(link, *m, o, dir / "f.csv").end_reason, "");
-  const FlightLog log = read_log(dir / "f.csv");
-  bool hovered = false, resumed = false;
-  for (const LogRow& r : log.rows) {
-    hovered = hovered || r.event.find("navdata silent: hover") != std::string::npos;
-    resumed = resumed || r.event.find("navdata back: resume") != std::string::npos;
-  }
-  EXPECT_TRUE(hovered);
-  EXPECT_TRUE(resumed);
+  EXPECT_TRUE(logged_event(dir / "f.csv", "navdata silent: hover"));
+  EXPECT_TRUE(logged_event(dir / "f.csv", "navdata back: resume"));
   link.land();
 }
 
