@@ -5,11 +5,7 @@
 # Usage: [MISSIONS="circle eight"] [SEEDS="11 12"] [PARAMS=file.yaml] bench/flight_figures.sh
 #        [path/to/colibri] [extra simulate flags...]
 set -euo pipefail
-here=$(cd "$(dirname "$0")/.." && pwd)
-colibri=$(realpath "${1:-$here/build/release/apps/colibri}")
-shift || true
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+source "$(dirname "$0")/setup.sh"
 params=$(realpath "${PARAMS:-$here/datasets/ardrone_model.yaml}")
 seeds=${SEEDS:-1 2 3 4 5}
 for mission in ${MISSIONS:-circle eight hover waypoints}; do

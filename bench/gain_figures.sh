@@ -7,11 +7,7 @@
 # and the change.
 # Usage: bench/gain_figures.sh [path/to/colibri] [extra tune gains flags...]
 set -euo pipefail
-here=$(cd "$(dirname "$0")/.." && pwd)
-colibri=$(realpath "${1:-$here/build/release/apps/colibri}")
-shift || true
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+source "$(dirname "$0")/setup.sh"
 "$colibri" tune gains --params "$here/datasets/ardrone_model.yaml" --plant ardrone --out "$work/tuned.yaml" "$@"
 rmse() {  # rmse PARAMS MISSION: the mean RMSE row over seeds 11-15
   SEEDS="11 12 13 14 15" MISSIONS="$2" PARAMS="$1" "$here/bench/flight_figures.sh" "$colibri" |

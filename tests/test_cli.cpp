@@ -218,7 +218,7 @@ TEST(CliRuntime, BadMissionsAndLogsExitTwoNamingThePlace) {
   const auto out = dir / "f.csv";
   auto r = run("simulate " + (dir / "m.yaml").string() + " --geometric --out " + out.string(), dir);
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.err.find("m.yaml:3: waypoint: unknown key 'zz'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("m.yaml:3: waypoints[1].zz: unknown key (a misspelling of 'z'?)"), std::string::npos) << r.err;
   EXPECT_EQ(lines(r.err), 1) << r.err;
   EXPECT_FALSE(std::filesystem::exists(out));
   r = run("simulate nowhere --out " + out.string(), dir);

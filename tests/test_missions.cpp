@@ -90,11 +90,12 @@ void expect_error(const TempDir& dir, const std::string& text, const std::string
 
 TEST(Missions, ErrorsNameTheLine) {
   TempDir dir;
-  expect_error(dir, "waypoints:\n  - {x: 0, y: 0, z: 1, dwell: 2}\n  - {x: 0, y: 0, z: 1, dwel: 2}\n", "bad.yaml:3: waypoint: unknown key 'dwel'");
-  expect_error(dir, "waypoints:\n  - {x: 0, y: abc, z: 1, dwell: 2}\n", "bad.yaml:2: y: not a number");
-  expect_error(dir, "waypoints:\n  - {x: 0, y: 0, z: 1, dwell: 0}\n", "dwell: must be > 0");
+  expect_error(dir, "waypoints:\n  - {x: 0, y: 0, z: 1, dwell: 2}\n  - {x: 0, y: 0, z: 1, dwel: 2}\n", "bad.yaml:3: waypoints[1].dwel: unknown key");
+  expect_error(dir, "waypoints:\n  - {x: 0, y: abc, z: 1, dwell: 2}\n", "bad.yaml:2: waypoints[0].y: expected a number, got \"abc\"");
+  expect_error(dir, "waypoints:\n  - {x: 0, y: 0, z: 1, dwell: 0}\n", "waypoints[0].dwell: must be > 0");
   expect_error(dir, "sinusoids:\n  z: {offset: 1}\n", "need a duration");
   expect_error(dir, "name: x\n", "exactly one of");
+  expect_error(dir, "duration: 5\nwaypoints:\n  - {x: 0, y: 0, z: 1, dwell: 2}\n", "bad.yaml:1: duration: unknown key");
   write_text(dir / "q.csv", "t,x,y,z,yaw\n0,0,0,1,0\n1,0,0,1,0\n1,0,0,1,0\n");
   expect_error(dir, "setpoints: q.csv\n", "q.csv:4: t must increase");
   EXPECT_THROW(load("no-such-mission"), InputError);

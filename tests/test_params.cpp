@@ -118,6 +118,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadParams{"negative_K", "K3: 6.23", "K3: -6.23", "model.K3: must be > 0, got -6.23"},
         BadParams{"zero_K", "K8: 1.52", "K8: 0", "model.K8: must be > 0"},
         BadParams{"unknown_key", "K1: 4.72", "K1: 4.72\n  K9: 1", "model.K9: unknown key"},
+        BadParams{"misspelled_key", "kp: {x: 4,", "kpp: {x: 4,", "controller.kpp: unknown key (a misspelling of 'kp'?)"},
+        BadParams{"zero_walk_is_none", "position_walk: 0.03", "position_walk: -0.01", "filter.position_walk: must be >= 0, got -0.01"},
         BadParams{"missing_key", "  K5: 2.65  # m/s^2 per unit u_z\n", "", "model.K5: missing key"},
         BadParams{"wrong_type", "K2: 0.28", "K2: fast", "model.K2: expected a number, got \"fast\""},
         BadParams{"not_finite", "K4: 0.53", "K4: .nan", "model.K4: value is not finite"},

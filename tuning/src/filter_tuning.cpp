@@ -186,6 +186,7 @@ FilterTuningResult tune_filter(const std::vector<FlightLog>& logs, const Params&
   const FilterParams& start = require_section(p.filter, p, "filter", "tune filter");
   require_section(p.model, p, "model", "tune filter");
   if (logs.empty()) throw InputError("tune filter: no logs");
+  throw_if_invalid(start.validate(), p.source + ": filter");
   if (o.objective == Objective::kTruth)
     for (const auto& l : logs)
       if (!l.groups.gt) throw InputError(l.source + ": the truth objective needs gt_* columns (use --objective nll)");

@@ -333,12 +333,7 @@ void FilterOptions::validate() const {
 KalmanFilter::KalmanFilter(const FilterParams& f, const FilterOptions& o, std::optional<ModelParams> model)
     : f_(f), opt_(o), model_(std::move(model)) {
   opt_.validate();
-  const double sd[] = {f.meas_z, f.meas_yaw, f.meas_vx, f.meas_vy, f.meas_vis_x, f.meas_vis_y};
-  for (double v : sd)
-    if (!(v > 0.0)) throw InputError("filter: every measurement standard deviation must be > 0");
-  for (int i = 0; i < 4; ++i)
-    if (!(f.process_accel(i) > 0.0)) throw InputError("filter: process_accel must be > 0 on every axis");
-  if (!(f.position_walk >= 0.0)) throw InputError("filter: position_walk must be >= 0");
+  throw_if_invalid(f.validate(), "filter");
   if (opt_.model_prediction && model_) pm_.model = &*model_;
 }
 

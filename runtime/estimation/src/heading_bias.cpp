@@ -5,14 +5,12 @@
 #include <cmath>
 
 #include "colibri/core/angles.hpp"
-#include "colibri/core/error.hpp"
 
 namespace colibri::estimation {
 
 HeadingBias::HeadingBias(const FilterParams& f, double gate_sigma)
     : q2_(f.yaw_bias_walk * f.yaw_bias_walk), r2_(f.meas_vis_yaw * f.meas_vis_yaw), gate_(gate_sigma) {
-  if (!(f.meas_vis_yaw > 0)) throw InputError("filter: measurement.vis_yaw must be > 0");
-  if (!(f.yaw_bias_walk >= 0)) throw InputError("filter: yaw_bias_walk must be >= 0");
+  throw_if_invalid(f.validate(), "filter");
 }
 
 bool HeadingBias::add(double t, double nav_yaw, double mark_yaw) {

@@ -5,13 +5,11 @@
 #include <cmath>
 #include <fstream>
 #include <numbers>
-#include <set>
 #include <sstream>
 #include <utility>
 
-#include <yaml-cpp/yaml.h>
-
 #include "colibri/core/error.hpp"
+#include "colibri/core/yaml_reader.hpp"
 
 namespace colibri::missions {
 
@@ -149,32 +147,6 @@ std::unique_ptr<Mission> builtin(const std::string& name) {
 
 namespace {
 
-// YAML access that names file:line and the key on every error.
-struct Reader {
-  std::string file;
-  [[noreturn]] void fail(const YAML::Node& at, const std::string& msg) const {
-    const int line = at.Mark().line >= 0 ? at.Mark().line + 1 : 0;
-    throw InputError(file + ":" + std::to_string(line) + ": " + msg);
-  }
-  double number(const YAML::Node& n, const std::string& key) const {
-    if (!n || !n.IsScalar()) fail(n, key + ": expected a number");
-    try {
-      const double v = n.as<double>();
-      if (!std::isfinite(v)) fail(n, key + ": not finite");
-      return v;
-    } catch (const YAML::Exception&) {
-      fail(n, key + ": not a number: \"" + n.Scalar() + "\"");
-    }
-  }
-  void keys(const YAML::Node& map, const std::set<std::string>& allowed, const std::string& where) const {
-    if (!map.IsMap()) fail(map, where + ": expected a mapping");
-    for (const auto& kv : map) {
-      const std::string k = kv.first.as<std::string>();
-      if (!allowed.count(k)) fail(kv.first, where + ": unknown key '" + k + "'");
-    }
-  }
-};
-
 std::unique_ptr<Mission> setpoints_from_csv(const std::string& name, const std::filesystem::path& csv) {
   std::ifstream in(csv);
   if (!in) throw InputError(csv.string() + ": cannot open set-point file");
@@ -221,66 +193,66 @@ std::unique_ptr<Mission> load(const std::string& name_or_path) {
     for (const auto& n : builtin_names()) names += (names.empty() ? "" : ", ") + n;
     throw InputError("mission '" + name_or_path + "': neither a builtin (" + names + ") nor a file");
   }
-  Reader rd{path.string()};
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path.string());
-  } catch (const YAML::ParserException& e) {
-    throw InputError(path.string() + ":" + std::to_string(e.mark.line + 1) + ": " + e.msg);
-  } catch (const YAML::BadFile&) {
-    throw InputError(path.string() + ": cannot read");
-  }
-  if (!root || !root.IsMap()) throw InputError(path.string() + ":1: a mission file is a mapping (docs/missions.md)");
-  rd.keys(root, {"name", "duration", "waypoints", "sinusoids", "setpoints"}, "mission");
-  const std::string name = root["name"] ? root["name"].as<std::string>() : path.stem().string();
-  const int kinds = (root["waypoints"] ? 1 : 0) + (root["sinusoids"] ? 1 : 0) + (root["setpoints"] ? 1 : 0);
-  if (kinds != 1) rd.fail(root, "mission: exactly one of waypoints, sinusoids, setpoints");
-  if (const YAML::Node w = root["waypoints"]) {
-    if (!w.IsSequence() || w.size() == 0) rd.fail(w, "waypoints: expected a non-empty list");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path.string() + ": cannot read");
+  std::ostringstream text;
+  text << in.rdbuf();
+  const std::string file = path.string();
+  const YAML::Node root = parse_yaml(text.str(), file);
+  if (!root || !root.IsMap()) throw InputError(file + ":1: a mission file is a mapping (docs/missions.md)");
+  YamlMap top(root, "", file);
+  const std::string name = top.has("name") ? top.str("name") : path.stem().string();
+  const int kinds = (top.has("waypoints") ? 1 : 0) + (top.has("sinusoids") ? 1 : 0) + (top.has("setpoints") ? 1 : 0);
+  if (kinds != 1) top.fail("exactly one of waypoints, sinusoids, setpoints");
+  if (top.has("waypoints")) {
+    const YAML::Node w = top.list("waypoints", "{x, y, z, yaw, dwell}");
+    if (w.size() == 0) top.fail_at(w, "waypoints", "expected a non-empty list");
     std::vector<WaypointMission::Waypoint> wps;
-    for (const YAML::Node& e : w) {
-      rd.keys(e, {"x", "y", "z", "yaw", "dwell"}, "waypoint");
+    for (std::size_t i = 0; i < w.size(); ++i) {
+      YamlMap e = top.item(w, "waypoints", i);
+      e.expect({"x", "y", "z", "yaw", "dwell"});
       WaypointMission::Waypoint p;
-      p.x = Vec4(rd.number(e["x"], "x"), rd.number(e["y"], "y"), rd.number(e["z"], "z"), e["yaw"] ? rd.number(e["yaw"], "yaw") : 0.0);
-      p.dwell_s = rd.number(e["dwell"], "dwell");
-      if (!(p.dwell_s > 0)) rd.fail(e["dwell"], "dwell: must be > 0 s");
-      if (!(p.x(2) > 0)) rd.fail(e["z"], "z: must be above the ground (> 0 m)");
+      p.x = Vec4(e.num("x"), e.num("y"), e.num("z"), e.num_or("yaw", 0.0));
+      p.dwell_s = e.num("dwell");
+      e.done();
+      if (!(p.dwell_s > 0)) e.fail_at(w[i]["dwell"], e.join("dwell"), "must be > 0 s");
+      if (!(p.x(2) > 0)) e.fail_at(w[i]["z"], e.join("z"), "must be above the ground (> 0 m)");
       wps.push_back(p);
     }
+    top.done();
     return std::make_unique<WaypointMission>(name, wps);
   }
-  if (const YAML::Node s = root["sinusoids"]) {
-    rd.keys(s, {"x", "y", "z", "yaw"}, "sinusoids");
-    if (!root["duration"]) rd.fail(root, "mission: sinusoids need a duration (s)");
-    const double duration = rd.number(root["duration"], "duration");
-    if (!(duration > 0)) rd.fail(root["duration"], "duration: must be > 0 s");
+  if (top.has("sinusoids")) {
+    YamlMap s = top.sub("sinusoids");
+    if (!top.has("duration")) top.fail("sinusoids need a duration (s)");
+    const double duration = top.num("duration");
+    if (!(duration > 0)) top.fail_at(root["duration"], "duration", "must be > 0 s");
     std::array<AxisSignal, 4> axes{};
     const char* names[4] = {"x", "y", "z", "yaw"};
     for (int a = 0; a < 4; ++a) {
-      const YAML::Node n = s[names[a]];
-      if (!n) continue;
-      const std::string where = std::string("sinusoids.") + names[a];
-      rd.keys(n, {"offset", "terms"}, where);
+      if (!s.has(names[a])) continue;
+      YamlMap n = s.sub(names[a]);
       AxisSignal& sig = axes[static_cast<std::size_t>(a)];
-      if (n["offset"]) sig.offset = rd.number(n["offset"], where + ".offset");
-      if (const YAML::Node terms = n["terms"]) {
-        if (!terms.IsSequence()) rd.fail(terms, where + ".terms: expected a list");
-        for (const YAML::Node& t : terms) {
-          rd.keys(t, {"amplitude", "omega", "phase"}, where + ".terms");
-          Sinusoid q;
-          q.amplitude = rd.number(t["amplitude"], where + ".amplitude");
-          q.omega = rd.number(t["omega"], where + ".omega");
-          if (t["phase"]) q.phase = rd.number(t["phase"], where + ".phase");
-          sig.terms.push_back(q);
+      sig.offset = n.num_or("offset", 0.0);
+      if (n.has("terms")) {
+        const YAML::Node terms = n.list("terms", "{amplitude, omega, phase}");
+        for (std::size_t i = 0; i < terms.size(); ++i) {
+          YamlMap t = n.item(terms, "terms", i);
+          t.expect({"amplitude", "omega", "phase"});
+          sig.terms.push_back(Sinusoid{t.num("amplitude"), t.num("omega"), t.num_or("phase", 0.0)});
+          t.done();
         }
       }
+      n.done();
     }
-    if (!(axes[2].offset > 0)) rd.fail(s, "sinusoids.z.offset: the mean height must be > 0 m");
+    s.done();
+    top.done();
+    if (!(axes[2].offset > 0)) s.fail("z.offset: the mean height must be > 0 m");
     return std::make_unique<ParametricMission>(name, axes, duration);
   }
-  const YAML::Node sp = root["setpoints"];
-  if (!sp.IsScalar()) rd.fail(sp, "setpoints: expected the path of a CSV file (t,x,y,z,yaw)");
-  std::filesystem::path csv(sp.as<std::string>());
+  const std::string sp = top.str("setpoints");
+  top.done();
+  std::filesystem::path csv(sp);
   if (csv.is_relative()) csv = path.parent_path() / csv;
   return setpoints_from_csv(name, csv);
 }

@@ -17,12 +17,22 @@ namespace colibri {
 
 inline constexpr const char* kParamsSchema = "colibri-params/1";
 
+/// What is wrong with a section's values, in Ceres' Options::IsValid manner: the key (its path
+/// within the section, "measurement.z", "points[2]") and why ("must be > 0, got -1").
+struct ParamIssue {
+  std::string key;
+  std::string why;
+};
+/// Throws InputError "<section>.<key>: <why>" when there is an issue.
+void throw_if_invalid(const std::optional<ParamIssue>& issue, std::string_view section);
+
 /// `model`: K1..K8 of eq. (2) and the per-axis input delays.
 struct ModelParams {
   ModelGains<double> K = ModelGains<double>::Zero();  ///< K1..K8, all > 0 (units in model.hpp)
   Vec4 delay_s = Vec4::Zero();  ///< s, input delay of u_vx, u_vy, u_z, u_yaw, each in [0, 1]
   /// One-sigma uncertainty of K1..K8 (key `sigma`, optional): written by identification.
   std::optional<ModelGains<double>> sigma_K;
+  std::optional<ParamIssue> validate() const;
 };
 
 /// `filter`: noise levels of the Kalman filter (paper section III), as standard deviations.
@@ -43,6 +53,7 @@ struct FilterParams {
   double meas_vis_x = 0.0;  ///< m, visual fix x_w
   double meas_vis_y = 0.0;  ///< m, visual fix y_w
   double meas_vis_yaw = 0.0;  ///< rad, heading from the mark's pose
+  std::optional<ParamIssue> validate() const;
 };
 
 /// `controller`: gains of the inverse-dynamics law (12) and output limits.
@@ -50,6 +61,7 @@ struct ControllerParams {
   Vec4 kp = Vec4::Zero();        ///< 1/s^2, per axis x, y, z, yaw (natural frequency sqrt(kp))
   Vec4 kd = Vec4::Zero();        ///< 1/s, per axis (damping ratio kd / (2 sqrt(kp)))
   Vec4 u_max = Vec4::Ones();     ///< saturation of u_vx, u_vy, u_z, u_yaw, each in (0, 1]
+  std::optional<ParamIssue> validate() const;
 };
 
 /// `camera`: the front camera's pinhole-plus-plumb_bob model and where it sits on the body.
@@ -62,6 +74,7 @@ struct CameraParams {
   /// rad, roll, pitch, yaw of the camera relative to a camera looking straight along x_b
   /// (image x to the right of the body, image y down).
   Vec3 mount_rpy = Vec3::Zero();
+  std::optional<ParamIssue> validate() const;
 };
 
 /// `marker`: the orange four-blob visual mark, in its own frame {M} (x right, y up, z out of the
@@ -74,6 +87,7 @@ struct MarkerParams {
   double min_blob_area = 0.0;       ///< px, smaller blobs are ignored
   Vec3 position_w = Vec3::Zero();   ///< m, origin of {M} in the world
   double yaw_w = 0.0;               ///< rad, heading of z_m (the mark's facing direction); the mark is vertical
+  std::optional<ParamIssue> validate() const;
 };
 
 /// `sim.ardrone`: the firmware-in-the-loop plant (docs/simulator.md gives each constant's source).
@@ -143,6 +157,7 @@ struct SimParams {
   WindParams wind;
   CameraSimParams camera;
   std::vector<Push> pushes;
+  std::optional<ParamIssue> validate() const;
 };
 
 /// One input a file was made from.
