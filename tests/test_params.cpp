@@ -2,8 +2,9 @@
 // default camera against the ardrone_autonomy calibration it comes from.
 #include <gtest/gtest.h>
 
-#include <yaml-cpp/yaml.h>
+#include <sys/stat.h>
 
+#include <yaml-cpp/yaml.h>
 
 #include "colibri/core/error.hpp"
 #include "colibri/core/params.hpp"
@@ -138,6 +139,18 @@ INSTANTIATE_TEST_SUITE_P(
         BadParams{"occluder_count", "occluder:\n      []", "occluder:\n      - [1, 2, 3]",
                   "sim.camera.occluder: expected [] or a list of 4 corners"}),
     [](const ::testing::TestParamInfo<BadParams>& i) { return std::string(i.param.name); });
+
+TEST(Params, AWrittenFileGetsTheModeTheUmaskGives) {
+  // GIVEN a umask of 027 (mkstemp's own 0600 would hide the file from the group)
+  TempDir dir;
+  const mode_t old = ::umask(027);
+  // WHEN a parameter file is written
+  write_params(dir / "p.yaml", default_params());
+  ::umask(old);
+  // THEN it is readable by the owner and the group, as any new file would be
+  const auto perms = std::filesystem::status(dir / "p.yaml").permissions();
+  EXPECT_EQ(perms, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write | std::filesystem::perms::group_read);
+}
 
 TEST(Params, EmptyAndMissingFilesAreErrors) {
   TempDir dir;

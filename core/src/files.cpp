@@ -2,6 +2,7 @@
 #include "colibri/core/files.hpp"
 
 #include <openssl/evp.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <array>
@@ -13,11 +14,25 @@
 #include <fstream>
 #include <iterator>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "colibri/core/error.hpp"
 
 namespace colibri {
+
+namespace {
+
+// The process's umask, without setting it (umask(2) can only be read by changing it, which races
+// with other threads creating files): Linux reports it in /proc/self/status.
+mode_t current_umask() {
+  std::ifstream in("/proc/self/status");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("Umask:", 0) == 0) return static_cast<mode_t>(std::stoul(line.substr(6), nullptr, 8));
+  return 022;
+}
+
+}  // namespace
 
 void write_file_atomic(const std::filesystem::path& path, std::string_view contents) {
   namespace fs = std::filesystem;
@@ -30,10 +45,11 @@ void write_file_atomic(const std::filesystem::path& path, std::string_view conte
   name.push_back('\0');
   const int fd = ::mkstemp(name.data());
   if (fd < 0) throw InputError(path.string() + ": cannot create a file in " + dir.string());
+  // mkstemp makes the file 0600; the finished file gets what the user's umask gives any new file.
+  bool ok = ::fchmod(fd, static_cast<mode_t>(0666 & ~current_umask())) == 0;
   const char* p = contents.data();
   std::size_t left = contents.size();
-  bool ok = true;
-  while (left > 0) {
+  while (ok && left > 0) {
     const ssize_t n = ::write(fd, p, left);
     if (n <= 0) {
       ok = false;
