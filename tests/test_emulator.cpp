@@ -98,8 +98,8 @@ TEST(Emulator, LongNavdataSilenceAndLowBatteryEndTheFlight) {
   {
     const int base = port_base(3);
     emulator::EmulatorOptions eo = emulator_at(base, *m);
-    eo.battery_percent = 17.0;
-    eo.battery_drain_per_s = 1.0;  // below 15 % about 2 s into the flight
+    eo.battery_percent = 21.0;     // above the drone's own low-battery bit (20 %): it takes off
+    eo.battery_drain_per_s = 1.0;  // and drops below 20 % during the take-off's climb
     Airborne up(eo);
     auto& [drone, link] = up;
     FlightOptions o;
@@ -109,6 +109,41 @@ TEST(Emulator, LongNavdataSilenceAndLowBatteryEndTheFlight) {
     EXPECT_NE(link.end_reason().find("low battery"), std::string::npos) << link.end_reason();
     link.land();
     EXPECT_EQ(drone.finish().landings, 1u);
+  }
+}
+
+TEST(Emulator, ADroneWithALowBatteryIsNotTakenOff) {
+  const auto m = missions::builtin("hover");
+  // the drone's own low-battery bit (the emulator sets it below 20 %, as the firmware does)
+  {
+    emulator::EmulatorOptions eo = emulator_at(port_base(0), *m);
+    eo.battery_percent = 14.0;
+    Drone drone(eo);
+    ArdroneLink link(link_to(eo.port_base));
+    try {
+      link.take_off();
+      ADD_FAILURE() << "took off at 14 %";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("not taking off: the drone reports a low battery (14 %)"), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(drone.finish().take_offs, 0u);
+  }
+  // the link's own threshold, above the drone's bit
+  {
+    emulator::EmulatorOptions eo = emulator_at(port_base(1), *m);
+    eo.battery_percent = 40.0;
+    Drone drone(eo);
+    ArdroneLinkOptions lo = link_to(eo.port_base);
+    lo.low_battery_percent = 50.0;
+    ArdroneLink link(lo);
+    try {
+      link.take_off();
+      ADD_FAILURE() << "took off at 40 % with a 50 % landing threshold";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("not taking off: battery 40 %, below the 50 % at which a flight lands"), std::string::npos)
+          << e.what();
+    }
+    EXPECT_EQ(drone.finish().take_offs, 0u);
   }
 }
 

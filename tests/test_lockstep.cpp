@@ -128,14 +128,14 @@ TEST(Lockstep, AFlightEndedByTheDronesStateStillLands) {
   // the emulator would wait for it and never see the landing.
   emulator::EmulatorOptions eo = lockstep_drone(3, *missions::builtin("hover"));
   eo.video = false;
-  eo.battery_percent = 40.0;
+  eo.battery_percent = 50.1;  // 50 % at the take-off's check, which passes; below it as the drone climbs
   Drone drone(eo);
   LockstepLink up(eo, 50.0);
   FlightOptions o;
   o.duration_s = 5.0;
   const FlightSummary s = fly(up.link, *missions::builtin("hover"), colibri::testing::drone_params(), o, nullptr);
   up.link.land(5.0);
-  EXPECT_EQ(up.link.end_reason().rfind("low battery (3", 0), 0u) << up.link.end_reason();  // 40 % less the take-off's drain
+  EXPECT_EQ(up.link.end_reason(), "low battery (49 %)");  // 50.1 % less the take-off's drain
   EXPECT_EQ(s.cycles, 0u);
   EXPECT_EQ(drone.finish().landings, 1u);
 }

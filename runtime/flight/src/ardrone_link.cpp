@@ -226,6 +226,15 @@ bool ArdroneLink::wait_nav(double timeout_s, Nav* out) {
 }
 
 void ArdroneLink::take_off(double timeout_s) {
+  // A drone that would land again at once, or cannot fly, is not taken off.
+  Nav n0;
+  if (!wait_nav(o_.connect_timeout_s, &n0)) throw std::runtime_error("AR.Drone at " + o_.host + ": no navdata before take-off");
+  const std::string refuse = "AR.Drone at " + o_.host + ": not taking off: ";
+  if (n0.state & kStateEmergency) throw std::runtime_error(refuse + "the drone is in its emergency state");
+  if (n0.state & kStateLowBattery) throw std::runtime_error(refuse + "the drone reports a low battery (" + std::to_string(n0.battery) + " %)");
+  if (static_cast<double>(n0.battery) < o_.low_battery_percent)
+    throw std::runtime_error(refuse + "battery " + std::to_string(n0.battery) + " %, below the " + format_double(o_.low_battery_percent) +
+                             " % at which a flight lands");
   {
     std::lock_guard lk(at_mutex_);
     send_commands(at_->ftrim());

@@ -58,7 +58,9 @@ class ArdroneLink : public Link {
   ~ArdroneLink() override;
 
   /// Flat trim, then take-off; returns once the drone reports flying and holds its height for
-  /// 1 s. Throws std::runtime_error if it has not within timeout_s.
+  /// 1 s. Throws std::runtime_error, sending nothing, when the drone is in its emergency state,
+  /// reports a low battery or has less than low_battery_percent; and if it is not flying within
+  /// timeout_s.
   void take_off(double timeout_s = 15.0);
   /// Lands and waits (up to timeout_s) for the drone to report landed.
   void land(double timeout_s = 10.0);
