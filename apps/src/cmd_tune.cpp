@@ -10,7 +10,6 @@
 #include <vector>
 
 #include "colibri/core/error.hpp"
-#include "colibri/core/files.hpp"
 #include "colibri/tuning/filter_tuning.hpp"
 #include "colibri/tuning/gain_tuning.hpp"
 
@@ -48,7 +47,7 @@ void TuneCommands::add(CLI::App& app) {
     tfo.objective = tuning::parse_objective(tune_objective);
     tfo.validate();
     Params p = read_params(tune_params);
-    std::vector<InputRecord> inputs{{tune_params, sha256_file(tune_params)}};
+    std::vector<InputRecord> inputs{hashed_input(tune_params)};
     const std::vector<FlightLog> logs = read_hashed_logs(tune_logs, inputs);
     ensure_parent_dir(tune_out);
     const auto r = tuning::tune_filter(logs, p, tfo);
@@ -93,7 +92,7 @@ void TuneCommands::add(CLI::App& app) {
     tgo.seeds = parse_seeds(gains_seeds);
     tgo.validate();
     Params p = read_params(gains_params);
-    const InputRecord input{gains_params, sha256_file(gains_params)};  // hashed as read, before the minutes of tuning
+    const InputRecord input = hashed_input(gains_params);  // hashed as read, before the minutes of tuning
     ensure_parent_dir(gains_out);
     static std::atomic<bool> stop{false};
     tgo.stop = &stop;

@@ -28,6 +28,8 @@ MetaParams new_meta(const std::string& command, std::vector<InputRecord> inputs)
 /// "1-4" or "1,3,7".
 std::vector<std::uint64_t> parse_seeds(const std::string& s);
 std::string fmt(double v, int prec = 3);
+/// A file this command reads, with its SHA-256, for `meta`.
+InputRecord hashed_input(const std::string& path);
 /// Reads every log and records it (path, SHA-256) in inputs, so that bad input fails before any
 /// work and the hashes are of what was read.
 std::vector<FlightLog> read_hashed_logs(const std::vector<std::string>& paths, std::vector<InputRecord>& inputs);

@@ -76,11 +76,13 @@ std::vector<std::uint64_t> parse_seeds(const std::string& s) {
 
 std::string fmt(double v, int prec) { return format_fixed(v, prec); }
 
+InputRecord hashed_input(const std::string& path) { return {path, sha256_file(path)}; }
+
 std::vector<FlightLog> read_hashed_logs(const std::vector<std::string>& paths, std::vector<InputRecord>& inputs) {
   std::vector<FlightLog> logs;
   for (const auto& f : paths) {
     logs.push_back(read_log(f));
-    inputs.push_back({f, sha256_file(f)});
+    inputs.push_back(hashed_input(f));
   }
   return logs;
 }

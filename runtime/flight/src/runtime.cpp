@@ -2,15 +2,11 @@
 #include "colibri/flight/runtime.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <condition_variable>
 #include <mutex>
-#include <sstream>
 #include <thread>
 
-#include "colibri/core/angles.hpp"
 #include "colibri/core/error.hpp"
-#include "colibri/core/files.hpp"
 #include "colibri/flight/tracking.hpp"
 #include "colibri/flight/scheduling.hpp"
 
