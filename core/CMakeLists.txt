@@ -3,6 +3,7 @@ add_library(colibri_core
   src/command_history.cpp
   src/files.cpp
   src/flight_log.cpp
+  src/log_trim.cpp
   src/odometry.cpp
   src/params_defaults.cpp
   src/params_read.cpp

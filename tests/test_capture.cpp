@@ -4,6 +4,8 @@
 
 #include <pcap/pcap.h>
 
+#include <random>
+
 #include "colibri/ardrone/at_commands.hpp"
 #include "colibri/capture/capture.hpp"
 #include "colibri/core/error.hpp"
@@ -54,14 +56,19 @@ class PcapFile {
 
 std::vector<std::uint8_t> bytes(const std::string& s) { return {s.begin(), s.end()}; }
 
-std::vector<std::uint8_t> navdata(std::uint32_t seq, double vx_b) {
+// A packet with the drone's clock at drone_t (s; its time option) and the major control state.
+std::vector<std::uint8_t> navdata(std::uint32_t seq, double vx_b, double drone_t, std::uint32_t major_state = 3) {
   NavdataContent c;
   c.sequence = seq;
+  c.drone_time_s = drone_t;
+  c.demo.control_state = major_state << 16;
   NavSample n;
   n.vx_b = vx_b;
   n.z = 1.0;
   n.yaw = 0.25;
+  const std::uint32_t state = c.demo.control_state;
   c.demo = demo_from_nav_sample(n);
+  c.demo.control_state = state;
   return encode_navdata(c);
 }
 
@@ -71,17 +78,18 @@ TEST(Capture, CommandsAndNavdataBecomeALog) {
   {
     PcapFile f(path);
     AtEncoder at;
-    f.add(1000.000, udp_frame(5554, 5554, navdata(1, 0.1)));
+    // The drone's clock 0.005 s a packet; arrivals 0-2 ms after it.
+    f.add(1000.000, udp_frame(5554, 5554, navdata(1, 0.1, 0.000)));
     f.add(1000.002, udp_frame(40000, 5556, bytes(at.pcmd(pcmd_from_command(Vec4(0.5, -0.2, 0.1, 0.3)), false))));
-    f.add(1000.005, udp_frame(5554, 5554, navdata(2, 0.2)));
-    f.add(1000.006, udp_frame(5554, 5554, navdata(2, 0.2)));  // duplicate
-    f.add(1000.007, std::vector<std::uint8_t>(60, 0));          // not IPv4
-    f.add(1000.010, udp_frame(5554, 5554, navdata(4, 0.4)));   // 3 lost
+    f.add(1000.005, udp_frame(5554, 5554, navdata(2, 0.2, 0.005)));
+    f.add(1000.006, udp_frame(5554, 5554, navdata(2, 0.2, 0.005)));  // duplicate
+    f.add(1000.007, std::vector<std::uint8_t>(60, 0));                 // not IPv4
     f.add(1000.011, udp_frame(40000, 5556, bytes(at.pcmd({}, true) + "AT*PCMD=oops\r")));
-    std::vector<std::uint8_t> bad = navdata(5, 0.5);
+    f.add(1000.017, udp_frame(5554, 5554, navdata(4, 0.4, 0.015)));  // 3 lost
+    std::vector<std::uint8_t> bad = navdata(5, 0.5, 0.020);
     bad[30] ^= 1;  // checksum no longer matches
-    f.add(1000.015, udp_frame(5554, 5554, bad));
-    f.add(1000.020, udp_frame(5554, 5554, navdata(6, 0.6)));
+    f.add(1000.020, udp_frame(5554, 5554, bad));
+    f.add(1000.026, udp_frame(5554, 5554, navdata(6, 0.6, 0.025, 2)));
   }
   const ImportedCapture c = import_capture(path.string());
   ASSERT_EQ(c.log.rows.size(), 4u);
@@ -93,18 +101,55 @@ TEST(Capture, CommandsAndNavdataBecomeALog) {
   EXPECT_EQ(c.stats.sequence.lost, 2u);  // 3 and 5 (5 arrived, but rejected)
   EXPECT_EQ(c.stats.pcmd, 2u);
   EXPECT_EQ(c.stats.at_errors, 1u);
+  EXPECT_TRUE(c.stats.drone_clock);
   const auto& r = c.log.rows;
-  EXPECT_NEAR(r[0].t, 0.0, 1e-9);
-  EXPECT_NEAR(r[1].t, 0.005, 1e-6);
-  EXPECT_NEAR(r[2].t, 0.010, 1e-6);
+  // On the drone's clock: 0.005 s a packet, whenever they arrived; the arrival in t_rx.
+  EXPECT_EQ(r[0].t, 0.0);
+  EXPECT_EQ(r[1].t, 0.005);
+  EXPECT_EQ(r[2].t, 0.015);
+  EXPECT_EQ(r[3].t, 0.025);
+  EXPECT_EQ(r[2].t_rx, 0.017);
+  EXPECT_EQ(r[2].seq, 4u);
+  EXPECT_EQ(r[2].state, "flying");
+  EXPECT_EQ(r[3].state, "landed");
   EXPECT_NEAR(r[1].nav.vx_b, 0.2, 1e-6);
   EXPECT_NEAR(r[1].nav.yaw, 0.25, 1e-6);
   EXPECT_EQ(r[0].u, Vec4::Zero());  // before the first command
   EXPECT_NEAR(r[1].u(0), 0.5, 1e-7);
   EXPECT_NEAR(r[1].u(1), -0.2, 1e-7);
   EXPECT_NEAR(r[1].u(3), 0.3, 1e-7);
-  EXPECT_EQ(r[3].u, Vec4::Zero());  // the hover command
-  EXPECT_TRUE(r[3].has_u);
+  EXPECT_EQ(r[2].u, Vec4::Zero());  // the hover command, captured at 0.011 s
+  EXPECT_TRUE(r[2].has_u);
+}
+
+TEST(Capture, ArrivalJitterAndTheClocksWrapStayOutOfTheTimes) {
+  TempDir dir;
+  const auto path = dir / "jitter.pcap";
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> late(0.0, 0.012);
+  {
+    PcapFile f(path);
+    AtEncoder at;
+    // 400 packets 5 ms apart on a drone clock that wraps at 2048 s, 0-12 ms late, one 0.2 s late
+    // (Wi-Fi holding packets back); a command every 30 ms, captured when sent.
+    double last_arrival = 0.0;
+    for (int i = 0; i < 400; ++i) {
+      const double d = 2047.0 + 0.005 * i;
+      const double arrival = std::max(last_arrival + 1e-6, 5000.0 + 0.005 * i + (i == 150 ? 0.2 : late(rng)));
+      last_arrival = arrival;
+      if (i % 6 == 0) f.add(5000.0 + 0.005 * i + 0.001, udp_frame(40000, 5556, bytes(at.pcmd(pcmd_from_command(Vec4(i % 12 ? 0.2 : -0.2, 0, 0, 0)), false))));
+      f.add(arrival, udp_frame(5554, 5554, navdata(static_cast<std::uint32_t>(i + 1), 0.0, d >= 2048.0 ? d - 2048.0 : d)));
+    }
+  }
+  const ImportedCapture c = import_capture(path.string());
+  ASSERT_EQ(c.log.rows.size(), 400u);
+  for (std::size_t i = 1; i < c.log.rows.size(); ++i) ASSERT_NEAR(c.log.rows[i].t - c.log.rows[i - 1].t, 0.005, 1.5e-6) << i;
+  // the command sent 1 ms after packet i's moment is in force from packet i + 1 on
+  EXPECT_EQ(c.log.rows[0].u(0), 0.0);
+  EXPECT_NEAR(c.log.rows[1].u(0), -0.2, 1e-7);
+  EXPECT_NEAR(c.log.rows[6].u(0), -0.2, 1e-7);
+  EXPECT_NEAR(c.log.rows[7].u(0), 0.2, 1e-7);
+  EXPECT_NEAR(c.log.rows[13].u(0), -0.2, 1e-7);
 }
 
 TEST(Capture, NavdataOnlyImportsWithEmptyCommandsWhichIdentRefuses) {
@@ -112,7 +157,7 @@ TEST(Capture, NavdataOnlyImportsWithEmptyCommandsWhichIdentRefuses) {
   const auto path = dir / "navonly.pcap";
   {
     PcapFile f(path);
-    for (std::uint32_t i = 0; i < 50; ++i) f.add(5.0 + 0.005 * i, udp_frame(5554, 5554, navdata(i + 1, 0.01 * i)));
+    for (std::uint32_t i = 0; i < 50; ++i) f.add(5.0 + 0.005 * i, udp_frame(5554, 5554, navdata(i + 1, 0.01 * i, 0.005 * i)));
   }
   const ImportedCapture c = import_capture(path.string());
   ASSERT_EQ(c.log.rows.size(), 50u);

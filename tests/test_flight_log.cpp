@@ -5,6 +5,7 @@
 
 #include "colibri/core/error.hpp"
 #include "colibri/core/flight_log.hpp"
+#include "colibri/core/log_trim.hpp"
 #include "test_helpers.hpp"
 
 namespace colibri {
@@ -235,6 +236,96 @@ TEST(FlightLog, TruthJoinsToTheNearestRowOrSaysWhichRowHasNone) {
   }
   truth.groups.gt = false;
   EXPECT_THROW(with_truth(flight, truth, 5e-4), InputError);
+}
+
+TEST(FlightLog, LinkColumnsAndEventRowsRoundTrip) {
+  TempDir dir;
+  FlightLog log;
+  log.groups.link = log.groups.event = true;
+  for (int i = 0; i < 6; ++i) {
+    LogRow r = make_row(i);
+    r.has_vis = r.has_gt = r.has_ref = false;
+    r.has_link = i != 2;  // a row from a backend without a link: empty cells
+    r.seq = 100u + static_cast<std::uint32_t>(i);
+    r.t_rx = r.t + 0.0031;
+    r.state = i < 4 ? "flying" : "landing";
+    log.rows.push_back(r);
+  }
+  log.events = {{0.0125, "navdata silent: hover"}, {0.5, "end: navdata silent for 2 s"}};
+  write_log(dir / "l.csv", log);
+  const std::string text = read_text(dir / "l.csv");
+  EXPECT_NE(text.find("\n0.0125,,,,,,,,,,,,,,navdata silent: hover\n"), std::string::npos) << text;
+  const FlightLog back = read_log(dir / "l.csv");
+  EXPECT_TRUE(back.groups.link);
+  ASSERT_EQ(back.rows.size(), 6u);  // the event rows are not navdata rows
+  EXPECT_EQ(back.rows[1].seq, 101u);
+  EXPECT_EQ(back.rows[1].t_rx, 0.005 + 0.0031);
+  EXPECT_EQ(back.rows[5].state, "landing");
+  EXPECT_FALSE(back.rows[2].has_link);
+  EXPECT_TRUE(back.rows[2].state.empty());
+  ASSERT_EQ(back.events.size(), 2u);
+  EXPECT_EQ(back.events[0].t, 0.0125);
+  EXPECT_EQ(back.events[1].text, "end: navdata silent for 2 s");
+  // An event row's time is after the row before it, whatever it was given.
+  {
+    LogWriter w(dir / "e.csv", log.groups);
+    w.write(log.rows[0]);
+    w.write_event(-1.0, "late");
+    w.close();
+  }
+  EXPECT_EQ(read_log(dir / "e.csv").events.at(0).t, 1e-6);
+}
+
+TEST(FlightLog, LinkCellsAreWholeOrEmptyAndSeqIsASequenceNumber) {
+  TempDir dir;
+  const std::string head = std::string(kHeader) + ",seq,t_rx,state\n";
+  const struct {
+    const char* row;
+    const char* expect;
+  } cases[] = {{"0,0,0,0,0,0,0,1,0,0,0,7,0.01,\n", ":2:14: column 'state': empty while seq and t_rx are filled"},
+               {"0,0,0,0,0,0,0,1,0,0,0,,,flying\n", ":2:12: column 'seq': empty while state is filled"},
+               {"0,0,0,0,0,0,0,1,0,0,0,1.5,0.01,flying\n", ":2:12: column 'seq': not a 32-bit sequence number"},
+               {"0,,,,,,,,,,,,,\n", ":2:6: column 'vx': empty cell in a required column"}};
+  for (const auto& c : cases) {
+    write_text(dir / "b.csv", head + c.row);
+    try {
+      read_log(dir / "b.csv");
+      ADD_FAILURE() << c.row;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(c.expect), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(LogTrim, KeepsTheWindowAndTheExcitationWithoutTakeOffAndLanding) {
+  FlightLog log;
+  log.source = "f.csv";
+  log.groups.link = true;
+  const char* states[] = {"landed", "taking-off", "taking-off", "flying", "flying", "hovering", "flying", "landing", "landed"};
+  for (int i = 0; i < 9; ++i) {
+    LogRow r = make_row(i);
+    r.u = i == 3 || i == 5 ? Vec4::Zero() : Vec4(0.1, 0, 0, 0);  // commands on the ground too
+    r.has_link = true;
+    r.state = states[i];
+    log.rows.push_back(r);
+  }
+  log.events = {{0.001, "take-off"}, {0.0299, "pushed"}};
+  const FlightLog ex = trim_log(log, {.from_s = {}, .to_s = {}, .excitation_only = true});
+  ASSERT_EQ(ex.rows.size(), 3u);  // rows 4-6: from the first to the last commanded airborne row
+  EXPECT_EQ(ex.rows.front().t, 0.020);
+  EXPECT_EQ(ex.rows.back().t, 0.030);
+  ASSERT_EQ(ex.events.size(), 1u);  // the events between the rows kept
+  EXPECT_EQ(ex.events[0].text, "pushed");
+  const FlightLog w = trim_log(log, {.from_s = 0.01, .to_s = 0.0301});
+  EXPECT_EQ(w.rows.size(), 5u);
+  EXPECT_EQ(w.events.size(), 1u);
+  EXPECT_THROW(trim_log(log, {.from_s = 0.03, .to_s = 0.01}), InputError);
+  try {
+    trim_log(log, {.from_s = 1.0, .to_s = {}, .excitation_only = false});
+    ADD_FAILURE();
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "f.csv: trim leaves no row in the window");
+  }
 }
 
 TEST(FlightLog, MissingFileIsAnInputError) {

@@ -1,14 +1,16 @@
-// `colibri log`: flight logs: check and add-truth.
+// `colibri log`: flight logs: check, trim and add-truth.
 #include "commands.hpp"
 
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "colibri/core/error.hpp"
 #include "colibri/core/flight_log.hpp"
+#include "colibri/core/log_trim.hpp"
 
 namespace colibri::apps {
 namespace {
@@ -20,6 +22,9 @@ struct LogCommands {
   CLI::App* lcheck = nullptr;
   std::string join_log, join_truth, join_out;
   CLI::App* ljoin = nullptr;
+  std::string trim_log_file, trim_out;
+  LogTrim trim;
+  CLI::App* ltrim = nullptr;
   void add(CLI::App& app);
 };
 
@@ -34,8 +39,12 @@ void LogCommands::add(CLI::App& app) {
       LogRow row;
       std::size_t n = 0;
       double t0 = 0, t1 = 0, max_gap = 0, prev = 0;
-      std::size_t fixes = 0;
+      std::size_t fixes = 0, events = 0;
       while (r.next(row)) {
+        if (!row.has_nav) {
+          ++events;
+          continue;
+        }
         if (n == 0) t0 = row.t;
         else max_gap = std::max(max_gap, row.t - prev);
         prev = t1 = row.t;
@@ -43,12 +52,30 @@ void LogCommands::add(CLI::App& app) {
         ++n;
       }
       const auto& g = r.groups();
+      std::string groups;
+      for (const auto& [on, name] : {std::pair{g.vis, "vis"}, {g.est, "est"}, {g.ref, "ref"}, {g.gt, "gt"}, {g.link, "link"}, {g.event, "event"}})
+        if (on) groups += std::string(groups.empty() ? "" : " ") + name;
       std::cout << f << ": " << n << " rows, " << fmt(t1 - t0, 3) << " s, "
                 << fmt(n > 1 ? static_cast<double>(n - 1) / (t1 - t0) : 0.0, 1) << " Hz mean, largest gap "
-                << fmt(max_gap, 3) << " s, " << fixes << " visual fixes; groups:" << (g.vis ? " vis" : "")
-                << (g.est ? " est" : "") << (g.ref ? " ref" : "") << (g.gt ? " gt" : "") << (g.event ? " event" : "")
-                << "\n";
+                << fmt(max_gap, 3) << " s, " << fixes << " visual fixes, " << events << " event rows; optional groups: "
+                << (groups.empty() ? "none" : groups) << "\n";
     }
+  });
+
+  ltrim = log->add_subcommand("trim", "Keep a stretch of a log: a time window, or the excitation without take-off and landing");
+  ltrim->add_option("FILE", trim_log_file, "flight log")->required();
+  ltrim->add_option("--out", trim_out, "flight log to write (atomically)")->required();
+  ltrim->add_option("--from", trim.from_s, "keep rows from this log time on, s");
+  ltrim->add_option("--to", trim.to_s, "keep rows up to this log time, s");
+  ltrim->add_flag("--excitation-only", trim.excitation_only,
+                  "from the first to the last non-zero command while the drone is airborne (the state column's flying or hovering)");
+  ltrim->callback([&] {
+    const FlightLog in = read_log(trim_log_file);
+    const FlightLog out = trim_log(in, trim);
+    ensure_parent_dir(trim_out);
+    write_log(trim_out, out);
+    std::cout << "wrote " << trim_out << ": " << out.rows.size() << " of " << in.rows.size() << " rows, " << fmt(out.rows.front().t, 3)
+              << "-" << fmt(out.rows.back().t, 3) << " s\n";
   });
 
   ljoin = log->add_subcommand("add-truth", "Add the emulator's ground truth (emulate --truth) to a log flown against it");

@@ -219,6 +219,27 @@ std::optional<NavdataPacket> NavdataStream::accept(std::span<const std::uint8_t>
   return p;
 }
 
+std::string drone_state_name(std::uint32_t state_word, std::uint32_t control_state) {
+  if (state_word & kStateEmergency) return "emergency";
+  switch (control_state >> 16) {
+    case 0:
+    case 1: return "init";
+    case 2: return "landed";
+    case 3: return "flying";
+    case 4: return "hovering";
+    case 6: return "taking-off";
+    case 8: return "landing";
+    default: return "other";  // test, go-to-fix, looping
+  }
+}
+
+double DroneClock::unwrap(double option_time_s) {
+  constexpr double kWrap = 2048.0;  // 11 bits of seconds
+  if (last_ >= 0.0 && option_time_s < last_ - kWrap / 2) wraps_s_ += kWrap;
+  last_ = option_time_s;
+  return wraps_s_ + option_time_s;
+}
+
 std::string navdata_json(const NavdataPacket& p) {
   std::ostringstream o;
   o.precision(9);

@@ -4,10 +4,15 @@
 
 #include <pcap/pcap.h>
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <span>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 #include "colibri/ardrone/at_commands.hpp"
 #include "colibri/core/error.hpp"
@@ -66,7 +71,60 @@ std::optional<Datagram> udp_in(int link, std::span<const std::uint8_t> f) {
 
 }  // namespace
 
+namespace {
+
+// A navdata sample as captured, before the clocks are matched.
+struct Captured {
+  double arrival;            // s, capture clock
+  std::optional<double> drone;  // s, the drone's clock unwrapped (time option)
+  std::uint32_t seq;
+  std::string state;
+  NavSample nav;
+};
+// An AT*PCMD as captured: what the drone flies from when it receives it.
+struct Sent {
+  double capture;  // s, capture clock
+  Vec4 u;
+};
+
+// Rows on the drone's clock mapped onto the capture's: t = drone time + the smallest arrival minus
+// drone time (the least-delayed packet), from the first sample; the command of each row is the last
+// one captured at or before it on that clock (a command acts when the drone receives it).
+void to_rows(const std::vector<Captured>& nav, const std::vector<Sent>& sent, bool drone_clock, FlightLog& log) {
+  double offset = std::numeric_limits<double>::infinity();
+  if (drone_clock)
+    for (const Captured& c : nav) offset = std::min(offset, c.arrival - *c.drone);
+  auto t_of = [&](const Captured& c) { return drone_clock ? *c.drone + offset : c.arrival; };
+  const double t0 = t_of(nav.front());
+  // Microseconds, the resolution of both clocks: no float noise in the written times.
+  auto us = [](double s) { return std::round(s * 1e6) / 1e6; };
+  std::size_t k = 0;
+  Vec4 u = Vec4::Zero();
+  for (const Captured& c : nav) {
+    LogRow row;
+    row.t = us(t_of(c) - t0);
+    if (!log.rows.empty() && !(row.t > log.rows.back().t)) continue;  // same time stamp
+    while (k < sent.size() && us(sent[k].capture - t0) <= row.t) u = sent[k++].u;
+    row.nav = c.nav;
+    row.nav.t = row.t;
+    row.u = u;
+    row.has_link = true;
+    row.seq = c.seq;
+    row.t_rx = us(c.arrival - t0);
+    row.state = c.state;
+    log.rows.push_back(std::move(row));
+  }
+}
+
+}  // namespace
+
+void CaptureOptions::validate() const {
+  for (const auto& [name, port] : {std::pair{"--navdata-port", navdata_port}, std::pair{"--at-port", at_port}})
+    if (port < 1 || port > 65535) throw InputError(std::string("import: ") + name + " must be in [1, 65535], got " + std::to_string(port));
+}
+
 ImportedCapture import_capture(const std::string& path, const CaptureOptions& o) {
+  o.validate();
   char err[PCAP_ERRBUF_SIZE] = {};
   std::unique_ptr<pcap_t, void (*)(pcap_t*)> pc(pcap_open_offline(path.c_str(), err), pcap_close);
   if (!pc) throw InputError(path + ": cannot read the capture: " + err);
@@ -76,12 +134,13 @@ ImportedCapture import_capture(const std::string& path, const CaptureOptions& o)
                      ") is not Ethernet, Linux cooked, raw IP or loopback");
   ImportedCapture out;
   out.log.source = path;
+  out.log.groups.link = true;
   CaptureStats& st = out.stats;
   ardrone::NavdataStream navdata;
+  ardrone::DroneClock clock;
   ardrone::AtSequence sequence;  // what the drone ignored, the import ignores
-  Vec4 u = Vec4::Zero();
-  bool any_pcmd = false;
-  std::optional<double> t0;
+  std::vector<Captured> nav;
+  std::vector<Sent> sent;
   pcap_pkthdr* h = nullptr;
   const std::uint8_t* data = nullptr;
   int r = 0;
@@ -102,9 +161,8 @@ ImportedCapture import_capture(const std::string& path, const CaptureOptions& o)
         if (c.name != "PCMD" && c.name != "PCMD_MAG") continue;
         try {
           const ardrone::PcmdCommand pc_cmd = read_pcmd(c);
-          u = pc_cmd.hover ? Vec4::Zero() : ardrone::command_from_pcmd(pc_cmd.p);
+          sent.push_back({t, pc_cmd.hover ? Vec4::Zero() : ardrone::command_from_pcmd(pc_cmd.p)});
           ++st.pcmd;
-          any_pcmd = true;
         } catch (const InputError&) {
           ++st.at_errors;
         }
@@ -112,13 +170,10 @@ ImportedCapture import_capture(const std::string& path, const CaptureOptions& o)
     } else if (d->src_port == o.navdata_port) {
       const std::optional<ardrone::NavdataPacket> p = navdata.accept(d->payload);
       if (!p) continue;
-      if (!t0) t0 = t;
-      LogRow row;
-      row.t = t - *t0;
-      if (!out.log.rows.empty() && !(row.t > out.log.rows.back().t)) continue;  // same capture time stamp
-      row.nav = ardrone::to_nav_sample(*p->demo, row.t);
-      row.u = u;
-      out.log.rows.push_back(row);
+      std::optional<double> drone;
+      if (p->drone_time_s) drone = clock.unwrap(*p->drone_time_s);
+      else ++st.navdata_without_time;
+      nav.push_back({t, drone, p->sequence, ardrone::drone_state_name(p->state, p->demo->control_state), ardrone::to_nav_sample(*p->demo, 0.0)});
     } else {
       ++st.other;
     }
@@ -130,10 +185,13 @@ ImportedCapture import_capture(const std::string& path, const CaptureOptions& o)
   st.navdata_without_demo = ns.without_demo;
   st.sequence = ns.sequence;
   st.first_rejection = ns.first_rejection;
-  if (out.log.rows.empty())
+  if (nav.empty())
     throw InputError(path + ": no navdata sample (UDP from port " + std::to_string(o.navdata_port) + " with a demo option) in " +
                      std::to_string(st.frames) + " frames" + (st.first_rejection.empty() ? "" : "; first rejected: " + st.first_rejection));
-  if (!any_pcmd)
+  // The drone's clock only when every sample has it: two clocks in one log would step.
+  st.drone_clock = st.navdata_without_time == 0;
+  to_rows(nav, sent, st.drone_clock, out.log);
+  if (sent.empty())
     for (LogRow& row : out.log.rows) row.has_u = false;
   return out;
 }

@@ -1,9 +1,11 @@
 // Flight log version 1: streaming CSV reader and writer (docs/formats.md).
 #include "colibri/core/flight_log.hpp"
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <stdexcept>
 #include <unordered_map>
 
 #include "colibri/core/error.hpp"
@@ -12,7 +14,7 @@
 namespace colibri {
 namespace {
 
-enum Group : int { kRequired = 0, kVis, kEst, kRef, kGt, kEvent, kGroups };
+enum Group : int { kRequired = 0, kVis, kEst, kRef, kGt, kLink, kEvent, kGroups };
 
 struct Field {
   const char* name;
@@ -20,7 +22,7 @@ struct Field {
 };
 
 // Every column the format knows, in the order the writer emits them.
-constexpr std::array<Field, 35> kFields = {{
+constexpr std::array<Field, 38> kFields = {{
     {"t", kRequired},        {"u_vx", kRequired},     {"u_vy", kRequired},    {"u_z", kRequired},
     {"u_yaw", kRequired},    {"vx", kRequired},       {"vy", kRequired},      {"z", kRequired},
     {"roll", kRequired},     {"pitch", kRequired},    {"yaw", kRequired},     {"vis_t", kVis},
@@ -29,13 +31,14 @@ constexpr std::array<Field, 35> kFields = {{
     {"est_vz", kEst},        {"est_yawrate", kEst},   {"ref_x", kRef},        {"ref_y", kRef},
     {"ref_z", kRef},         {"ref_yaw", kRef},       {"gt_x", kGt},          {"gt_y", kGt},
     {"gt_z", kGt},           {"gt_yaw", kGt},         {"gt_vx", kGt},         {"gt_vy", kGt},
-    {"gt_vz", kGt},          {"gt_yawrate", kGt},     {"event", kEvent},
+    {"gt_vz", kGt},          {"gt_yawrate", kGt},     {"seq", kLink},         {"t_rx", kLink},
+    {"state", kLink},        {"event", kEvent},
 }};
 constexpr std::size_t kNumFields = kFields.size();
 
 // Field indices, by position in kFields.
 constexpr int kT = 0, kU = 1, kNav = 5, kVisT = 11, kEstFirst = 14, kRefFirst = 22, kGtFirst = 26,
-              kEventField = 34;
+              kSeq = 34, kTrx = 35, kState = 36, kEventField = 37;
 
 bool group_on(const LogGroups& g, Group grp) {
   switch (grp) {
@@ -44,6 +47,7 @@ bool group_on(const LogGroups& g, Group grp) {
     case kEst: return g.est;
     case kRef: return g.ref;
     case kGt: return g.gt;
+    case kLink: return g.link;
     case kEvent: return g.event;
     default: return false;
   }
@@ -99,6 +103,7 @@ LogReader::LogReader(const std::filesystem::path& path) : name_(path.string()), 
   groups_.est = have[kEst] == total[kEst];
   groups_.ref = have[kRef] == total[kRef];
   groups_.gt = have[kGt] == total[kGt];
+  groups_.link = have[kLink] == total[kLink];
   groups_.event = have[kEvent] == total[kEvent];
 }
 
@@ -248,13 +253,21 @@ bool LogReader::next(LogRow& row) {
            "column '" + std::string(kFields[static_cast<std::size_t>(kU + a)].name) +
                "': command outside [-1, 1]");
   }
+  // An event row: no command and no navdata, only the time and the event (docs/formats.md).
+  auto cell_empty = [&](int f) { return trim(fields_[static_cast<std::size_t>(col_[f])]).empty(); };
+  bool nav_empty = u_empty == 4 && groups_.event && !cell_empty(kEventField);
+  for (int k = 0; k < 6 && nav_empty; ++k) nav_empty = cell_empty(kNav + k);
+  row.has_nav = !nav_empty;
+  row.nav = NavSample{};
   row.nav.t = row.t;
-  row.nav.vx_b = req(kNav + 0);
-  row.nav.vy_b = req(kNav + 1);
-  row.nav.z = req(kNav + 2);
-  row.nav.roll = req(kNav + 3);
-  row.nav.pitch = req(kNav + 4);
-  row.nav.yaw = req(kNav + 5);
+  if (row.has_nav) {
+    row.nav.vx_b = req(kNav + 0);
+    row.nav.vy_b = req(kNav + 1);
+    row.nav.z = req(kNav + 2);
+    row.nav.roll = req(kNav + 3);
+    row.nav.pitch = req(kNav + 4);
+    row.nav.yaw = req(kNav + 5);
+  }
 
   // An optional group's cells in one row are all empty (nothing this row) or all filled.
   auto group = [&](int first, int n, double* out) -> bool {
@@ -286,6 +299,24 @@ bool LogReader::next(LogRow& row) {
   row.has_est = groups_.est && group(kEstFirst, 8, row.est.data());
   row.has_ref = groups_.ref && group(kRefFirst, 4, row.ref.data());
   row.has_gt = groups_.gt && group(kGtFirst, 8, row.gt.data());
+  row.has_link = false;
+  row.state.clear();
+  if (groups_.link) {
+    const std::size_t c_state = static_cast<std::size_t>(col_[kState]);
+    const std::string_view state = trim(fields_[c_state]);
+    double v[2];
+    row.has_link = group(kSeq, 2, v);
+    if (row.has_link != !state.empty())
+      fail(row.has_link ? c_state : static_cast<std::size_t>(col_[kSeq]),
+           row.has_link ? "column 'state': empty while seq and t_rx are filled" : "column 'seq': empty while state is filled");
+    if (row.has_link) {
+      if (!(v[0] >= 0.0 && v[0] <= 4294967295.0 && v[0] == std::floor(v[0])))
+        fail(static_cast<std::size_t>(col_[kSeq]), "column 'seq': not a 32-bit sequence number");
+      row.seq = static_cast<std::uint32_t>(v[0]);
+      row.t_rx = v[1];
+      row.state = std::string(state);
+    }
+  }
   if (groups_.event)
     row.event = std::string(trim(fields_[static_cast<std::size_t>(col_[kEventField])]));
   else
@@ -312,10 +343,15 @@ FlightLog read_log(const std::filesystem::path& path) {
                                                        static_cast<double>(reader.line_bytes())) + 16);
   }
   while (more) {
+    if (!log.rows.back().has_nav) {
+      log.events.push_back({log.rows.back().t, std::move(log.rows.back().event)});
+      log.rows.pop_back();
+    }
     log.rows.emplace_back();
     more = reader.next(log.rows.back());
   }
   log.rows.pop_back();
+  if (log.rows.empty()) throw InputError(log.source + ": only event rows, no navdata row");
   return log;
 }
 
@@ -383,7 +419,20 @@ void put_event(std::string& b, const std::string& e) {
 }
 }  // namespace
 
+void LogWriter::write_event(double t, const std::string& event) {
+  if (event.empty()) return;
+  if (!groups_.event) throw std::logic_error("LogWriter::write_event: the log has no event column");
+  LogRow r;
+  r.t = last_t_ ? std::max(t, *last_t_ + 1e-6) : t;
+  r.has_u = r.has_nav = false;
+  r.event = event;
+  write(r);
+}
+
 void LogWriter::write(const LogRow& r) {
+  if (last_t_ && !(r.t > *last_t_))
+    throw std::logic_error("LogWriter::write: time " + format_double(r.t) + " s does not increase (last " + format_double(*last_t_) + " s)");
+  last_t_ = r.t;
   const int p = opt_.precision;
   std::string& b = buf_;
   put_exact(b, r.t);
@@ -391,8 +440,10 @@ void LogWriter::write(const LogRow& r) {
     b.push_back(',');
     if (r.has_u) put(b, r.u(a), p);
   }
-  for (double v : {r.nav.vx_b, r.nav.vy_b, r.nav.z, r.nav.roll, r.nav.pitch, r.nav.yaw})
-    b.push_back(','), put(b, v, p);
+  for (double v : {r.nav.vx_b, r.nav.vy_b, r.nav.z, r.nav.roll, r.nav.pitch, r.nav.yaw}) {
+    b.push_back(',');
+    if (r.has_nav) put(b, v, p);
+  }
   if (groups_.vis) {
     if (r.has_vis) {
       b.push_back(',');
@@ -415,6 +466,18 @@ void LogWriter::write(const LogRow& r) {
   vec(groups_.est, r.has_est, r.est.data(), 8);
   vec(groups_.ref, r.has_ref, r.ref.data(), 4);
   vec(groups_.gt, r.has_gt, r.gt.data(), 8);
+  if (groups_.link) {
+    if (r.has_link) {
+      b.push_back(',');
+      b += std::to_string(r.seq);
+      b.push_back(',');
+      put_exact(b, r.t_rx);
+      b.push_back(',');
+      put_event(b, r.state);
+    } else {
+      b += ",,,";
+    }
+  }
   if (groups_.event) {
     b.push_back(',');
     put_event(b, r.event);
@@ -442,7 +505,12 @@ void LogWriter::close() {
 
 void write_log(const std::filesystem::path& path, const FlightLog& log) {
   LogWriter w(path, log.groups);
-  for (const LogRow& r : log.rows) w.write(r);
+  std::size_t e = 0;  // events interleaved by time; an event at a row's time goes after it
+  for (const LogRow& r : log.rows) {
+    while (e < log.events.size() && log.events[e].t < r.t) w.write_event(log.events[e].t, log.events[e].text), ++e;
+    w.write(r);
+  }
+  for (; e < log.events.size(); ++e) w.write_event(log.events[e].t, log.events[e].text);
   w.close();
 }
 

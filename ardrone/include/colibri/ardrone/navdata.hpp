@@ -56,6 +56,24 @@ struct NavdataPacket {
   bool has(StateBit b) const { return (state & b) != 0; }
 };
 
+/// The drone's state as a flight log's `state` column names it (kDroneStates): "emergency" when
+/// the state word says so, else the demo option's major control state (2 landed, 3 flying,
+/// 4 hovering, 6 taking off, 8 landing, ...).
+std::string drone_state_name(std::uint32_t state_word, std::uint32_t control_state);
+
+/// The drone's clock, unwrapped: the time option holds 11 bits of seconds (it wraps every 2048 s);
+/// each packet's time becomes the seconds since its clock started, counting the wraps.
+class DroneClock {
+ public:
+  /// s, for the time option's value of a packet that follows the previous one (lost packets
+  /// between are fine; a wrap is a step back of more than 1024 s).
+  double unwrap(double option_time_s);
+
+ private:
+  double last_ = -1.0;
+  double wraps_s_ = 0.0;
+};
+
 /// Decodes one datagram. Throws InputError naming the byte offset for a short packet, a wrong
 /// header, an option running past the end, no checksum option, or a checksum that does not match
 /// the byte sum (nothing of a bad packet is handed on).

@@ -14,6 +14,7 @@ namespace colibri::capture {
 struct CaptureOptions {
   int navdata_port = 5554;  ///< UDP, from the drone
   int at_port = 5556;       ///< UDP, to the drone
+  void validate() const;    ///< throws InputError naming a port outside [1, 65535]
 };
 
 struct CaptureStats {
@@ -22,13 +23,18 @@ struct CaptureStats {
   std::uint64_t navdata_packets = 0;    ///< datagrams from the navdata port
   std::uint64_t navdata_rejected = 0;   ///< of those, malformed or with a bad checksum
   std::uint64_t navdata_without_demo = 0;
+  std::uint64_t navdata_without_time = 0;  ///< accepted, but no time option (demo mode)
+  bool drone_clock = false;  ///< rows are on the drone's clock (every sample had its time option)
   ardrone::SequenceStats sequence;               ///< of the accepted navdata
   std::uint64_t at_datagrams = 0, pcmd = 0, at_errors = 0;
   std::string first_rejection;          ///< the first rejected navdata's message, for the user
 };
 
 struct ImportedCapture {
-  FlightLog log;  ///< t from the first navdata sample; u_* empty throughout when no AT*PCMD was seen
+  /// t on the drone's clock from the first navdata sample (the capture's when a sample lacks the
+  /// time option); the link group: sequence number, capture time on the same clock, drone state;
+  /// u_* empty throughout when no AT*PCMD was seen.
+  FlightLog log;
   CaptureStats stats;
 };
 

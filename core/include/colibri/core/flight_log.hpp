@@ -1,10 +1,13 @@
 // Flight log, version 1: the CSV every stage writes and reads (docs/formats.md).
 #pragma once
 
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "colibri/core/types.hpp"
@@ -17,9 +20,16 @@ struct LogGroups {
   bool est = false;    ///< est_x ... est_yawrate
   bool ref = false;    ///< ref_x, ref_y, ref_z, ref_yaw
   bool gt = false;     ///< gt_x ... gt_yawrate
+  bool link = false;   ///< seq, t_rx, state: how the sample came over the drone's link
   bool event = false;  ///< event
   bool operator==(const LogGroups&) const = default;
 };
+
+/// The drone states a log's `state` column holds (docs/formats.md): the AR.Drone's major control
+/// states by name, and "emergency" whenever the drone reports one.
+inline constexpr const char* kDroneStates[] = {"init", "landed", "taking-off", "flying", "hovering", "landing", "emergency", "other"};
+/// Whether the drone flies under command in that state ("flying" or "hovering").
+inline bool airborne_state(std::string_view state) { return state == "flying" || state == "hovering"; }
 
 /// One row: the navdata sample of time t, the command in force from t, and the optional groups.
 struct LogRow {
@@ -35,14 +45,28 @@ struct LogRow {
   Vec4 ref = Vec4::Zero(); ///< desired [x, y, z, yaw], world frame
   bool has_gt = false;
   Vec8 gt = Vec8::Zero();  ///< ground truth, eq. (5) order, world frame
+  bool has_link = false;
+  std::uint32_t seq = 0;   ///< the navdata packet's sequence number
+  double t_rx = 0.0;       ///< s, its arrival on the ground station's clock (t is the drone's clock)
+  std::string state;       ///< the drone's state then (drone_state_name: landed, flying, ...)
   std::string event;       ///< free text, empty when nothing happened
+  /// false: an event row (LogReader only), with t and event and nothing else; read_log moves
+  /// those into FlightLog::events.
+  bool has_nav = true;
+};
+
+/// Something that happened with no navdata sample to log it with (a link gone silent, the end).
+struct LogEvent {
+  double t = 0.0;  ///< s, on the log's clock
+  std::string text;
 };
 
 /// A whole log in memory.
 struct FlightLog {
   std::string source;  ///< file it came from, for messages
   LogGroups groups;
-  std::vector<LogRow> rows;
+  std::vector<LogRow> rows;    ///< the navdata rows
+  std::vector<LogEvent> events;  ///< the event rows, by time
 };
 
 /// Streaming reader: holds one row at a time. Every error is an InputError that names the file,
@@ -106,6 +130,11 @@ class LogWriter {
   LogWriter& operator=(const LogWriter&) = delete;
 
   void write(const LogRow& row);
+  /// An event row: t and the event, nothing else; at 1 us after the last row when t is not later.
+  /// Needs the event group.
+  void write_event(double t, const std::string& event);
+  /// s: the time of the last row written.
+  std::optional<double> last_t() const { return last_t_; }
   /// Flushes, closes and renames the log into place; throws InputError on a write error.
   void close();
   /// Where rows go until close().
@@ -119,6 +148,7 @@ class LogWriter {
   std::FILE* f_ = nullptr;
   std::string buf_;
   double last_flush_t_ = -1e300;
+  std::optional<double> last_t_;
 };
 
 /// Writes a whole log with its groups (through LogWriter: complete or not at all at `path`).
