@@ -8,6 +8,7 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <stdexcept>
 #include <thread>
 
 #include "colibri/ardrone/pave.hpp"
@@ -48,7 +49,7 @@ void BM_NavdataToPcmdLatency(benchmark::State& state) {
       lo.port_base = eo.port_base;
       lo.video = eo.video;
       flight::ArdroneLink link(lo);
-      link.take_off();
+      if (const auto end = link.take_off()) throw std::runtime_error("take-off: " + end->reason);
       flight::FlightOptions fo;
       fo.duration_s = 20.0;
       fo.vision_thread = true;

@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 #include <thread>
 
@@ -73,13 +74,18 @@ inline flight::ArdroneLinkOptions link_to(int base) {
 struct Airborne {
   Drone drone;
   flight::ArdroneLink link;
-  explicit Airborne(const emulator::EmulatorOptions& eo) : drone(eo), link(link_to(eo.port_base)) { link.take_off(); }
+  explicit Airborne(const emulator::EmulatorOptions& eo) : drone(eo), link(link_to(eo.port_base)) {
+    if (const auto end = link.take_off()) throw std::runtime_error("take-off: " + end->reason);
+  }
 };
 
-// Whether any row of the log at `path` has `what` in its event column.
+// Whether a row or an event row of the log holds `what` in its event.
 inline bool logged_event(const std::filesystem::path& path, const std::string& what) {
-  for (const LogRow& r : read_log(path).rows)
+  const FlightLog log = read_log(path);
+  for (const LogRow& r : log.rows)
     if (r.event.find(what) != std::string::npos) return true;
+  for (const LogEvent& e : log.events)
+    if (e.text.find(what) != std::string::npos) return true;
   return false;
 }
 

@@ -5,7 +5,10 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <functional>
+#include <optional>
+#include <vector>
 #include <thread>
 
 #include "colibri/ardrone/at_commands.hpp"
@@ -92,21 +95,22 @@ TEST(Emulator, LongNavdataSilenceAndLowBatteryEndTheFlight) {
     FlightOptions o;
     o.duration_s = 30.0;
     const FlightSummary s = fly(link, *m, params(), o, nullptr);
-    EXPECT_EQ(s.end_reason, "the link ended");
-    EXPECT_EQ(link.end_reason(), "navdata silent for 2 s");
+    EXPECT_EQ(s.end_reason, "navdata silent for 2 s");
+    EXPECT_EQ(s.end_cause, EndCause::kLinkLost);
   }
   {
     const int base = port_base(3);
     emulator::EmulatorOptions eo = emulator_at(base, *m);
-    eo.battery_percent = 21.0;     // above the drone's own low-battery bit (20 %): it takes off
-    eo.battery_drain_per_s = 1.0;  // and drops below 20 % during the take-off's climb
+    eo.battery_percent = 20.8;     // above the drone's own low-battery bit (20 %): it takes off
+    eo.battery_drain_per_s = 0.1;  // and drops below 20 % about 4 s into the flight
     Airborne up(eo);
     auto& [drone, link] = up;
     FlightOptions o;
     o.duration_s = 30.0;
     const FlightSummary s = fly(link, *m, params(), o, nullptr);
     EXPECT_LT(s.cycles, 200u * 6u);
-    EXPECT_NE(link.end_reason().find("low battery"), std::string::npos) << link.end_reason();
+    EXPECT_EQ(s.end_cause, EndCause::kBattery);
+    EXPECT_NE(s.end_reason.find("low battery"), std::string::npos) << s.end_reason;
     link.land();
     EXPECT_EQ(drone.finish().landings, 1u);
   }
@@ -239,8 +243,8 @@ TEST(Emulator, StoppingTheLinkLandsTheDrone) {
   auto& [drone, link] = up;
   const FlightSummary s = hover_with_interruption(link, [&] { link.stop(); });
   link.land();
-  EXPECT_EQ(s.end_reason, "the link ended");
-  EXPECT_EQ(link.end_reason(), "stopped (interrupt or terminate signal)");
+  EXPECT_EQ(s.end_reason, "stopped (interrupt or terminate signal)");
+  EXPECT_EQ(s.end_cause, EndCause::kStopped);
   EXPECT_LT(s.cycles, 200u * 4u);
   EXPECT_EQ(drone.finish().landings, 1u);
 }
@@ -255,8 +259,8 @@ TEST(Emulator, AnEmergencyReportedByTheDroneEndsTheFlight) {
     ardrone::AtEncoder enc(1u << 30);  // above the link's numbers: the drone takes it
     other.send_to(ardrone::Endpoint::of("127.0.0.1", base + 2), enc.ref(false, true));
   });
-  EXPECT_EQ(s.end_reason, "the link ended");
-  EXPECT_EQ(link.end_reason(), "the drone reports an emergency");
+  EXPECT_EQ(s.end_reason, "the drone reports an emergency");
+  EXPECT_EQ(s.end_cause, EndCause::kEmergency);
   EXPECT_LT(s.cycles, 200u * 4u);
 }
 
@@ -286,11 +290,96 @@ TEST(Emulator, CtrlCOnColibriFlyLandsTheDrone) {
                              d + "/fly_status.txt; sleep 4; kill -INT $e; wait $e";
   ASSERT_EQ(std::system(("bash -c '" + script + "'").c_str()), 0) << colibri::testing::read_text(dir / "emu.txt");
   const std::string fly_out = colibri::testing::read_text(dir / "fly.txt");
-  EXPECT_EQ(colibri::testing::read_text(dir / "fly_status.txt"), "0\n") << fly_out;
-  EXPECT_NE(fly_out.find("landed early (stopped (interrupt or terminate signal)): flew hover"), std::string::npos) << fly_out;
-  EXPECT_GT(read_log(dir / "f.csv").rows.size(), 200u);  // the log of the flight so far is written
+  EXPECT_EQ(colibri::testing::read_text(dir / "fly_status.txt"), "10\n") << fly_out;  // stopped, landed
+  EXPECT_NE(fly_out.find("\nended early: stopped (interrupt or terminate signal); landed\n"), std::string::npos) << fly_out;
+  const FlightLog log = read_log(dir / "f.csv");
+  EXPECT_GT(log.rows.size(), 200u);  // the log of the flight so far is written
+  EXPECT_FALSE(std::filesystem::exists(dir / "f.csv.partial"));
+  // from take-off to landing, each marked, and the end's reason
+  EXPECT_EQ(log.rows.front().event, "take-off");
+  EXPECT_EQ(log.rows.back().event, "landed");
+  EXPECT_EQ(log.rows.back().state, "landed");
+  ASSERT_FALSE(log.events.empty());
+  EXPECT_EQ(log.events.back().text, "end: stopped (interrupt or terminate signal)");
   const std::string emu_out = colibri::testing::read_text(dir / "emu.txt");
   EXPECT_NE(emu_out.find("1 take-offs, 1 landings"), std::string::npos) << emu_out;
+}
+
+TEST(Emulator, StoppingDuringTakeOffEndsItAtOnceAndLands) {
+  // What Ctrl-C 0.5 s into take-off does: take_off returns within a command period, and land()
+  // sends land as it begins.
+  const auto m = missions::builtin("hover");
+  emulator::EmulatorOptions eo = emulator_at(port_base(1), *m);
+  eo.video = false;
+  Drone drone(eo);
+  flight::ArdroneLink link(link_to(eo.port_base));
+  std::vector<flight::LinkSample> rows;
+  std::atomic<double> stopped_at{-1.0};
+  std::thread ctrl_c([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    stopped_at = link.now();
+    link.stop();
+  });
+  const std::optional<FlightEnd> end = link.take_off(15.0, [&](const flight::LinkSample& s) { rows.push_back(s); });
+  const double returned_at = link.now();
+  ctrl_c.join();
+  ASSERT_TRUE(end);
+  EXPECT_EQ(end->cause, EndCause::kStopped);
+  EXPECT_EQ(end->reason, "stopped (interrupt or terminate signal) during take-off");
+  EXPECT_LT(returned_at - stopped_at, 0.1);
+  EXPECT_TRUE(link.land(10.0));
+  const emulator::EmulatorStats& st = drone.finish();
+  EXPECT_EQ(st.take_offs, 1u);
+  EXPECT_EQ(st.landings, 1u);
+  // the take-off's packets, for the log: the first marked, every one with its state
+  ASSERT_GT(rows.size(), 50u);
+  EXPECT_EQ(rows.front().event, "take-off");
+  EXPECT_EQ(rows.back().link.state, "taking-off");
+}
+
+TEST(Emulator, ATakeOffThatLosesTheLinkLandsAndSaysSoInItsStatus) {
+  // The drone goes silent 2 s into the take-off and for good: fly lands after 2 s of silence,
+  // exits 13, and leaves a readable log with the take-off's rows and the reason, no partial file.
+  colibri::testing::TempDir dir;
+  const int base = port_base(2);
+  const std::string bin = COLIBRI_BINARY, params_file = std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml";
+  const std::string d = dir.path().string();
+  const std::string script = bin + " emulate --params " + params_file + " --no-video --duration 14 --navdata-silent 2,40 --port-base " +
+                             std::to_string(base) + " >" + d + "/emu.txt 2>&1 & e=$!; sleep 0.3; " + bin + " fly hover --params " +
+                             params_file + " --drone 127.0.0.1 --port-base " + std::to_string(base) + " --out " + d +
+                             "/f.csv >" + d + "/fly.txt 2>&1; echo $? >" + d + "/fly_status.txt; wait $e";
+  ASSERT_EQ(std::system(("bash -c '" + script + "'").c_str()), 0) << colibri::testing::read_text(dir / "emu.txt");
+  const std::string fly_out = colibri::testing::read_text(dir / "fly.txt");
+  EXPECT_EQ(colibri::testing::read_text(dir / "fly_status.txt"), "13\n") << fly_out;
+  EXPECT_NE(fly_out.find("\nended early: navdata silent for 2 s during take-off; landing not confirmed (no navdata)\n"), std::string::npos)
+      << fly_out;
+  EXPECT_FALSE(std::filesystem::exists(dir / "f.csv.partial"));
+  const FlightLog log = read_log(dir / "f.csv");
+  EXPECT_EQ(log.rows.front().event, "take-off");
+  EXPECT_EQ(log.rows.back().state, "taking-off");
+  ASSERT_EQ(log.events.size(), 2u);
+  EXPECT_EQ(log.events[0].text, "end: navdata silent for 2 s during take-off");
+  EXPECT_EQ(log.events[1].text, "landing not confirmed: the drone did not report landed");
+  const std::string emu_out = colibri::testing::read_text(dir / "emu.txt");
+  EXPECT_NE(emu_out.find("1 take-offs, 1 landings"), std::string::npos) << emu_out;
+}
+
+TEST(Emulator, ABoxTheMissionLeavesIsRefusedBeforeTakeOff) {
+  colibri::testing::TempDir dir;
+  const std::string params_file = std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml";
+  // no drone at this address: the refusal comes before any packet
+  const auto r = colibri::testing::run_colibri("fly hover --params " + params_file + " --drone 127.0.0.1 --port-base " +
+                                                   std::to_string(port_base(3)) + " --box 0.5,2,-1,1,0.2,2.5 --out " +
+                                                   (dir / "f.csv").string(),
+                                               dir.path());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.err, "colibri: --box: the mission's start point (0.00, 0.00, 1.20) m is outside the box; not taking off\n");
+  const auto c = colibri::testing::run_colibri("fly circle --params " + params_file + " --drone 127.0.0.1 --box -0.5,0.5,-2,2,0.2,2.5 --out " +
+                                                   (dir / "f.csv").string(),
+                                               dir.path());
+  EXPECT_EQ(c.status, 2);
+  EXPECT_NE(c.err.find("the mission's reference leaves the box at "), std::string::npos) << c.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "f.csv"));
 }
 
 TEST(Emulator, APortAlreadyBoundIsRefusedBeforeTheEmulatorListens) {

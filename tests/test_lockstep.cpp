@@ -42,13 +42,14 @@ emulator::EmulatorOptions lockstep_drone(int k, const missions::Mission& m) {
 // `colibri fly --lockstep` to that drone, airborne.
 struct LockstepLink {
   ArdroneLink link;
+  std::optional<FlightEnd> take_off_end;  // why the take-off did not reach steady flight
   explicit LockstepLink(const emulator::EmulatorOptions& eo, double low_battery_percent = 15.0) : link([&] {
     ArdroneLinkOptions lo = link_to(eo.port_base);
     lo.lockstep = true;
     lo.low_battery_percent = low_battery_percent;
     return lo;
   }()) {
-    link.take_off();
+    take_off_end = link.take_off();
   }
 };
 
@@ -131,12 +132,10 @@ TEST(Lockstep, AFlightEndedByTheDronesStateStillLands) {
   eo.battery_percent = 50.1;  // 50 % at the take-off's check, which passes; below it as the drone climbs
   Drone drone(eo);
   LockstepLink up(eo, 50.0);
-  FlightOptions o;
-  o.duration_s = 5.0;
-  const FlightSummary s = fly(up.link, *missions::builtin("hover"), colibri::testing::drone_params(), o, nullptr);
-  up.link.land(5.0);
-  EXPECT_EQ(up.link.end_reason(), "low battery (49 %)");  // 50.1 % less the take-off's drain
-  EXPECT_EQ(s.cycles, 0u);
+  ASSERT_TRUE(up.take_off_end);
+  EXPECT_EQ(up.take_off_end->cause, EndCause::kBattery);
+  EXPECT_EQ(up.take_off_end->reason, "low battery (49 %) during take-off");  // 50.1 % less the take-off's drain
+  EXPECT_TRUE(up.link.land(5.0));
   EXPECT_EQ(drone.finish().landings, 1u);
 }
 

@@ -114,7 +114,8 @@ TEST(LogRow, CarriesTheFixAndTheTruthOnlyWhenThereAreSome) {
   const std::optional<VisualFix> fix = VisualFix{2.45, 0.9, 1.1};
   const std::optional<TruthState> none;
   const std::string ev = "push";
-  const LogRow r = log_row({nav, u, est, ref, fix, none, ev});
+  const std::optional<NavLinkInfo> link = NavLinkInfo{17, 2.503, "flying"};
+  const LogRow r = log_row({nav, u, est, ref, fix, none, ev, link});
   EXPECT_EQ(r.t, 2.5);
   EXPECT_EQ(r.u, u);
   EXPECT_TRUE(r.has_vis);
@@ -122,8 +123,13 @@ TEST(LogRow, CarriesTheFixAndTheTruthOnlyWhenThereAreSome) {
   EXPECT_TRUE(r.has_est && r.has_ref);
   EXPECT_FALSE(r.has_gt);
   EXPECT_EQ(r.event, "push");
-  const LogRow plain = log_row({nav, u, est, ref, std::nullopt, none, ev});
+  EXPECT_TRUE(r.has_link);
+  EXPECT_EQ(r.seq, 17u);
+  EXPECT_EQ(r.t_rx, 2.503);
+  EXPECT_EQ(r.state, "flying");
+  const LogRow plain = log_row({nav, u, est, ref, std::nullopt, none, ev, std::nullopt});
   EXPECT_FALSE(plain.has_vis);
+  EXPECT_FALSE(plain.has_link);
 }
 
 TEST(Estimator, StartsMovingAtTheNavdataVelocityRotatedIntoTheWorld) {

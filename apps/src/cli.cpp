@@ -25,6 +25,9 @@ int run(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
+  } catch (const CommandExit& e) {
+    std::cout << e.message << std::endl;
+    return e.status;
   } catch (const CLI::ParseError& e) {
     std::cerr << "colibri: " << e.what() << " (see --help)\n";
     return 2;

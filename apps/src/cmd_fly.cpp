@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,7 @@ struct FlyCommands {
   std::vector<double> real_box;
   CLI::App* flyc = nullptr;
   void add(CLI::App& app);
+  void run();
 };
 
 void FlyCommands::add(CLI::App& app) {
@@ -36,51 +38,98 @@ void FlyCommands::add(CLI::App& app) {
   flyc->add_option("--duration", real_opt.duration_s, "mission time flown, s (default: the mission's length)");
   flyc->add_option("--box", real_box, "xmin,xmax,ymin,ymax,zmin,zmax (m): outside, hover and land")->expected(6)->delimiter(',');
   flyc->add_flag("--lockstep", real_link.lockstep, "against `colibri emulate --lockstep` on 127.0.0.1: the same flight on every run, as fast as it computes");
-  flyc->callback([&] {
-    const Params p = read_params(real_params);
-    const auto mission = missions::load(real_mission);
-    if (flyc->count("--duration") == 0) real_opt.duration_s = mission->duration();
-    if (!real_box.empty()) {
-      real_opt.safety.box = flight::Box{Vec3(real_box[0], real_box[2], real_box[4]), Vec3(real_box[1], real_box[3], real_box[5])};
-    }
-    real_opt.vision_thread = !real_link.lockstep;  // lockstep: each image before the packet that announces it
-    real_opt.validate();
-    ensure_parent_dir(real_out);
-    static flight::ArdroneLink* active = nullptr;
-    flight::ArdroneLink link(real_link);
-    active = &link;
-    auto on_signal = [](int) {
-      if (active) active->stop();
-    };
-    std::signal(SIGINT, on_signal);
-    std::signal(SIGTERM, on_signal);
-    LogGroups groups = flight::flight_log_groups();
-    groups.gt = false;  // a real drone has no ground truth
-    LogWriter w(real_out, groups);
-    std::cerr << "fly: taking off\n";
-    link.take_off();
-    std::cerr << "fly: flying " << mission->name() << " for " << fmt(real_opt.duration_s, 1) << " s; Ctrl-C lands\n";
-    flight::FlightSummary sum;
-    try {
+  flyc->callback([&] { run(); });
+}
+
+// The exit status of each way a flight ends (README).
+int exit_status(flight::EndCause c) {
+  switch (c) {
+    case flight::EndCause::kCompleted: return 0;
+    case flight::EndCause::kStopped: return kExitStopped;
+    case flight::EndCause::kBox: return kExitBox;
+    case flight::EndCause::kEstimateLost: return kExitEstimateLost;
+    case flight::EndCause::kLinkLost: return kExitLinkLost;
+    case flight::EndCause::kBattery: return kExitBattery;
+    case flight::EndCause::kEmergency: return kExitEmergency;
+    case flight::EndCause::kTakeOff: return kExitTakeOff;
+    case flight::EndCause::kLinkEnded: return kExitLinkEnded;
+  }
+  return 1;
+}
+
+void FlyCommands::run() {
+  const Params p = read_params(real_params);
+  const auto mission = missions::load(real_mission);
+  if (flyc->count("--duration") == 0) real_opt.duration_s = mission->duration();
+  if (!real_box.empty()) {
+    real_opt.safety.box = flight::Box{Vec3(real_box[0], real_box[2], real_box[4]), Vec3(real_box[1], real_box[3], real_box[5])};
+    real_opt.safety.box->validate();
+    if (const auto out = flight::mission_outside_box(*real_opt.safety.box, *mission, real_opt.duration_s))
+      throw InputError("--box: " + *out + "; not taking off");
+  }
+  real_opt.vision_thread = !real_link.lockstep;  // lockstep: each image before the packet that announces it
+  real_opt.validate();
+  ensure_parent_dir(real_out);
+  static flight::ArdroneLink* active = nullptr;
+  flight::ArdroneLink link(real_link);
+  active = &link;
+  auto on_signal = [](int) {
+    if (active) active->stop();
+  };
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  LogGroups groups = flight::flight_log_groups();
+  groups.gt = false;   // a real drone has no ground truth
+  groups.link = true;  // but a sequence number, an arrival time and a state per sample
+  LogWriter w(real_out, groups);
+  // Taking off and landing: the navdata rows, with no command, estimate or reference.
+  const auto log_sample = [&](const flight::LinkSample& s) {
+    LogRow r;
+    r.t = s.nav.t;
+    r.nav = s.nav;
+    r.has_link = true;
+    r.seq = s.link.seq;
+    r.t_rx = s.link.t_rx;
+    r.state = s.link.state;
+    r.event = s.event;
+    if (!w.last_t() || r.t > *w.last_t()) w.write(r);
+  };
+  std::cerr << "fly: taking off; Ctrl-C lands\n";
+  std::optional<flight::FlightEnd> end;
+  flight::FlightSummary sum;
+  bool landed = false;
+  try {
+    end = link.take_off(15.0, log_sample);
+    if (end) w.write_event(link.now(), "end: " + end->reason);
+    if (!end) {
+      std::cerr << "fly: flying " << mission->name() << " for " << fmt(real_opt.duration_s, 1) << " s; Ctrl-C lands\n";
       sum = flight::fly(link, *mission, p, real_opt, &w);
-    } catch (...) {
-      link.land();
-      throw;
+      if (sum.end_cause != flight::EndCause::kCompleted) end = flight::FlightEnd{sum.end_cause, sum.end_reason};
     }
-    link.land();
-    if (!link.realtime())
-      std::cerr << "fly: note: no real-time scheduling for the control loop (needs CAP_SYS_NICE, or root); cycles may "
-                   "have waited for the video threads\n";
-    std::signal(SIGINT, SIG_DFL);
-    std::signal(SIGTERM, SIG_DFL);
-    active = nullptr;
+    // Navdata silent: the landing cannot be seen, and the drone's own watchdog lands it.
+    landed = link.land(end && end->cause == flight::EndCause::kLinkLost ? 3.0 : 10.0, log_sample);
+    if (!landed) w.write_event(link.now(), "landing not confirmed: the drone did not report landed");
     w.close();
-    const std::string reason = !link.end_reason().empty() ? link.end_reason() : sum.end_reason;
-    const auto ls = link.stats();
-    std::cout << (reason.empty() ? "flew " : "landed early (" + reason + "): flew ") << mission->name() << ": " << sum.cycles
-              << " cycles, " << sum.filter.fixes << " visual fixes from " << ls.images << " images, navdata lost " << ls.lost
-              << ", rejected " << ls.navdata_rejected << ", " << sum.safety_hovers << " safety hovers; wrote " << real_out << "\n";
-  });
+  } catch (...) {
+    link.land(3.0, log_sample);
+    w.close();  // the rows so far, readable, in place of the partial file
+    throw;
+  }
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  active = nullptr;
+  if (!link.realtime())
+    std::cerr << "fly: note: no real-time scheduling for the control loop (needs CAP_SYS_NICE, or root); cycles may "
+                 "have waited for the video threads\n";
+  const auto ls = link.stats();
+  std::cout << "flew " << mission->name() << ": " << sum.cycles << " cycles, " << sum.fixes_logged << " visual fixes from "
+            << sum.images << " images (" << ls.images << " received), navdata lost " << ls.lost << ", rejected " << ls.navdata_rejected
+            << ", " << sum.safety_hovers << " cycles of safety hover, " << ls.silence_hovers << " hovers on navdata silence; wrote "
+            << real_out << "\n";
+  const std::string landing = landed ? "landed" : "landing not confirmed (no navdata)";
+  if (end) throw CommandExit{exit_status(end->cause), "ended early: " + end->reason + "; " + landing};
+  if (!landed) throw CommandExit{kExitNotLanded, "mission flown; " + landing};
+  std::cout << "mission flown to its end; landed\n";
 }
 
 }  // namespace

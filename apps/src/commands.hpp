@@ -34,6 +34,27 @@ InputRecord hashed_input(const std::string& path);
 /// work and the hashes are of what was read.
 std::vector<FlightLog> read_hashed_logs(const std::vector<std::string>& paths, std::vector<InputRecord>& inputs);
 
+/// Exit statuses beyond 0 (success), 1 (failure) and 2 (bad usage or input); README's table.
+enum ExitStatus : int {
+  kExitRefused = 3,        ///< ident: the data cannot support a model worth writing (--force writes it)
+  kExitStopped = 10,       ///< fly: Ctrl-C or SIGTERM; landed
+  kExitBox = 11,           ///< fly: the estimate left the box
+  kExitEstimateLost = 12,  ///< fly: the estimate stayed lost
+  kExitLinkLost = 13,      ///< fly: navdata silent
+  kExitBattery = 14,       ///< fly: low battery
+  kExitEmergency = 15,     ///< fly: the drone's emergency
+  kExitTakeOff = 16,       ///< fly: no steady flight after take-off
+  kExitLinkEnded = 17,     ///< fly: the emulator went away (lockstep)
+  kExitNotLanded = 18,     ///< fly: the mission flew, but the landing was not confirmed
+};
+
+/// Thrown by a command to end with `status`, after printing `message` (one line, on stdout) as
+/// the last thing it says; cli.cpp maps it.
+struct CommandExit {
+  int status;
+  std::string message;
+};
+
 /// A group G (its options as members, `cmdline`, and add(app) registering its subcommands) made
 /// and registered; the pointer owns it.
 template <class G>

@@ -19,6 +19,8 @@ bool SimLink::receive(flight::LinkInput& in) {
     in.truth = sim_.truth();
     return true;
   }
+  in = flight::LinkInput{};
+  in.t = sim_.time();
   return false;
 }
 

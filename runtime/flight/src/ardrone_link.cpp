@@ -91,9 +91,10 @@ void ArdroneLink::sync() {
 }
 
 bool ArdroneLink::repeat_until(double deadline, double every_s, const std::function<void()>& send,
-                               const std::function<bool(const Nav&)>& done) {
-  Nav n{};
+                               const std::function<bool(const Nav&)>& done, const std::function<bool()>& abort) {
+  std::vector<Nav> got;
   while (now() < deadline) {
+    if (abort && abort()) return false;
     {
       std::lock_guard lk(at_mutex_);
       send();
@@ -102,9 +103,10 @@ bool ArdroneLink::repeat_until(double deadline, double every_s, const std::funct
     // per every_s of wall time. Before, the wake-up repeats.
     const bool per_packet = o_.lockstep && handed_on_;
     const double next = per_packet ? deadline : now() + every_s;
-    while (now() < next)
-      if (wait_nav(next - now(), &n)) {
-        if (done(n)) return true;
+    while (now() < next && !(abort && abort()))
+      if (wait_nav(next - now(), &got)) {
+        for (const Nav& n : got)
+          if (done(n)) return true;
         if (per_packet) break;
       }
   }
@@ -138,6 +140,7 @@ void ArdroneLink::send_pcmd_locked(double t) {
 void ArdroneLink::navdata_loop() {
   if (!request_realtime()) realtime_ = false;
   NavdataStream stream;
+  DroneClock clock;
   while (!quit_) {
     auto d = nav_sock_->receive(0.05);
     if (!d) continue;
@@ -154,11 +157,15 @@ void ArdroneLink::navdata_loop() {
     // Drone time to link time: the smallest arrival - drone time seen is the least-delayed packet.
     double t = arrival;
     if (p->drone_time_s) {
-      if (!o_.lockstep) clock_offset_ = std::min(clock_offset_, arrival - *p->drone_time_s);
-      t = *p->drone_time_s + clock_offset_;
+      const double drone = clock.unwrap(*p->drone_time_s);
+      if (!o_.lockstep) clock_offset_ = std::min(clock_offset_, arrival - drone);
+      // Microseconds, the drone clock's resolution: no float noise in the log's times.
+      t = std::round((drone + clock_offset_) * 1e6) / 1e6;
     }
     if (have_nav_ && !(t > last_nav_.t)) t = last_nav_.t + 1e-6;
-    Nav n{arrival, t, to_nav_sample(*p->demo, t), p->state, p->demo->battery_percent, p->sequence, p->demo->num_frames};
+    if (!(t > event_floor_)) t = event_floor_ + 1e-6;  // late after a silence: after its event
+    Nav n{arrival, t, to_nav_sample(*p->demo, t), p->state, p->demo->battery_percent, p->sequence, p->demo->num_frames,
+          drone_state_name(p->state, p->demo->control_state)};
     last_nav_ = n;
     have_nav_ = true;
     nav_q_.push_back(n);
@@ -212,57 +219,95 @@ void ArdroneLink::keepalive_loop() {
   }
 }
 
-bool ArdroneLink::wait_nav(double timeout_s, Nav* out) {
+bool ArdroneLink::wait_nav(double timeout_s, std::vector<Nav>* out) {
   sync();
   std::unique_lock lk(mutex_);
+  out->clear();
   if (!cv_.wait_for(lk, std::chrono::duration<double>(timeout_s), [&] { return !nav_q_.empty() || quit_; }) || nav_q_.empty())
     return false;
-  *out = nav_q_.back();
+  out->assign(nav_q_.begin(), nav_q_.end());
   nav_q_.clear();
   if (o_.lockstep) image_q_.clear();  // nobody flies on these (connecting, taking off, landing)
-  unsynced_ = out->sequence;
+  unsynced_ = out->back().sequence;
   handed_on_ = true;
   return true;
 }
 
-void ArdroneLink::take_off(double timeout_s) {
+std::optional<FlightEnd> ArdroneLink::take_off(double timeout_s, const SampleSink& sink) {
   // A drone that would land again at once, or cannot fly, is not taken off.
-  Nav n0;
-  if (!wait_nav(o_.connect_timeout_s, &n0)) throw std::runtime_error("AR.Drone at " + o_.host + ": no navdata before take-off");
+  std::vector<Nav> got;
+  if (!wait_nav(o_.connect_timeout_s, &got)) throw std::runtime_error("AR.Drone at " + o_.host + ": no navdata before take-off");
+  const Nav n0 = got.back();
   const std::string refuse = "AR.Drone at " + o_.host + ": not taking off: ";
   if (n0.state & kStateEmergency) throw std::runtime_error(refuse + "the drone is in its emergency state");
   if (n0.state & kStateLowBattery) throw std::runtime_error(refuse + "the drone reports a low battery (" + std::to_string(n0.battery) + " %)");
   if (static_cast<double>(n0.battery) < o_.low_battery_percent)
     throw std::runtime_error(refuse + "battery " + std::to_string(n0.battery) + " %, below the " + format_double(o_.low_battery_percent) +
                              " % at which a flight lands");
+  if (sink)
+    for (std::size_t i = 0; i < got.size(); ++i) sink(sample(got[i], i + 1 == got.size() ? "take-off" : ""));
   {
     std::lock_guard lk(at_mutex_);
     send_commands(at_->ftrim());
   }
-  double steady_since = -1.0, z_ref = 0.0;
+  // From the first command on, Ctrl-C and the link's failsafes end the take-off: land() follows.
+  std::optional<FlightEnd> why;
+  double steady_since = -1.0, z_ref = 0.0, last_arrival = now();
   const auto steady = [&](const Nav& n) {
-    if (!(n.state & kStateFlying) || n.s.z < 0.3) {
+    last_arrival = n.arrival;
+    const bool low = (n.state & kStateLowBattery) || static_cast<double>(n.battery) < o_.low_battery_percent;
+    if (n.state & kStateEmergency) why = FlightEnd{EndCause::kEmergency, "the drone reports an emergency during take-off"};
+    else if (low) why = FlightEnd{EndCause::kBattery, "low battery (" + std::to_string(n.battery) + " %) during take-off"};
+    bool ok = false;
+    if (why) {
+    } else if (!(n.state & kStateFlying) || n.s.z < 0.3) {
       steady_since = -1.0;
-      return false;
+    } else {
+      if (steady_since < 0 || std::abs(n.s.z - z_ref) > 0.05) steady_since = n.t, z_ref = n.s.z;
+      ok = n.t - steady_since >= 1.0;
     }
-    if (steady_since < 0 || std::abs(n.s.z - z_ref) > 0.05) steady_since = n.t, z_ref = n.s.z;
-    return n.t - steady_since >= 1.0;
+    if (sink) sink(sample(n, ok && !why ? "flying" : ""));
+    return ok || why.has_value();
   };
-  if (!repeat_until(now() + timeout_s, kCommandPeriod, [&] { send_commands(at_->ref(true)); }, steady))
-    throw std::runtime_error("AR.Drone at " + o_.host + ": not flying steadily within " + format_double(timeout_s) + " s of take-off");
+  const auto abort = [&] {
+    if (stop_) why = FlightEnd{EndCause::kStopped, "stopped (interrupt or terminate signal) during take-off"};
+    else if (!o_.lockstep && now() - last_arrival > o_.navdata_land_s)
+      why = FlightEnd{EndCause::kLinkLost, "navdata silent for " + format_double(o_.navdata_land_s) + " s during take-off"};
+    return why.has_value();
+  };
+  const bool done = repeat_until(now() + timeout_s, kCommandPeriod, [&] { send_commands(at_->ref(true)); }, steady, abort);
+  if (!done && !why) why = FlightEnd{EndCause::kTakeOff, "not flying steadily within " + format_double(timeout_s) + " s of take-off"};
   std::lock_guard lk(mutex_);
-  nav_q_.clear();
-  image_q_.clear();
+  if (!why) {
+    nav_q_.clear();
+    image_q_.clear();
+  }
+  return why;
 }
 
-void ArdroneLink::land(double timeout_s) {
+bool ArdroneLink::land(double timeout_s, const SampleSink& sink) {
   {
     std::lock_guard lk(at_mutex_);
     u_.setZero();
     hover_ = true;
   }
-  repeat_until(now() + timeout_s, kCommandPeriod, [&] { send_commands(at_->ref(false)); },
-               [](const Nav& n) { return !(n.state & kStateFlying); });
+  bool first = true;
+  const auto landed = [&](const Nav& n) {
+    const bool down = !(n.state & kStateFlying);
+    if (sink) sink(sample(n, down ? "landed" : first ? "landing" : ""));
+    first = false;
+    return down;
+  };
+  return repeat_until(now() + timeout_s, kCommandPeriod, [&] { send_commands(at_->ref(false)); }, landed);
+}
+
+bool ArdroneLink::end_with(LinkInput& in, EndCause cause, std::string reason) {
+  end_ = FlightEnd{cause, std::move(reason)};
+  in = LinkInput{};
+  in.t = o_.lockstep ? last_nav_.t : now();  // lockstep: the emulator's clock stands between packets
+  in.event = std::move(pending_event_);
+  pending_event_.clear();
+  return false;
 }
 
 bool ArdroneLink::receive(LinkInput& in) {
@@ -274,19 +319,14 @@ bool ArdroneLink::receive(LinkInput& in) {
   sync();
   std::unique_lock lk(mutex_);
   for (;;) {
-    if (stop_) {
-      end_reason_ = "stopped (interrupt or terminate signal)";
-      return false;
-    }
+    if (stop_) return end_with(in, EndCause::kStopped, "stopped (interrupt or terminate signal)");
     cv_.wait_for(lk, std::chrono::milliseconds(20), [&] { return !nav_q_.empty() || !image_q_.empty() || stop_.load(); });
     const double t = now();
     // Lockstep: a packet goes after the frames it announces (a frame still on its way holds it).
     if (o_.lockstep && image_q_.empty() && !nav_q_.empty() && video_ && nav_q_.front().frames > video_frame_) {
       const std::uint32_t frame = nav_q_.front().frames;
-      if (t - nav_q_.front().arrival > o_.lockstep_timeout_s) {
-        end_reason_ = "lockstep: video frame " + std::to_string(frame) + " never came";
-        return false;
-      }
+      if (t - nav_q_.front().arrival > o_.lockstep_timeout_s)
+        return end_with(in, EndCause::kLinkEnded, "lockstep: video frame " + std::to_string(frame) + " never came");
       cv_.wait_for(lk, std::chrono::milliseconds(20), [&] { return video_frame_ >= frame || stop_.load(); });
       continue;
     }
@@ -300,20 +340,16 @@ bool ArdroneLink::receive(LinkInput& in) {
       const Nav n = nav_q_.front();
       nav_q_.pop_front();
       unsynced_ = n.sequence;  // answered (lockstep) even when it ends the flight: landing follows
-      if ((n.state & kStateLowBattery) || static_cast<double>(n.battery) < o_.low_battery_percent) {
-        end_reason_ = "low battery (" + std::to_string(n.battery) + " %)";
-        return false;
-      }
-      if (n.state & kStateEmergency) {
-        end_reason_ = "the drone reports an emergency";
-        return false;
-      }
+      if ((n.state & kStateLowBattery) || static_cast<double>(n.battery) < o_.low_battery_percent)
+        return end_with(in, EndCause::kBattery, "low battery (" + std::to_string(n.battery) + " %)");
+      if (n.state & kStateEmergency) return end_with(in, EndCause::kEmergency, "the drone reports an emergency");
       if (hover_only_) {
         hover_only_ = false;
         add_event(pending_event_, "navdata back: resume");
       }
       in.t = n.t;
       in.nav = n.s;
+      in.link = NavLinkInfo{n.sequence, n.arrival, n.state_name};
       delivered_arrival_ = n.arrival;
       in.event = std::move(pending_event_);
       pending_event_.clear();
@@ -322,27 +358,29 @@ bool ArdroneLink::receive(LinkInput& in) {
     // Nothing came: the navdata failsafes. In lockstep the emulator waits for us, so silence only
     // means it has gone.
     if (o_.lockstep) {
-      if (have_nav_ && t - last_nav_.arrival > o_.lockstep_timeout_s) {
-        end_reason_ = "lockstep: no navdata from the emulator for " + format_double(o_.lockstep_timeout_s) + " s";
-        return false;
-      }
+      if (have_nav_ && t - last_nav_.arrival > o_.lockstep_timeout_s)
+        return end_with(in, EndCause::kLinkEnded, "lockstep: no navdata from the emulator for " + format_double(o_.lockstep_timeout_s) + " s");
       cv_.wait_for(lk, std::chrono::milliseconds(20));
       continue;
     }
     const double silent = have_nav_ ? t - last_nav_.t : 0.0;
-    if (silent > o_.navdata_land_s) {
-      end_reason_ = "navdata silent for " + format_double(o_.navdata_land_s) + " s";
-      return false;
-    }
+    if (silent > o_.navdata_land_s)
+      return end_with(in, EndCause::kLinkLost, "navdata silent for " + format_double(o_.navdata_land_s) + " s");
     if (silent > o_.navdata_hover_s && !hover_only_) {
       hover_only_ = true;
-      add_event(pending_event_, "navdata silent: hover");
+      ++stats_.silence_hovers;
       lk.unlock();
       {
         std::lock_guard al(at_mutex_);
         send_pcmd_locked(now());
       }
       lk.lock();
+      // Handed on now, alone: the log has it when it happened, whether navdata come back or not.
+      in.t = event_floor_ = now();
+      add_event(pending_event_, "navdata silent: hover");
+      in.event = std::move(pending_event_);
+      pending_event_.clear();
+      return true;
     }
   }
 }

@@ -169,7 +169,6 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
   // Fixes whose images were taken while the mark is to be hidden (mission time) never reach the filter.
   auto hidden = [&](double t_capture) { return o.vision_off && o.vision_off->contains(t_capture - *t0); };
   std::string link_events;  // the link's events, logged with the next row
-  bool completed = false;
   // A visual fix, from an image or from the link: fused, and logged with the next row.
   auto fuse = [&](const VisualFix& fix) {
     est.add_fix(fix);
@@ -187,8 +186,20 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
   };
   std::optional<VisionWorker> worker;
   if (o.vision_thread && cam && mark) worker.emplace(*cam, *mark, o.vision);
-  while (link.receive(in)) {
-    add_event(link_events, in.event);
+  bool ended = false;  // by the link, not by the mission or the safety
+  for (;;) {
+    if (!link.receive(in)) {
+      ended = true;
+      break;
+    }
+    // An event without navdata (the link gone silent): logged now, not with a row that may never come.
+    if (!in.nav && !in.event.empty() && log) {
+      add_event(link_events, in.event);
+      log->write_event(in.t, link_events);
+      link_events.clear();
+    } else {
+      add_event(link_events, in.event);
+    }
     if (in.image && t0) {
       if (!cam || !mark) throw InputError(p.source + ": images need the camera and marker sections");
       const NavSample att = est.attitude_at(in.image->t_capture);
@@ -228,19 +239,25 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     link.send(nav.t, c.u);
     est.sent(nav.t, c.u);
     ++sum.cycles;
-    if (log) log->write(log_row({nav, c.u, x, ref.x, logged_fix, in.truth, ev}));
+    if (log) log->write(log_row({nav, c.u, x, ref.x, logged_fix, in.truth, ev, in.link}));
+    if (logged_fix) ++sum.fixes_logged;
     logged_fix.reset();
     if (in.truth && tm >= o.score_after_s) score.add(ref.x, *in.truth, any);
     if (!v.end.empty()) {
       sum.end_reason = v.end;
+      sum.end_cause = v.end_box ? EndCause::kBox : EndCause::kEstimateLost;
       break;
     }
-    if (tm >= o.duration_s) {
-      completed = true;
-      break;
-    }
+    if (tm >= o.duration_s) break;
   }
-  if (!completed && sum.end_reason.empty()) sum.end_reason = "the link ended";
+  if (ended) {
+    const FlightEnd e = link.end();
+    sum.end_cause = e.cause;
+    sum.end_reason = e.reason;
+    add_event(link_events, in.event);
+    add_event(link_events, "end: " + e.reason);
+    if (log && log->last_t()) log->write_event(in.t, link_events);
+  }
   sum.safety_hovers = safety.hovers();
   sum.tracking_rmse = score.rmse();
   sum.tracking_max = score.max();

@@ -1,6 +1,8 @@
 // The safety stage (safety.hpp).
 #include "colibri/flight/safety.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 
 #include "colibri/core/error.hpp"
@@ -10,6 +12,24 @@ namespace colibri::flight {
 
 void Box::validate() const {
   if (!(min.array() < max.array()).all()) throw InputError("--box: each min must be below its max");
+}
+
+std::optional<std::string> mission_outside_box(const Box& box, const missions::Mission& m, double duration_s) {
+  auto at = [](const Vec3& p) {
+    std::string s = "(";
+    s += format_fixed(p(0), 2);
+    for (int k = 1; k < 3; ++k) s.append(", ").append(format_fixed(p(k), 2));
+    return s.append(") m");
+  };
+  const Vec3 start = m.at(0.0).x.head<3>();
+  if (!box.contains(start)) return "the mission's start point " + at(start) + " is outside the box";
+  const int steps = static_cast<int>(std::ceil(duration_s / 0.05));
+  for (int i = 1; i <= steps; ++i) {
+    const double t = std::min(duration_s, 0.05 * i);
+    const Vec3 p = m.at(t).x.head<3>();
+    if (!box.contains(p)) return "the mission's reference leaves the box at " + format_fixed(t, 2) + " s, at " + at(p);
+  }
+  return std::nullopt;
 }
 
 void SafetyOptions::validate() const {
@@ -37,6 +57,7 @@ SafetyVerdict Safety::check(double t, const Vec8& x, double position_std) {
   v.hover = v.lost;
   if (o_.box && finite && !o_.box->contains(x.head<3>())) {
     v.hover = true;
+    v.end_box = true;
     v.end = "outside the box at (" + format_fixed(x(0), 2) + ", " + format_fixed(x(1), 2) + ", " + format_fixed(x(2), 2) + ") m: hover, land";
   }
   return v;

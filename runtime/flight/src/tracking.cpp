@@ -34,6 +34,12 @@ LogRow log_row(const CycleRecord& c) {
     row.gt = c.truth->s;
   }
   row.event = c.event;
+  if (c.link) {
+    row.has_link = true;
+    row.seq = c.link->seq;
+    row.t_rx = c.link->t_rx;
+    row.state = c.link->state;
+  }
   return row;
 }
 

@@ -11,6 +11,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -47,7 +48,17 @@ struct ArdroneLinkOptions {
 struct ArdroneLinkStats {
   std::uint64_t navdata = 0, navdata_rejected = 0, lost = 0, reordered = 0, duplicates = 0;
   std::uint64_t images = 0, video_errors = 0, at_datagrams = 0;
+  std::uint64_t silence_hovers = 0;  ///< hovers commanded on navdata silence
 };
+
+/// One navdata packet outside the mission (taking off, landing), for the log: the sample on the
+/// link's clock, how it came, and what happened with it (empty, or "take-off", "landed", ...).
+struct LinkSample {
+  NavSample nav;
+  NavLinkInfo link;
+  std::string event;
+};
+using SampleSink = std::function<void(const LinkSample&)>;
 
 class ArdroneLink : public Link {
  public:
@@ -57,21 +68,24 @@ class ArdroneLink : public Link {
   explicit ArdroneLink(const ArdroneLinkOptions& o);
   ~ArdroneLink() override;
 
-  /// Flat trim, then take-off; returns once the drone reports flying and holds its height for
-  /// 1 s. Throws std::runtime_error, sending nothing, when the drone is in its emergency state,
-  /// reports a low battery or has less than low_battery_percent; and if it is not flying within
-  /// timeout_s.
-  void take_off(double timeout_s = 15.0);
-  /// Lands and waits (up to timeout_s) for the drone to report landed.
-  void land(double timeout_s = 10.0);
+  /// Flat trim, then take-off; returns nothing once the drone reports flying and holds its height
+  /// for 1 s. Else returns why, at once, without waiting for the flight: stop() (Ctrl-C), the
+  /// drone's emergency or low battery, navdata silent for navdata_land_s, or no steady flight
+  /// within timeout_s; land() follows. Every packet goes to `sink` (the log). Throws
+  /// std::runtime_error, sending nothing, when the drone is in its emergency state, reports a low
+  /// battery or has less than low_battery_percent before take-off.
+  std::optional<FlightEnd> take_off(double timeout_s = 15.0, const SampleSink& sink = {});
+  /// Lands: sends land until the drone reports landed (true) or timeout_s passes (false: the
+  /// landing is not confirmed). Not interrupted by stop(). Every packet goes to `sink`.
+  bool land(double timeout_s = 10.0, const SampleSink& sink = {});
 
   bool receive(LinkInput& in) override;  ///< false once a failsafe or stop() ends the flight
   void send(double t, const Vec4& u) override;
 
   /// Ends the flight at the next receive() (safe from a signal handler).
   void stop() { stop_ = true; }
-  /// Why receive() returned false (empty while flying).
-  const std::string& end_reason() const { return end_reason_; }
+  /// Why receive() returned false (kCompleted and empty while flying).
+  FlightEnd end() const override { return end_; }
   ArdroneLinkStats stats() const;
   /// Whether the navdata and control threads got real-time scheduling (see request_realtime).
   bool realtime() const { return realtime_; }
@@ -90,7 +104,11 @@ class ArdroneLink : public Link {
     std::uint32_t battery;
     std::uint32_t sequence;
     std::uint32_t frames;  // the last video frame sent before it (lockstep)
+    std::string state_name;  // kDroneStates
   };
+  LinkSample sample(const Nav& n, std::string event) const { return {n.s, {n.sequence, n.arrival, n.state_name}, std::move(event)}; }
+  /// receive()'s end: why, and what the caller learns with it.
+  bool end_with(LinkInput& in, EndCause cause, std::string reason);
   ArdroneLinkOptions o_;
   std::chrono::steady_clock::time_point t0_;
   ardrone::Endpoint drone_nav_, drone_at_;  // the drone's navdata and AT ports
@@ -114,8 +132,9 @@ class ArdroneLink : public Link {
   Vec4 u_ = Vec4::Zero();
   bool hover_ = true;
   double last_sent_ = -1.0;
-  std::string end_reason_;
+  FlightEnd end_;
   std::string pending_event_;
+  double event_floor_ = -1e300;  // link time of the last event handed on alone: later samples come after it
   double delivered_arrival_ = -1.0;  // arrival of the navdata receive() handed on last
   std::vector<double> latencies_;
   bool realtime_asked_ = false;
@@ -134,10 +153,13 @@ class ArdroneLink : public Link {
   /// Lockstep: the answer to the packet handed on last is complete.
   void sync();
   void keepalive_loop();
-  bool wait_nav(double timeout_s, Nav* out);
-  /// Calls send (under the AT lock) every every_s until a navdata sample satisfies done; false
-  /// when deadline (link clock) passes first.
-  bool repeat_until(double deadline, double every_s, const std::function<void()>& send, const std::function<bool(const Nav&)>& done);
+  /// Waits for navdata: every packet queued since the last call, oldest first.
+  bool wait_nav(double timeout_s, std::vector<Nav>* out);
+  /// Calls send (under the AT lock) every every_s until a navdata sample satisfies done (each
+  /// packet is given to done, in order); false when deadline (link clock) passes first, or
+  /// `abort` says so.
+  bool repeat_until(double deadline, double every_s, const std::function<void()>& send, const std::function<bool(const Nav&)>& done,
+                    const std::function<bool()>& abort = {});
 };
 
 }  // namespace colibri::flight

@@ -21,6 +21,30 @@
 
 namespace colibri::flight {
 
+/// How a navdata sample came over a drone's link: the log's link group.
+struct NavLinkInfo {
+  std::uint32_t seq = 0;  ///< the packet's sequence number
+  double t_rx = 0.0;      ///< s, its arrival, link clock
+  std::string state;      ///< the drone's state (kDroneStates)
+};
+
+/// Why a flight ended. The command line gives each its own exit status (README).
+enum class EndCause {
+  kCompleted,     ///< the mission flew to its end
+  kStopped,       ///< an interrupt or terminate signal (Ctrl-C)
+  kBox,           ///< the estimate left the box
+  kEstimateLost,  ///< the estimate stayed lost (no mark) until the safety landed
+  kLinkLost,      ///< navdata silent: the link's failsafe
+  kBattery,       ///< low battery
+  kEmergency,     ///< the drone reports an emergency
+  kTakeOff,       ///< no steady flight after take-off
+  kLinkEnded,     ///< the backend ended (a simulation's or replay's end, the emulator gone in lockstep)
+};
+struct FlightEnd {
+  EndCause cause = EndCause::kCompleted;
+  std::string reason;  ///< for people: what happened, with its figures
+};
+
 /// What arrived from the vehicle since the last receive().
 struct LinkInput {
   double t = 0.0;                     ///< s, link time of arrival
@@ -32,6 +56,7 @@ struct LinkInput {
   };
   std::optional<Image> image;         ///< a front-camera image, for the marker vision
   std::optional<TruthState> truth;    ///< ground truth, when the backend knows it (simulation)
+  std::optional<NavLinkInfo> link;    ///< with nav, from a drone's link
   std::string event;                  ///< what the link did (a failsafe), for the log's event column
 };
 
@@ -42,10 +67,13 @@ void add_event(std::string& events, std::string_view e);
 class Link {
  public:
   virtual ~Link() = default;
-  /// Waits for the next input; false when the link has ended.
+  /// Waits for the next input; false when the link has ended, with in.t the link time then and
+  /// in.event what happened since the last input.
   virtual bool receive(LinkInput& in) = 0;
   /// Sends u (each in [-1, 1]) at link time t; in force until the next one.
   virtual void send(double t, const Vec4& u) = 0;
+  /// Why receive() returned false.
+  virtual FlightEnd end() const { return {EndCause::kLinkEnded, "the link ended"}; }
 };
 
 /// Per axis group, act on the state predicted over the group's input delay and on the reference
@@ -97,13 +125,16 @@ struct FlightSummary {
   Vec4 tracking_max = Vec4::Zero();
   std::uint64_t scored_cycles = 0;
   std::uint64_t scored_saturated = 0;  ///< of those, cycles with any command saturated
-  /// Why the flight ended before its mission did: empty when it flew the whole mission.
+  std::uint64_t fixes_logged = 0;    ///< visual fixes in the log's rows (one a row: fewer than fused when two came in one cycle)
+  /// Why the flight ended before its mission did: empty, and kCompleted, when it flew it all.
   std::string end_reason;
+  EndCause end_cause = EndCause::kCompleted;
 };
 
 /// Flies mission m over the link for o.duration_s: per navdata sample, predict and update the
 /// filter, fuse any fix, compute eq. (12) on the (delay-compensated) estimate, saturate, check the
 /// safety, send, and log the row (every column group but vis, which is written when a fix arrives).
+/// An event with no navdata sample (a link gone silent, the link's end) is logged as an event row.
 /// Needs the `model`, `filter` and `controller` sections of p.
 FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const FlightOptions& o, LogWriter* log);
 

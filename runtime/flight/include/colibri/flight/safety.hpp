@@ -8,6 +8,7 @@
 #include <string>
 
 #include "colibri/core/types.hpp"
+#include "colibri/missions/mission.hpp"
 
 namespace colibri::flight {
 
@@ -17,6 +18,10 @@ struct Box {
   bool contains(const Vec3& p_w) const { return (p_w.array() >= min.array()).all() && (p_w.array() <= max.array()).all(); }
   void validate() const;  ///< throws InputError unless each min lies below its max
 };
+
+/// Where the mission leaves the box before it is flown: the start point (the take-off spot at the
+/// mission's first height) and the reference every 0.05 s up to duration_s; empty when inside.
+std::optional<std::string> mission_outside_box(const Box& box, const missions::Mission& m, double duration_s);
 
 struct SafetyOptions {
   /// m: a horizontal position standard deviation above this commands a hover (all zeros).
@@ -33,6 +38,7 @@ struct SafetyVerdict {
   bool hover = false;  ///< lost, or outside the box: command all zeros
   std::string event;   ///< a hover begun or ended, for the log's event column
   std::string end;     ///< non-empty: end the flight (land), and why
+  bool end_box = false;  ///< the end is the box's (else, with end, the lost estimate's)
 };
 
 class Safety {

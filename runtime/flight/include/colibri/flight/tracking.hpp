@@ -8,6 +8,7 @@
 
 #include "colibri/core/flight_log.hpp"
 #include "colibri/core/types.hpp"
+#include "colibri/flight/runtime.hpp"
 
 namespace colibri::flight {
 
@@ -36,6 +37,7 @@ struct CycleRecord {
   const std::optional<VisualFix>& fix;
   const std::optional<TruthState>& truth;
   const std::string& event;
+  const std::optional<NavLinkInfo>& link;
 };
 LogRow log_row(const CycleRecord& c);
 
