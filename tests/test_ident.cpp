@@ -2,7 +2,9 @@
 // sample period; with altitude outliers, within 5 % thanks to the robust loss.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 
 #include "colibri/core/error.hpp"
 #include "colibri/ident/identify.hpp"
@@ -141,6 +143,74 @@ TEST(Ident, SegmentsNeverSpanAGap) {
   ASSERT_EQ(segs.size(), 2u);
   EXPECT_EQ(segs[0].t.size(), 50u);
   EXPECT_NEAR(segs[1].yaw.back() - segs[1].yaw.front(), 0.002 * 49, 1e-9);
+}
+
+TEST(Ident, SegmentsLeaveOutTheFirmwaresTakeOffAndLandingAndCutAtLostPackets) {
+  FlightLog log;
+  log.groups.link = true;
+  for (int i = 0; i < 100; ++i) {
+    LogRow r;
+    r.t = i * 0.005;
+    r.has_link = true;
+    r.seq = static_cast<std::uint32_t>(i < 60 ? i : i + 1);  // one packet lost after row 59, its time step regular
+    r.state = i < 10 ? "taking-off" : i < 40 ? "flying" : i < 80 ? "hovering" : "landing";
+    log.rows.push_back(r);
+  }
+  const auto segs = ident::make_segments({log}, 0.0, 1.5, 10);
+  ASSERT_EQ(segs.size(), 2u);
+  EXPECT_EQ(segs[0].t.front(), 10 * 0.005);
+  EXPECT_EQ(segs[0].t.size(), 50u);  // rows 10-59
+  EXPECT_EQ(segs[1].t.size(), 20u);  // rows 60-79
+}
+
+TEST(Ident, RefusesArrivalTimesUnlessForced) {
+  // GIVEN an identification flight whose times are those of a capture's arrivals: 5 % of the
+  // packets 13 ms late and the next ones bunched behind them, as Wi-Fi and a loaded machine give
+  TempDir dir;
+  FlightLog log = excitation_flight(default_truth(), 5, 0.0, dir);
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  double last = -1.0;
+  for (LogRow& r : log.rows) {
+    const double x = u01(rng);
+    r.t = std::max(last + (x < 0.05 ? 5e-5 : 1e-6), r.t + (x > 0.95 ? 0.013 : 0.001));
+    last = r.t;
+  }
+  // WHEN identified, THEN refused, naming the log and what its times do
+  try {
+    ident::identify({log}, ident::IdentOptions{});
+    FAIL();
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("t is not a sampling clock: "), std::string::npos) << m;
+    EXPECT_NE(m.find("are under half the median period"), std::string::npos) << m;
+  }
+  ident::IdentOptions forced;
+  forced.force = true;
+  EXPECT_NO_THROW(ident::identify({log}, forced));
+}
+
+TEST(Ident, AFitThatExplainsNothingIsRefusedAndNotWritten) {
+  // GIVEN a flight whose commands are played backwards: as exciting as before, and unrelated to
+  // what the drone did
+  TempDir dir;
+  FlightLog log = read_log(std::string(COLIBRI_SOURCE_DIR) + "/datasets/excite_ardrone_seed2_60s.csv");
+  std::vector<Vec4> u;
+  for (const LogRow& r : log.rows) u.push_back(r.u);
+  for (std::size_t i = 0; i < log.rows.size(); ++i) log.rows[i].u = u[u.size() - 1 - i];
+  write_log(dir / "backwards.csv", log);
+  // WHEN identified, THEN exit 3 with the first reason on the last line, and no file
+  const auto r = colibri::testing::run_colibri("ident " + (dir / "backwards.csv").string() + " --out " + (dir / "m.yaml").string(), dir.path());
+  EXPECT_EQ(r.status, 3) << r.out << r.err;
+  EXPECT_NE(r.out.find("\nident: refused to write " + (dir / "m.yaml").string() + ": "), std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("colibri: ident: the z fit on the training logs is -"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "m.yaml"));
+  // and with --force it is written, and says why it should not have been
+  const auto f = colibri::testing::run_colibri("ident " + (dir / "backwards.csv").string() + " --force --out " + (dir / "m.yaml").string(), dir.path());
+  EXPECT_EQ(f.status, 0) << f.err;
+  const Params p = read_params(dir / "m.yaml");
+  ASSERT_FALSE(p.meta.warnings.empty());
+  EXPECT_EQ(p.meta.warnings.front().rfind("written with --force: ", 0), 0u) << p.meta.warnings.front();
 }
 
 TEST(Ident, TheFitAndTheRuntimeReadTheSameCommandAtSampleBoundaries) {

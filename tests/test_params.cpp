@@ -22,6 +22,7 @@ TEST(Params, DefaultsRoundTripExactly) {
   p.meta.created = "2026-01-01T00:00:00Z";
   p.meta.inputs.push_back({"flight.csv", std::string(64, 'a')});
   p.meta.figures.emplace_back("fit_vx", 97.25);
+  p.meta.warnings = {"written with --force: the z fit on the training logs is -196 %", "a: b"};
   p.sim->pushes.push_back(Push{12.5, Vec3(0.5, 0, 0)});
   p.sim->camera.occluder_w = {Vec3(1, -0.2, 0.8), Vec3(1, 0.2, 0.8), Vec3(1, 0.2, 1.4), Vec3(1, -0.2, 1.4)};
   const std::string text = emit_params(p);
@@ -32,6 +33,8 @@ TEST(Params, DefaultsRoundTripExactly) {
   EXPECT_EQ(q.sim->ardrone.euler_angle_max, p.sim->ardrone.euler_angle_max);
   ASSERT_EQ(q.meta.figures.size(), 1u);
   EXPECT_EQ(q.meta.figures[0].second, 97.25);
+  EXPECT_EQ(q.meta.warnings, p.meta.warnings);
+  EXPECT_EQ(emit_params(default_params()).find("warnings"), std::string::npos);  // none, no key
   ASSERT_EQ(q.sim->pushes.size(), 1u);
   EXPECT_EQ(q.sim->pushes[0].dv_w(0), 0.5);
 }

@@ -24,6 +24,17 @@ struct IdentCommands {
   void add(CLI::App& app);
 };
 
+// What the fit used, for the person to check against what they flew.
+void print_segments(const ident::IdentResult& r) {
+  std::cout << "fitted " << r.samples << " samples in " << r.segments.size() << " segments, " << r.windows << " windows per axis:";
+  for (std::size_t i = 0; i < r.segments.size() && i < 8; ++i) {
+    const ident::SegmentUse& u = r.segments[i];
+    std::cout << (i ? ", " : " ") << std::filesystem::path(u.source).filename().string() << " " << fmt(u.t0, 2) << "-" << fmt(u.t1, 2) << " s";
+  }
+  if (r.segments.size() > 8) std::cout << ", ... (" << r.segments.size() - 8 << " more)";
+  std::cout << "\n";
+}
+
 void IdentCommands::add(CLI::App& app) {
   idc = app.add_subcommand("ident", "Identify K1..K8 and the input delays of model (2)/(3) from flight logs (docs/ident.md)");
   idc->add_option("LOG", ident_logs, "training flight logs (fitted jointly)")->required();
@@ -37,6 +48,8 @@ void IdentCommands::add(CLI::App& app) {
   idc->add_option("--delay-max", io.delay_max_s, "largest input delay searched, s")->capture_default_str();
   idc->add_option("--start", ident_start, "where K1..K8 start: paper (its values), ones (all 1) or params (the --params file's)")
       ->capture_default_str();
+  idc->add_flag("--force", io.force,
+                "fit logs whose times look like arrival times, and write a model that would be refused (its reasons go to meta.warnings)");
   idc->callback([&] {
     io.loss = ident::parse_loss(ident_loss);
     Params p = load_params(ident_params);
@@ -62,9 +75,19 @@ void IdentCommands::add(CLI::App& app) {
       vf = ident::evaluate(vsegs, r.model);
     }
     for (const auto& w : r.warnings) std::cerr << "colibri: warning: " << w << "\n";
+    print_segments(r);
+    const std::vector<std::string> refuse = ident::refusal_reasons(r, vf);
+    if (!refuse.empty() && !io.force) {
+      std::cout << report::ident_table(r, vf);
+      for (const auto& why : refuse) std::cerr << "colibri: ident: " << why << "\n";
+      throw CommandExit{kExitRefused, "ident: refused to write " + ident_out + ": " + refuse.front() +
+                                          (refuse.size() > 1 ? " (and " + std::to_string(refuse.size() - 1) + " more above)" : "") +
+                                          "; --force writes it anyway"};
+    }
     p.model = r.model_with_sigma();
     p.meta = new_meta(cmdline, inputs);
     p.meta.figures = ident::meta_figures(r, vf);
+    for (const auto& why : refuse) p.meta.warnings.push_back("written with --force: " + why);
     if (!ident_report.empty()) {
       const bool validation = !vsegs.empty();
       report::write_ident_report(ident_report, r, vf, validation ? vsegs : ident::make_segments(train, io.eval_gap_s, 0.0, 10),

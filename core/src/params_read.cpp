@@ -175,6 +175,13 @@ MetaParams read_meta(YamlMap m) {
     }
     fm.done();
   }
+  if (m.has("warnings")) {
+    const YAML::Node w = m.list("warnings", "strings");
+    for (std::size_t i = 0; i < w.size(); ++i) {
+      if (!w[i].IsScalar()) m.fail_at(w[i], m.join("warnings") + "[" + std::to_string(i) + "]", "expected a string");
+      meta.warnings.push_back(w[i].Scalar());
+    }
+  }
   m.done();
   return meta;
 }

@@ -50,7 +50,13 @@ void emit_meta(YAML::Emitter& e, const MetaParams& meta) {
   e << YAML::EndSeq;
   e << YAML::Key << "figures" << YAML::Value << YAML::BeginMap;
   for (const auto& [k, v] : meta.figures) e << YAML::Key << k << YAML::Value << num(v);
-  e << YAML::EndMap << YAML::EndMap;
+  e << YAML::EndMap;
+  if (!meta.warnings.empty()) {
+    e << YAML::Key << "warnings" << YAML::Value << YAML::BeginSeq;
+    for (const std::string& w : meta.warnings) e << w;
+    e << YAML::EndSeq;
+  }
+  e << YAML::EndMap;
 }
 
 void emit_model(YAML::Emitter& e, const ModelParams& m) {

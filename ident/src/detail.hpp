@@ -17,8 +17,11 @@ double median(std::vector<double> v);
 // read along the log's timeline by one walk.
 void delayed_commands(const Segment& s, double shift_s, int axis, std::vector<double>& out);
 
-/// Throws InputError naming an axis the logs do not excite, or a row without commands.
-void check_excitation(const std::vector<FlightLog>& logs, const IdentOptions& opt);
+/// Throws InputError naming a row without commands, or (unless opt.force) a log whose times step
+/// by less than half their period (arrival times, not a sampling clock).
+void check_commands_and_clock(const std::vector<FlightLog>& logs, const IdentOptions& opt);
+/// Throws InputError naming an axis the segments do not excite.
+void check_excitation(const std::vector<Segment>& segs, const IdentOptions& opt);
 
 enum class Group { kHorizontal, kZ, kYaw };
 // Windows the delay search fits (the whole logs when they hold fewer): 30 windows of 2 s are a
@@ -34,6 +37,8 @@ inline constexpr int kParams[3] = {4, 2, 2};
 inline constexpr int kStates[3] = {2, 1, 1};
 inline constexpr int kEliminated[3] = {2, 1, 2};
 inline constexpr int kFirstK[3] = {0, 4, 6};
+// The constants' bounds in the fit (K > 0 for every gain and damping of model (2)).
+inline constexpr double kKLower = 1e-4, kKUpper = 1e3;
 
 struct Fit {
   std::array<double, 4> k{};

@@ -31,8 +31,9 @@ void IdentOptions::validate() const {
 
 IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt) {
   opt.validate();
-  check_excitation(logs, opt);
+  check_commands_and_clock(logs, opt);
   std::vector<Segment> segs = make_segments(logs, 0.0, opt.gap_factor, 10);
+  check_excitation(segs, opt);
   std::vector<double> dts;
   for (const auto& s : segs)
     for (std::size_t i = 1; i < s.t.size(); ++i) dts.push_back(s.t[i] - s.t[i - 1]);
@@ -42,7 +43,10 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
   const int max_delay = static_cast<int>(std::floor(opt.delay_max_s / period + 1e-9));
 
   IdentResult res;
-  for (const auto& s : segs) res.samples += s.t.size();
+  for (const auto& s : segs) {
+    res.samples += s.t.size();
+    res.segments.push_back({s.source, s.t.front(), s.t.back(), s.t.size()});
+  }
 
   for (Group g : {Group::kHorizontal, Group::kZ, Group::kYaw}) {
     GroupFitter fitter(g, segs, opt, period, n_win);
@@ -76,6 +80,19 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
     } else {
       res.model.delay_s(g == Group::kZ ? 2 : 3) = delay[0] * period;
     }
+    // A constant the data did not move, with no covariance to say how well it is known, or one
+    // the fit ran into a bound with: not a result.
+    for (int i = 0; i < np; ++i) {
+      const int ki = kFirstK[gi] + i;
+      const double k = res.model.K(ki), k0v = opt.k_start(ki);
+      std::ostringstream m;
+      m.precision(4);
+      if (!f.cov_ok && std::abs(k - k0v) <= 1e-6 * std::abs(k0v))
+        m << "K" << ki + 1 << " stayed at its start value " << k0v << " and its covariance could not be computed: the data do not determine it";
+      else if (k <= kKLower * 1.01 || k >= kKUpper * 0.99)
+        m << "K" << ki + 1 << " = " << k << " stopped at the fit's bound [" << kKLower << ", " << kKUpper << "]: the fit ran away";
+      if (!m.str().empty()) res.doubts.push_back(m.str());
+    }
     // Ill-conditioning: large relative uncertainty or a near-perfect correlation.
     if (!f.cov_ok) {
       res.warnings.push_back("covariance of the " + std::string(g == Group::kHorizontal ? "horizontal" : g == Group::kZ ? "z" : "yaw") +
@@ -106,6 +123,23 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
   }
   res.train = evaluate(make_segments(logs, opt.eval_gap_s, 0.0, 10), res.model);
   return res;
+}
+
+std::vector<std::string> refusal_reasons(const IdentResult& r, const std::optional<Figures>& validation) {
+  static const char* names[4] = {"vx", "vy", "z", "yaw"};
+  std::vector<std::string> out = r.doubts;
+  auto negative = [&](const Figures& f, const char* on) {
+    for (std::size_t a = 0; a < 4; ++a)
+      if (f[a].nrmse_fit_pct < 0.0) {
+        std::ostringstream m;
+        m.precision(3);
+        m << "the " << names[a] << " fit on the " << on << " logs is " << f[a].nrmse_fit_pct << " %: the model explains less than their mean";
+        out.push_back(m.str());
+      }
+  };
+  negative(r.train, "training");
+  if (validation) negative(*validation, "validation");
+  return out;
 }
 
 }  // namespace colibri::ident

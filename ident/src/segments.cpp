@@ -47,7 +47,12 @@ std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, double ma
     };
     for (std::size_t i = 0; i < log.rows.size(); ++i) {
       const auto& r = log.rows[i];
-      if (!seg.t.empty() && r.t - seg.t.back() > gap) flush();
+      if (r.has_link && !airborne_state(r.state)) {  // the firmware's own take-off and landing: no model (2)
+        flush();
+        continue;
+      }
+      const bool lost = r.has_link && i > 0 && log.rows[i - 1].has_link && r.seq != log.rows[i - 1].seq + 1;
+      if (!seg.t.empty() && (r.t - seg.t.back() > gap || lost)) flush();
       if (seg.t.empty()) {
         seg.source = log.source;
         seg.commands = timeline;
@@ -68,22 +73,42 @@ std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, double ma
   return out;
 }
 
-void check_excitation(const std::vector<FlightLog>& logs, const IdentOptions& opt) {
-  static const char* names[4] = {"u_vx", "u_vy", "u_z", "u_yaw"};
+void check_commands_and_clock(const std::vector<FlightLog>& logs, const IdentOptions& opt) {
   for (const auto& log : logs)
     for (std::size_t i = 0; i < log.rows.size(); ++i)
       if (!log.rows[i].has_u)
         throw InputError(log.source + ": data row " + std::to_string(i + 1) +
                          " has no command (u_* empty): identification needs the commands that were flown; a capture "
                          "without the command port cannot be identified from");
+  if (opt.force) return;
+  // A sampling clock never steps by less than half its period; arrival times do, all the time.
+  for (const auto& log : logs) {
+    if (log.rows.size() < 3) continue;
+    std::vector<double> dts;
+    for (std::size_t i = 1; i < log.rows.size(); ++i) dts.push_back(log.rows[i].t - log.rows[i - 1].t);
+    const double period = median(dts);
+    const auto short_steps = static_cast<std::size_t>(std::count_if(dts.begin(), dts.end(), [&](double d) { return d < 0.5 * period; }));
+    if (short_steps * 100 <= dts.size()) continue;
+    std::ostringstream m;
+    m.precision(3);
+    m << log.source << ": t is not a sampling clock: " << short_steps << " of " << dts.size() << " steps ("
+      << 100.0 * static_cast<double>(short_steps) / static_cast<double>(dts.size()) << " %) are under half the median period of "
+      << 1e3 * period << " ms, as arrival times are; identification would fit the link's jitter (colibri import puts a capture on "
+      << "the drone's clock; --force fits it anyway)";
+    throw InputError(m.str());
+  }
+}
+
+void check_excitation(const std::vector<Segment>& segs, const IdentOptions& opt) {
+  static const char* names[4] = {"u_vx", "u_vy", "u_z", "u_yaw"};
   for (int a = 0; a < 4; ++a) {
     double s = 0, s2 = 0;
     std::size_t n = 0;
     int changes = 0;
-    for (const auto& log : logs) {
+    for (const auto& seg : segs) {
       double prev = 0.0;
-      for (const auto& r : log.rows) {
-        const double u = r.u(a);
+      for (const Vec4& uv : seg.u) {
+        const double u = uv(a);
         s += u;
         s2 += u * u;
         ++n;
@@ -99,7 +124,7 @@ void check_excitation(const std::vector<FlightLog>& logs, const IdentOptions& op
     if (var_ok && sign_ok) continue;
     std::ostringstream m;
     m.precision(3);
-    m << "ident: axis " << names[a] << " is not excited in the given logs:";
+    m << "ident: axis " << names[a] << " is not excited in the stretches that can be fitted (airborne, without gaps):";
     if (!var_ok) m << " command standard deviation " << sd << " (needs >= " << opt.min_command_std << ")";
     if (!var_ok && !sign_ok) m << " and";
     if (!sign_ok) m << " " << changes << " sign changes (needs >= " << opt.min_sign_changes << ")";

@@ -200,8 +200,8 @@ class GroupFitter::Impl {
       f.residuals += windows_[wi].n * (g_ == Group::kHorizontal ? 2 : 1);
     }
     for (int i = 0; i < np; ++i) {
-      problem.SetParameterLowerBound(f.k.data(), i, 1e-4);
-      problem.SetParameterUpperBound(f.k.data(), i, 1e3);
+      problem.SetParameterLowerBound(f.k.data(), i, kKLower);
+      problem.SetParameterUpperBound(f.k.data(), i, kKUpper);
     }
     ceres::Solver::Options so;
     so.linear_solver_type = ceres::DENSE_SCHUR;

@@ -173,6 +173,9 @@ struct MetaParams {
   std::string command;                                 ///< the command line that wrote the file
   std::vector<InputRecord> inputs;
   std::vector<std::pair<std::string, double>> figures; ///< named figures the file reached
+  /// What the command warned of and wrote anyway (ident --force: why it would have refused);
+  /// written only when there is some.
+  std::vector<std::string> warnings;
 };
 
 struct Params {

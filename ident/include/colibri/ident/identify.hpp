@@ -30,6 +30,9 @@ struct IdentOptions {
   double gap_factor = 1.5;     ///< fitting: a step longer than gap_factor x the median period is a gap
   double eval_gap_s = 0.5;     ///< figures and plots: the free run steps across gaps up to this long
   Vec8 k_start = default_params().model->K;  ///< where the fit of K1..K8 starts (the paper's values)
+  /// Fit logs whose times look like arrival times (steps under half the period), which are
+  /// otherwise refused; the caller also writes what refusal_reasons would refuse.
+  bool force = false;
   void validate() const;       ///< throws InputError naming the bad option
 };
 
@@ -47,7 +50,9 @@ struct Segment {
 };
 
 /// Cuts logs into segments where two rows are more than `max_gap_s` apart (or, when max_gap_s is
-/// zero, more than gap_factor median periods); segments shorter than `min_samples` are dropped.
+/// zero, more than gap_factor median periods), where packets were lost (the link group's sequence
+/// numbers), and around rows whose drone is not airborne (its state: take-off, landing, landed);
+/// segments shorter than `min_samples` are dropped.
 std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, double max_gap_s, double gap_factor,
                                    std::size_t min_samples);
 
@@ -65,6 +70,13 @@ struct ChannelFigures {
 /// Channels in order vx, vy (body frame), z, yaw.
 using Figures = std::array<ChannelFigures, 4>;
 
+/// A segment a fit used: its log and its stretch of time.
+struct SegmentUse {
+  std::string source;
+  double t0 = 0.0, t1 = 0.0;  ///< s
+  std::size_t samples = 0;
+};
+
 struct IdentResult {
   ModelParams model;                     ///< K1..K8 and delays
   std::array<double, 8> sigma_K{};       ///< one-sigma uncertainty of each K, from Ceres' covariance
@@ -72,6 +84,10 @@ struct IdentResult {
   std::vector<std::string> warnings;     ///< ill-conditioning and similar, one line each
   std::size_t samples = 0;               ///< samples used
   std::size_t windows = 0;               ///< multiple-shooting windows per axis
+  std::vector<SegmentUse> segments;      ///< what the fit used
+  /// Why the fit is not to be trusted, found while fitting: a constant left at its start value
+  /// with no covariance, or stopped at the fit's bound (refusal_reasons adds the figures').
+  std::vector<std::string> doubts;
   /// model with sigma_K set: what a parameter file's `model` section records.
   ModelParams model_with_sigma() const;
 };
@@ -79,6 +95,10 @@ struct IdentResult {
 /// Fits the model to the logs. Throws InputError when an axis is not excited (naming it and what is
 /// missing) or the logs hold too little data.
 IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt);
+
+/// Why a model is not to be written: the fit's doubts, and a negative fit % of any axis on the
+/// training logs or on the validation logs (the model explains less than their mean). Empty: fine.
+std::vector<std::string> refusal_reasons(const IdentResult& r, const std::optional<Figures>& validation);
 
 /// Free-run simulation of the identified model driven by a segment's commands, from its first
 /// measured state: body-frame vx, vy, z and unwrapped yaw per sample (for figures and plots).
