@@ -111,6 +111,32 @@ TEST(FilterTuning, LikelihoodFindsTheNavdataNoiseWithoutTruth) {
   EXPECT_LT(r.cost_after, r.cost_before);
 }
 
+TEST(FilterTuning, WithoutFixesTheFixesDeviationsAndThePositionWalkAreKept) {
+  // GIVEN a flown circle with its fixes taken out: nothing measures position
+  TempDir dir;
+  FlightLog log = circle_log(dir);
+  for (LogRow& r : log.rows) r.has_vis = false;
+  FilterTuningOptions o;
+  o.max_evaluations = 40;
+  const Params p = identified();
+  const FilterTuningResult r = tune_filter({log}, p, o);
+  // THEN the three values no innovation sees are left as they were, and said to be
+  EXPECT_EQ(r.held, (std::vector<std::string>{"position_walk", "measurement.vis_x", "measurement.vis_y"}));
+  EXPECT_EQ(r.tuned.position_walk, p.filter->position_walk);
+  EXPECT_EQ(r.tuned.meas_vis_x, p.filter->meas_vis_x);
+  EXPECT_EQ(r.tuned.meas_vis_y, p.filter->meas_vis_y);
+  EXPECT_EQ(r.after.fix_nis.n, 0u);
+  EXPECT_NE(r.tuned.meas_vx, p.filter->meas_vx);  // the rest is tuned
+}
+
+TEST(GainTuning, GainsOnTheSearchsBoundsAreNamed) {
+  ControllerParams c = *identified().controller;
+  c.kd(3) = kKdMax;
+  c.kp(0) = kKpMin;
+  EXPECT_EQ(gains_on_bounds(c), (std::vector<std::string>{"kp x = 0.2 (its lower bound)", "kd yaw = 20 (its upper bound)"}));
+  EXPECT_TRUE(gains_on_bounds(*identified().controller).empty());
+}
+
 TEST(FilterTuning, BadOptionsAreRefusedByName) {
   FilterTuningOptions o;
   o.algorithm = "LN_NOSUCH";

@@ -60,14 +60,22 @@ void TuneCommands::add(CLI::App& app) {
           << ", " << fmt(100 * f.nees.share_in_band, 1) << " % of samples in band); ";
       o << "navdata NIS mean " << fmt(f.nav_nis.mean, 2) << " (band " << fmt(f.nav_nis.mean_lo, 2) << "-" << fmt(f.nav_nis.mean_hi, 2)
         << ", " << fmt(100 * f.nav_nis.share_in_band, 1) << " % in band; z " << fmt(f.nav_z_nis.mean, 2) << " of 1, yaw and velocity "
-        << fmt(f.nav_planar_nis.mean, 2) << " of 3), visual NIS mean " << fmt(f.fix_nis.mean, 2) << " (band "
-        << fmt(f.fix_nis.mean_lo, 2) << "-" << fmt(f.fix_nis.mean_hi, 2) << ", " << fmt(100 * f.fix_nis.share_in_band, 1)
-        << " % in band); nll " << fmt(f.nll, 4) << "\n";
+        << fmt(f.nav_planar_nis.mean, 2) << " of 3), ";
+      if (f.fix_nis.n == 0)
+        o << "no visual fixes";
+      else
+        o << "visual NIS mean " << fmt(f.fix_nis.mean, 2) << " (band " << fmt(f.fix_nis.mean_lo, 2) << "-" << fmt(f.fix_nis.mean_hi, 2)
+          << ", " << fmt(100 * f.fix_nis.share_in_band, 1) << " % in band)";
+      o << "; nll " << fmt(f.nll, 4) << "\n";
       return o.str();
     };
     p.filter = r.tuned;
     p.meta = new_meta(cmdline, inputs);
     p.meta.figures = tuning::meta_figures(r, tfo);
+    for (const auto& h : r.held) {
+      std::cerr << "tune filter: " << h << " kept at its value: no log holds a visual fix to observe it\n";
+      p.meta.warnings.push_back(h + " not tuned: no visual fix in the logs");
+    }
     write_params(tune_out, p);
     std::cout << line("before", r.before) << line("after", r.after) << "objective " << tune_objective << ": "
               << fmt(r.cost_before, 5) << " -> " << fmt(r.cost_after, 5) << " in " << r.evaluations << " candidates, " << r.replays << " replays ("
@@ -106,6 +114,10 @@ void TuneCommands::add(CLI::App& app) {
     p.controller = r.tuned;
     p.meta = new_meta(cmdline, {input});
     p.meta.figures = tuning::meta_figures(r, tgo);
+    for (const auto& b : tuning::gains_on_bounds(r.tuned)) {
+      std::cerr << "tune gains: warning: " << b << ": the search stopped at the bound, not at a best value\n";
+      p.meta.warnings.push_back(b + ": on the search's bound");
+    }
     write_params(gains_out, p);
     std::cout << (r.stopped ? "stopped; best so far: " : "") << "cost " << fmt(r.cost_before, 5) << " -> " << fmt(r.cost_after, 5)
               << " (mean flight cost " << fmt(r.absolute_before, 5) << " -> " << fmt(r.absolute_after, 5) << ") in " << r.evaluations << " candidates (" << tgo.algorithm << "); kp " << fmt(r.tuned.kp(0), 2) << ", "

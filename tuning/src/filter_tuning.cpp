@@ -191,22 +191,39 @@ FilterTuningResult tune_filter(const std::vector<FlightLog>& logs, const Params&
     for (const auto& l : logs)
       if (!l.groups.gt) throw InputError(l.source + ": the truth objective needs gt_* columns (use --objective nll)");
   const auto& vals = filter_tuning_values();
-  FilterParams f0 = start;
-  std::vector<double> x(vals.size()), lo(vals.size()), hi(vals.size());
-  auto ptr = fields(f0);
+  FilterTuningResult res;
+  // Without a visual fix in the logs, nothing observes the fixes' deviations or the position's
+  // walk (only a fix measures position): they keep their values.
+  bool any_fix = false;
+  for (const auto& l : logs)
+    for (const LogRow& r : l.rows) any_fix = any_fix || r.has_vis;
+  std::vector<std::size_t> free;  // indices into vals of the values searched
   for (std::size_t i = 0; i < vals.size(); ++i) {
-    lo[i] = std::log(vals[i].lo);
-    hi[i] = std::log(vals[i].hi);
-    x[i] = std::clamp(std::log(*ptr[i]), lo[i], hi[i]);
+    const std::string name = vals[i].name;
+    if (!any_fix && (name == "position_walk" || name.rfind("measurement.vis_", 0) == 0)) res.held.push_back(name);
+    else free.push_back(i);
   }
+  FilterParams f0 = start;
+  std::vector<double> x(free.size()), lo(free.size()), hi(free.size());
+  auto ptr = fields(f0);
+  for (std::size_t j = 0; j < free.size(); ++j) {
+    lo[j] = std::log(vals[free[j]].lo);
+    hi[j] = std::log(vals[free[j]].hi);
+    x[j] = std::clamp(std::log(*ptr[free[j]]), lo[j], hi[j]);
+  }
+  auto held_back = [&](FilterParams& f) {  // the held values, as they started
+    auto fp = fields(f);
+    auto sp = fields(f0);
+    for (std::size_t i = 0; i < vals.size(); ++i)
+      if (std::find(free.begin(), free.end(), i) == free.end()) *fp[i] = *sp[i];
+  };
   auto candidate = [&](const std::vector<double>& v) {
     FilterParams f = start;
     auto fp = fields(f);
-    for (std::size_t i = 0; i < v.size(); ++i) *fp[i] = std::exp(v[i]);
+    for (std::size_t j = 0; j < v.size(); ++j) *fp[free[j]] = std::exp(v[j]);
     return f;
   };
   const estimation::EstimatorOptions fo;
-  FilterTuningResult res;
   Params q = p;
   auto run = [&](const FilterParams& f) {
     q.filter = f;
@@ -220,6 +237,7 @@ FilterTuningResult tune_filter(const std::vector<FlightLog>& logs, const Params&
   auto calibrate = [&](FilterParams& f, ReplayFigures& r, int passes) {
     for (int i = 0; i < passes && o.objective == Objective::kTruth; ++i) {
       f = scaled(f, consistency_scales(r));
+      held_back(f);
       r = run(f);
     }
   };

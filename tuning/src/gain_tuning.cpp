@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "colibri/core/error.hpp"
+#include "colibri/core/files.hpp"
 #include "colibri/flight/runtime.hpp"
 #include "colibri/simflight/simulate.hpp"
 #include "colibri/missions/mission.hpp"
@@ -240,6 +241,20 @@ GainTuningResult tune_gains(const Params& p, const GainTuningOptions& o, const s
   res.cost_after = best;
   res.absolute_after = best_absolute;
   return res;
+}
+
+std::vector<std::string> gains_on_bounds(const ControllerParams& c) {
+  static const char* axes[4] = {"x", "y", "z", "yaw"};
+  std::vector<std::string> out;
+  auto check = [&](const char* name, int a, double v, double lo, double hi) {
+    if (v <= lo * 1.01) out.push_back(std::string(name) + " " + axes[a] + " = " + format_double(v) + " (its lower bound)");
+    else if (v >= hi * 0.99) out.push_back(std::string(name) + " " + axes[a] + " = " + format_double(v) + " (its upper bound)");
+  };
+  for (int a = 0; a < 4; ++a) {
+    check("kp", a, c.kp(a), kKpMin, kKpMax);
+    check("kd", a, c.kd(a), kKdMin, kKdMax);
+  }
+  return out;
 }
 
 std::vector<std::pair<std::string, double>> meta_figures(const GainTuningResult& r, const GainTuningOptions& o) {

@@ -71,6 +71,9 @@ struct FilterTuningResult {
   double cost_before = 0.0, cost_after = 0.0;
   int evaluations = 0;  ///< candidates the search tried
   int replays = 0;      ///< replays of the logs, the truth objective's calibration passes counted
+  /// Values left as they were because the logs cannot observe them (the fixes' deviations and the
+  /// position walk, when no log holds a visual fix).
+  std::vector<std::string> held;
 };
 
 // The truth objective and the covariances' scale. Model (3) couples no state of the vertical

@@ -52,6 +52,10 @@ struct GainTuningResult {
 /// Bounds of kp and kd, 1/s^2 and 1/s, every axis.
 inline constexpr double kKpMin = 0.2, kKpMax = 30.0, kKdMin = 0.2, kKdMax = 20.0;
 
+/// The tuned gains that sit on a bound (within 1 %), as "kd yaw = 20 (its upper bound)": the
+/// search wanted further, and the bound, not the data, chose the value.
+std::vector<std::string> gains_on_bounds(const ControllerParams& c);
+
 /// What a tuned file's `meta` records: candidates, the objective before and after (relative and
 /// absolute), the seeds flown and the bounds.
 std::vector<std::pair<std::string, double>> meta_figures(const GainTuningResult& r, const GainTuningOptions& o);
