@@ -91,6 +91,13 @@ TEST(Cli, ExciteWritesAValidLogAndParamsDefaultsReadBack) {
   const auto c = run("log check " + out.string(), dir);
   EXPECT_EQ(c.status, 0) << c.err;
   EXPECT_NE(c.out.find("groups: vis ref gt event"), std::string::npos) << c.out;
+  // the required columns alone, and an event row: said, not left blank
+  colibri::testing::write_text(dir / "bare.csv", "t,u_vx,u_vy,u_z,u_yaw,vx,vy,z,roll,pitch,yaw,event\n0,0,0,0,0,0,0,1,0,0,0,\n0.1,,,,,,,,,,,end\n");
+  const auto b = run("log check " + (dir / "bare.csv").string(), dir);
+  EXPECT_EQ(b.status, 0) << b.err;
+  EXPECT_NE(b.out.find("1 rows, 0.000 s, 0.0 Hz mean, largest gap 0.000 s, 0 visual fixes, 1 event rows; optional groups: event\n"), std::string::npos) << b.out;
+  colibri::testing::write_text(dir / "none.csv", "t,u_vx,u_vy,u_z,u_yaw,vx,vy,z,roll,pitch,yaw\n0,0,0,0,0,0,0,1,0,0,0\n");
+  EXPECT_NE(run("log check " + (dir / "none.csv").string(), dir).out.find("optional groups: none\n"), std::string::npos);
   ASSERT_EQ(run("params defaults --out " + (dir / "p.yaml").string(), dir).status, 0);
   const auto pc = run("params check " + (dir / "p.yaml").string(), dir);
   EXPECT_EQ(pc.status, 0) << pc.err;
@@ -366,7 +373,12 @@ TEST(CliLink, BadEmulatorAndFlightArgumentsExitTwoAndWriteNothing) {
                                  "fly hover --params " + std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml --lockstep --out " + out.string(),
                                  "fly hover --params " + (dir / "missing.yaml").string() + " --out " + out.string(),
                                  "fly nowhere --params " + std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml --out " + out.string(),
-                                 "fly hover --params " + std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml --box 1,0,0,1,0,1 --out " + out.string()}) {
+                                 "fly hover --params " + std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml --box 1,0,0,1,0,1 --out " + out.string(),
+                                 "fly hover --params " + std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml --drone drone.local --out " + out.string(),
+                                 "fly hover --params " + std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml --drone 127.0.0.1:5554 --out " + out.string(),
+                                 "fly hover --params " + std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml --drone '' --out " + out.string(),
+                                 std::string("import x.pcap --port-base 70000 --out ") + out.string(),
+                                 std::string("import x.pcap --port-base 5554 --at-port 5556 --out ") + out.string()}) {
     const auto r = run(args, dir);
     EXPECT_EQ(r.status, 2) << args << ": " << r.err;
     EXPECT_EQ(lines(r.err), 1) << args << ": " << r.err;

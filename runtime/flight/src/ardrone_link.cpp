@@ -27,6 +27,11 @@ bool loopback(const std::string& host) { return host.rfind("127.", 0) == 0; }
 
 void ArdroneLinkOptions::validate() const {
   if (port_base < 1 || port_base > 65533) throw InputError("fly: --port-base must be in [1, 65533]");
+  try {
+    Endpoint::of(host, port_base);
+  } catch (const std::runtime_error&) {
+    throw InputError("fly: --drone: \"" + host + "\" is not an IPv4 address (such as 192.168.1.1; no host name, no :port: the ports are --port-base)");
+  }
   if (!(connect_timeout_s > 0.0) || !(lockstep_timeout_s > 0.0)) throw InputError("fly: link timeouts must be > 0 s");
   if (lockstep && !loopback(host))
     throw InputError("fly: --lockstep is for the emulator on this machine (a 127.x.x.x address), not " + host +
