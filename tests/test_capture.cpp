@@ -143,13 +143,53 @@ TEST(Capture, ArrivalJitterAndTheClocksWrapStayOutOfTheTimes) {
   }
   const ImportedCapture c = import_capture(path.string());
   ASSERT_EQ(c.log.rows.size(), 400u);
-  for (std::size_t i = 1; i < c.log.rows.size(); ++i) ASSERT_NEAR(c.log.rows[i].t - c.log.rows[i - 1].t, 0.005, 1.5e-6) << i;
+  // (to 10 us: the least-delayed packet of each second, which places the clocks, wanders by a few)
+  for (std::size_t i = 1; i < c.log.rows.size(); ++i) ASSERT_NEAR(c.log.rows[i].t - c.log.rows[i - 1].t, 0.005, 1e-5) << i;
   // the command sent 1 ms after packet i's moment is in force from packet i + 1 on
   EXPECT_EQ(c.log.rows[0].u(0), 0.0);
   EXPECT_NEAR(c.log.rows[1].u(0), -0.2, 1e-7);
   EXPECT_NEAR(c.log.rows[6].u(0), -0.2, 1e-7);
   EXPECT_NEAR(c.log.rows[7].u(0), 0.2, 1e-7);
   EXPECT_NEAR(c.log.rows[13].u(0), -0.2, 1e-7);
+}
+
+TEST(Capture, ACaptureClockThatJumpsAndIsSlewedKeepsTheCommandsWithTheirSamples) {
+  // GIVEN 60 s of navdata on the drone's clock, captured on a clock that jumps 1.1 s at 20 s and
+  // then runs 0.5 % fast (a laptop's NTP), up to 3 ms late; after each packet a client answers
+  // with a command captured 1 ms after it
+  TempDir dir;
+  const auto path = dir / "slewed.pcap";
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> late(0.0, 0.003);
+  auto capture_clock = [](double d) { return 100.0 + d + (d < 20.0 ? 0.0 : 1.1 + 0.005 * (d - 20.0)); };
+  const int n = 12000;
+  {
+    PcapFile f(path);
+    AtEncoder at;
+    for (int i = 0; i < n; ++i) {
+      const double d = 0.005 * i, arrival = capture_clock(d) + late(rng);
+      f.add(arrival, udp_frame(5554, 5554, navdata(static_cast<std::uint32_t>(i + 1), 0.0, d)));
+      if (i % 10 == 0)
+        f.add(capture_clock(d) + 0.0031 + 0.001,
+              udp_frame(40000, 5556, bytes(at.pcmd(pcmd_from_command(Vec4(((i / 10) % 2) ? 0.3 : -0.3, 0, 0, 0)), false))));
+    }
+  }
+  const ImportedCapture c = import_capture(path.string());
+  ASSERT_EQ(c.log.rows.size(), static_cast<std::size_t>(n));
+  // THEN away from the jump, every command is in force from the packet after the one it answers
+  int wrong = 0;
+  for (int i = 0; i + 1 < n; ++i) {
+    const double d = 0.005 * i;
+    if (std::abs(d - 20.0) < 1.5 || i < 10) continue;
+    const int answered = (i / 10) * 10;  // the last command sent, after packet `answered`
+    const double expect = i > answered ? (((answered / 10) % 2) ? 0.3 : -0.3) : ((((answered - 10) / 10) % 2) ? 0.3 : -0.3);
+    if (std::abs(c.log.rows[static_cast<std::size_t>(i)].u(0) - expect) > 1e-6) ++wrong;
+  }
+  EXPECT_EQ(wrong, 0);
+  // and the drone's 5 ms steps are kept, but for the jump's stretch
+  int stretched = 0;
+  for (int i = 1; i < n; ++i) stretched += std::abs(c.log.rows[i].t - c.log.rows[i - 1].t - 0.005) > 1e-4 ? 1 : 0;
+  EXPECT_LE(stretched, 200 * 2);
 }
 
 TEST(Capture, NavdataOnlyImportsWithEmptyCommandsWhichIdentRefuses) {

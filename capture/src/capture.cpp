@@ -87,14 +87,56 @@ struct Sent {
   Vec4 u;
 };
 
-// Rows on the drone's clock mapped onto the capture's: t = drone time + the smallest arrival minus
-// drone time (the least-delayed packet), from the first sample; the command of each row is the last
-// one captured at or before it on that clock (a command acts when the drone receives it).
+// The capture's clock minus the drone's, as a function of the drone's: per second of drone time
+// the least-delayed packet (the smallest arrival - drone time), joined by straight lines. A
+// constant offset when both clocks keep time; it follows a capture clock that is slewed or drifts
+// (a laptop's NTP), and a jump in it becomes a ramp whose stretched steps identification cuts.
+// A second whose every packet came late (a Wi-Fi burst) is a local bump, and is left out.
+class ClockMap {
+ public:
+  explicit ClockMap(const std::vector<Captured>& nav) {
+    for (const Captured& c : nav) {
+      const double bin = std::floor(*c.drone);
+      const double off = c.arrival - *c.drone;
+      if (pts_.empty() || bin_.back() != bin) {
+        bin_.push_back(bin);
+        pts_.push_back({*c.drone, off});
+      } else if (off < pts_.back().second) {
+        pts_.back() = {*c.drone, off};
+      }
+    }
+    std::vector<std::pair<double, double>> kept;
+    for (std::size_t k = 0; k < pts_.size(); ++k) {
+      const bool bump = k > 0 && k + 1 < pts_.size() && pts_[k].second > pts_[k - 1].second + kBump_s &&
+                        pts_[k].second > pts_[k + 1].second + kBump_s;
+      if (!bump) kept.push_back(pts_[k]);
+    }
+    pts_ = std::move(kept);
+  }
+  /// s to add to a drone time to put it on the capture's clock.
+  /// s to add to a drone time to put it on the capture's clock; before the first second's point
+  /// and after the last one, the line through the two nearest.
+  double offset(double drone_s) const {
+    if (pts_.size() == 1) return pts_.front().second;
+    auto it = std::upper_bound(pts_.begin() + 1, pts_.end() - 1, drone_s, [](double d, const auto& p) { return d < p.first; });
+    const auto& [d1, o1] = *it;
+    const auto& [d0, o0] = *(it - 1);
+    return o0 + (o1 - o0) * (drone_s - d0) / (d1 - d0);
+  }
+
+ private:
+  static constexpr double kBump_s = 0.002;  // above both neighbours by more: a late second, not the clocks
+  std::vector<double> bin_;
+  std::vector<std::pair<double, double>> pts_;  // (drone time, offset) of each second's least-delayed packet
+};
+
+// Rows on the drone's clock mapped onto the capture's (ClockMap), from the first sample; the
+// command of each row is the last one captured at or before it on that clock (a command acts
+// when the drone receives it).
 void to_rows(const std::vector<Captured>& nav, const std::vector<Sent>& sent, bool drone_clock, FlightLog& log) {
-  double offset = std::numeric_limits<double>::infinity();
-  if (drone_clock)
-    for (const Captured& c : nav) offset = std::min(offset, c.arrival - *c.drone);
-  auto t_of = [&](const Captured& c) { return drone_clock ? *c.drone + offset : c.arrival; };
+  std::optional<ClockMap> map;
+  if (drone_clock) map.emplace(nav);
+  auto t_of = [&](const Captured& c) { return map ? *c.drone + map->offset(*c.drone) : c.arrival; };
   const double t0 = t_of(nav.front());
   // Microseconds, the resolution of both clocks: no float noise in the written times.
   auto us = [](double s) { return std::round(s * 1e6) / 1e6; };
