@@ -25,7 +25,7 @@ colibri_test(test_sim test_plant.cpp test_sensors.cpp test_render.cpp test_excit
 target_link_libraries(test_sim PRIVATE colibri::sim colibri::core opencv_imgproc opencv_calib3d)
 
 colibri_test(test_cli test_cli.cpp)
-target_link_libraries(test_cli PRIVATE colibri::core)
+target_link_libraries(test_cli PRIVATE colibri::core colibri::apps)
 add_dependencies(test_cli colibri)
 
 # Identification round trips fit 180 s flights; under the sanitizers they would take most of the

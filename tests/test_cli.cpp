@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "colibri/apps/cli.hpp"
 #include "test_helpers.hpp"
 
 namespace {
@@ -436,6 +437,23 @@ std::set<std::string> subcommands_in(const std::string& help) {
     if (w >> name) out.insert(name);
   }
   return out;
+}
+
+TEST(CliExit, EachWayAFlightEndsHasAStatusOfItsOwnInTheReadme) {
+  using colibri::flight::EndCause;
+  namespace apps = colibri::apps;
+  const std::string readme = read_text(std::filesystem::path(COLIBRI_SOURCE_DIR) / "README.md");
+  std::set<int> seen;
+  for (const EndCause c : {EndCause::kStopped, EndCause::kBox, EndCause::kEstimateLost, EndCause::kLinkLost, EndCause::kBattery,
+                           EndCause::kEmergency, EndCause::kTakeOff, EndCause::kLinkEnded}) {
+    const int s = apps::exit_status(c);
+    EXPECT_GE(s, 10);
+    EXPECT_TRUE(seen.insert(s).second) << s << " twice";
+    EXPECT_NE(readme.find("\n| " + std::to_string(s) + " | `fly"), std::string::npos) << s << " is not in the README's table";
+  }
+  EXPECT_EQ(apps::exit_status(EndCause::kCompleted), 0);
+  EXPECT_NE(readme.find("\n| " + std::to_string(apps::kExitRefused) + " | `ident`"), std::string::npos);
+  EXPECT_NE(readme.find("\n| " + std::to_string(apps::kExitNotLanded) + " | `fly`"), std::string::npos);
 }
 
 TEST(CliDocs, EveryCommandShownInTheDocsExistsWithItsFlags) {

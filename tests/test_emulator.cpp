@@ -8,6 +8,7 @@
 #include <atomic>
 #include <functional>
 #include <optional>
+#include <sstream>
 #include <vector>
 #include <thread>
 
@@ -301,6 +302,15 @@ TEST(Emulator, CtrlCOnColibriFlyLandsTheDrone) {
   EXPECT_EQ(log.rows.back().state, "landed");
   ASSERT_FALSE(log.events.empty());
   EXPECT_EQ(log.events.back().text, "end: stopped (interrupt or terminate signal)");
+  // times on the drone's microseconds, without float noise (14.704857363999999)
+  std::istringstream text(colibri::testing::read_text(dir / "f.csv"));
+  std::string line;
+  std::getline(text, line);
+  while (std::getline(text, line)) {
+    const std::string t = line.substr(0, line.find(','));
+    const auto dot = t.find('.');
+    ASSERT_TRUE(dot == std::string::npos || t.size() - dot - 1 <= 6) << t;
+  }
   const std::string emu_out = colibri::testing::read_text(dir / "emu.txt");
   EXPECT_NE(emu_out.find("1 take-offs, 1 landings"), std::string::npos) << emu_out;
 }
@@ -337,6 +347,22 @@ TEST(Emulator, StoppingDuringTakeOffEndsItAtOnceAndLands) {
   EXPECT_EQ(rows.back().link.state, "taking-off");
 }
 
+TEST(Emulator, ATakeOffThatIsNotSteadyInTimeLands) {
+  // A drone that takes longer than allowed (3 s of climb against 1 s): it is landed, not left up.
+  emulator::EmulatorOptions eo = emulator_at(port_base(3), *missions::builtin("hover"));
+  eo.video = false;
+  Drone drone(eo);
+  flight::ArdroneLink link(link_to(eo.port_base));
+  const std::optional<FlightEnd> end = link.take_off(1.0);
+  ASSERT_TRUE(end);
+  EXPECT_EQ(end->cause, EndCause::kTakeOff);
+  EXPECT_EQ(end->reason, "not flying steadily within 1 s of take-off");
+  EXPECT_TRUE(link.land(10.0));
+  const emulator::EmulatorStats& st = drone.finish();
+  EXPECT_EQ(st.take_offs, 1u);
+  EXPECT_EQ(st.landings, 1u);
+}
+
 TEST(Emulator, ATakeOffThatLosesTheLinkLandsAndSaysSoInItsStatus) {
   // The drone goes silent 2 s into the take-off and for good: fly lands after 2 s of silence,
   // exits 13, and leaves a readable log with the take-off's rows and the reason, no partial file.
@@ -362,6 +388,36 @@ TEST(Emulator, ATakeOffThatLosesTheLinkLandsAndSaysSoInItsStatus) {
   EXPECT_EQ(log.events[1].text, "landing not confirmed: the drone did not report landed");
   const std::string emu_out = colibri::testing::read_text(dir / "emu.txt");
   EXPECT_NE(emu_out.find("1 take-offs, 1 landings"), std::string::npos) << emu_out;
+}
+
+TEST(Emulator, LinkCheckReportsTheDroneAndSendsNoMotionCommand) {
+  colibri::testing::TempDir dir;
+  const std::string bin = COLIBRI_BINARY, params_file = std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml";
+  const std::string d = dir.path().string();
+  for (const bool low : {false, true}) {
+    const int base = port_base(low ? 1 : 0);
+    const std::string script = bin + " emulate --params " + params_file + " --duration 6 --port-base " + std::to_string(base) +
+                               (low ? " --battery 12" : "") + " >" + d + "/emu.txt 2>&1 & e=$!; sleep 0.3; " + bin +
+                               " link check --drone 127.0.0.1 --port-base " + std::to_string(base) + " --seconds 1 >" + d +
+                               "/check.txt 2>&1; echo $? >" + d + "/status.txt; kill -INT $e; wait $e";
+    ASSERT_EQ(std::system(("bash -c '" + script + "'").c_str()), 0);
+    const std::string out = colibri::testing::read_text(dir / "check.txt"), emu = colibri::testing::read_text(dir / "emu.txt");
+    EXPECT_NE(out.find("  navdata: "), std::string::npos) << out;
+    EXPECT_NE(out.find(" Hz), full mode (demo mode off), lost 0"), std::string::npos) << out;
+    EXPECT_NE(out.find("  drone: landed, battery "), std::string::npos) << out;
+    EXPECT_NE(out.find("  video: connected, "), std::string::npos) << out;
+    EXPECT_NE(out.find("  round trip: configuration acknowledged "), std::string::npos) << out;
+    // what the drone saw: no take-off, and not one AT*PCMD among its commands
+    EXPECT_NE(emu.find(" AT commands (0 AT*PCMD, 0 malformed"), std::string::npos) << emu;
+    EXPECT_NE(emu.find("0 take-offs, 0 landings"), std::string::npos) << emu;
+    if (!low) {
+      EXPECT_EQ(colibri::testing::read_text(dir / "status.txt"), "0\n") << out;
+      EXPECT_NE(out.find("\nready to fly\n"), std::string::npos) << out;
+    } else {
+      EXPECT_EQ(colibri::testing::read_text(dir / "status.txt"), "1\n") << out;
+      EXPECT_NE(out.find("\nnot ready to fly: battery 12 %, below what a flight needs\n"), std::string::npos) << out;
+    }
+  }
 }
 
 TEST(Emulator, ABoxTheMissionLeavesIsRefusedBeforeTakeOff) {

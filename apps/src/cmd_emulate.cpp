@@ -66,8 +66,8 @@ void EmulateCommands::add(CLI::App& app) {
                 << emu.port_base + 2 << (emu.lockstep ? "; lockstep: steps only for colibri fly --lockstep" : "")
                 << (emu.duration_s > 0 ? "" : "; Ctrl-C stops") << "\n";
     });
-    std::cout << "emulated: " << st.at_commands << " AT commands (" << st.at_errors << " malformed, " << st.at_out_of_sequence
-              << " out of sequence), " << st.navdata_sent
+    std::cout << "emulated: " << st.at_commands << " AT commands (" << st.pcmd << " AT*PCMD, " << st.at_errors << " malformed, "
+              << st.at_out_of_sequence << " out of sequence), " << st.navdata_sent
               << " navdata packets sent (" << st.navdata_dropped << " dropped), " << st.frames_sent << " video frames, "
               << st.take_offs << " take-offs, " << st.landings << " landings, " << st.watchdog_hovers << " watchdog hovers\n";
   });

@@ -41,22 +41,6 @@ void FlyCommands::add(CLI::App& app) {
   flyc->callback([&] { run(); });
 }
 
-// The exit status of each way a flight ends (README).
-int exit_status(flight::EndCause c) {
-  switch (c) {
-    case flight::EndCause::kCompleted: return 0;
-    case flight::EndCause::kStopped: return kExitStopped;
-    case flight::EndCause::kBox: return kExitBox;
-    case flight::EndCause::kEstimateLost: return kExitEstimateLost;
-    case flight::EndCause::kLinkLost: return kExitLinkLost;
-    case flight::EndCause::kBattery: return kExitBattery;
-    case flight::EndCause::kEmergency: return kExitEmergency;
-    case flight::EndCause::kTakeOff: return kExitTakeOff;
-    case flight::EndCause::kLinkEnded: return kExitLinkEnded;
-  }
-  return 1;
-}
-
 void FlyCommands::run() {
   const Params p = read_params(real_params);
   const auto mission = missions::load(real_mission);

@@ -12,6 +12,7 @@
 
 #include "colibri/core/flight_log.hpp"
 #include "colibri/core/params.hpp"
+#include "colibri/apps/cli.hpp"
 
 namespace colibri::apps {
 
@@ -33,20 +34,6 @@ InputRecord hashed_input(const std::string& path);
 /// Reads every log and records it (path, SHA-256) in inputs, so that bad input fails before any
 /// work and the hashes are of what was read.
 std::vector<FlightLog> read_hashed_logs(const std::vector<std::string>& paths, std::vector<InputRecord>& inputs);
-
-/// Exit statuses beyond 0 (success), 1 (failure) and 2 (bad usage or input); README's table.
-enum ExitStatus : int {
-  kExitRefused = 3,        ///< ident: the data cannot support a model worth writing (--force writes it)
-  kExitStopped = 10,       ///< fly: Ctrl-C or SIGTERM; landed
-  kExitBox = 11,           ///< fly: the estimate left the box
-  kExitEstimateLost = 12,  ///< fly: the estimate stayed lost
-  kExitLinkLost = 13,      ///< fly: navdata silent
-  kExitBattery = 14,       ///< fly: low battery
-  kExitEmergency = 15,     ///< fly: the drone's emergency
-  kExitTakeOff = 16,       ///< fly: no steady flight after take-off
-  kExitLinkEnded = 17,     ///< fly: the emulator went away (lockstep)
-  kExitNotLanded = 18,     ///< fly: the mission flew, but the landing was not confirmed
-};
 
 /// Thrown by a command to end with `status`, after printing `message` (one line, on stdout) as
 /// the last thing it says; cli.cpp maps it.
@@ -73,6 +60,7 @@ std::shared_ptr<void> add_tune_commands(CLI::App& app, const std::string& cmdlin
 std::shared_ptr<void> add_report_commands(CLI::App& app, const std::string& cmdline);
 std::shared_ptr<void> add_emulate_commands(CLI::App& app, const std::string& cmdline);
 std::shared_ptr<void> add_fly_commands(CLI::App& app, const std::string& cmdline);
+std::shared_ptr<void> add_link_commands(CLI::App& app, const std::string& cmdline);
 std::shared_ptr<void> add_import_commands(CLI::App& app, const std::string& cmdline);
 std::shared_ptr<void> add_navdata_commands(CLI::App& app, const std::string& cmdline);
 std::shared_ptr<void> add_vision_commands(CLI::App& app, const std::string& cmdline);

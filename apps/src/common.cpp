@@ -87,4 +87,19 @@ std::vector<FlightLog> read_hashed_logs(const std::vector<std::string>& paths, s
   return logs;
 }
 
+int exit_status(flight::EndCause c) {
+  switch (c) {
+    case flight::EndCause::kCompleted: return 0;
+    case flight::EndCause::kStopped: return kExitStopped;
+    case flight::EndCause::kBox: return kExitBox;
+    case flight::EndCause::kEstimateLost: return kExitEstimateLost;
+    case flight::EndCause::kLinkLost: return kExitLinkLost;
+    case flight::EndCause::kBattery: return kExitBattery;
+    case flight::EndCause::kEmergency: return kExitEmergency;
+    case flight::EndCause::kTakeOff: return kExitTakeOff;
+    case flight::EndCause::kLinkEnded: return kExitLinkEnded;
+  }
+  return 1;
+}
+
 }  // namespace colibri::apps

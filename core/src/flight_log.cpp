@@ -422,8 +422,11 @@ void put_event(std::string& b, const std::string& e) {
 void LogWriter::write_event(double t, const std::string& event) {
   if (event.empty()) return;
   if (!groups_.event) throw std::logic_error("LogWriter::write_event: the log has no event column");
+  // On microseconds, the drone clock's resolution, as the rows of a drone's link are.
+  auto us = [](double s) { return std::round(s * 1e6) / 1e6; };
   LogRow r;
-  r.t = last_t_ ? std::max(t, *last_t_ + 1e-6) : t;
+  r.t = last_t_ ? std::max(us(t), us(*last_t_ + 1e-6)) : us(t);
+  if (last_t_ && !(r.t > *last_t_)) r.t = *last_t_ + 1e-6;  // rows off the microsecond grid (a simulation's)
   r.has_u = r.has_nav = false;
   r.event = event;
   write(r);

@@ -12,6 +12,8 @@
 #include "colibri/core/error.hpp"
 #include "colibri/core/flight_log.hpp"
 #include "colibri/missions/mission.hpp"
+#include "colibri/sim/camera.hpp"
+#include "colibri/sim/random.hpp"
 #include "colibri/sim/simulator.hpp"
 #include "channels.hpp"
 #include "firmware.hpp"
@@ -60,6 +62,7 @@ std::uint32_t apply_datagram(const std::vector<std::uint8_t>& d, AtSequence& seq
   st.at_errors += parsed.errors.size();
   for (const AtCommand& c : parsed.commands) {
     ++st.at_commands;
+    if (c.name == "PCMD" || c.name == "PCMD_MAG") ++st.pcmd;
     if (!sequence.accept(c.sequence)) {  // the drone ignores it, and its watchdog does not see it
       ++st.at_out_of_sequence;
       continue;
@@ -104,6 +107,12 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
   UdpSocket at_sock(o.host, o.port_base + 2);
   const CameraParams& cam = require_section(p.camera, p, "camera", "emulate");
   VideoChannel video(o, cam, st);
+  // The real drone streams its camera while it stands too (what `link check` looks for). Not in
+  // lockstep, whose flights must not change: a renderer of its own, the simulator's untouched.
+  std::optional<sim::MarkRenderer> ground_camera;
+  if (o.video && !o.lockstep && p.marker && p.sim)
+    ground_camera.emplace(cam, *p.marker, p.sim->camera, sim::derive_seed(o.seed, sim::Source::kGroundCamera));
+  double next_ground_frame = 0.0;  // s, emulator clock
   if (listening) listening();
   std::optional<LogWriter> truth_log;
   if (!o.truth_log.empty()) {
@@ -151,6 +160,11 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
     TruthState truth;
     if (!fw.airborne()) {
       truth = fw.grounded();
+      if (ground_camera && te >= next_ground_frame) {
+        next_ground_frame = te + 1.0 / p.sim->camera.rate;
+        sim::RenderedFrame f = ground_camera->render(te, truth);
+        frame = sim::CameraFrame{f.t_capture - fw.sim_t0(), std::move(f.bgr)};
+      }
       NavSample n;
       n.t = te + dt - fw.sim_t0();  // a step's packet has the time at its end, flying or not
       n.yaw = truth.s(kPsi);

@@ -2,6 +2,7 @@
 #include "colibri/flight/ardrone_link.hpp"
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -67,7 +68,10 @@ void ArdroneLink::connect() {
     cmds += at_->config("general:navdata_options", std::to_string(kNavdataOptions));
     send_commands(cmds);
   };
-  if (!repeat_until(deadline, 0.2, configure, [](const Nav& n) { return (n.state & kStateCommandAck) != 0; }))
+  const double t_configure = now();
+  const bool acknowledged = repeat_until(deadline, 0.2, configure, [](const Nav& n) { return (n.state & kStateCommandAck) != 0; });
+  configuration_round_trip_s_ = now() - t_configure;
+  if (!acknowledged)
     throw std::runtime_error("AR.Drone at " + o_.host + ": configuration not acknowledged" +
                              (o_.lockstep || !loopback(o_.host) ? "" : " (an emulator in lockstep answers fly --lockstep only)"));
   bool video_enabled = false;
@@ -136,7 +140,7 @@ void ArdroneLink::send_commands(const std::string& text) {
 }
 
 void ArdroneLink::send_pcmd_locked(double t) {
-  std::string c = at_->pcmd(pcmd_from_command(u_), hover_ || hover_only_);
+  std::string c = o_.motion ? at_->pcmd(pcmd_from_command(u_), hover_ || hover_only_) : std::string();
   c += at_->comwdg();
   send_commands(c);
   last_sent_ = t;
@@ -190,6 +194,10 @@ void ArdroneLink::video_loop(std::optional<TcpStream> s) {
     }
   }
   if (!s) return;  // no video: the flight goes on without fixes, and the safety sees it
+  {
+    std::lock_guard lk(mutex_);
+    video_connected_ = true;
+  }
   PaveParser parser;
   H264Decoder decoder;
   while (!quit_) {
@@ -238,7 +246,43 @@ bool ArdroneLink::wait_nav(double timeout_s, std::vector<Nav>* out) {
   return true;
 }
 
+LinkCheck ArdroneLink::check(double seconds) {
+  LinkCheck c;
+  std::vector<Nav> got, all;
+  const double start = now();
+  while (now() - start < seconds)
+    if (wait_nav(std::max(0.0, seconds - (now() - start)), &got)) all.insert(all.end(), got.begin(), got.end());
+  c.seconds = now() - start;
+  const ArdroneLinkStats st = stats();
+  c.packets = all.size();
+  c.lost = st.lost;
+  c.rejected = st.navdata_rejected;
+  c.images = st.images;
+  c.video_errors = st.video_errors;
+  c.configuration_round_trip_s = configuration_round_trip_s_;
+  {
+    std::lock_guard lk(mutex_);
+    c.video = video_connected_;
+  }
+  if (all.empty()) return c;
+  c.navdata_hz = all.size() > 1 ? static_cast<double>(all.size() - 1) / (all.back().arrival - all.front().arrival) : 0.0;
+  std::vector<double> delays;
+  for (const Nav& n : all) delays.push_back(n.arrival - n.t);
+  std::sort(delays.begin(), delays.end());
+  c.delay_p50_s = delays[delays.size() / 2];
+  c.delay_p99_s = delays[std::min(delays.size() - 1, delays.size() * 99 / 100)];
+  const Nav& n = all.back();
+  c.state = n.state_name;
+  c.battery_percent = n.battery;
+  c.emergency = (n.state & kStateEmergency) != 0;
+  c.low_battery = (n.state & kStateLowBattery) != 0;
+  c.demo_mode = (n.state & kStateNavdataDemo) != 0;
+  c.com_watchdog = (n.state & kStateComWatchdog) != 0;
+  return c;
+}
+
 std::optional<FlightEnd> ArdroneLink::take_off(double timeout_s, const SampleSink& sink) {
+  if (!o_.motion) throw std::logic_error("ArdroneLink::take_off: the link was opened without motion commands");
   // A drone that would land again at once, or cannot fly, is not taken off.
   std::vector<Nav> got;
   if (!wait_nav(o_.connect_timeout_s, &got)) throw std::runtime_error("AR.Drone at " + o_.host + ": no navdata before take-off");

@@ -130,8 +130,8 @@ class LogWriter {
   LogWriter& operator=(const LogWriter&) = delete;
 
   void write(const LogRow& row);
-  /// An event row: t and the event, nothing else; at 1 us after the last row when t is not later.
-  /// Needs the event group.
+  /// An event row: t (rounded to the microsecond) and the event, nothing else; at 1 us after the
+  /// last row when t is not later. Needs the event group.
   void write_event(double t, const std::string& event);
   /// s: the time of the last row written.
   std::optional<double> last_t() const { return last_t_; }

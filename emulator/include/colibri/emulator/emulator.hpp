@@ -67,6 +67,7 @@ struct EmulatorOptions {
 
 struct EmulatorStats {
   std::uint64_t at_commands = 0, at_errors = 0, at_out_of_sequence = 0, navdata_sent = 0, navdata_dropped = 0, frames_sent = 0;
+  std::uint64_t pcmd = 0;  ///< of the AT commands, AT*PCMD and AT*PCMD_MAG (motion)
   std::uint64_t take_offs = 0, landings = 0, watchdog_hovers = 0, watchdog_landings = 0;
 };
 

@@ -19,6 +19,7 @@ enum class Source : std::uint64_t {
   kCameraFix = 4,
   kCameraImage = 5,
   kExcitation = 6,
+  kGroundCamera = 7,  ///< the emulator's camera while the drone stands landed
 };
 
 /// SplitMix64 finalizer: a well-mixed 64-bit seed for `source` from the master seed.

@@ -30,6 +30,9 @@ struct ArdroneLinkOptions {
   std::string host = "192.168.1.1";
   int port_base = 5554;            ///< navdata on it, video on +1, AT commands on +2
   bool video = true;
+  /// false: never an AT*PCMD, an AT*REF or an AT*FTRIM (link check): the keep-alive sends
+  /// AT*COMWDG alone, and take_off() refuses.
+  bool motion = true;
   double connect_timeout_s = 5.0;  ///< s for the handshake and the video connection
   double navdata_hover_s = 0.25;   ///< navdata silent this long: hover (PCMD flag 0)
   double navdata_land_s = 2.0;     ///< and this long: land
@@ -49,6 +52,21 @@ struct ArdroneLinkStats {
   std::uint64_t navdata = 0, navdata_rejected = 0, lost = 0, reordered = 0, duplicates = 0;
   std::uint64_t images = 0, video_errors = 0, at_datagrams = 0;
   std::uint64_t silence_hovers = 0;  ///< hovers commanded on navdata silence
+};
+
+/// What `colibri link check` reports of a drone: its navdata over a few seconds, its state, the
+/// configuration's round trip and its video, all without a motion command.
+struct LinkCheck {
+  double seconds = 0.0;            ///< s listened
+  std::uint64_t packets = 0, lost = 0, rejected = 0;
+  double navdata_hz = 0.0;
+  double delay_p50_s = 0.0, delay_p99_s = 0.0;  ///< arrival over the least-delayed packet (the link's jitter)
+  std::string state;               ///< kDroneStates, of the last packet
+  std::uint32_t battery_percent = 0;
+  bool emergency = false, low_battery = false, demo_mode = false, com_watchdog = false;
+  double configuration_round_trip_s = 0.0;  ///< from the first AT*CONFIG to the acknowledgement seen
+  bool video = false;              ///< the video stream connected
+  std::uint64_t images = 0, video_errors = 0;
 };
 
 /// One navdata packet outside the mission (taking off, landing), for the log: the sample on the
@@ -75,6 +93,8 @@ class ArdroneLink : public Link {
   /// std::runtime_error, sending nothing, when the drone is in its emergency state, reports a low
   /// battery or has less than low_battery_percent before take-off.
   std::optional<FlightEnd> take_off(double timeout_s = 15.0, const SampleSink& sink = {});
+  /// Listens for `seconds` and reports; sends nothing that moves the drone.
+  LinkCheck check(double seconds);
   /// Lands: sends land until the drone reports landed (true) or timeout_s passes (false: the
   /// landing is not confirmed). Not interrupted by stop(). Every packet goes to `sink`.
   bool land(double timeout_s = 10.0, const SampleSink& sink = {});
@@ -126,6 +146,7 @@ class ArdroneLink : public Link {
   std::uint32_t unsynced_ = 0;     // lockstep: the navdata packet handed on but not yet answered (consumer's thread)
   bool handed_on_ = false;         // a packet has been handed on (consumer's thread)
   bool video_ = false;             // the video stream is read (set by connect())
+  bool video_connected_ = false;   // its connection succeeded
   ArdroneLinkStats stats_;
   std::atomic<bool> stop_{false}, quit_{false};
   std::atomic<bool> hover_only_{false};
@@ -138,6 +159,7 @@ class ArdroneLink : public Link {
   double delivered_arrival_ = -1.0;  // arrival of the navdata receive() handed on last
   std::vector<double> latencies_;
   bool realtime_asked_ = false;
+  double configuration_round_trip_s_ = 0.0;
   std::atomic<bool> realtime_{true};
   std::thread nav_thread_, video_thread_, keepalive_thread_;
 
