@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -171,6 +172,32 @@ TEST(Flight, AWrongFirstMarkHeadingDoesNotLockTheGate) {
   EXPECT_LT((*f.tracking_truth)[0].rmse, 0.06);
   EXPECT_LT((*f.tracking_truth)[1].rmse, 0.06);
   EXPECT_LT(*f.position_rmse_est, 0.03);
+}
+
+TEST(Flight, AMarkLostHoversWithinFiveSecondsBeforeTheErrorReachesTheMarginAndLands) {
+  // GIVEN the circle at 0.8 m/s with the mark hidden from 10 s on, whatever the covariance says
+  TempDir dir;
+  FlightOptions o;
+  o.duration_s = 60.0;
+  o.vision_off = TimeWindow{10.0, 1e9};
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const FlightLog log = fly_log("circle", seed, o, dir, false);
+    // THEN the safety hovers within 5 s, before the true horizontal error reaches 0.3 m
+    std::optional<double> hover_at;
+    double error_at_hover = 0.0;
+    for (const LogRow& r : log.rows) {
+      if (!hover_at && r.event.rfind("hover: no visual fix for 3.0 s", 0) == 0) {
+        hover_at = r.t - log.rows.front().t;
+        error_at_hover = (r.est.head<2>() - r.gt.head<2>()).norm();
+      }
+    }
+    ASSERT_TRUE(hover_at) << "seed " << seed;
+    EXPECT_LE(*hover_at, 15.0) << "seed " << seed;
+    EXPECT_LT(error_at_hover, 0.3) << "seed " << seed;
+    // and lands land_after_hover_s later: the flight ends there
+    EXPECT_NEAR(log.rows.back().t - log.rows.front().t, *hover_at + o.safety.land_after_hover_s, 0.05) << "seed " << seed;
+    EXPECT_NE(log.rows.back().event.find("on a lost estimate: land"), std::string::npos) << "seed " << seed;
+  }
 }
 
 TEST(Flight, LostEstimateCommandsAHoverAndLogsIt) {

@@ -146,11 +146,13 @@ void SimulateCommands::add(CLI::App& app) {
     LogWriter w(fly_out, flight::flight_log_groups());
     const auto sum = simflight::simulate_mission(p, *mission, fly_sim, fly_opt, &w);
     w.close();
-    std::cout << "flew " << mission->name() << " for " << fmt(fly_opt.duration_s, 1) << " s: " << sum.cycles << " cycles, "
+    std::cout << "flew " << mission->name() << " for " << fmt(sum.cycles ? sum.flown_s : 0.0, 1) << " s: " << sum.cycles << " cycles, "
               << sum.filter.fixes << " visual fixes (" << sum.filter.fixes_rejected << " gated out), " << sum.saturated
               << " cycles saturated, " << sum.safety_hovers << " safety hovers";
     if (fly_sim.render) std::cout << "; " << sum.images << " images, " << sum.bad_observations << " without a fix";
     std::cout << "; wrote " << fly_out << "\n";
+    // An early end says so, with the status `fly` would give.
+    if (sum.end_cause != flight::EndCause::kCompleted) throw CommandExit{exit_status(sum.end_cause), "ended early: " + sum.end_reason};
   });
   excite = simulate->add_subcommand("excite", "Identification flight: a pilot holds the room, excitation on all four commands");
   add_excite_flags(excite, ex, true);

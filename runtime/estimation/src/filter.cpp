@@ -338,6 +338,7 @@ KalmanFilter::KalmanFilter(const FilterParams& f, const FilterOptions& o, std::o
 }
 
 void KalmanFilter::reset(double t, const Vec8& x0, const Vec8& p0_std) {
+  last_fix_t_.reset();
   s_.t = t;
   s_.x = x0;
   s_.x(kPsi) = wrap_angle(s_.x(kPsi));
@@ -360,6 +361,12 @@ void KalmanFilter::add_navdata(const NavSample& nav, const Vec4& u_delayed) {
 }
 
 bool KalmanFilter::add_fix(const VisualFix& fix) {
+  const bool accepted = fuse_fix(fix);
+  if (accepted && !(last_fix_t_ && *last_fix_t_ >= fix.t_capture)) last_fix_t_ = fix.t_capture;
+  return accepted;
+}
+
+bool KalmanFilter::fuse_fix(const VisualFix& fix) {
   ++stats_.fixes;
   const double gate = opt_.gate ? opt_.gate_chi2 : 0.0;
   // Oldest stored sample after the capture: everything from it on is replayed.

@@ -222,7 +222,8 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     const control::Reference ref = m.at(tm);
     const Target tgt = control_target(x, nav.t, tm, ref, m, model, predictor, est.commands(), o.delay_compensation);
     control::ControlOutput c = control::inverse_dynamics(tgt.x, tgt.ref, cp, model.K);
-    const SafetyVerdict v = safety.check(nav.t, x, est.filter().position_std());
+    const double since_fix = nav.t - std::max(*t0, est.filter().last_fix_time().value_or(*t0));
+    const SafetyVerdict v = safety.check(nav.t, x, est.filter().position_std(), since_fix);
     if (v.hover) c.u.setZero();
     std::string ev = v.event;
     add_event(ev, v.end);
@@ -239,6 +240,7 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     link.send(nav.t, c.u);
     est.sent(nav.t, c.u);
     ++sum.cycles;
+    sum.flown_s = tm;
     if (log) log->write(log_row({nav, c.u, x, ref.x, logged_fix, in.truth, ev, in.link}));
     if (logged_fix) ++sum.fixes_logged;
     logged_fix.reset();

@@ -35,18 +35,23 @@ std::optional<std::string> mission_outside_box(const Box& box, const missions::M
 void SafetyOptions::validate() const {
   if (!(max_position_std > 0)) throw InputError("flight: max_position_std must be > 0 m");
   if (!(land_after_hover_s > 0)) throw InputError("flight: land_after_hover_s must be > 0 s");
+  if (!(max_fixless_s >= 0)) throw InputError("flight: max_fixless_s must be >= 0 s (0: off)");
   if (box) box->validate();
 }
 
-SafetyVerdict Safety::check(double t, const Vec8& x, double position_std) {
+SafetyVerdict Safety::check(double t, const Vec8& x, double position_std, double since_fix_s) {
   SafetyVerdict v;
   const bool finite = x.allFinite();
-  v.lost = !finite || !(position_std <= o_.max_position_std);
+  const bool uncertain = !(position_std <= o_.max_position_std);
+  const bool fixless = o_.max_fixless_s > 0.0 && since_fix_s > o_.max_fixless_s;
+  v.lost = !finite || uncertain || fixless;
   const bool hovering = hover_since_.has_value();  // since an earlier cycle
   if (v.lost) {
     ++hovers_;
     if (!hovering) {
-      v.event = "hover: " + (finite ? "position std " + std::to_string(position_std) + " m above limit" : std::string("non-finite estimate"));
+      v.event = "hover: " + (!finite      ? std::string("non-finite estimate")
+                             : uncertain ? "position std " + std::to_string(position_std) + " m above limit"
+                                         : "no visual fix for " + format_fixed(o_.max_fixless_s, 1) + " s (the mark lost)");
       hover_since_ = t;
     }
     if (t - *hover_since_ >= o_.land_after_hover_s) v.end = "hovered " + format_fixed(o_.land_after_hover_s, 1) + " s on a lost estimate: land";

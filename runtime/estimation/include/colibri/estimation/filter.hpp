@@ -139,8 +139,13 @@ class KalmanFilter {
   double last_fix_log_det_s() const { return fix_logdet_; }
   /// sqrt of the larger horizontal position variance, m.
   double position_std() const;
+  /// s: the capture time of the newest fix the filter took (none yet: empty). What the safety
+  /// times the mark's loss by, whatever the covariance says.
+  std::optional<double> last_fix_time() const { return last_fix_t_; }
 
  private:
+  bool fuse_fix(const VisualFix& fix);
+  std::optional<double> last_fix_t_;
   struct Entry {
     FilterState before;  // estimate before this navdata sample's prediction
     NavSample nav;

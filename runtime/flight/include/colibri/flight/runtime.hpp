@@ -113,6 +113,7 @@ struct FlightOptions {
 
 struct FlightSummary {
   std::uint64_t cycles = 0;          ///< control cycles (navdata samples)
+  double flown_s = 0.0;              ///< s of mission time, to the last cycle
   std::uint64_t saturated = 0;       ///< cycles with any command saturated
   std::uint64_t safety_hovers = 0;   ///< cycles commanded to hover by the safety
   std::uint64_t images = 0;          ///< images the vision looked at

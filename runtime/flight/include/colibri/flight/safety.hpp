@@ -26,6 +26,11 @@ std::optional<std::string> mission_outside_box(const Box& box, const missions::M
 struct SafetyOptions {
   /// m: a horizontal position standard deviation above this commands a hover (all zeros).
   double max_position_std = 0.5;
+  /// s without an accepted visual fix (since the last one's capture, or the start): hover, as
+  /// for a lost estimate; 0: off. The mark's loss timed by the clock, not by a covariance that
+  /// may be too small (docs/runtime.md: at the worst dead-reckoning drift measured, 0.022 m/s
+  /// in the 10 s after the mark is lost, 3 s is 0.07 m of the 0.3 m margin).
+  double max_fixless_s = 3.0;
   /// s: that hover lasting this long ends the flight: land.
   double land_after_hover_s = 10.0;
   std::optional<Box> box;  ///< none: no box
@@ -44,9 +49,9 @@ struct SafetyVerdict {
 class Safety {
  public:
   explicit Safety(const SafetyOptions& o) : o_(o) {}
-  /// The cycle at time t (s) with the estimate x (eq. (5) order, world frame) and its horizontal
-  /// position standard deviation (m).
-  SafetyVerdict check(double t, const Vec8& x, double position_std);
+  /// The cycle at time t (s) with the estimate x (eq. (5) order, world frame), its horizontal
+  /// position standard deviation (m), and the s since the last accepted fix.
+  SafetyVerdict check(double t, const Vec8& x, double position_std, double since_fix_s = 0.0);
   std::uint64_t hovers() const { return hovers_; }  ///< cycles hovered on a lost estimate
 
  private:
