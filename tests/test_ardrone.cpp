@@ -281,8 +281,32 @@ TEST(Navdata, SequenceTrackerCountsLossReorderingAndDuplicates) {
   EXPECT_TRUE(t.accept(15));
   EXPECT_EQ(t.stats().received, 6u);
   EXPECT_EQ(t.stats().lost, 1u);
-  EXPECT_EQ(t.stats().reordered, 1u);
+  EXPECT_EQ(t.stats().late, 1u);
   EXPECT_EQ(t.stats().duplicates, 1u);
+}
+
+TEST(Navdata, AStrayNumberFarAheadDoesNotLockTheRunOut) {
+  SequenceTracker t;
+  for (std::uint32_t s = 100; s < 110; ++s) EXPECT_TRUE(t.accept(s));
+  EXPECT_FALSE(t.accept(100 + 295700));  // forged, or a byte flipped in the number
+  for (std::uint32_t s = 110; s < 120; ++s) EXPECT_TRUE(t.accept(s)) << s;
+  EXPECT_EQ(t.stats().off_run, 1u);
+  EXPECT_EQ(t.stats().resyncs, 0u);
+  EXPECT_EQ(t.stats().lost, 0u);
+}
+
+TEST(Navdata, ADroneCountingFromOneAgainIsTakenUpAfterThreePackets) {
+  SequenceTracker t;
+  for (std::uint32_t s = 5000; s < 5010; ++s) EXPECT_TRUE(t.accept(s));
+  // rebooted: 1, 2 held back as a candidate run, 3 confirms it
+  EXPECT_FALSE(t.accept(1));
+  EXPECT_FALSE(t.accept(2));
+  EXPECT_TRUE(t.accept(3));
+  EXPECT_TRUE(t.accept(4));
+  EXPECT_FALSE(t.accept(5009));  // the old run's straggler: off the new one
+  EXPECT_EQ(t.stats().resyncs, 1u);
+  EXPECT_EQ(t.stats().off_run, 3u);
+  EXPECT_EQ(t.stats().late, 0u);
 }
 
 TEST(Pave, SixtyFourByteHeadersToTheOracle) {

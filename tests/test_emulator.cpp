@@ -300,8 +300,9 @@ TEST(Emulator, CtrlCOnColibriFlyLandsTheDrone) {
   EXPECT_EQ(log.rows.front().event, "take-off");
   EXPECT_EQ(log.rows.back().event, "landed");
   EXPECT_EQ(log.rows.back().state, "landed");
-  ASSERT_FALSE(log.events.empty());
-  EXPECT_EQ(log.events.back().text, "end: stopped (interrupt or terminate signal)");
+  ASSERT_GE(log.events.size(), 2u);
+  EXPECT_EQ(log.events[log.events.size() - 2].text, "end: stopped (interrupt or terminate signal)");
+  EXPECT_NE(fly_out.find(log.events.back().text), std::string::npos) << fly_out;  // the summary's counts are the log's
   // times on the drone's microseconds, without float noise (14.704857363999999)
   std::istringstream text(colibri::testing::read_text(dir / "f.csv"));
   std::string line;
@@ -383,9 +384,11 @@ TEST(Emulator, ATakeOffThatLosesTheLinkLandsAndSaysSoInItsStatus) {
   const FlightLog log = read_log(dir / "f.csv");
   EXPECT_EQ(log.rows.front().event, "take-off");
   EXPECT_EQ(log.rows.back().state, "taking-off");
-  ASSERT_EQ(log.events.size(), 2u);
+  ASSERT_EQ(log.events.size(), 3u);
   EXPECT_EQ(log.events[0].text, "end: navdata silent for 2 s during take-off");
   EXPECT_EQ(log.events[1].text, "landing not confirmed: the drone did not report landed");
+  EXPECT_EQ(log.events[2].text.rfind("navdata: ", 0), 0u) << log.events[2].text;
+  EXPECT_NE(fly_out.find(log.events[2].text), std::string::npos) << fly_out;  // the summary's counts are the log's
   const std::string emu_out = colibri::testing::read_text(dir / "emu.txt");
   EXPECT_NE(emu_out.find("1 take-offs, 1 landings"), std::string::npos) << emu_out;
 }
@@ -418,6 +421,53 @@ TEST(Emulator, LinkCheckReportsTheDroneAndSendsNoMotionCommand) {
       EXPECT_NE(out.find("\nnot ready to fly: battery 12 %, below what a flight needs\n"), std::string::npos) << out;
     }
   }
+}
+
+TEST(Emulator, AStrayNumberAndARestartedNumberingDoNotEndTheFlight) {
+  // From the drone's own port (the source check is not what this tests): one packet numbered
+  // 295,700 ahead, and in another flight the numbering starting again from 1.
+  const auto m = missions::builtin("hover");
+  for (const bool restart : {false, true}) {
+    emulator::EmulatorOptions eo = emulator_at(port_base(restart ? 5 : 4), *m);
+    eo.video = false;
+    (restart ? eo.faults.sequence_restart_at_s : eo.faults.sequence_jump_at_s) = 7.0;
+    Airborne up(eo);
+    auto& [drone, link] = up;
+    colibri::testing::TempDir dir;
+    FlightOptions o;
+    o.duration_s = 8.0;
+    o.safety.max_fixless_s = 0.0;  // no video here: no fix to expect
+    const FlightSummary s = fly_logged(link, *m, o, dir / "f.csv");
+    EXPECT_EQ(s.end_cause, EndCause::kCompleted) << s.end_reason;
+    const flight::ArdroneLinkStats st = link.stats();
+    EXPECT_EQ(st.resyncs, restart ? 1u : 0u);
+    EXPECT_EQ(st.off_run, restart ? 2u : 1u);  // the stray packet; or the new run's first two
+    EXPECT_EQ(logged_event(dir / "f.csv", "navdata resynchronised"), restart);
+    EXPECT_FALSE(logged_event(dir / "f.csv", "navdata silent"));
+  }
+}
+
+TEST(Emulator, LatePacketsAreCountedApartFromLostOnesAndTheLogSaysTheSame) {
+  colibri::testing::TempDir dir;
+  const int base = port_base(6);
+  const std::string bin = COLIBRI_BINARY, params_file = std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml";
+  const std::string d = dir.path().string();
+  const std::string script = bin + " emulate --params " + params_file + " --duration 30 --navdata-reorder 0.2 --port-base " +
+                             std::to_string(base) + " >" + d + "/emu.txt 2>&1 & e=$!; sleep 0.3; " + bin + " fly hover --params " +
+                             params_file + " --duration 4 --drone 127.0.0.1 --port-base " + std::to_string(base) + " --out " + d +
+                             "/f.csv >" + d + "/fly.txt 2>&1; echo $? >" + d + "/status.txt; kill -INT $e; wait $e";
+  ASSERT_EQ(std::system(("bash -c '" + script + "'").c_str()), 0);
+  const std::string out = colibri::testing::read_text(dir / "fly.txt");
+  EXPECT_EQ(colibri::testing::read_text(dir / "status.txt"), "0\n") << out;
+  const FlightLog log = read_log(dir / "f.csv");
+  ASSERT_FALSE(log.events.empty());
+  const std::string counts = log.events.back().text;
+  EXPECT_NE(out.find(counts), std::string::npos) << counts << "\n" << out;
+  // about one packet in ten arrives behind its successor (each swap makes one late)
+  const auto late_at = counts.find(" late");
+  ASSERT_NE(late_at, std::string::npos);
+  const auto from = counts.rfind(", ", late_at) + 2;
+  EXPECT_GT(std::stoul(counts.substr(from, late_at - from)), 50u) << counts;
 }
 
 TEST(Emulator, ABoxTheMissionLeavesIsRefusedBeforeTakeOff) {

@@ -134,7 +134,7 @@ TEST(Lockstep, AFlightEndedByTheDronesStateStillLands) {
   LockstepLink up(eo, 50.0);
   ASSERT_TRUE(up.take_off_end);
   EXPECT_EQ(up.take_off_end->cause, EndCause::kBattery);
-  EXPECT_EQ(up.take_off_end->reason, "low battery (49 %) during take-off");  // 50.1 % less the take-off's drain
+  EXPECT_EQ(up.take_off_end->reason, "low battery during take-off: 49 %, under the 50 % a flight lands at");  // 50.1 % less the drain
   EXPECT_TRUE(up.link.land(5.0));
   EXPECT_EQ(drone.finish().landings, 1u);
 }

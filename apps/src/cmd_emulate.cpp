@@ -47,6 +47,8 @@ void EmulateCommands::add(CLI::App& app) {
   emulate->add_option("--burst-rate", emu.faults.burst_rate_hz, "navdata rate during a slow-down, Hz")->capture_default_str();
   emulate->add_option("--navdata-silent", emu_silent, "no navdata from FROM to TO s")->expected(2)->delimiter(',');
   emulate->add_option("--video-freeze", emu_freeze, "no video frame from FROM to TO s")->expected(2)->delimiter(',');
+  emulate->add_option("--navdata-seq-jump", emu.faults.sequence_jump_at_s, "at S s, one packet numbered 295,700 ahead (a stray number)");
+  emulate->add_option("--navdata-seq-restart", emu.faults.sequence_restart_at_s, "at S s, the numbering starts again from 1 (a reboot)");
   emulate->add_flag("--lockstep", emu.lockstep,
                     "no wall clock: step only when `colibri fly --lockstep` has answered each navdata packet (the same flight on every run)");
   emulate->add_option("--truth", emu.truth_log, "write the emulator's own flight log here: navdata as measured, command applied, ground truth");

@@ -82,6 +82,7 @@ void FlyCommands::run() {
   std::optional<flight::FlightEnd> end;
   flight::FlightSummary sum;
   bool landed = false;
+  flight::ArdroneLinkStats ls;  // one reading, for the log and the summary
   try {
     end = link.take_off(15.0, log_sample);
     if (end) w.write_event(link.now(), "end: " + end->reason);
@@ -93,6 +94,8 @@ void FlyCommands::run() {
     // Navdata silent: the landing cannot be seen, and the drone's own watchdog lands it.
     landed = link.land(end && end->cause == flight::EndCause::kLinkLost ? 3.0 : 10.0, log_sample);
     if (!landed) w.write_event(link.now(), "landing not confirmed: the drone did not report landed");
+    ls = link.stats();
+    w.write_event(link.now(), flight::navdata_counts(ls));  // what the summary says too
     w.close();
   } catch (...) {
     link.land(3.0, log_sample);
@@ -105,11 +108,9 @@ void FlyCommands::run() {
   if (!link.realtime())
     std::cerr << "fly: note: no real-time scheduling for the control loop (needs CAP_SYS_NICE, or root); cycles may "
                  "have waited for the video threads\n";
-  const auto ls = link.stats();
   std::cout << "flew " << mission->name() << ": " << sum.cycles << " cycles, " << sum.fixes_logged << " visual fixes from "
-            << sum.images << " images (" << ls.images << " received), navdata lost " << ls.lost << ", rejected " << ls.navdata_rejected
-            << ", " << sum.safety_hovers << " cycles of safety hover, " << ls.silence_hovers << " hovers on navdata silence; wrote "
-            << real_out << "\n";
+            << sum.images << " images (" << ls.images << " received), " << sum.safety_hovers << " cycles of safety hover, "
+            << ls.silence_hovers << " hovers on navdata silence; " << flight::navdata_counts(ls) << "; wrote " << real_out << "\n";
   const std::string landing = landed ? "landed" : "landing not confirmed (no navdata)";
   if (end) throw CommandExit{exit_status(end->cause), "ended early: " + end->reason + "; " + landing};
   if (!landed) throw CommandExit{kExitNotLanded, "mission flown; " + landing};

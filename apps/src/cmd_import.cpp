@@ -55,7 +55,7 @@ void ImportCommands::add(CLI::App& app) {
     if (c.log.rows.size() != captured)
       std::cout << ", " << c.log.rows.size() << " kept (" << fmt(c.log.rows.front().t, 2) << "-" << fmt(c.log.rows.back().t, 2) << " s)";
     std::cout << " from " << s.frames
-              << " frames; navdata lost " << s.sequence.lost << ", reordered " << s.sequence.reordered << ", duplicated "
+              << " frames; navdata lost " << s.sequence.lost << ", late " << s.sequence.late << ", duplicated "
               << s.sequence.duplicates << ", rejected " << s.navdata_rejected << "; " << s.pcmd << " AT*PCMD in "
               << s.at_datagrams << " datagrams (" << s.at_errors << " malformed)"
               << (s.pcmd ? "" : "; no commands: u_* left empty, ident will refuse this log") << "; wrote " << capture_out << "\n";

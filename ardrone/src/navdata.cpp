@@ -189,9 +189,25 @@ bool SequenceTracker::accept(std::uint32_t seq) {
     ++s_.duplicates;
     return false;
   }
-  if (seq < *last_) {
+  const bool ahead = seq > *last_;
+  const std::uint32_t distance = ahead ? seq - *last_ : *last_ - seq;
+  if (distance > kMaxJump) {
+    // Off the run: the next of a candidate run, or the start of one.
+    if (candidate_ && seq == *candidate_ + 1) ++candidate_run_;
+    else candidate_run_ = 1;
+    candidate_ = seq;
+    if (candidate_run_ < kResyncPackets) {
+      ++s_.off_run;
+      return false;
+    }
+    ++s_.resyncs;
+    last_ = seq;
+    candidate_.reset();
+    return true;
+  }
+  if (!ahead) {
     // A late packet: it was counted lost when its successor came.
-    ++s_.reordered;
+    ++s_.late;
     if (s_.lost > 0) --s_.lost;
     return false;
   }

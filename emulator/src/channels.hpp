@@ -24,6 +24,7 @@ class NavdataChannel {
   /// (15 Hz in demo mode, the burst rate in a burst, every step otherwise). Starts the next period.
   bool due(double te, bool demo_mode);
   std::uint32_t next_sequence() { return ++sequence_; }
+  void restart_sequence() { sequence_ = 0; }
   /// A packet made at te: corrupted, lost, delayed or held back to swap with the next.
   void post(double te, std::vector<std::uint8_t> bytes, std::uint32_t sequence);
   /// Sends every packet due at te to `client`; returns the sequence of the last sent (0: none).

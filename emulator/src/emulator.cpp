@@ -46,9 +46,10 @@ void EmulatorOptions::validate() const {
   if (!(watchdog_hover_s > 0.0) || !(watchdog_land_s > 0.0)) throw InputError("emulate: watchdog times must be > 0 s");
   if (!(duration_s >= 0.0)) throw InputError("emulate: --duration must be >= 0 s");
   if (lockstep && (faults.navdata_loss > 0.0 || faults.navdata_latency_s > 0.0 || faults.navdata_jitter_s > 0.0 ||
-                   faults.navdata_reorder > 0.0 || faults.navdata_corrupt > 0.0))
+                   faults.navdata_reorder > 0.0 || faults.navdata_corrupt > 0.0 || faults.sequence_jump_at_s >= 0.0 ||
+                   faults.sequence_restart_at_s >= 0.0))
     throw InputError("emulate: --lockstep waits for the answer to every navdata packet: no --navdata-loss, -latency, -jitter, "
-                     "-reorder or -corrupt with it");
+                     "-reorder, -corrupt, -seq-jump or -seq-restart with it");
   if (!(lockstep_timeout_s > 0.0)) throw InputError("emulate: the lockstep timeout must be > 0 s");
 }
 
@@ -128,6 +129,7 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
   std::size_t next_push = 0;
 
   double te = 0.0;  // s, emulator (drone) clock of the current step
+  bool jumped = false, restarted = false;  // the sequence faults, once each
   auto handle_datagram = [&](const std::vector<std::uint8_t>& d) { return apply_datagram(d, sequence, fw, st, te); };
 
   const double dt = sim.dt();
@@ -185,7 +187,16 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
 
     // Navdata (after the step's video frame, whose number it carries), through the injected faults.
     if (nav && client && navdata.due(te, fw.demo_mode())) {
-      const NavdataContent c = packet(fw, *nav, navdata.next_sequence(), video.frames(), o.video);
+      if (o.faults.sequence_restart_at_s >= 0.0 && te >= o.faults.sequence_restart_at_s && !restarted) {
+        navdata.restart_sequence();
+        restarted = true;
+      }
+      std::uint32_t seq = navdata.next_sequence();
+      if (o.faults.sequence_jump_at_s >= 0.0 && te >= o.faults.sequence_jump_at_s && !jumped) {
+        seq += Faults::kSequenceJump;
+        jumped = true;
+      }
+      const NavdataContent c = packet(fw, *nav, seq, video.frames(), o.video);
       fw.packet_made(c.drone_time_s);
       std::vector<std::uint8_t> b = encode_navdata(c);
       if (truth_log) {

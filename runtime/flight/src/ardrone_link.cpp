@@ -39,6 +39,12 @@ void ArdroneLinkOptions::validate() const {
                      ": it turns off the keep-alive and the hover on navdata silence");
 }
 
+std::string navdata_counts(const ArdroneLinkStats& s) {
+  return "navdata: " + std::to_string(s.navdata) + " used, " + std::to_string(s.lost) + " lost, " + std::to_string(s.late) + " late, " +
+         std::to_string(s.duplicates) + " duplicated, " + std::to_string(s.navdata_rejected) + " rejected, " + std::to_string(s.off_run) +
+         " off the run, " + std::to_string(s.resyncs) + " resynchronisations";
+}
+
 double ArdroneLink::now() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
 
 ArdroneLink::ArdroneLink(const ArdroneLinkOptions& o)
@@ -159,8 +165,16 @@ void ArdroneLink::navdata_loop() {
     const NavdataStreamStats& ns = stream.stats();
     stats_.navdata_rejected = ns.rejected;
     stats_.lost = ns.sequence.lost;
-    stats_.reordered = ns.sequence.reordered;
+    stats_.late = ns.sequence.late;
     stats_.duplicates = ns.sequence.duplicates;
+    stats_.off_run = ns.sequence.off_run;
+    if (ns.sequence.resyncs > stats_.resyncs && p) {
+      // A new run (the drone rebooted): its clock starts again too, and is mapped afresh.
+      add_event(pending_event_, "navdata resynchronised: a new run of sequence numbers from " + std::to_string(p->sequence));
+      clock = DroneClock{};
+      if (!o_.lockstep) clock_offset_ = 1e300;
+    }
+    stats_.resyncs = ns.sequence.resyncs;
     if (!p) continue;
     ++stats_.navdata;
     // Drone time to link time: the smallest arrival - drone time seen is the least-delayed packet.
@@ -304,9 +318,12 @@ std::optional<FlightEnd> ArdroneLink::take_off(double timeout_s, const SampleSin
   double steady_since = -1.0, z_ref = 0.0, last_arrival = now();
   const auto steady = [&](const Nav& n) {
     last_arrival = n.arrival;
-    const bool low = (n.state & kStateLowBattery) || static_cast<double>(n.battery) < o_.low_battery_percent;
     if (n.state & kStateEmergency) why = FlightEnd{EndCause::kEmergency, "the drone reports an emergency during take-off"};
-    else if (low) why = FlightEnd{EndCause::kBattery, "low battery (" + std::to_string(n.battery) + " %) during take-off"};
+    else if (n.state & kStateLowBattery)
+      why = FlightEnd{EndCause::kBattery, "low battery during take-off: the drone's low-battery bit (" + std::to_string(n.battery) + " %)"};
+    else if (static_cast<double>(n.battery) < o_.low_battery_percent)
+      why = FlightEnd{EndCause::kBattery, "low battery during take-off: " + std::to_string(n.battery) + " %, under the " +
+                                              format_double(o_.low_battery_percent) + " % a flight lands at"};
     bool ok = false;
     if (why) {
     } else if (!(n.state & kStateFlying) || n.s.z < 0.3) {
@@ -389,8 +406,11 @@ bool ArdroneLink::receive(LinkInput& in) {
       const Nav n = nav_q_.front();
       nav_q_.pop_front();
       unsynced_ = n.sequence;  // answered (lockstep) even when it ends the flight: landing follows
-      if ((n.state & kStateLowBattery) || static_cast<double>(n.battery) < o_.low_battery_percent)
-        return end_with(in, EndCause::kBattery, "low battery (" + std::to_string(n.battery) + " %)");
+      if (n.state & kStateLowBattery)
+        return end_with(in, EndCause::kBattery, "low battery: the drone's low-battery bit (" + std::to_string(n.battery) + " %)");
+      if (static_cast<double>(n.battery) < o_.low_battery_percent)
+        return end_with(in, EndCause::kBattery, "low battery: " + std::to_string(n.battery) + " %, under the " +
+                                                    format_double(o_.low_battery_percent) + " % a flight lands at");
       if (n.state & kStateEmergency) return end_with(in, EndCause::kEmergency, "the drone reports an emergency");
       if (hover_only_) {
         hover_only_ = false;

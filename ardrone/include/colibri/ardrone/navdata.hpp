@@ -106,18 +106,29 @@ bool fix_navdata_checksum(std::span<std::uint8_t> bytes);
 
 /// Counts what a stream of sequence numbers did: the drone numbers its packets 1, 2, ...
 struct SequenceStats {
-  std::uint64_t received = 0, lost = 0, reordered = 0, duplicates = 0;
+  std::uint64_t received = 0, lost = 0, late = 0, duplicates = 0;
+  std::uint64_t resyncs = 0;     ///< times a new run of numbers was taken up (a drone rebooted, a stray packet)
+  std::uint64_t off_run = 0;     ///< packets dropped as belonging to no run (a stray number, a new run not yet confirmed)
 };
 
+/// The sequence numbers of one drone's packets. A number further from the run than loss or
+/// reordering explain (kMaxJump either way) is not taken: it starts a candidate run, which replaces
+/// the current one after kResyncPackets consecutive numbers (a drone that rebooted and counts from
+/// 1 again), while a lone stray number (a forged or corrupted packet) never locks the real run out.
 class SequenceTracker {
  public:
-  /// Returns whether the packet is new and in order (to be used); late and duplicate ones are not.
+  static constexpr std::uint32_t kMaxJump = 1000;     ///< packets: 5 s at 200 Hz
+  static constexpr std::uint32_t kResyncPackets = 3;  ///< consecutive: 15 ms at 200 Hz
+  /// Returns whether the packet is new and in order (to be used); late, duplicate and off-run
+  /// ones are not.
   bool accept(std::uint32_t sequence);
   const SequenceStats& stats() const { return s_; }
 
  private:
   SequenceStats s_;
   std::optional<std::uint32_t> last_;
+  std::optional<std::uint32_t> candidate_;  // the last number of a candidate run
+  std::uint32_t candidate_run_ = 0;         // its length
 };
 
 /// What a NavdataStream did with the datagrams it was given.

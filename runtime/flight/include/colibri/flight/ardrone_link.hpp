@@ -49,10 +49,14 @@ struct ArdroneLinkOptions {
 
 /// Link statistics, for the flight's summary.
 struct ArdroneLinkStats {
-  std::uint64_t navdata = 0, navdata_rejected = 0, lost = 0, reordered = 0, duplicates = 0;
+  std::uint64_t navdata = 0, navdata_rejected = 0, lost = 0, late = 0, duplicates = 0, resyncs = 0, off_run = 0;
   std::uint64_t images = 0, video_errors = 0, at_datagrams = 0;
   std::uint64_t silence_hovers = 0;  ///< hovers commanded on navdata silence
 };
+
+/// The navdata counts of a link's stats, as the summary prints them and the log's last event
+/// records them: "navdata: N used, L lost, D late, ..." (the same text in both).
+std::string navdata_counts(const ArdroneLinkStats& s);
 
 /// What `colibri link check` reports of a drone: its navdata over a few seconds, its state, the
 /// configuration's round trip and its video, all without a motion command.
