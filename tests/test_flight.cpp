@@ -200,6 +200,34 @@ TEST(Flight, AMarkLostHoversWithinFiveSecondsBeforeTheErrorReachesTheMarginAndLa
   }
 }
 
+TEST(Flight, TheReportMeasuresTheMissionNotTheTakeOffAndLanding) {
+  // GIVEN a flown hover, and the same log with a real flight's take-off and landing rows around
+  // it (navdata only: no estimate, no reference)
+  TempDir dir;
+  FlightOptions o;
+  o.duration_s = 12.0;
+  const FlightLog flown = fly_log("hover", 1, o, dir, false);
+  FlightLog real = flown;
+  real.rows.clear();
+  for (int i = 0; i < 800; ++i) {  // 4 s of climb before the mission
+    LogRow r;
+    r.t = flown.rows.front().t - 4.0 + 0.005 * i;
+    r.nav.z = 0.25 * 0.005 * i;
+    real.rows.push_back(r);
+  }
+  real.rows.insert(real.rows.end(), flown.rows.begin(), flown.rows.end());
+  for (int i = 1; i <= 400; ++i) {
+    LogRow r;
+    r.t = flown.rows.back().t + 0.005 * i;
+    real.rows.push_back(r);
+  }
+  // THEN the figures, 5 s after the mission's start, are the same
+  const FlightFigures a = analyse(flown, 5.0), b = analyse(real, 5.0);
+  EXPECT_EQ(a.rows, b.rows);
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(a.tracking_est[static_cast<std::size_t>(k)].rmse, b.tracking_est[static_cast<std::size_t>(k)].rmse) << k;
+  EXPECT_EQ(*a.position_rmse_est, *b.position_rmse_est);
+}
+
 TEST(Flight, LostEstimateCommandsAHoverAndLogsIt) {
   // GIVEN a tight position-uncertainty limit and the mark hidden from 10 s on
   TempDir dir;

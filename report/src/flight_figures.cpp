@@ -32,10 +32,22 @@ struct Acc {
 
 }  // namespace
 
-FlightFigures analyse(const FlightLog& log, double skip_s) {
-  if (!log.groups.est) throw InputError(log.source + ": no est_* columns (a log the flight runtime wrote is needed)");
-  if (!log.groups.ref) throw InputError(log.source + ": no ref_* columns (a log the flight runtime wrote is needed)");
-  if (log.rows.empty()) throw InputError(log.source + ": no rows");
+FlightLog mission_rows(const FlightLog& all) {
+  if (!all.groups.est) throw InputError(all.source + ": no est_* columns (a log the flight runtime wrote is needed)");
+  if (!all.groups.ref) throw InputError(all.source + ": no ref_* columns (a log the flight runtime wrote is needed)");
+  FlightLog out;
+  out.source = all.source;
+  out.groups = all.groups;
+  for (const LogRow& r : all.rows)
+    if (r.has_est && r.has_ref) out.rows.push_back(r);
+  if (out.rows.empty()) throw InputError(all.source + ": no row with an estimate and a reference (no mission flown)");
+  for (const LogEvent& e : all.events)
+    if (e.t >= out.rows.front().t && e.t <= out.rows.back().t) out.events.push_back(e);
+  return out;
+}
+
+FlightFigures analyse(const FlightLog& all, double skip_s) {
+  const FlightLog log = mission_rows(all);
   const bool truth = log.groups.gt;
   const double t0 = log.rows.front().t;
   Acc est, gt, estimation;

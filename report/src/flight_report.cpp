@@ -53,8 +53,9 @@ std::string flight_table(const FlightFigures& f) {
   return o.str();
 }
 
-void write_flight_report(const std::filesystem::path& dir, const FlightLog& log, const FlightFigures& f, double skip_s,
+void write_flight_report(const std::filesystem::path& dir, const FlightLog& all, const FlightFigures& f, double skip_s,
                          const std::string& command) {
+  const FlightLog log = mission_rows(all);  // what analyse() measured: the mission, not the take-off
   std::filesystem::create_directories(dir);
   const bool truth = log.groups.gt;
   // Data: t, ref x y z yaw, est x y z yaw, gt x y z yaw, odometry x y, vision x y (NaN: none).

@@ -14,7 +14,7 @@ struct ErrorFigures {
   double max = 0.0;   ///< m or rad, largest absolute error
 };
 
-/// Per axis x, y, z, yaw (yaw errors wrapped), over rows with t >= t0 + skip_s.
+/// Per axis x, y, z, yaw (yaw errors wrapped), over the mission's rows with t >= t0 + skip_s.
 struct FlightFigures {
   std::size_t rows = 0;
   /// Reference minus the filter's estimate: what the paper could measure (it had no truth).
@@ -27,8 +27,13 @@ struct FlightFigures {
   std::optional<double> position_rmse_est, odometry_end_error;
 };
 
-/// Needs the est and ref groups; truth figures when the log has gt. Throws InputError naming the
-/// file and the missing group.
+/// The rows the flight loop wrote, with an estimate and a reference: a real flight's log also
+/// holds the take-off and the landing, which no mission drives. Throws InputError naming the
+/// file when there are none.
+FlightLog mission_rows(const FlightLog& log);
+
+/// Over the mission's rows (mission_rows), t0 the first of them. Needs the est and ref groups;
+/// truth figures when the log has gt. Throws InputError naming the file and the missing group.
 FlightFigures analyse(const FlightLog& log, double skip_s);
 
 }  // namespace colibri::report
