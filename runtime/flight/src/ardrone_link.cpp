@@ -318,12 +318,7 @@ std::optional<FlightEnd> ArdroneLink::take_off(double timeout_s, const SampleSin
   double steady_since = -1.0, z_ref = 0.0, last_arrival = now();
   const auto steady = [&](const Nav& n) {
     last_arrival = n.arrival;
-    if (n.state & kStateEmergency) why = FlightEnd{EndCause::kEmergency, "the drone reports an emergency during take-off"};
-    else if (n.state & kStateLowBattery)
-      why = FlightEnd{EndCause::kBattery, "low battery during take-off: the drone's low-battery bit (" + std::to_string(n.battery) + " %)"};
-    else if (static_cast<double>(n.battery) < o_.low_battery_percent)
-      why = FlightEnd{EndCause::kBattery, "low battery during take-off: " + std::to_string(n.battery) + " %, under the " +
-                                              format_double(o_.low_battery_percent) + " % a flight lands at"};
+    why = drone_failsafe(n, " during take-off");
     bool ok = false;
     if (why) {
     } else if (!(n.state & kStateFlying) || n.s.z < 0.3) {
@@ -367,6 +362,16 @@ bool ArdroneLink::land(double timeout_s, const SampleSink& sink) {
   return repeat_until(now() + timeout_s, kCommandPeriod, [&] { send_commands(at_->ref(false)); }, landed);
 }
 
+std::optional<FlightEnd> ArdroneLink::drone_failsafe(const Nav& n, const std::string& when) const {
+  if (n.state & kStateLowBattery)
+    return FlightEnd{EndCause::kBattery, "low battery" + when + ": the drone's low-battery bit (" + std::to_string(n.battery) + " %)"};
+  if (static_cast<double>(n.battery) < o_.low_battery_percent)
+    return FlightEnd{EndCause::kBattery, "low battery" + when + ": " + std::to_string(n.battery) + " %, under the " +
+                                             format_double(o_.low_battery_percent) + " % a flight lands at"};
+  if (n.state & kStateEmergency) return FlightEnd{EndCause::kEmergency, "the drone reports an emergency" + when};
+  return std::nullopt;
+}
+
 bool ArdroneLink::end_with(LinkInput& in, EndCause cause, std::string reason) {
   end_ = FlightEnd{cause, std::move(reason)};
   in = LinkInput{};
@@ -406,12 +411,7 @@ bool ArdroneLink::receive(LinkInput& in) {
       const Nav n = nav_q_.front();
       nav_q_.pop_front();
       unsynced_ = n.sequence;  // answered (lockstep) even when it ends the flight: landing follows
-      if (n.state & kStateLowBattery)
-        return end_with(in, EndCause::kBattery, "low battery: the drone's low-battery bit (" + std::to_string(n.battery) + " %)");
-      if (static_cast<double>(n.battery) < o_.low_battery_percent)
-        return end_with(in, EndCause::kBattery, "low battery: " + std::to_string(n.battery) + " %, under the " +
-                                                    format_double(o_.low_battery_percent) + " % a flight lands at");
-      if (n.state & kStateEmergency) return end_with(in, EndCause::kEmergency, "the drone reports an emergency");
+      if (auto why = drone_failsafe(n, "")) return end_with(in, why->cause, std::move(why->reason));
       if (hover_only_) {
         hover_only_ = false;
         add_event(pending_event_, "navdata back: resume");

@@ -131,6 +131,9 @@ class ArdroneLink : public Link {
     std::string state_name;  // kDroneStates
   };
   LinkSample sample(const Nav& n, std::string event) const { return {n.s, {n.sequence, n.arrival, n.state_name}, std::move(event)}; }
+  /// The drone's own reasons to end a flight in packet n (low battery, emergency), `when` appended
+  /// to the event ("" in flight, " during take-off"); nothing when it may fly on.
+  std::optional<FlightEnd> drone_failsafe(const Nav& n, const std::string& when) const;
   /// receive()'s end: why, and what the caller learns with it.
   bool end_with(LinkInput& in, EndCause cause, std::string reason);
   ArdroneLinkOptions o_;
