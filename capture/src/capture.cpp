@@ -96,10 +96,8 @@ class ClockMap {
  public:
   explicit ClockMap(const std::vector<Captured>& nav) {
     for (const Captured& c : nav) {
-      const double bin = std::floor(*c.drone);
       const double off = c.arrival - *c.drone;
-      if (pts_.empty() || bin_.back() != bin) {
-        bin_.push_back(bin);
+      if (pts_.empty() || std::floor(pts_.back().first) != std::floor(*c.drone)) {
         pts_.push_back({*c.drone, off});
       } else if (off < pts_.back().second) {
         pts_.back() = {*c.drone, off};
@@ -126,7 +124,6 @@ class ClockMap {
 
  private:
   static constexpr double kBump_s = 0.002;  // above both neighbours by more: a late second, not the clocks
-  std::vector<double> bin_;
   std::vector<std::pair<double, double>> pts_;  // (drone time, offset) of each second's least-delayed packet
 };
 
