@@ -86,6 +86,9 @@ sim:
     yaw_rate_time_constant: 0.5  # s
     command_delay: 0.06  # s
     altitude_max: 3  # m
+    hover_velocity_gain: 2.5  # 1/s
+    hover_position_gain: 1.5  # 1/s^2
+    hover_fix_speed: 0.05  # m/s
   navdata:
     rate: 200  # Hz
     altitude_noise: 0.01  # m

@@ -3,6 +3,8 @@
 // the box, a lost estimate, a stop request, an emergency).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <unistd.h>
 
 #include <atomic>
@@ -60,10 +62,11 @@ TEST(Emulator, HoverFromTakeOffToLandingOverTheProtocol) {
   EXPECT_EQ(es.at_errors, 0u);
   EXPECT_EQ(es.watchdog_hovers, 0u);
   // The emulator's own log reads back (its times increase through take-off and landing), a row
-  // a packet.
+  // a sample the drone made: the packets sent, and those demo mode or a silence did not send.
   const FlightLog truth = read_log(dir / "truth.csv");
   EXPECT_TRUE(truth.groups.gt);
-  EXPECT_EQ(truth.rows.size(), es.navdata_sent);
+  EXPECT_GE(truth.rows.size(), es.navdata_sent);
+  EXPECT_LT(truth.rows.size(), es.navdata_sent + 200u);  // the 15 Hz demo mode lasts under 1 s
 }
 
 TEST(Emulator, NavdataSilenceHoversAndResumesThenLands) {
@@ -82,6 +85,38 @@ TEST(Emulator, NavdataSilenceHoversAndResumesThenLands) {
   EXPECT_TRUE(logged_event(dir / "f.csv", "navdata silent: hover"));
   EXPECT_TRUE(logged_event(dir / "f.csv", "navdata back: resume"));
   link.land();
+}
+
+TEST(Emulator, AHoverOnNavdataSilenceStopsTheDroneWithinHalfAMetre) {
+  // GIVEN the circle at 0.8 m/s, its navdata silent from 15 s to 18 s of emulator time
+  const auto m = missions::builtin("circle");
+  colibri::testing::TempDir dir;
+  emulator::EmulatorOptions eo = emulator_at(port_base(4), *m);
+  eo.faults.navdata_silent_from_s = 15.0;
+  eo.faults.navdata_silent_to_s = 18.0;
+  eo.truth_log = (dir / "truth.csv").string();
+  {
+    Airborne up(eo);
+    auto& [drone, link] = up;
+    FlightOptions o;
+    o.duration_s = 30.0;
+    // WHEN the link hovers the drone after 0.25 s of silence and lands it after 2 s
+    EXPECT_EQ(fly_logged(link, *m, o, dir / "f.csv").end_cause, EndCause::kLinkLost);
+    EXPECT_TRUE(link.land(10.0));
+    drone.finish();
+  }
+  // THEN the drone's own hover stops it within 0.5 m of where the hover began, landing included
+  const FlightLog truth = read_log(dir / "truth.csv");
+  const auto at = [&](double t) {
+    return *std::find_if(truth.rows.begin(), truth.rows.end(), [&](const LogRow& r) { return r.t >= t; });
+  };
+  const LogRow& before = at(15.0);
+  EXPECT_GT(before.gt.segment<2>(kXDot).norm(), 0.6);
+  const Vec2 hover_from = at(15.25).gt.head<2>();
+  double farthest = 0.0;
+  for (const LogRow& r : truth.rows)
+    if (r.t >= 15.25) farthest = std::max(farthest, (r.gt.head<2>() - hover_from).norm());
+  EXPECT_LT(farthest, 0.5);  // 0.44 m when this was written, from 0.82 m/s
 }
 
 TEST(Emulator, LongNavdataSilenceAndLowBatteryEndTheFlight) {
@@ -194,7 +229,7 @@ TEST(Emulator, LeavingTheBoxHoversEndsTheFlightAndLands) {
   const FlightSummary s = fly_logged(link, *m, o, dir / "f.csv");
   link.land();
   EXPECT_EQ(s.end_reason.rfind("outside the box at (0.5", 0), 0u) << s.end_reason;
-  EXPECT_NE(s.end_reason.find(") m: hover, land"), std::string::npos) << s.end_reason;
+  EXPECT_NE(s.end_reason.find(") m: land"), std::string::npos) << s.end_reason;
   EXPECT_LT(s.cycles, 200u * 3u);  // ended within a few seconds, not after 20
   EXPECT_TRUE(logged_event(dir / "f.csv", "outside the box"));
   EXPECT_EQ(drone.finish().landings, 1u);

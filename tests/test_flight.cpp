@@ -3,6 +3,8 @@
 // hand-set gains and covariances of the default parameter file; figures are means over seeds 1-5.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <optional>
 #include <filesystem>
@@ -27,6 +29,7 @@ namespace {
 using colibri::testing::TempDir;
 using report::analyse;
 using report::FlightFigures;
+using simflight::SimLanding;
 using simflight::simulate_mission;
 using simflight::SimulateOptions;
 
@@ -35,7 +38,7 @@ Params identified() { return read_params(std::filesystem::path(COLIBRI_SOURCE_DI
 // Flies through the whole runtime: rendered camera images and the marker vision, unless
 // `render` is false (the simulator's geometric fixes).
 FlightLog fly_log(const std::string& mission, std::uint64_t seed, const FlightOptions& o, const TempDir& dir,
-                  bool render = true) {
+                  bool render = true, SimLanding* landing = nullptr) {
   const Params p = identified();
   const auto m = missions::load(mission);
   const auto path = dir / (mission + std::to_string(seed) + ".csv");
@@ -45,10 +48,13 @@ FlightLog fly_log(const std::string& mission, std::uint64_t seed, const FlightOp
   so.render = render;
   FlightOptions oo = o;
   if (oo.duration_s <= 0) oo.duration_s = m->duration();
-  simulate_mission(p, *m, so, oo, &w);
+  simulate_mission(p, *m, so, oo, &w, landing);
   w.close();
   return read_log(path);
 }
+
+// The room the circle (radius 1 m, at 1.2 m) is flown in: 0.5 m to spare.
+Box circle_box() { return Box{Vec3(-1.5, -1.5, 0.2), Vec3(1.5, 1.5, 2.5)}; }
 
 FlightOptions mission_length() {
   FlightOptions o;
@@ -180,8 +186,10 @@ TEST(Flight, AMarkLostHoversWithinFiveSecondsBeforeTheErrorReachesTheMarginAndLa
   FlightOptions o;
   o.duration_s = 60.0;
   o.vision_off = TimeWindow{10.0, 1e9};
+  o.safety.box = circle_box();
   for (std::uint64_t seed = 1; seed <= 5; ++seed) {
-    const FlightLog log = fly_log("circle", seed, o, dir, false);
+    SimLanding landing;
+    const FlightLog log = fly_log("circle", seed, o, dir, false, &landing);
     // THEN the safety hovers within 5 s, before the true horizontal error reaches 0.3 m
     std::optional<double> hover_at;
     double error_at_hover = 0.0;
@@ -194,9 +202,50 @@ TEST(Flight, AMarkLostHoversWithinFiveSecondsBeforeTheErrorReachesTheMarginAndLa
     ASSERT_TRUE(hover_at) << "seed " << seed;
     EXPECT_LE(*hover_at, 15.0) << "seed " << seed;
     EXPECT_LT(error_at_hover, 0.3) << "seed " << seed;
-    // and lands land_after_hover_s later: the flight ends there
-    EXPECT_NEAR(log.rows.back().t - log.rows.front().t, *hover_at + o.safety.land_after_hover_s, 0.05) << "seed " << seed;
-    EXPECT_NE(log.rows.back().event.find("on a lost estimate: land"), std::string::npos) << "seed " << seed;
+    // and lands land_after_hover_s later, with no brake on a lost estimate
+    const auto end = std::find_if(log.rows.begin(), log.rows.end(),
+                                  [](const LogRow& r) { return r.event.find("on a lost estimate: land") != std::string::npos; });
+    ASSERT_NE(end, log.rows.end()) << "seed " << seed;
+    EXPECT_NEAR(end->t - log.rows.front().t, *hover_at + o.safety.land_after_hover_s, 0.05) << "seed " << seed;
+    EXPECT_EQ(std::next(end)->event, "landing") << "seed " << seed;
+    // AND the drone's own hover holds it: from the hover's start to touchdown it moves under 0.5 m,
+    // and the truth never leaves the box
+    const auto hover_row = std::find_if(log.rows.begin(), log.rows.end(),
+                                        [](const LogRow& r) { return r.event.rfind("hover: ", 0) == 0; });
+    EXPECT_TRUE(landing.landed) << "seed " << seed;
+    EXPECT_EQ(log.rows.back().event, "landed") << "seed " << seed;
+    EXPECT_LT((landing.touchdown_w - hover_row->gt.head<2>()).norm(), 0.5) << "seed " << seed;
+    EXPECT_EQ(landing.outside_box_m, 0.0) << "seed " << seed;
+  }
+}
+
+TEST(Flight, TheEndOfAMissionBrakesThenLandsInsideTheBox) {
+  // GIVEN the circle flown at 0.8 m/s to its end, in a box with 0.5 m to spare, seeds 1-20
+  TempDir dir;
+  FlightOptions o;
+  o.duration_s = 20.0;
+  o.safety.box = circle_box();
+  for (std::uint64_t seed = 1; seed <= 20; ++seed) {
+    SimLanding landing;
+    const FlightLog log = fly_log("circle", seed, o, dir, false, &landing);
+    // THEN the controller brakes to under 0.1 m/s within its 3 s, on rows with no reference
+    const auto from = std::find_if(log.rows.begin(), log.rows.end(),
+                                   [](const LogRow& r) { return r.event.rfind("brake: from ", 0) == 0; });
+    const auto to = std::find_if(log.rows.begin(), log.rows.end(),
+                                 [](const LogRow& r) { return r.event.rfind("brake: stopped at ", 0) == 0; });
+    ASSERT_NE(from, log.rows.end()) << "seed " << seed;
+    ASSERT_NE(to, log.rows.end()) << "seed " << seed;
+    EXPECT_GT(from->est.segment<2>(kXDot).norm(), 0.6) << "seed " << seed;
+    EXPECT_LT(to->est.segment<2>(kXDot).norm(), 0.1) << "seed " << seed;
+    EXPECT_LT(to->t - from->t, 1.0) << "seed " << seed;
+    EXPECT_FALSE(from->has_ref || to->has_ref) << "seed " << seed;
+    EXPECT_TRUE(std::prev(from)->has_ref) << "seed " << seed;  // the mission's last row
+    // AND the truth moves less in the brake and the landing than a coasting drone would
+    EXPECT_LT((to->gt.head<2>() - from->gt.head<2>()).norm(), 0.4) << "seed " << seed;
+    EXPECT_LT((landing.touchdown_w - landing.start_w).norm(), 0.3) << "seed " << seed;
+    // AND it lands, the truth inside the box all the way
+    EXPECT_TRUE(landing.landed) << "seed " << seed;
+    EXPECT_EQ(landing.outside_box_m, 0.0) << "seed " << seed;
   }
 }
 

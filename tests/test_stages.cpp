@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <numbers>
+#include <string>
+#include <vector>
 
 #include "colibri/core/angles.hpp"
 #include "colibri/core/error.hpp"
@@ -58,6 +60,22 @@ TEST(Safety, HoversOnALostEstimateResumesAndLandsWhenItLasts) {
   EXPECT_EQ(s.hovers(), 5u);
 }
 
+TEST(Safety, TheLandingWatchTellsOnceWhenTheDroneDriftsOutOfTheBoxSideways) {
+  // GIVEN a landing from (0.8031, 0) m heading +x (yaw 0), drifting forward at 0.2 m/s as it descends
+  LandingWatch w(Box{Vec3(-1, -1, 0.2), Vec3(1, 1, 2)}, Vec2(0.8031, 0.0));
+  std::vector<std::string> told;
+  for (int i = 0; i <= 400; ++i) {  // 2 s at 200 Hz
+    NavSample n;
+    n.t = 0.005 * i;
+    n.vx_b = 0.2;
+    n.z = 1.0 - 0.4 * n.t;  // under the box's floor from 2 s on: a landing, not a fault
+    if (std::string e = w.add(n); !e.empty()) told.push_back(std::to_string(n.t) + " " + e);
+  }
+  // THEN it tells once, when the dead reckoning crosses x = 1 m (0.9845 s in)
+  ASSERT_EQ(told.size(), 1u);
+  EXPECT_EQ(told[0], "0.985000 landing outside the box at (1.00, 0.00, 0.61) m, dead reckoned");
+}
+
 TEST(Safety, ANonFiniteEstimateHoversAndLeavingTheBoxEndsTheFlight) {
   SafetyOptions o;
   o.box = Box{Vec3(-1, -1, 0.2), Vec3(1, 1, 2)};
@@ -75,7 +93,7 @@ TEST(Safety, ANonFiniteEstimateHoversAndLeavingTheBoxEndsTheFlight) {
   const SafetyVerdict out = s.check(0.2, x, 0.1);
   EXPECT_TRUE(out.hover);
   EXPECT_FALSE(out.lost);
-  EXPECT_EQ(out.end, "outside the box at (0.00, 1.25, 1.00) m: hover, land");
+  EXPECT_EQ(out.end, "outside the box at (0.00, 1.25, 1.00) m: land");
   // the box's faces are inside
   Safety edge(o);
   x(kY) = 1.0;
@@ -115,7 +133,7 @@ TEST(LogRow, CarriesTheFixAndTheTruthOnlyWhenThereAreSome) {
   const std::optional<TruthState> none;
   const std::string ev = "push";
   const std::optional<NavLinkInfo> link = NavLinkInfo{17, 2.503, "flying"};
-  const LogRow r = log_row({nav, u, est, ref, fix, none, ev, link});
+  const LogRow r = log_row({nav, u, est, &ref, fix, none, ev, link});
   EXPECT_EQ(r.t, 2.5);
   EXPECT_EQ(r.u, u);
   EXPECT_TRUE(r.has_vis);
@@ -127,9 +145,13 @@ TEST(LogRow, CarriesTheFixAndTheTruthOnlyWhenThereAreSome) {
   EXPECT_EQ(r.seq, 17u);
   EXPECT_EQ(r.t_rx, 2.503);
   EXPECT_EQ(r.state, "flying");
-  const LogRow plain = log_row({nav, u, est, ref, std::nullopt, none, ev, std::nullopt});
+  const LogRow plain = log_row({nav, u, est, &ref, std::nullopt, none, ev, std::nullopt});
   EXPECT_FALSE(plain.has_vis);
   EXPECT_FALSE(plain.has_link);
+  // A brake cycle after the mission: estimate and command, no reference.
+  const LogRow brake = log_row({nav, u, est, nullptr, std::nullopt, none, ev, std::nullopt});
+  EXPECT_TRUE(brake.has_est);
+  EXPECT_FALSE(brake.has_ref);
 }
 
 TEST(Estimator, StartsMovingAtTheNavdataVelocityRotatedIntoTheWorld) {

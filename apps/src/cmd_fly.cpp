@@ -36,7 +36,7 @@ void FlyCommands::add(CLI::App& app) {
   flyc->add_option("--port-base", real_link.port_base, "navdata port; video on +1, AT commands on +2")->capture_default_str();
   flyc->add_option("--out", real_out, "flight log to write")->required();
   flyc->add_option("--duration", real_opt.duration_s, "mission time flown, s (default: the mission's length)");
-  flyc->add_option("--box", real_box, "xmin,xmax,ymin,ymax,zmin,zmax (m): outside, hover and land")->expected(6)->delimiter(',');
+  add_box_option(flyc, real_box);
   flyc->add_flag("--lockstep", real_link.lockstep, "against `colibri emulate --lockstep` on 127.0.0.1: the same flight on every run, as fast as it computes");
   flyc->callback([&] { run(); });
 }
@@ -45,12 +45,7 @@ void FlyCommands::run() {
   const Params p = read_params(real_params);
   const auto mission = missions::load(real_mission);
   if (flyc->count("--duration") == 0) real_opt.duration_s = mission->duration();
-  if (!real_box.empty()) {
-    real_opt.safety.box = flight::Box{Vec3(real_box[0], real_box[2], real_box[4]), Vec3(real_box[1], real_box[3], real_box[5])};
-    real_opt.safety.box->validate();
-    if (const auto out = flight::mission_outside_box(*real_opt.safety.box, *mission, real_opt.duration_s))
-      throw InputError("--box: " + *out + "; not taking off");
-  }
+  real_opt.safety.box = checked_box(real_box, *mission, real_opt.duration_s, "not taking off");
   real_opt.vision_thread = !real_link.lockstep;  // lockstep: each image before the packet that announces it
   real_opt.validate();
   ensure_parent_dir(real_out);
@@ -67,6 +62,7 @@ void FlyCommands::run() {
   groups.link = true;  // but a sequence number, an arrival time and a state per sample
   LogWriter w(real_out, groups);
   // Taking off and landing: the navdata rows, with no command, estimate or reference.
+  std::optional<flight::LandingWatch> watch;  // the box, through the landing
   const auto log_sample = [&](const flight::LinkSample& s) {
     LogRow r;
     r.t = s.nav.t;
@@ -76,6 +72,8 @@ void FlyCommands::run() {
     r.t_rx = s.link.t_rx;
     r.state = s.link.state;
     r.event = s.event;
+    if (watch) flight::add_event(r.event, watch->add(s.nav));
+    r.has_u = false;  // the firmware's own climb and descent, not a command
     if (!w.last_t() || r.t > *w.last_t()) w.write(r);
   };
   std::cerr << "fly: taking off; Ctrl-C lands\n";
@@ -91,6 +89,7 @@ void FlyCommands::run() {
       sum = flight::fly(link, *mission, p, real_opt, &w);
       if (sum.end_cause != flight::EndCause::kCompleted) end = flight::FlightEnd{sum.end_cause, sum.end_reason};
     }
+    if (real_opt.safety.box && sum.last_position_w) watch.emplace(*real_opt.safety.box, *sum.last_position_w);
     // Navdata silent: the landing cannot be seen, and the drone's own watchdog lands it.
     landed = link.land(end && end->cause == flight::EndCause::kLinkLost ? 3.0 : 10.0, log_sample);
     if (!landed) w.write_event(link.now(), "landing not confirmed: the drone did not report landed");

@@ -93,7 +93,7 @@ struct SimulateCommands {
   flight::FlightOptions fly_opt;
   bool fly_no_wind = false, no_gate = false, no_late = false, no_model = false, no_heading = false, geometric = false;
   std::string delay_comp = "vertical";
-  std::vector<double> vision_off;
+  std::vector<double> vision_off, box;
   ExciteArgs ex;
   CLI::App* excite = nullptr;
   std::vector<double> pose;
@@ -124,6 +124,7 @@ void SimulateCommands::add(CLI::App& app) {
   simulate->add_flag("--no-heading-bias", no_heading, "navdata yaw as reported, not corrected from the mark's heading (the paper)");
   simulate->add_flag("--geometric", geometric, "no rendering: the simulator's geometric fixes instead of the marker vision (fast)");
   simulate->add_option("--vision-off", vision_off, "hide the mark from FROM to TO s of mission time")->expected(2)->delimiter(',');
+  add_box_option(simulate, box);
   simulate->callback([&] {
     if (!simulate->get_subcommands().empty()) return;
     if (mission_name.empty()) throw InputError("simulate: name a MISSION (hover, waypoints, circle, eight or a file) or a subcommand");
@@ -142,15 +143,26 @@ void SimulateCommands::add(CLI::App& app) {
       if (!(vision_off[1] > vision_off[0])) throw InputError("--vision-off: TO must be after FROM");
       fly_opt.vision_off = flight::TimeWindow{vision_off[0], vision_off[1]};
     }
+    fly_opt.safety.box = checked_box(box, *mission, fly_opt.duration_s, "not flown");
     ensure_parent_dir(fly_out);
     LogWriter w(fly_out, flight::flight_log_groups());
-    const auto sum = simflight::simulate_mission(p, *mission, fly_sim, fly_opt, &w);
+    simflight::SimLanding landing;
+    const auto sum = simflight::simulate_mission(p, *mission, fly_sim, fly_opt, &w, &landing);
     w.close();
     std::cout << "flew " << mission->name() << " for " << fmt(sum.cycles ? sum.flown_s : 0.0, 1) << " s: " << sum.cycles << " cycles, "
               << sum.filter.fixes << " visual fixes (" << sum.filter.fixes_rejected << " gated out), " << sum.saturated
               << " cycles saturated, " << sum.safety_hovers << " safety hovers";
     if (fly_sim.render) std::cout << "; " << sum.images << " images, " << sum.bad_observations << " without a fix";
     std::cout << "; wrote " << fly_out << "\n";
+    if (sum.end_cause != flight::EndCause::kLinkEnded) {
+      std::cout << (landing.landed ? "landed " : "not landed within ") << fmt(landing.duration_s, 1) << " s after the land command, "
+                << fmt((landing.touchdown_w - landing.start_w).norm(), 2) << " m from where it began"
+                << (sum.brake_s > 0.0 ? " (braked " + fmt(sum.brake_s, 2) + " s before)" : std::string());
+      if (fly_opt.safety.box)
+        std::cout << "; the truth " << (landing.outside_box_m > 0.0 ? "went " + fmt(landing.outside_box_m, 2) + " m outside" : std::string("stayed inside"))
+                  << " the box";
+      std::cout << "\n";
+    }
     // An early end says so, with the status `fly` would give.
     if (sum.end_cause != flight::EndCause::kCompleted) throw CommandExit{exit_status(sum.end_cause), "ended early: " + sum.end_reason};
   });

@@ -7,12 +7,15 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "colibri/core/flight_log.hpp"
 #include "colibri/core/params.hpp"
 #include "colibri/apps/cli.hpp"
+#include "colibri/flight/safety.hpp"
+#include "colibri/missions/mission.hpp"
 
 namespace colibri::apps {
 
@@ -34,6 +37,12 @@ InputRecord hashed_input(const std::string& path);
 /// Reads every log and records it (path, SHA-256) in inputs, so that bad input fails before any
 /// work and the hashes are of what was read.
 std::vector<FlightLog> read_hashed_logs(const std::vector<std::string>& paths, std::vector<InputRecord>& inputs);
+/// `--box xmin,xmax,ymin,ymax,zmin,zmax` on c, into v.
+void add_box_option(CLI::App* c, std::vector<double>& v);
+/// The box v names (none when v is empty), checked against m flown for duration_s: InputError when
+/// the mission's start point or reference leaves it, the message ending with `refusal`.
+std::optional<flight::Box> checked_box(const std::vector<double>& v, const missions::Mission& m, double duration_s,
+                                       const std::string& refusal);
 
 /// Thrown by a command to end with `status`, after printing `message` (one line, on stdout) as
 /// the last thing it says; cli.cpp maps it.

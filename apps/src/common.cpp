@@ -102,4 +102,17 @@ int exit_status(flight::EndCause c) {
   return 1;
 }
 
+void add_box_option(CLI::App* c, std::vector<double>& v) {
+  c->add_option("--box", v, "xmin,xmax,ymin,ymax,zmin,zmax (m): the estimate outside brakes and lands")->expected(6)->delimiter(',');
+}
+
+std::optional<flight::Box> checked_box(const std::vector<double>& v, const missions::Mission& m, double duration_s,
+                                       const std::string& refusal) {
+  if (v.empty()) return std::nullopt;
+  const flight::Box box{Vec3(v[0], v[2], v[4]), Vec3(v[1], v[3], v[5])};
+  box.validate();
+  if (const auto out = flight::mission_outside_box(box, m, duration_s)) throw InputError("--box: " + *out + "; " + refusal);
+  return box;
+}
+
 }  // namespace colibri::apps

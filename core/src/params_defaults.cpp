@@ -81,6 +81,9 @@ Params default_params() {
   a.yaw_rate_time_constant = 0.5;
   a.command_delay = 0.06;
   a.altitude_max = 3.0;
+  a.hover_velocity_gain = 2.5;
+  a.hover_position_gain = 1.5;
+  a.hover_fix_speed = 0.05;
   auto& n = s.navdata;
   n.rate = 200.0;
   n.altitude_noise = 0.01;

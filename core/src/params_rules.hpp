@@ -82,6 +82,9 @@ inline const Scalar<ArdronePlantParams> kArdroneKeys[] = {
     {"yaw_rate_time_constant", &ArdronePlantParams::yaw_rate_time_constant, kPositive, "s"},
     {"command_delay", &ArdronePlantParams::command_delay, kDelay, "s"},
     {"altitude_max", &ArdronePlantParams::altitude_max, kPositive, "m"},
+    {"hover_velocity_gain", &ArdronePlantParams::hover_velocity_gain, kPositive, "1/s"},
+    {"hover_position_gain", &ArdronePlantParams::hover_position_gain, kNonNeg, "1/s^2"},
+    {"hover_fix_speed", &ArdronePlantParams::hover_fix_speed, kPositive, "m/s"},
 };
 
 inline const Scalar<NavdataSimParams> kNavdataKeys[] = {

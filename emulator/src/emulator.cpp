@@ -173,7 +173,7 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
       nav = n;
     } else {
       u_applied = fw.command();
-      sim::SimOutput out = sim.step(u_applied);
+      sim::SimOutput out = sim.step(u_applied, fw.hover());
       const double mission_t0 = fw.mission_t0();
       for (; mission_t0 >= 0.0 && next_push < pushes.size() && mission_t0 + pushes[next_push].t <= fw.sim_t0() + out.t + 1e-9; ++next_push)
         sim.push(pushes[next_push].dv_w);
@@ -199,17 +199,18 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
       const NavdataContent c = packet(fw, *nav, seq, video.frames(), o.video);
       fw.packet_made(c.drone_time_s);
       std::vector<std::uint8_t> b = encode_navdata(c);
-      if (truth_log) {
-        LogRow r;
-        r.t = c.drone_time_s;
-        r.u = u_applied;
-        r.nav = *nav;
-        r.nav.t = r.t;
-        r.has_gt = true;
-        r.gt = truth.s;
-        truth_log->write(r);
-      }
       navdata.post(te, std::move(b), c.sequence);
+    }
+    // The truth at every sample the drone makes, sent or not (a silent link still flies).
+    if (truth_log && nav && client) {
+      LogRow r;
+      r.t = fw.sim_t0() + nav->t;  // the drone's time, as its packets carry it
+      r.u = u_applied;
+      r.nav = *nav;
+      r.nav.t = r.t;
+      r.has_gt = true;
+      r.gt = truth.s;
+      truth_log->write(r);
     }
     const std::uint32_t awaited = client ? navdata.deliver(te, nav_sock, *client) : 0;  // the packet sent last this step
 

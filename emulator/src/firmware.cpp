@@ -9,11 +9,10 @@
 namespace colibri::emulator {
 
 using namespace colibri::ardrone;
-
-namespace {
-constexpr double kTakeOffHeight = 1.0;  // m, where the firmware's take-off ends
-constexpr double kClimb = 0.8, kDescent = -0.6;  // u_z of the firmware's own take-off and landing
-}  // namespace
+using sim::kLandingDescent;
+using sim::kTakeOffClimb;
+using sim::kTakeOffHeight;
+using sim::kTouchdownHeight;
 
 Firmware::Firmware(const EmulatorOptions& o, sim::Simulator& sim, EmulatorStats& st)
     : o_(o), sim_(sim), st_(st), battery_(o.battery_percent) {
@@ -76,16 +75,18 @@ void Firmware::check_watchdog(double te) {
 
 Vec4 Firmware::command() const {
   Vec4 u = Vec4::Zero();
-  if (phase_ == Phase::kTakingOff) u(2) = kClimb;
-  else if (phase_ == Phase::kLanding) u(2) = kDescent;
+  if (phase_ == Phase::kTakingOff) u(2) = kTakeOffClimb;
+  else if (phase_ == Phase::kLanding) u(2) = kLandingDescent;
   else if (!cmd_hover_ && !watchdog_) u = u_cmd_;
   return u;
 }
 
+bool Firmware::hover() const { return phase_ != Phase::kFlying || cmd_hover_ || watchdog_; }
+
 void Firmware::stepped(const TruthState& truth, double dt) {
   truth_ = truth;
   if (phase_ == Phase::kTakingOff && truth_.s(kZ) >= kTakeOffHeight) phase_ = Phase::kFlying;
-  if (phase_ == Phase::kLanding && truth_.s(kZ) <= 0.05) {
+  if (phase_ == Phase::kLanding && truth_.s(kZ) <= kTouchdownHeight) {
     phase_ = Phase::kLanded;
     ground_ = truth_;
     ground_.s(kZ) = 0.0;

@@ -28,6 +28,9 @@ class Firmware {
   bool airborne() const { return phase_ != Phase::kLanded && phase_ != Phase::kEmergency; }
   /// What the firmware commands the plant this step: its own climb and descent, or the client's.
   Vec4 command() const;
+  /// Whether the firmware holds the drone this step (its hover: PCMD flag 0, the com watchdog,
+  /// its own take-off and landing) rather than fly the client's tilt and yaw rate.
+  bool hover() const;
   /// After a physics step: the truth it reached; ends the take-off or the landing.
   void stepped(const TruthState& truth, double dt);
   /// A step on the ground: the truth is where the drone stands.

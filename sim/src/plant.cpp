@@ -73,6 +73,41 @@ int DelayLine::pieces(std::array<double, 5>& frac, std::array<Vec4, 5>& u) const
   return n;
 }
 
+FlagDelay::FlagDelay(double delay_s, double dt)
+    : ring_(static_cast<std::size_t>(std::max(0L, std::lround(delay_s / dt))) + 1, false) {}
+
+bool FlagDelay::push(bool on) {
+  ring_[head_] = on;  // the oldest slot takes the newest flag
+  head_ = (head_ + 1) % ring_.size();
+  return ring_[head_];
+}
+
+HoverHold::HoverHold(const ArdronePlantParams& a, double delay_s, double dt)
+    : kv_(a.hover_velocity_gain), kp_(a.hover_position_gain), fix_speed_(a.hover_fix_speed), flag_(delay_s, dt) {}
+
+Vec2 HoverHold::estimate_w(double psi, const Vec2& v_w) const { return v_w + rotate_yaw<double>(psi, bias_b_); }
+
+bool HoverHold::begin(const Hover& h, double psi, const Vec2& v_w) {
+  const bool on = flag_.push(h.on);
+  bias_b_ = h.velocity_bias_b;
+  if (!on) fixed_ = false;
+  on_ = on;
+  if (on_ && !fixed_ && estimate_w(psi, v_w).norm() < fix_speed_) {
+    fixed_ = true;
+    offset_w_.setZero();
+  }
+  return on_;
+}
+
+Vec2 HoverHold::acceleration(double psi, const Vec2& v_w) const {
+  const Vec2 a = -kv_ * estimate_w(psi, v_w);
+  return fixed_ ? Vec2(a - kp_ * offset_w_) : a;
+}
+
+void HoverHold::end(double psi, const Vec2& v_w, double dt) {
+  if (fixed_) offset_w_ += estimate_w(psi, v_w) * dt;
+}
+
 PlantKind parse_plant(const std::string& name) {
   if (name == "linear") return PlantKind::kLinear;
   if (name == "ardrone") return PlantKind::kArdrone;
@@ -85,18 +120,33 @@ namespace {
 
 class LinearPlant final : public Plant {
  public:
-  LinearPlant(const ModelParams& m, double dt) : k_(m.K), delay_s_(m.delay_s), dt_(dt), delay_(m.delay_s, dt) {}
+  LinearPlant(const ModelParams& m, double dt, const ArdronePlantParams& hover)
+      : k_(m.K), delay_s_(m.delay_s), dt_(dt), hover_params_(hover), delay_(m.delay_s, dt), hold_(hover, m.delay_s(0), dt) {}
   void reset(const TruthState& s) override {
     s_ = s.s;
     delay_ = DelayLine(delay_s_, dt_);
+    hold_ = HoverHold(hover_params_, delay_s_(0), dt_);
   }
-  void step(const Vec4& u, const Vec2& wind_w) override {
+  void step(const Vec4& u, const Hover& hover, const Vec2& wind_w) override {
     delay_.push(u);
     std::array<double, 5> frac{};
     std::array<Vec4, 5> cmd{};
     const int n = delay_.pieces(frac, cmd);
+    const Vec2 v_w = s_.segment<2>(kXDot);
+    const bool held = hold_.begin(hover, s_(kPsi), v_w);
+    if (held) {
+      // The hold's acceleration in command units, at the step's start.
+      const Vec2 a_b = rotate_yaw<double>(-s_(kPsi), hold_.acceleration(s_(kPsi), v_w));
+      const Vec2 u_xy(a_b(0) / k_(0), a_b(1) / k_(2));
+      for (int i = 0; i < n; ++i) {
+        Vec4& c = cmd[static_cast<std::size_t>(i)];
+        c.head<2>() = u_xy.cwiseMax(-1.0).cwiseMin(1.0);
+        c(3) = 0.0;
+      }
+    }
     for (int i = 0; i < n; ++i)
       s_ = model_step<double>(s_, cmd[static_cast<std::size_t>(i)], k_, frac[static_cast<std::size_t>(i)] * dt_, wind_w);
+    if (held) hold_.end(s_(kPsi), s_.segment<2>(kXDot), dt_);
     s_(kPsi) = wrap_angle(s_(kPsi));
   }
   void push(const Vec3& dv_w) override { s_.segment<3>(kXDot) += dv_w; }
@@ -107,7 +157,9 @@ class LinearPlant final : public Plant {
   ModelGains<double> k_;
   Vec4 delay_s_;
   double dt_;
+  ArdronePlantParams hover_params_;
   DelayLine delay_;
+  HoverHold hold_;
   Vec8 s_ = Vec8::Zero();
 };
 
@@ -119,24 +171,27 @@ enum : int { kTheta = 8, kThetaDot = 9, kPhi = 10, kPhiDot = 11 };
 class ArdronePlant final : public Plant {
  public:
   ArdronePlant(const ArdronePlantParams& a, double dt)
-      : a_(a), dt_(dt), delay_(Vec4::Constant(a.command_delay), dt) {}
+      : a_(a), dt_(dt), delay_(Vec4::Constant(a.command_delay), dt), hold_(a, a.command_delay, dt) {}
   void reset(const TruthState& s) override {
     x_.setZero();
     x_.head<8>() = s.s;
     x_(kTheta) = s.pitch;
     x_(kPhi) = s.roll;
     delay_ = DelayLine(Vec4::Constant(a_.command_delay), dt_);
+    hold_ = HoverHold(a_, a_.command_delay, dt_);
   }
-  void step(const Vec4& u, const Vec2& wind_w) override {
+  void step(const Vec4& u, const Hover& hover, const Vec2& wind_w) override {
     delay_.push(u.cwiseMax(-1.0).cwiseMin(1.0));
     std::array<double, 5> frac{};
     std::array<Vec4, 5> cmd{};
     const int n = delay_.pieces(frac, cmd);
+    const bool held = hold_.begin(hover, x_(kPsi), x_.segment<2>(kXDot));
     for (int i = 0; i < n; ++i) {
       const Vec4& c = cmd[static_cast<std::size_t>(i)];
-      x_ = rk4_step<double>([&](const State12& x) { return derivative(x, c, wind_w); }, x_,
+      x_ = rk4_step<double>([&](const State12& x) { return derivative(x, c, held, wind_w); }, x_,
                             frac[static_cast<std::size_t>(i)] * dt_);
     }
+    if (held) hold_.end(x_(kPsi), x_.segment<2>(kXDot), dt_);
     x_(kPsi) = wrap_angle(x_(kPsi));
     if (x_(kZ) < 0.0) {  // the ground
       x_(kZ) = 0.0;
@@ -152,14 +207,23 @@ class ArdronePlant final : public Plant {
   }
 
  private:
-  State12 derivative(const State12& x, const Vec4& u, const Vec2& wind_w) const {
+  // held: the firmware's hover flies the tilt instead of u.
+  State12 derivative(const State12& x, const Vec4& u, bool held, const Vec2& wind_w) const {
     constexpr double g = 9.81;  // m/s^2
     // Firmware set-points from the normalized command (docs/conventions.md for the signs).
-    const double theta_sp = u(0) * a_.euler_angle_max;   // nose down: accelerate forward
-    const double phi_sp = -u(1) * a_.euler_angle_max;    // right side down: accelerate right
+    double theta_sp = u(0) * a_.euler_angle_max;   // nose down: accelerate forward
+    double phi_sp = -u(1) * a_.euler_angle_max;    // right side down: accelerate right
+    double r_sp = u(3) * a_.control_yaw;
+    if (held) {
+      // The tilt that gives the hold's acceleration, within the tilt limit.
+      const Vec2 a_b = rotate_yaw<double>(-x(kPsi), hold_.acceleration(x(kPsi), x.segment<2>(kXDot)));
+      const double lim = a_.euler_angle_max;
+      theta_sp = std::clamp(std::atan(a_b(0) / g), -lim, lim);
+      phi_sp = std::clamp(-std::atan(a_b(1) / g), -lim, lim);
+      r_sp = 0.0;
+    }
     double vz_sp = u(2) * a_.control_vz_max;
     if (x(kZ) >= a_.altitude_max && vz_sp > 0.0) vz_sp = 0.0;
-    const double r_sp = u(3) * a_.control_yaw;
     const double wn = a_.attitude_frequency, zeta = a_.attitude_damping;
     State12 d;
     d.segment<3>(0) = x.segment<3>(kXDot);
@@ -184,13 +248,14 @@ class ArdronePlant final : public Plant {
   ArdronePlantParams a_;
   double dt_;
   DelayLine delay_;
+  HoverHold hold_;
   State12 x_ = State12::Zero();
 };
 
 }  // namespace
 
-std::unique_ptr<Plant> make_linear_plant(const ModelParams& m, double dt) {
-  return std::make_unique<LinearPlant>(m, dt);
+std::unique_ptr<Plant> make_linear_plant(const ModelParams& m, double dt, const ArdronePlantParams& hover) {
+  return std::make_unique<LinearPlant>(m, dt, hover);
 }
 
 std::unique_ptr<Plant> make_ardrone_plant(const ArdronePlantParams& a, double dt) {
@@ -198,8 +263,10 @@ std::unique_ptr<Plant> make_ardrone_plant(const ArdronePlantParams& a, double dt
 }
 
 std::unique_ptr<Plant> make_plant(PlantKind kind, const Params& p, double dt) {
-  if (kind == PlantKind::kLinear) return make_linear_plant(require_section(p.model, p, "model", "the linear plant"), dt);
-  return make_ardrone_plant(require_section(p.sim, p, "sim", "the ardrone plant").ardrone, dt);
+  const ArdronePlantParams& a = require_section(p.sim, p, "sim", "the simulator's plants").ardrone;
+  if (kind == PlantKind::kLinear)
+    return make_linear_plant(require_section(p.model, p, "model", "the linear plant"), dt, a);
+  return make_ardrone_plant(a, dt);
 }
 
 }  // namespace colibri::sim

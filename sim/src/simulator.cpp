@@ -57,8 +57,8 @@ SimOutput Simulator::reset(const TruthState& s0) {
   return sense();
 }
 
-SimOutput Simulator::step(const Vec4& u) {
-  plant_->step(u, wind_now_);
+SimOutput Simulator::step(const Vec4& u, bool hover) {
+  plant_->step(u, Hover{hover, nav_.velocity_bias()}, wind_now_);
   ++k_;
   wind_now_ = wind_.advance(dt_);
   const auto& pushes = params_.sim->pushes;

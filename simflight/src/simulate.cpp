@@ -1,15 +1,27 @@
 // The simulator as a flight backend (simulate.hpp).
 #include "colibri/simflight/simulate.hpp"
 
+#include <algorithm>
 #include <utility>
 
 namespace colibri::simflight {
 
 SimLink::SimLink(sim::Simulator& sim, double end_s) : sim_(sim), end_s_(end_s) {}
 
+sim::SimOutput SimLink::step(const Vec4& u, bool hover) {
+  sim::SimOutput o = sim_.step(u, hover);
+  if (box_) {
+    const Vec3 p = sim_.truth().s.head<3>();
+    Vec3 out = (box_->min - p).cwiseMax(p - box_->max).cwiseMax(Vec3::Zero());
+    if (landing_) out(2) = std::max(0.0, p(2) - box_->max(2));  // a landing goes under the floor of the box
+    outside_m_ = std::max(outside_m_, out.maxCoeff());
+  }
+  return o;
+}
+
 bool SimLink::receive(flight::LinkInput& in) {
   while (sim_.time() < end_s_ - 1e-9) {
-    sim::SimOutput o = sim_.step(u_);
+    sim::SimOutput o = step(u_, hover_);
     if (!o.nav && !o.fix && !o.frame) continue;
     in = flight::LinkInput{};
     in.t = o.t;
@@ -24,10 +36,25 @@ bool SimLink::receive(flight::LinkInput& in) {
   return false;
 }
 
-void SimLink::send(double /*t*/, const Vec4& u) { u_ = u; }
+void SimLink::send(double /*t*/, const Vec4& u, bool hover) {
+  u_ = u;
+  hover_ = hover;
+}
+
+bool SimLink::land(double timeout_s, const std::function<void(const NavSample&, const TruthState&)>& sample) {
+  const double until = sim_.time() + timeout_s;
+  landing_ = true;
+  while (sim_.time() < until - 1e-9) {
+    const sim::SimOutput o = step(Vec4(0.0, 0.0, sim::kLandingDescent, 0.0), true);
+    const TruthState truth = sim_.truth();
+    if (o.nav && sample) sample(*o.nav, truth);
+    if (truth.s(kZ) <= sim::kTouchdownHeight) return true;
+  }
+  return false;
+}
 
 flight::FlightSummary simulate_mission(const Params& p, const missions::Mission& m, const SimulateOptions& so,
-                                       const flight::FlightOptions& o, LogWriter* log) {
+                                       const flight::FlightOptions& o, LogWriter* log, SimLanding* landing) {
   o.validate();
   Params q = p;
   require_section(q.sim, q, "sim", "simulate");
@@ -44,9 +71,31 @@ flight::FlightSummary simulate_mission(const Params& p, const missions::Mission&
   TruthState s0;
   s0.s.head<4>() = m.at(0.0).x;
   simulator.reset(s0);
-  // A little past the mission's end: the loop stops itself at o.duration_s of navdata time.
-  SimLink link(simulator, o.duration_s + 1.0);
-  return flight::fly(link, m, q, o, log);
+  // A little past the mission's end and its brake: the loop stops itself before.
+  SimLink link(simulator, o.duration_s + o.brake_max_s + 1.0);
+  if (o.safety.box) link.watch(*o.safety.box);
+  const flight::FlightSummary sum = flight::fly(link, m, q, o, log);
+  if (!landing || sum.end_cause == flight::EndCause::kLinkEnded) return sum;
+  *landing = SimLanding{};
+  landing->start_w = simulator.truth().s.head<2>();
+  const double t_land = simulator.time();
+  bool first = true;
+  landing->landed = link.land(10.0, [&](const NavSample& nav, const TruthState& truth) {
+    if (!log) return;
+    LogRow r;
+    r.t = nav.t;
+    r.nav = nav;
+    r.has_u = false;  // the firmware's own descent, not a command
+    r.has_gt = true;
+    r.gt = truth.s;
+    r.event = truth.s(kZ) <= sim::kTouchdownHeight ? "landed" : first ? "landing" : "";
+    first = false;
+    if (!log->last_t() || r.t > *log->last_t()) log->write(r);
+  });
+  landing->duration_s = simulator.time() - t_land;
+  landing->touchdown_w = simulator.truth().s.head<2>();
+  landing->outside_box_m = link.outside_box_m();
+  return sum;
 }
 
 }  // namespace colibri::simflight

@@ -454,7 +454,7 @@ bool ArdroneLink::receive(LinkInput& in) {
   }
 }
 
-void ArdroneLink::send(double /*t*/, const Vec4& u) {
+void ArdroneLink::send(double /*t*/, const Vec4& u, bool hover) {
   double arrival = -1.0;
   {
     std::lock_guard lk(mutex_);
@@ -462,7 +462,7 @@ void ArdroneLink::send(double /*t*/, const Vec4& u) {
   }
   std::lock_guard lk(at_mutex_);
   u_ = u;
-  hover_ = false;
+  hover_ = hover;
   send_pcmd_locked(now());
   if (arrival >= 0.0) {
     std::lock_guard l2(mutex_);

@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "colibri/core/error.hpp"
+#include "colibri/core/files.hpp"
 #include "colibri/flight/tracking.hpp"
 #include "colibri/flight/scheduling.hpp"
 
@@ -31,6 +32,8 @@ void FlightOptions::validate() const {
   safety.validate();
   if (!(duration_s > 0)) throw InputError("flight: duration must be > 0 s, got " + std::to_string(duration_s));
   if (vision_off && !(vision_off->from_s <= vision_off->to_s)) throw InputError("flight: the vision's hidden window ends before it begins");
+  if (!(brake_max_s >= 0)) throw InputError("flight: brake_max_s must be >= 0 s (0: off)");
+  if (!(brake_speed > 0)) throw InputError("flight: brake_speed must be > 0 m/s");
 }
 
 LogGroups flight_log_groups() {
@@ -148,6 +151,90 @@ Target control_target(const Vec8& x_est, double t, double t_mission, const contr
   return out;
 }
 
+// Per axis, whether the command saturated (not while the estimate is lost: that cycle hovers); an
+// axis newly saturated is logged. Returns whether any is.
+bool note_saturation(const control::ControlOutput& c, bool lost, std::array<bool, 4>& was, std::string& ev) {
+  bool any = false;
+  for (std::size_t a = 0; a < 4; ++a) {
+    const bool sat = c.saturated[a] && !lost;
+    any = any || sat;
+    if (sat && !was[a]) add_event(ev, std::string("saturated u_") + kAxisNames[a]);
+    was[a] = sat;
+  }
+  return any;
+}
+
+// The brake before landing (FlightOptions::brake_max_s): zero velocity at the height and heading
+// reached, flown by the same controller, with no horizontal position to go back to (fly() keeps the
+// horizontal reference on the state).
+class Brake {
+ public:
+  Brake(const Vec4& at, double t0, double max_s) : hold_("brake", {{at, max_s}}), t0_(t0) {}
+  const missions::Mission& hold() const { return hold_; }
+  double since(double t) const { return t - t0_; }
+  // The event that ends it at t (s), at the speed estimate (m/s); empty: it goes on.
+  std::string end(double t, double speed, bool lost, const FlightOptions& o) const {
+    const char* why = lost ? "brake: the estimate lost, hover" : speed < o.brake_speed ? "brake: stopped" : since(t) >= o.brake_max_s ? "brake: time up" : nullptr;
+    if (!why) return {};
+    return std::string(why) + " at " + format_fixed(speed, 2) + " m/s after " + format_fixed(since(t), 2) + " s";
+  }
+
+ private:
+  missions::WaypointMission hold_;
+  double t0_;
+};
+
+// The fixes' stage: images through the marker vision (in the loop, or on its thread off the
+// control path) and the link's own fixes, into the estimator; the one to log goes with the next row.
+class Fixes {
+ public:
+  Fixes(const Params& p, const FlightOptions& o, estimation::Estimator& est, FlightSummary& sum)
+      : p_(p), o_(o), est_(est), sum_(sum) {
+    if (o.vision_thread && p.camera && p.marker) worker_.emplace(*p.camera, *p.marker, o.vision);
+  }
+  // What `in` brings, with the mission's start t0 (link time; none before the first navdata).
+  void take(LinkInput& in, const std::optional<double>& t0) {
+    t0_ = t0;
+    if (in.image && t0) {
+      if (!p_.camera || !p_.marker) throw InputError(p_.source + ": images need the camera and marker sections");
+      const NavSample att = est_.attitude_at(in.image->t_capture);
+      const double yaw = est_.corrected_yaw(att.yaw);
+      if (worker_) worker_->submit(in.image->t_capture, std::move(in.image->bgr), att, yaw);
+      else
+        observed({in.image->t_capture, att,
+                  vision::locate_mark(in.image->bgr, att.roll, att.pitch, yaw, *p_.camera, *p_.marker, o_.vision)});
+    }
+    if (worker_)
+      for (const VisionWorker::Done& d : worker_->collect()) observed(d);
+    if (in.fix && t0 && !hidden(in.fix->t_capture)) fuse(*in.fix);
+  }
+  std::optional<VisualFix> logged;  // a fix logged with the next navdata row
+
+ private:
+  // Fixes whose images were taken while the mark is to be hidden (mission time) never reach the filter.
+  bool hidden(double t_capture) const { return o_.vision_off && o_.vision_off->contains(t_capture - *t0_); }
+  void fuse(const VisualFix& fix) {
+    est_.add_fix(fix);
+    logged = fix;
+  }
+  // An observation of the mark, from the loop or from the vision thread: a fix and a heading.
+  void observed(const VisionWorker::Done& d) {
+    ++sum_.images;
+    if (d.obs.ok && !hidden(d.t_capture)) {
+      est_.add_mark_heading(d.t_capture, d.att.yaw, d.obs.yaw_from_mark);
+      fuse({d.t_capture, d.obs.p_w_b(0), d.obs.p_w_b(1)});
+    } else if (!d.obs.ok) {
+      ++sum_.bad_observations;
+    }
+  }
+  const Params& p_;
+  const FlightOptions& o_;
+  estimation::Estimator& est_;
+  FlightSummary& sum_;
+  std::optional<double> t0_;
+  std::optional<VisionWorker> worker_;
+};
+
 }  // namespace
 
 FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const FlightOptions& o, LogWriter* log) {
@@ -163,53 +250,22 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
   std::optional<double> t0;
   std::array<bool, 4> was_saturated{};
   LinkInput in;
-  std::optional<VisualFix> logged_fix;  // a fix logged with the next navdata row
-  const CameraParams* cam = p.camera ? &*p.camera : nullptr;
-  const MarkerParams* mark = p.marker ? &*p.marker : nullptr;
-  // Fixes whose images were taken while the mark is to be hidden (mission time) never reach the filter.
-  auto hidden = [&](double t_capture) { return o.vision_off && o.vision_off->contains(t_capture - *t0); };
-  std::string link_events;  // the link's events, logged with the next row
-  // A visual fix, from an image or from the link: fused, and logged with the next row.
-  auto fuse = [&](const VisualFix& fix) {
-    est.add_fix(fix);
-    logged_fix = fix;
-  };
-  // An observation of the mark, from the loop or from the vision thread: a fix and a heading.
-  auto observed = [&](const VisionWorker::Done& d) {
-    ++sum.images;
-    if (d.obs.ok && !hidden(d.t_capture)) {
-      est.add_mark_heading(d.t_capture, d.att.yaw, d.obs.yaw_from_mark);
-      fuse({d.t_capture, d.obs.p_w_b(0), d.obs.p_w_b(1)});
-    } else if (!d.obs.ok) {
-      ++sum.bad_observations;
-    }
-  };
-  std::optional<VisionWorker> worker;
-  if (o.vision_thread && cam && mark) worker.emplace(*cam, *mark, o.vision);
+  Fixes fixes(p, o, est, sum);
+  std::string events;  // the link's and the brake's, logged with the next row
   bool ended = false;  // by the link, not by the mission or the safety
+  std::optional<Brake> brake;
   for (;;) {
     if (!link.receive(in)) {
       ended = true;
       break;
     }
+    add_event(events, in.event);
     // An event without navdata (the link gone silent): logged now, not with a row that may never come.
     if (!in.nav && !in.event.empty() && log) {
-      add_event(link_events, in.event);
-      log->write_event(in.t, link_events);
-      link_events.clear();
-    } else {
-      add_event(link_events, in.event);
+      log->write_event(in.t, events);
+      events.clear();
     }
-    if (in.image && t0) {
-      if (!cam || !mark) throw InputError(p.source + ": images need the camera and marker sections");
-      const NavSample att = est.attitude_at(in.image->t_capture);
-      const double yaw = est.corrected_yaw(att.yaw);
-      if (worker) worker->submit(in.image->t_capture, std::move(in.image->bgr), att, yaw);
-      else observed({in.image->t_capture, att, vision::locate_mark(in.image->bgr, att.roll, att.pitch, yaw, *cam, *mark, o.vision)});
-    }
-    if (worker)
-      for (const VisionWorker::Done& d : worker->collect()) observed(d);
-    if (in.fix && t0 && !hidden(in.fix->t_capture)) fuse(*in.fix);
+    fixes.take(in, t0);
     if (!in.nav) continue;  // a fix alone: fused, the next navdata sample runs the cycle
     const NavSample& nav = *in.nav;
     if (!t0) {
@@ -219,46 +275,60 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     const double tm = nav.t - *t0;
     est.add_navdata(nav);
     const Vec8& x = est.state().x;
-    const control::Reference ref = m.at(tm);
-    const Target tgt = control_target(x, nav.t, tm, ref, m, model, predictor, est.commands(), o.delay_compensation);
+    const missions::Mission& flown = brake ? brake->hold() : m;
+    const double tf = brake ? brake->since(nav.t) : tm;  // s, on the flown mission's clock
+    const control::Reference ref = flown.at(tf);
+    Target tgt = control_target(x, nav.t, tf, ref, flown, model, predictor, est.commands(), o.delay_compensation);
+    if (brake) tgt.ref.x.head<2>() = tgt.x.head<2>();
     control::ControlOutput c = control::inverse_dynamics(tgt.x, tgt.ref, cp, model.K);
     const double since_fix = nav.t - std::max(*t0, est.filter().last_fix_time().value_or(*t0));
     const SafetyVerdict v = safety.check(nav.t, x, est.filter().position_std(), since_fix);
-    if (v.hover) c.u.setZero();
+    // Braking, the box's end is already under way: only a lost estimate hovers instead.
+    const bool hover = brake ? v.lost : v.hover;
+    if (hover) c.u.setZero();
     std::string ev = v.event;
-    add_event(ev, v.end);
-    add_event(ev, link_events);
-    link_events.clear();
-    bool any = false;
-    for (int a = 0; a < 4; ++a) {
-      const bool sat = c.saturated[static_cast<std::size_t>(a)] && !v.lost;
-      any = any || sat;
-      if (sat && !was_saturated[static_cast<std::size_t>(a)]) add_event(ev, std::string("saturated u_") + kAxisNames[a]);
-      was_saturated[static_cast<std::size_t>(a)] = sat;
-    }
+    if (!brake) add_event(ev, v.end);
+    add_event(ev, events);
+    events.clear();
+    const bool any = note_saturation(c, v.lost, was_saturated, ev);
     if (any) ++sum.saturated;
-    link.send(nav.t, c.u);
+    link.send(nav.t, c.u, hover);
     est.sent(nav.t, c.u);
     ++sum.cycles;
-    sum.flown_s = tm;
-    if (log) log->write(log_row({nav, c.u, x, ref.x, logged_fix, in.truth, ev, in.link}));
-    if (logged_fix) ++sum.fixes_logged;
-    logged_fix.reset();
+    if (!brake) sum.flown_s = tm;
+    sum.last_position_w = x.head<2>();
+    const double speed = x.segment<2>(kXDot).norm();  // m/s, horizontal, estimated
+    const std::string braked = brake ? brake->end(nav.t, speed, v.lost, o) : std::string();
+    if (brake) sum.brake_s = brake->since(nav.t);
+    add_event(ev, braked);
+    // Brake rows carry no reference: the mission's figures are the mission's (report::mission_rows).
+    if (log) log->write(log_row({nav, c.u, x, brake ? nullptr : &ref.x, fixes.logged, in.truth, ev, in.link}));
+    if (fixes.logged) ++sum.fixes_logged;
+    fixes.logged.reset();
+    if (brake) {
+      if (!braked.empty()) break;
+      continue;
+    }
     if (in.truth && tm >= o.score_after_s) score.add(ref.x, *in.truth, any);
     if (!v.end.empty()) {
       sum.end_reason = v.end;
       sum.end_cause = v.end_box ? EndCause::kBox : EndCause::kEstimateLost;
-      break;
     }
-    if (tm >= o.duration_s) break;
+    if (v.end.empty() && tm < o.duration_s) continue;
+    // The mission's end, or the box's: brake first when the estimate can be trusted to.
+    if (v.lost || !(o.brake_max_s > 0.0) || speed < o.brake_speed) break;
+    Vec4 at = x.head<4>();
+    if (v.end.empty()) at(2) = ref.x(2);  // the mission's last height
+    brake.emplace(at, nav.t, o.brake_max_s);
+    events = "brake: from " + format_fixed(speed, 2) + " m/s, before landing";
   }
   if (ended) {
     const FlightEnd e = link.end();
     sum.end_cause = e.cause;
     sum.end_reason = e.reason;
-    add_event(link_events, in.event);
-    add_event(link_events, "end: " + e.reason);
-    if (log && log->last_t()) log->write_event(in.t, link_events);
+    add_event(events, in.event);
+    add_event(events, "end: " + e.reason);
+    if (log && log->last_t()) log->write_event(in.t, events);
   }
   sum.safety_hovers = safety.hovers();
   sum.tracking_rmse = score.rmse();

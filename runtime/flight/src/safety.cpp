@@ -39,6 +39,16 @@ void SafetyOptions::validate() const {
   if (box) box->validate();
 }
 
+std::string LandingWatch::add(const NavSample& n) {
+  const Vec2 p = odo_.add(n);
+  const bool inside = (p.array() >= box_.min.head<2>().array()).all() && (p.array() <= box_.max.head<2>().array()).all() &&
+                      n.z <= box_.max(2);
+  if (inside || told_) return {};
+  told_ = true;
+  return "landing outside the box at (" + format_fixed(p(0), 2) + ", " + format_fixed(p(1), 2) + ", " + format_fixed(n.z, 2) +
+         ") m, dead reckoned";
+}
+
 SafetyVerdict Safety::check(double t, const Vec8& x, double position_std, double since_fix_s) {
   SafetyVerdict v;
   const bool finite = x.allFinite();
@@ -63,7 +73,7 @@ SafetyVerdict Safety::check(double t, const Vec8& x, double position_std, double
   if (o_.box && finite && !o_.box->contains(x.head<3>())) {
     v.hover = true;
     v.end_box = true;
-    v.end = "outside the box at (" + format_fixed(x(0), 2) + ", " + format_fixed(x(1), 2) + ", " + format_fixed(x(2), 2) + ") m: hover, land";
+    v.end = "outside the box at (" + format_fixed(x(0), 2) + ", " + format_fixed(x(1), 2) + ", " + format_fixed(x(2), 2) + ") m: land";
   }
   return v;
 }

@@ -27,8 +27,10 @@ LogRow log_row(const CycleRecord& c) {
   row.nav = c.nav;
   row.has_est = true;
   row.est = c.est;
-  row.has_ref = true;
-  row.ref = c.ref;
+  if (c.ref) {
+    row.has_ref = true;
+    row.ref = *c.ref;
+  }
   if (c.truth) {
     row.has_gt = true;
     row.gt = c.truth->s;

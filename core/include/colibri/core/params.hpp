@@ -103,6 +103,12 @@ struct ArdronePlantParams {
   double yaw_rate_time_constant = 0.0;  ///< s, first-order yaw-rate loop
   double command_delay = 0.0;           ///< s, transport delay of every command
   double altitude_max = 0.0;            ///< m, the firmware stops climbing here
+  /// The firmware's hover (PCMD flag 0), on its own velocity estimate: it brakes at
+  /// hover_velocity_gain (1/s) until under hover_fix_speed (m/s), then holds that point with
+  /// hover_position_gain (1/s^2) on the estimate integrated.
+  double hover_velocity_gain = 0.0;
+  double hover_position_gain = 0.0;
+  double hover_fix_speed = 0.0;
 };
 
 /// `sim.navdata`: sensor rates and noise (docs/simulator.md).

@@ -52,8 +52,9 @@ struct EmulatorOptions {
   /// faults but the silence and freeze windows (which then pass in emulator time).
   bool lockstep = false;
   double lockstep_timeout_s = 10.0;  ///< s of wall time without the client's sync: it has gone
-  /// The emulator's own flight log (empty: none): per navdata packet, at its drone time, the sample
-  /// as measured (before the wire's rounding), the command applied and the ground truth.
+  /// The emulator's own flight log (empty: none): per navdata sample the drone makes (sent, or not:
+  /// demo mode, a silent link), at its drone time, the sample as measured (before the wire's
+  /// rounding), the command applied and the ground truth.
   std::string truth_log;
   Faults faults;
   /// Pushes (the mission's, docs/missions.md), t in s from the start of the mission: the first

@@ -53,8 +53,10 @@ class Simulator {
 
   /// Puts the vehicle at `s0` at time 0 and returns what the sensors give there.
   SimOutput reset(const TruthState& s0);
-  /// Applies the command u (issued now) for one step, then returns what the sensors give.
-  SimOutput step(const Vec4& u);
+  /// Applies the command u (issued now) for one step, then returns what the sensors give. With
+  /// `hover`, the firmware's hover instead of u's horizontal axes and yaw (Hover, plant.hpp): on
+  /// the velocity the navdata report, with their bias.
+  SimOutput step(const Vec4& u, bool hover = false);
   /// A push now (dv_w, m/s, world frame), on top of the scheduled `sim.pushes`: for a driver that
   /// times pushes on its own clock (the emulator, from the start of a mission).
   void push(const Vec3& dv_w) { plant_->push(dv_w); }

@@ -3,7 +3,9 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "colibri/core/flight_log.hpp"
@@ -23,12 +25,24 @@ class SimLink : public flight::Link {
   /// `sim` must outlive the link; `end_s`: receive() returns false past this time.
   SimLink(sim::Simulator& sim, double end_s);
   bool receive(flight::LinkInput& in) override;
-  void send(double t, const Vec4& u) override;
+  void send(double t, const Vec4& u, bool hover) override;
+  /// The firmware's landing: its descent within its hover, each navdata sample to `sample` (with
+  /// the truth then), until the truth touches down (true) or timeout_s passes (false).
+  bool land(double timeout_s, const std::function<void(const NavSample&, const TruthState&)>& sample);
+  /// From now on, measures how far outside `box` the truth goes, at every physics step (landing,
+  /// not below it).
+  void watch(const flight::Box& box) { box_ = box; }
+  double outside_box_m() const { return outside_m_; }  ///< m, the farthest so far
 
  private:
   sim::Simulator& sim_;
   double end_s_;
   Vec4 u_ = Vec4::Zero();
+  bool hover_ = false;
+  std::optional<flight::Box> box_;
+  double outside_m_ = 0.0;
+  bool landing_ = false;
+  sim::SimOutput step(const Vec4& u, bool hover);
 };
 
 /// A mission flown in the bundled simulator: the vehicle placed at rest at X_d(0), the mission's
@@ -45,7 +59,20 @@ struct SimulateOptions {
   std::shared_ptr<sim::NoiseRecording> record_noise;
   std::shared_ptr<const sim::NoiseRecording> replay_noise;
 };
+/// The landing that follows a simulated flight (truth, world frame).
+struct SimLanding {
+  bool landed = false;      ///< touched down within the landing's timeout (10 s)
+  double duration_s = 0.0;  ///< s, from the land command to touchdown
+  Vec2 start_w = Vec2::Zero(), touchdown_w = Vec2::Zero();  ///< m, where it began and ended
+  /// m, how far outside the flight's box (FlightOptions::safety.box) the truth went, from the
+  /// mission's start to touchdown (below it only before the landing); 0: never, or no box.
+  double outside_box_m = 0.0;
+};
+
+/// Flies m in the simulator. With `landing`, the flight then lands as the drone's firmware does
+/// (SimLink::land), unless the link ended it; the landing's rows go to the log (navdata and truth,
+/// no command) and its figures to *landing.
 flight::FlightSummary simulate_mission(const Params& p, const missions::Mission& m, const SimulateOptions& so,
-                                       const flight::FlightOptions& o, LogWriter* log);
+                                       const flight::FlightOptions& o, LogWriter* log, SimLanding* landing = nullptr);
 
 }  // namespace colibri::simflight

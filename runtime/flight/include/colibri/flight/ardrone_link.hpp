@@ -104,7 +104,7 @@ class ArdroneLink : public Link {
   bool land(double timeout_s = 10.0, const SampleSink& sink = {});
 
   bool receive(LinkInput& in) override;  ///< false once a failsafe or stop() ends the flight
-  void send(double t, const Vec4& u) override;
+  void send(double t, const Vec4& u, bool hover) override;
 
   /// Ends the flight at the next receive() (safe from a signal handler).
   void stop() { stop_ = true; }

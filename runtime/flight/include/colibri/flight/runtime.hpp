@@ -70,8 +70,9 @@ class Link {
   /// Waits for the next input; false when the link has ended, with in.t the link time then and
   /// in.event what happened since the last input.
   virtual bool receive(LinkInput& in) = 0;
-  /// Sends u (each in [-1, 1]) at link time t; in force until the next one.
-  virtual void send(double t, const Vec4& u) = 0;
+  /// Sends u (each in [-1, 1]) at link time t; in force until the next one. With `hover`, the
+  /// drone's own hover instead (AR.Drone: PCMD flag 0, a position hold on its optical flow).
+  virtual void send(double t, const Vec4& u, bool hover) = 0;
   /// Why receive() returned false.
   virtual FlightEnd end() const { return {EndCause::kLinkEnded, "the link ended"}; }
 };
@@ -108,6 +109,12 @@ struct FlightOptions {
   /// real time and a cycle must not wait 2 ms for one). Off: in the loop, deterministic (simulation).
   bool vision_thread = false;
   double score_after_s = 5.0;  ///< s, settling time left out of the summary's tracking figures
+  /// After the mission (or on leaving the box), with the estimate good: hold the point reached
+  /// with the controller until the horizontal speed estimate is under brake_speed (m/s), for at
+  /// most brake_max_s (s; 0: no brake). A drone that lands on the way brakes less than the
+  /// AR.Drone's hover does (docs/runtime.md).
+  double brake_max_s = 3.0;
+  double brake_speed = 0.1;
   void validate() const;  ///< throws InputError naming the bad field
 };
 
@@ -127,6 +134,8 @@ struct FlightSummary {
   std::uint64_t scored_cycles = 0;
   std::uint64_t scored_saturated = 0;  ///< of those, cycles with any command saturated
   std::uint64_t fixes_logged = 0;    ///< visual fixes in the log's rows (one a row: fewer than fused when two came in one cycle)
+  double brake_s = 0.0;              ///< s braked after the mission (FlightOptions::brake_max_s)
+  std::optional<Vec2> last_position_w;  ///< m, world frame: the estimate's x, y at the last cycle
   /// Why the flight ended before its mission did: empty, and kCompleted, when it flew it all.
   std::string end_reason;
   EndCause end_cause = EndCause::kCompleted;

@@ -7,6 +7,7 @@
 #include <optional>
 #include <string>
 
+#include "colibri/core/odometry.hpp"
 #include "colibri/core/types.hpp"
 #include "colibri/missions/mission.hpp"
 
@@ -44,6 +45,21 @@ struct SafetyVerdict {
   std::string event;   ///< a hover begun or ended, for the log's event column
   std::string end;     ///< non-empty: end the flight (land), and why
   bool end_box = false;  ///< the end is the box's (else, with end, the lost estimate's)
+};
+
+/// The box watched through a landing, when the flight loop no longer runs: dead reckoning of the
+/// navdata from the last estimate. The landing goes on (there is nothing safer to do); the watch
+/// says so, once, when the drone leaves the box sideways or above.
+class LandingWatch {
+ public:
+  LandingWatch(const Box& box, const Vec2& start_w) : box_(box), odo_(start_w) {}
+  /// The next navdata sample of the landing; an event the first time it is outside, else empty.
+  std::string add(const NavSample& n);
+
+ private:
+  Box box_;
+  DeadReckoner odo_;
+  bool told_ = false;
 };
 
 class Safety {

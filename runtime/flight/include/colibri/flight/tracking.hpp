@@ -33,7 +33,7 @@ struct CycleRecord {
   const NavSample& nav;
   const Vec4& u;
   const Vec8& est;
-  const Vec4& ref;
+  const Vec4* ref;  ///< none: a cycle outside the mission (the brake before landing)
   const std::optional<VisualFix>& fix;
   const std::optional<TruthState>& truth;
   const std::string& event;
