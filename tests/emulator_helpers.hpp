@@ -53,10 +53,12 @@ inline emulator::EmulatorOptions emulator_at(int base, const missions::Mission& 
 }
 
 // Flies m over the link, logging to `path` (no gt_* columns: the link has no ground truth).
+// With `link_group`, the log has colibri fly's link group too (its arrival times differ run to run).
 inline flight::FlightSummary fly_logged(flight::ArdroneLink& link, const missions::Mission& m, const flight::FlightOptions& o,
-                                        const std::filesystem::path& path) {
+                                        const std::filesystem::path& path, bool link_group = false) {
   LogGroups g = flight::flight_log_groups();
   g.gt = false;
+  g.link = link_group;
   LogWriter w(path, g);
   const flight::FlightSummary s = flight::fly(link, m, drone_params(), o, &w);
   w.close();

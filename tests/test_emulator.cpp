@@ -119,6 +119,53 @@ TEST(Emulator, AHoverOnNavdataSilenceStopsTheDroneWithinHalfAMetre) {
   EXPECT_LT(farthest, 0.5);  // 0.44 m when this was written, from 0.82 m/s
 }
 
+TEST(Emulator, AMarkLostInRealTimeHoversWithinFiveSecondsAndLandsInsideTheBox) {
+  // GIVEN the circle in a box with 0.5 m to spare, its video frozen from 13 s of emulator time
+  // on (about 10 s into the mission)
+  const auto m = missions::builtin("circle");
+  colibri::testing::TempDir dir;
+  emulator::EmulatorOptions eo = emulator_at(port_base(2), *m);
+  eo.faults.video_freeze_from_s = 13.0;
+  eo.faults.video_freeze_to_s = 1000.0;
+  eo.truth_log = (dir / "truth.csv").string();
+  const Box box{Vec3(-1.5, -1.5, 0.2), Vec3(1.5, 1.5, 2.5)};
+  {
+    Airborne up(eo);
+    auto& [drone, link] = up;
+    FlightOptions o;
+    o.duration_s = 40.0;
+    o.vision_thread = true;  // as colibri fly runs it
+    o.safety.box = box;
+    EXPECT_EQ(fly_logged(link, *m, o, dir / "f.csv", true).end_cause, EndCause::kEstimateLost);
+    EXPECT_TRUE(link.land(10.0));
+    drone.finish();
+  }
+  const FlightLog f = read_log(dir / "f.csv");
+  const FlightLog truth = read_log(dir / "truth.csv");
+  double last_fix = 0.0;
+  for (const LogRow& r : f.rows)
+    if (r.has_vis) last_fix = std::max(last_fix, r.vis.t_capture);
+  const auto with = [&](const std::string& what) {
+    return std::find_if(f.rows.begin(), f.rows.end(), [&](const LogRow& r) { return r.event.find(what) != std::string::npos; });
+  };
+  // THEN the hover comes within 5 s of the last image with the mark in it
+  const auto hover = with("hover: no visual fix");
+  ASSERT_NE(hover, f.rows.end());
+  EXPECT_LT(hover->t - last_fix, 5.0);
+  EXPECT_GT(hover->t - last_fix, 2.9);
+  // AND the true horizontal error is then under 0.3 m (the emulator's sample of the same packet)
+  const auto same = std::find_if(truth.rows.begin(), truth.rows.end(),
+                                 [&](const LogRow& r) { return r.has_link && r.seq == hover->seq; });
+  ASSERT_NE(same, truth.rows.end());
+  EXPECT_LT((hover->est.head<2>() - same->gt.head<2>()).norm(), 0.3);
+  // AND it lands 10 s later, the truth inside the box to touchdown (below its floor only landing)
+  const auto land = with("on a lost estimate: land");
+  ASSERT_NE(land, f.rows.end());
+  EXPECT_NEAR(land->t - hover->t, 10.0, 0.1);
+  for (const LogRow& r : truth.rows)
+    EXPECT_TRUE(box.contains(Vec3(r.gt(kX), r.gt(kY), std::max(r.gt(kZ), box.min(2))))) << "at " << r.t << " s";
+}
+
 TEST(Emulator, LongNavdataSilenceAndLowBatteryEndTheFlight) {
   const auto m = missions::builtin("hover");
   {

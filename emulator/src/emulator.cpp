@@ -119,6 +119,7 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
   if (!o.truth_log.empty()) {
     LogGroups g;
     g.gt = true;
+    g.link = true;  // the sequence number of the packet a sample went out in: where a client's log meets this one
     truth_log.emplace(o.truth_log, g);
   }
   NavdataChannel navdata(o.faults, o.seed, st);
@@ -186,6 +187,8 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
     if (frame) video.send(*frame, fw.sim_t0() + frame->t_capture, te);
 
     // Navdata (after the step's video frame, whose number it carries), through the injected faults.
+    std::optional<std::uint32_t> sent_seq;
+    std::string sent_state;
     if (nav && client && navdata.due(te, fw.demo_mode())) {
       if (o.faults.sequence_restart_at_s >= 0.0 && te >= o.faults.sequence_restart_at_s && !restarted) {
         navdata.restart_sequence();
@@ -200,6 +203,8 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
       fw.packet_made(c.drone_time_s);
       std::vector<std::uint8_t> b = encode_navdata(c);
       navdata.post(te, std::move(b), c.sequence);
+      sent_seq = c.sequence;
+      sent_state = drone_state_name(c.state, c.demo.control_state);
     }
     // The truth at every sample the drone makes, sent or not (a silent link still flies).
     if (truth_log && nav && client) {
@@ -210,6 +215,12 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
       r.nav.t = r.t;
       r.has_gt = true;
       r.gt = truth.s;
+      if (sent_seq) {
+        r.has_link = true;
+        r.seq = *sent_seq;
+        r.t_rx = te;  // sent, emulator clock
+        r.state = sent_state;
+      }
       truth_log->write(r);
     }
     const std::uint32_t awaited = client ? navdata.deliver(te, nav_sock, *client) : 0;  // the packet sent last this step

@@ -54,7 +54,8 @@ struct EmulatorOptions {
   double lockstep_timeout_s = 10.0;  ///< s of wall time without the client's sync: it has gone
   /// The emulator's own flight log (empty: none): per navdata sample the drone makes (sent, or not:
   /// demo mode, a silent link), at its drone time, the sample as measured (before the wire's
-  /// rounding), the command applied and the ground truth.
+  /// rounding), the command applied and the ground truth; for a sample sent, the link group: its
+  /// packet's sequence number (what a client's log has too), the emulator's time and the state.
   std::string truth_log;
   Faults faults;
   /// Pushes (the mission's, docs/missions.md), t in s from the start of the mission: the first
