@@ -445,7 +445,7 @@ TEST(CliExit, EachWayAFlightEndsHasAStatusOfItsOwnInTheReadme) {
   const std::string readme = read_text(std::filesystem::path(COLIBRI_SOURCE_DIR) / "README.md");
   std::set<int> seen;
   for (const EndCause c : {EndCause::kStopped, EndCause::kBox, EndCause::kEstimateLost, EndCause::kLinkLost, EndCause::kBattery,
-                           EndCause::kEmergency, EndCause::kTakeOff, EndCause::kLinkEnded}) {
+                           EndCause::kEmergency, EndCause::kTakeOff, EndCause::kLinkEnded, EndCause::kStalled}) {
     const int s = apps::exit_status(c);
     EXPECT_GE(s, 10);
     EXPECT_TRUE(seen.insert(s).second) << s << " twice";

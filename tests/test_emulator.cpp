@@ -8,9 +8,12 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <functional>
 #include <optional>
 #include <sstream>
+#include <string>
+#include <utility>
 #include <vector>
 #include <thread>
 
@@ -164,6 +167,66 @@ TEST(Emulator, AMarkLostInRealTimeHoversWithinFiveSecondsAndLandsInsideTheBox) {
   EXPECT_NEAR(land->t - hover->t, 10.0, 0.1);
   for (const LogRow& r : truth.rows)
     EXPECT_TRUE(box.contains(Vec3(r.gt(kX), r.gt(kY), std::max(r.gt(kZ), box.min(2))))) << "at " << r.t << " s";
+}
+
+// The stretches of one state in the truth log's packets: [first, last] drone time of each.
+std::vector<std::pair<double, double>> stretches(const FlightLog& truth, const std::string& state) {
+  std::vector<std::pair<double, double>> out;
+  bool in = false;
+  for (const LogRow& r : truth.rows) {
+    if (!r.has_link) continue;
+    if (r.state == state) {
+      if (!in) out.emplace_back(r.t, r.t);
+      out.back().second = r.t;
+    }
+    in = r.state == state;
+  }
+  return out;
+}
+
+TEST(Emulator, AStalledControlLoopHoversAtOnceAndResumesAndALongStallLands) {
+  // GIVEN a flight whose control loop stops for 0.5 s, runs 2 s more, then stops for 3 s
+  const auto m = missions::builtin("hover");
+  colibri::testing::TempDir dir;
+  emulator::EmulatorOptions eo = emulator_at(port_base(3), *m);
+  eo.truth_log = (dir / "truth.csv").string();
+  {
+    Airborne up(eo);
+    auto& [drone, link] = up;
+    const auto cycles = [&](double seconds) {  // a loop that sends zeros, flag 1, each packet
+      LinkInput in;
+      for (const double until = link.now() + seconds; link.now() < until;) {
+        if (!link.receive(in)) return false;
+        if (in.nav) link.send(in.t, Vec4::Zero(), false);
+      }
+      return true;
+    };
+    ASSERT_TRUE(cycles(2.0));
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    ASSERT_TRUE(cycles(2.0));
+    std::this_thread::sleep_for(std::chrono::milliseconds(3000));
+    // THEN after the long one the flight ends: the keep-alive has landed the drone
+    EXPECT_FALSE(cycles(1.0));
+    EXPECT_EQ(link.end().cause, EndCause::kStalled);
+    EXPECT_EQ(link.end().reason, "control loop stalled for 2 s: land");
+    EXPECT_EQ(link.stats().stall_hovers, 2u);
+    EXPECT_TRUE(link.land(10.0));
+    EXPECT_EQ(drone.finish().landings, 1u);
+  }
+  // AND the drone hovered from within 150 ms of each stall's start (its state in the packets),
+  // with no other command in between, and flew the loop's commands again after the short one
+  const FlightLog truth = read_log(dir / "truth.csv");
+  std::vector<std::pair<double, double>> hovered = stretches(truth, "hovering");
+  ASSERT_EQ(hovered.size(), 3u);  // the first: after take-off, before the loop's first command
+  hovered.erase(hovered.begin());
+  EXPECT_GT(hovered[0].second - hovered[0].first, 0.5 - 0.15);
+  EXPECT_LT(hovered[0].second - hovered[0].first, 0.5);
+  EXPECT_GT(hovered[1].second - hovered[1].first, 2.0 - 0.15);  // then the landing
+  const auto flew = stretches(truth, "flying");
+  ASSERT_EQ(flew.size(), 2u);
+  EXPECT_NEAR(flew[1].first, hovered[0].second + 0.005, 0.02);
+  EXPECT_NEAR(flew[1].second - flew[1].first, 2.0 + 0.1, 0.06);  // the loop's 2 s, and the next stall's first 0.1 s
+  EXPECT_GT(stretches(truth, "landing").front().first, hovered[1].second);
 }
 
 TEST(Emulator, LongNavdataSilenceAndLowBatteryEndTheFlight) {
@@ -333,15 +396,12 @@ TEST(Emulator, StoppingTheLinkLandsTheDrone) {
 }
 
 TEST(Emulator, AnEmergencyReportedByTheDroneEndsTheFlight) {
-  const int base = port_base(3);
-  Airborne up(emulator_at(base, *missions::builtin("hover")));
+  // The motors cut about 2 s into the flight (the take-off takes about 3 s of emulator time).
+  emulator::EmulatorOptions eo = emulator_at(port_base(3), *missions::builtin("hover"));
+  eo.faults.emergency_at_s = 5.0;
+  Airborne up(eo);
   auto& link = up.link;
-  // Someone else's client (a phone app's emergency button) cuts the motors 2 s into the flight.
-  const FlightSummary s = hover_with_interruption(link, [&] {
-    ardrone::UdpSocket other("0.0.0.0", 0);
-    ardrone::AtEncoder enc(1u << 30);  // above the link's numbers: the drone takes it
-    other.send_to(ardrone::Endpoint::of("127.0.0.1", base + 2), enc.ref(false, true));
-  });
+  const FlightSummary s = hover_with_interruption(link, [] {});
   EXPECT_EQ(s.end_reason, "the drone reports an emergency");
   EXPECT_EQ(s.end_cause, EndCause::kEmergency);
   EXPECT_LT(s.cycles, 200u * 4u);

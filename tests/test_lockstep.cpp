@@ -5,6 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <thread>
+#include <string>
+#include <span>
+#include <optional>
+#include <chrono>
+#include <atomic>
 
 #include "colibri/ardrone/navdata.hpp"
 #include "colibri/ardrone/socket.hpp"
@@ -28,7 +34,49 @@ using colibri::testing::port_base;
 struct LockstepFlight {
   FlightSummary summary;
   emulator::EmulatorStats emulator;
+  ArdroneLinkStats link;
+  double wall_s = 0.0;  // s the mission took on the wall clock
   std::filesystem::path log, truth;
+};
+
+// Another process on the ground station, for the life of the object: every 2 ms, valid checksummed
+// navdata at 3 m to the link's navdata port, AT*REF land and a full-forward AT*PCMD to the drone's
+// AT port, and a wake-up to its navdata port, each from a socket of its own.
+class Forger {
+ public:
+  Forger(int link_navdata_port, int drone_port_base)
+      : link_(ardrone::Endpoint::of("127.0.0.1", link_navdata_port)),
+        drone_nav_(ardrone::Endpoint::of("127.0.0.1", drone_port_base)),
+        drone_at_(ardrone::Endpoint::of("127.0.0.1", drone_port_base + 2)),
+        thread_([this] { run(); }) {}
+  ~Forger() {
+    quit_ = true;
+    thread_.join();
+  }
+
+ private:
+  void run() {
+    ardrone::UdpSocket nav("127.0.0.1", 0), at("127.0.0.1", 0), wake("127.0.0.1", 0);
+    const std::uint8_t hello[4] = {1, 0, 0, 0};
+    for (std::uint32_t i = 1; !quit_; ++i) {
+      ardrone::NavdataContent c;
+      c.state = ardrone::kStateFlying;
+      c.sequence = 1000 + i;  // plausible: near the real run's numbers
+      c.demo.control_state = 3u << 16;
+      c.demo.battery_percent = 90;
+      c.demo.altitude_mm = 3000;
+      c.demo.vx_mm_s = 900.0f;
+      c.drone_time_s = 0.002 * i;
+      nav.send_to(link_, ardrone::encode_navdata(c));
+      at.send_to(drone_at_, "AT*REF=" + std::to_string(1000000 + 2 * i) + ",290717696\rAT*PCMD=" +
+                                std::to_string(1000001 + 2 * i) + ",1,0,-1082130432,0,0\r");
+      wake.send_to(drone_nav_, std::span<const std::uint8_t>(hello));
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+  }
+  ardrone::Endpoint link_, drone_nav_, drone_at_;
+  std::atomic<bool> quit_{false};
+  std::thread thread_;
 };
 
 // `colibri emulate --lockstep` for mission m on this process's ports k (until stopped).
@@ -54,7 +102,8 @@ struct LockstepLink {
 };
 
 // `colibri emulate --lockstep --truth` and `colibri fly --lockstep`, on this process's ports k.
-LockstepFlight fly_lockstep(int k, const missions::Mission& m, double duration_s, const colibri::testing::TempDir& dir) {
+LockstepFlight fly_lockstep(int k, const missions::Mission& m, double duration_s, const colibri::testing::TempDir& dir,
+                            bool forged = false) {
   LockstepFlight f;
   const std::string tag = "flight" + std::to_string(k);
   f.log = dir / (tag + ".csv");
@@ -66,10 +115,52 @@ LockstepFlight fly_lockstep(int k, const missions::Mission& m, double duration_s
   ArdroneLink& link = up.link;
   FlightOptions o;
   o.duration_s = duration_s;
-  f.summary = colibri::testing::fly_logged(link, m, o, f.log);
+  {
+    std::optional<Forger> forger;
+    if (forged) forger.emplace(link.navdata_port(), eo.port_base);
+    const auto t0 = std::chrono::steady_clock::now();
+    f.summary = colibri::testing::fly_logged(link, m, o, f.log);
+    f.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
   link.land();
+  f.link = link.stats();
   f.emulator = drone.finish();
   return f;
+}
+
+// The log written again without its event column.
+std::string without_events(const std::filesystem::path& path, const colibri::testing::TempDir& dir) {
+  FlightLog log = read_log(path);
+  for (LogRow& r : log.rows) r.event.clear();
+  const auto out = dir / (path.stem().string() + "_no_events.csv");
+  LogWriter w(out, log.groups);
+  for (const LogRow& r : log.rows) w.write(r);
+  w.close();
+  return colibri::testing::read_text(out);
+}
+
+TEST(Lockstep, ForgedNavdataAndCommandsFromAnotherSourceChangeNothing) {
+  // GIVEN a hover flown twice, once with another process forging navdata to the link and AT
+  // commands (land, full forward) and wake-ups to the drone all through the flight
+  colibri::testing::TempDir dir;
+  const auto m = missions::builtin("hover");
+  const LockstepFlight plain = fly_lockstep(0, *m, 4.0, dir);
+  const LockstepFlight forged = fly_lockstep(1, *m, 4.0, dir, true);
+  // THEN none is taken: the flight and the drone's truth are the same byte for byte
+  EXPECT_EQ(without_events(plain.log, dir), without_events(forged.log, dir));
+  EXPECT_EQ(colibri::testing::read_text(plain.truth), colibri::testing::read_text(forged.truth));
+  EXPECT_EQ(forged.emulator.landings, 1u);
+  EXPECT_EQ(forged.emulator.at_out_of_sequence, plain.emulator.at_out_of_sequence);
+  // AND every one is counted, and the log says so at most once a second
+  EXPECT_GT(forged.link.foreign_navdata, 100u);
+  EXPECT_GT(forged.emulator.at_foreign, 100u);
+  EXPECT_GT(forged.emulator.wakeups_foreign, 100u);
+  EXPECT_EQ(plain.link.foreign_navdata + plain.emulator.at_foreign + plain.emulator.wakeups_foreign, 0u);
+  int told = 0;
+  for (const LogRow& r : read_log(forged.log).rows)
+    if (r.event.find("ignored: not the drone") != std::string::npos) ++told;
+  EXPECT_GE(told, 1);
+  EXPECT_LE(told, 1.0 + forged.wall_s);  // one at once, then one a second
 }
 
 TEST(Lockstep, TheSameFlightOnEveryRunWithPushesOnTheMissionsClock) {

@@ -48,6 +48,7 @@ void EmulateCommands::add(CLI::App& app) {
   emulate->add_option("--navdata-silent", emu_silent, "no navdata from FROM to TO s")->expected(2)->delimiter(',');
   emulate->add_option("--video-freeze", emu_freeze, "no video frame from FROM to TO s")->expected(2)->delimiter(',');
   emulate->add_option("--navdata-seq-jump", emu.faults.sequence_jump_at_s, "at S s, one packet numbered 295,700 ahead (a stray number)");
+  emulate->add_option("--emergency", emu.faults.emergency_at_s, "at S s, the motors cut (a crash, the vendor app's emergency button)");
   emulate->add_option("--navdata-seq-restart", emu.faults.sequence_restart_at_s, "at S s, the numbering starts again from 1 (a reboot)");
   emulate->add_flag("--lockstep", emu.lockstep,
                     "no wall clock: step only when `colibri fly --lockstep` has answered each navdata packet (the same flight on every run)");
@@ -67,11 +68,12 @@ void EmulateCommands::add(CLI::App& app) {
       std::cerr << "emulate: AR.Drone on " << emu.host << ", navdata " << emu.port_base << ", video " << emu.port_base + 1 << ", AT "
                 << emu.port_base + 2 << (emu.lockstep ? "; lockstep: steps only for colibri fly --lockstep" : "")
                 << (emu.duration_s > 0 ? "" : "; Ctrl-C stops") << "\n";
-    });
+    }, [](const std::string& line) { std::cerr << "emulate: " << line << "\n"; });
     std::cout << "emulated: " << st.at_commands << " AT commands (" << st.pcmd << " AT*PCMD, " << st.at_errors << " malformed, "
               << st.at_out_of_sequence << " out of sequence), " << st.navdata_sent
               << " navdata packets sent (" << st.navdata_dropped << " dropped), " << st.frames_sent << " video frames, "
-              << st.take_offs << " take-offs, " << st.landings << " landings, " << st.watchdog_hovers << " watchdog hovers\n";
+              << st.take_offs << " take-offs, " << st.landings << " landings, " << st.watchdog_hovers << " watchdog hovers; "
+              << st.at_foreign << " AT datagrams and " << st.wakeups_foreign << " wake-ups from other sources ignored\n";
   });
 }
 

@@ -98,6 +98,7 @@ int exit_status(flight::EndCause c) {
     case flight::EndCause::kEmergency: return kExitEmergency;
     case flight::EndCause::kTakeOff: return kExitTakeOff;
     case flight::EndCause::kLinkEnded: return kExitLinkEnded;
+    case flight::EndCause::kStalled: return kExitStalled;
   }
   return 1;
 }

@@ -94,7 +94,7 @@ NavdataContent packet(const Firmware& fw, const NavSample& nav, std::uint32_t se
 }  // namespace
 
 EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std::atomic<bool>& stop,
-                           const std::function<void()>& listening) {
+                           const std::function<void()>& listening, const std::function<void(const std::string&)>& say) {
   o.validate();
   sim::SimOptions so;
   so.plant = sim::parse_plant(o.plant);
@@ -124,13 +124,37 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
   }
   NavdataChannel navdata(o.faults, o.seed, st);
   Firmware fw(o, sim, st);
-  std::optional<Endpoint> client;
+  double te = 0.0;  // s, emulator (drone) clock of the current step
+  std::optional<Endpoint> client;     // the wake-up's sender: navdata go there
+  std::optional<Endpoint> at_client;  // the first AT source after it: the commands flown
+  double heard = 0.0;                 // s, emulator clock: the client was last heard
+  double told = -1e300;               // s, emulator clock: the last word about another source
+  // The client is gone when silent longer than the com watchdog's 2 s, and a margin: a new one may wake it.
+  const auto gone = [&] { return !o.lockstep && te - heard > 2.5; };
+  // Whether a datagram from `from` is the client's (a wake-up: `wake`); another source is counted.
+  const auto from_client = [&](const Endpoint& from, bool wake) {
+    std::optional<Endpoint>& who = wake ? client : at_client;
+    if (!who || gone()) {
+      if (wake) at_client.reset();  // a new client: its commands come from its own socket
+      who = from;
+    }
+    if (from == *who) {
+      heard = te;
+      return true;
+    }
+    ++(wake ? st.wakeups_foreign : st.at_foreign);
+    if (say && te - told >= 1.0) {
+      say(std::string(wake ? "a navdata wake-up" : "AT commands") + " from " + from.str() + " ignored: the client is " +
+          who->str() + " (" + std::to_string(st.at_foreign + st.wakeups_foreign) + " datagrams from elsewhere so far)");
+      told = te;
+    }
+    return false;
+  };
   AtSequence sequence;
   const std::vector<Push> pushes = missions::sorted_pushes(o.pushes);
   std::size_t next_push = 0;
 
-  double te = 0.0;  // s, emulator (drone) clock of the current step
-  bool jumped = false, restarted = false;  // the sequence faults, once each
+  bool jumped = false, restarted = false, cut = false;  // the sequence faults and the emergency, once each
   auto handle_datagram = [&](const std::vector<std::uint8_t>& d) { return apply_datagram(d, sequence, fw, st, te); };
 
   const double dt = sim.dt();
@@ -143,18 +167,23 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
     } else {
       // No client, no time: wait for a wake-up packet.
       for (Endpoint from; !client && !stop.load();)
-        if (nav_sock.receive(0.05, &from)) client = from;
+        if (nav_sock.receive(0.05, &from)) from_client(from, true);
       if (stop.load()) break;
     }
 
     // Commands: in real time, whatever came since the last step; in lockstep they came in answer
     // to the last navdata packet, read at the end of the step that sent it.
-    if (!o.lockstep)
-      while (auto d = at_sock.receive(0.0)) handle_datagram(*d);
     Endpoint from;
-    while (nav_sock.receive(0.0, &from)) client = from;  // the wake-up packet names the client
+    if (!o.lockstep)
+      while (auto d = at_sock.receive(0.0, &from))
+        if (from_client(from, false)) handle_datagram(*d);
+    while (nav_sock.receive(0.0, &from)) from_client(from, true);  // the wake-up packet names the client
     video.accept();
     fw.check_watchdog(te);
+    if (o.faults.emergency_at_s >= 0.0 && te >= o.faults.emergency_at_s && !cut) {
+      fw.cut_motors();
+      cut = true;
+    }
 
     // Physics.
     std::optional<NavSample> nav;
@@ -232,9 +261,11 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
       const auto give_up = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                                    std::chrono::duration<double>(o.lockstep_timeout_s));
       for (std::uint32_t synced = 0; synced < awaited && !stop.load();) {
-        if (auto d = at_sock.receive(0.05)) synced = std::max(synced, handle_datagram(*d));
-        else if (std::chrono::steady_clock::now() > give_up) {
+        if (auto d = at_sock.receive(0.05, &from)) {
+          if (from_client(from, false)) synced = std::max(synced, handle_datagram(*d));
+        } else if (std::chrono::steady_clock::now() > give_up) {
           client.reset();
+          at_client.reset();
           video.drop();
           break;
         }

@@ -30,7 +30,7 @@ std::uint32_t Firmware::apply(const AtCommand& c, double te) {
     const bool em = (v & kRefEmergency) != 0;
     if (em && !emergency_bit_) {  // the bit toggles the emergency state on its rising edge
       if (phase_ == Phase::kEmergency) phase_ = Phase::kLanded;
-      else if (phase_ != Phase::kLanded) phase_ = Phase::kEmergency, ground_ = truth_, ground_.s(kZ) = 0.0, truth_ = ground_;
+      else cut_motors();
     }
     emergency_bit_ = em;
     const bool up = (v & kRefTakeOff) != 0;
@@ -60,6 +60,14 @@ std::uint32_t Firmware::apply(const AtCommand& c, double te) {
     return static_cast<std::uint32_t>(c.int_arg(0));
   }
   return 0;
+}
+
+void Firmware::cut_motors() {
+  if (phase_ == Phase::kLanded || phase_ == Phase::kEmergency) return;
+  phase_ = Phase::kEmergency;
+  ground_ = truth_;
+  ground_.s(kZ) = 0.0;
+  truth_ = ground_;
 }
 
 void Firmware::check_watchdog(double te) {

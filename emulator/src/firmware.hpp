@@ -23,6 +23,8 @@ class Firmware {
   std::uint32_t apply(const ardrone::AtCommand& c, double te);
   /// The com watchdog at the start of the step at te: no command for a while, hover; for longer, land.
   void check_watchdog(double te);
+  /// The motors cut where the drone is: the emergency state (an AT*REF emergency bit does the same).
+  void cut_motors();
 
   /// Whether the vehicle is off the ground (physics runs).
   bool airborne() const { return phase_ != Phase::kLanded && phase_ != Phase::kEmergency; }

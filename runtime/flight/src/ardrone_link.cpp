@@ -34,6 +34,7 @@ void ArdroneLinkOptions::validate() const {
     throw InputError("fly: --drone: \"" + host + "\" is not an IPv4 address (such as 192.168.1.1; no host name, no :port: the ports are --port-base)");
   }
   if (!(connect_timeout_s > 0.0) || !(lockstep_timeout_s > 0.0)) throw InputError("fly: link timeouts must be > 0 s");
+  if (!(stall_hover_s > 0.0) || !(stall_land_s > stall_hover_s)) throw InputError("fly: the stall bounds must be > 0 s, the landing's after the hover's");
   if (lockstep && !loopback(host))
     throw InputError("fly: --lockstep is for the emulator on this machine (a 127.x.x.x address), not " + host +
                      ": it turns off the keep-alive and the hover on navdata silence");
@@ -42,7 +43,8 @@ void ArdroneLinkOptions::validate() const {
 std::string navdata_counts(const ArdroneLinkStats& s) {
   return "navdata: " + std::to_string(s.navdata) + " used, " + std::to_string(s.lost) + " lost, " + std::to_string(s.late) + " late, " +
          std::to_string(s.duplicates) + " duplicated, " + std::to_string(s.navdata_rejected) + " rejected, " + std::to_string(s.off_run) +
-         " off the run, " + std::to_string(s.resyncs) + " resynchronisations";
+         " off the run, " + std::to_string(s.resyncs) + " resynchronisations, " + std::to_string(s.foreign_navdata) +
+         " from elsewhere";
 }
 
 double ArdroneLink::now() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
@@ -66,8 +68,14 @@ void ArdroneLink::connect() {
   const double deadline = now() + o_.connect_timeout_s;
   // Wake-up: the drone sends navdata to whoever sent to its navdata port.
   const std::uint8_t wake[4] = {1, 0, 0, 0};
-  if (!repeat_until(deadline, 0.2, [&] { nav_sock_->send_to(drone_nav_, wake); }, [](const Nav&) { return true; }))
-    throw std::runtime_error("AR.Drone at " + drone_nav_.str() + ": no navdata within " + format_double(o_.connect_timeout_s) + " s of the wake-up packet");
+  if (!repeat_until(deadline, 0.2, [&] { nav_sock_->send_to(drone_nav_, wake); }, [](const Nav&) { return true; })) {
+    std::lock_guard lk(mutex_);
+    const std::string elsewhere = stats_.foreign_navdata == 0 ? std::string()
+                                                               : " (" + std::to_string(stats_.foreign_navdata) + " came from " + last_foreign_ +
+                                                                     ", which is not the drone's navdata port: ignored)";
+    throw std::runtime_error("AR.Drone at " + drone_nav_.str() + ": no navdata within " + format_double(o_.connect_timeout_s) +
+                             " s of the wake-up packet" + elsewhere);
+  }
   // Full navdata: demo mode off, the options colibri reads; the drone acknowledges in its state.
   const auto configure = [&] {
     std::string cmds = at_->config("general:navdata_demo", "FALSE");
@@ -146,7 +154,8 @@ void ArdroneLink::send_commands(const std::string& text) {
 }
 
 void ArdroneLink::send_pcmd_locked(double t) {
-  std::string c = o_.motion ? at_->pcmd(pcmd_from_command(u_), hover_ || hover_only_) : std::string();
+  std::string c = o_.motion ? at_->pcmd(pcmd_from_command(u_), hover_ || hover_only_ || stall_hover_) : std::string();
+  if (stall_land_ && o_.motion) c += at_->ref(false);
   c += at_->comwdg();
   send_commands(c);
   last_sent_ = t;
@@ -157,9 +166,23 @@ void ArdroneLink::navdata_loop() {
   NavdataStream stream;
   DroneClock clock;
   while (!quit_) {
-    auto d = nav_sock_->receive(0.05);
+    Endpoint from;
+    auto d = nav_sock_->receive(0.05, &from);
     if (!d) continue;
     const double arrival = now();
+    if (!(from == drone_nav_)) {
+      std::lock_guard lk(mutex_);
+      ++stats_.foreign_navdata;
+      last_foreign_ = from.str();
+      // Told at once, then at most once a second: a flood must not flood the log.
+      if (arrival - foreign_told_t_ >= 1.0) {
+        add_event(pending_event_, "navdata from " + from.str() + " ignored: not the drone (" +
+                                      std::to_string(stats_.foreign_navdata - foreign_told_) + " since the last word)");
+        foreign_told_ = stats_.foreign_navdata;
+        foreign_told_t_ = arrival;
+      }
+      continue;
+    }
     const std::optional<NavdataPacket> p = stream.accept(*d);
     std::lock_guard lk(mutex_);
     const NavdataStreamStats& ns = stream.stats();
@@ -242,6 +265,24 @@ void ArdroneLink::keepalive_loop() {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
     std::lock_guard lk(at_mutex_);
     const double t = now();
+    // A control loop that has stopped sending: hover at once, land when it lasts.
+    const double stalled = cycle_t_ ? t - *cycle_t_ : 0.0;
+    std::string said;
+    if (stalled > o_.stall_hover_s && !stall_hover_) {
+      stall_hover_ = true;
+      said = "control loop stalled: hover";
+      send_pcmd_locked(t);
+    }
+    if (stalled > o_.stall_land_s && !stall_land_) {
+      stall_land_ = true;
+      said = "control loop stalled for " + format_double(o_.stall_land_s) + " s: land";
+      send_pcmd_locked(t);
+    }
+    if (!said.empty()) {
+      std::lock_guard l2(mutex_);
+      if (stall_hover_ && !stall_land_) ++stats_.stall_hovers;
+      add_event(pending_event_, said);
+    }
     if (t - last_sent_ >= kCommandPeriod) send_pcmd_locked(t);
   }
 }
@@ -351,6 +392,8 @@ bool ArdroneLink::land(double timeout_s, const SampleSink& sink) {
     std::lock_guard lk(at_mutex_);
     u_.setZero();
     hover_ = true;
+    cycle_t_.reset();  // the control loop has ended: land() sends on its own
+    stall_hover_ = false;
   }
   bool first = true;
   const auto landed = [&](const Nav& n) {
@@ -391,6 +434,7 @@ bool ArdroneLink::receive(LinkInput& in) {
   std::unique_lock lk(mutex_);
   for (;;) {
     if (stop_) return end_with(in, EndCause::kStopped, "stopped (interrupt or terminate signal)");
+    if (stall_land_) return end_with(in, EndCause::kStalled, "control loop stalled for " + format_double(o_.stall_land_s) + " s: land");
     cv_.wait_for(lk, std::chrono::milliseconds(20), [&] { return !nav_q_.empty() || !image_q_.empty() || stop_.load(); });
     const double t = now();
     // Lockstep: a packet goes after the frames it announces (a frame still on its way holds it).
@@ -463,7 +507,13 @@ void ArdroneLink::send(double /*t*/, const Vec4& u, bool hover) {
   std::lock_guard lk(at_mutex_);
   u_ = u;
   hover_ = hover;
-  send_pcmd_locked(now());
+  cycle_t_ = now();
+  if (stall_hover_ && !stall_land_) {
+    stall_hover_ = false;
+    std::lock_guard l2(mutex_);
+    add_event(pending_event_, "control loop back: resume");
+  }
+  if (!stall_land_) send_pcmd_locked(*cycle_t_);
   if (arrival >= 0.0) {
     std::lock_guard l2(mutex_);
     if (latencies_.size() < 100000) latencies_.push_back(now() - arrival);

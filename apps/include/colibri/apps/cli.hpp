@@ -17,6 +17,7 @@ enum ExitStatus : int {
   kExitTakeOff = 16,       ///< fly: no steady flight after take-off
   kExitLinkEnded = 17,     ///< fly: the emulator went away (lockstep)
   kExitNotLanded = 18,     ///< fly: the mission flew, but the landing was not confirmed
+  kExitStalled = 19,       ///< fly: the control loop stalled until the keep-alive landed
 };
 
 /// The exit status of each way a flight ends: 0 for kCompleted, 10-17 else.

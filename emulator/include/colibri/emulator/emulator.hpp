@@ -29,6 +29,9 @@ struct Faults {
   /// s of emulator time: the one packet then numbered kSequenceJump ahead of the run (a stray or
   /// corrupted number); and the numbering starting again from 1 (a drone that rebooted). <0: never.
   double sequence_jump_at_s = -1.0, sequence_restart_at_s = -1.0;
+  /// s of emulator time: the motors cut (a crash, the emergency button of the vendor's app on a
+  /// phone the drone still listens to); <0: never.
+  double emergency_at_s = -1.0;
   static constexpr std::uint32_t kSequenceJump = 295700;
   void validate() const;
 };
@@ -75,12 +78,17 @@ struct EmulatorStats {
   std::uint64_t at_commands = 0, at_errors = 0, at_out_of_sequence = 0, navdata_sent = 0, navdata_dropped = 0, frames_sent = 0;
   std::uint64_t pcmd = 0;  ///< of the AT commands, AT*PCMD and AT*PCMD_MAG (motion)
   std::uint64_t take_offs = 0, landings = 0, watchdog_hovers = 0, watchdog_landings = 0;
+  /// Datagrams from another source than the client's, ignored: AT commands, and navdata wake-ups
+  /// (which would turn the navdata stream to their sender).
+  std::uint64_t at_foreign = 0, wakeups_foreign = 0;
 };
 
 /// Runs until `stop` is set or duration_s has passed, in real time (200 Hz physics) or lockstep. Throws
 /// std::runtime_error when a port cannot be bound; `listening`, when given, is called once every
 /// port is bound. Needs the sim, camera and marker sections.
+/// `say`, when given, hears what a person running the emulator should know as it happens (another
+/// source speaking), one line each, at most one a second.
 EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std::atomic<bool>& stop,
-                           const std::function<void()>& listening = {});
+                           const std::function<void()>& listening = {}, const std::function<void(const std::string&)>& say = {});
 
 }  // namespace colibri::emulator

@@ -36,6 +36,10 @@ struct ArdroneLinkOptions {
   double connect_timeout_s = 5.0;  ///< s for the handshake and the video connection
   double navdata_hover_s = 0.25;   ///< navdata silent this long: hover (PCMD flag 0)
   double navdata_land_s = 2.0;     ///< and this long: land
+  /// The control loop silent this long (no send() since its last): the keep-alive sends hover
+  /// instead of the last command; this long, land. A stalled loop must not fly its last command.
+  double stall_hover_s = 0.1;
+  double stall_land_s = 2.0;
   double low_battery_percent = 15.0;  ///< land below it (or on the drone's low-battery bit)
   /// Lockstep with `colibri emulate --lockstep` on this machine (a 127.x.x.x host only): every
   /// navdata packet is answered, its commands then AT*COLIBRI_SYNC naming it; a packet waits for
@@ -52,6 +56,10 @@ struct ArdroneLinkStats {
   std::uint64_t navdata = 0, navdata_rejected = 0, lost = 0, late = 0, duplicates = 0, resyncs = 0, off_run = 0;
   std::uint64_t images = 0, video_errors = 0, at_datagrams = 0;
   std::uint64_t silence_hovers = 0;  ///< hovers commanded on navdata silence
+  /// Navdata datagrams from anywhere but the drone's navdata port: dropped unread (the protocol
+  /// has no authentication; the source is all there is to go by).
+  std::uint64_t foreign_navdata = 0;
+  std::uint64_t stall_hovers = 0;  ///< hovers the keep-alive sent for a stalled control loop
 };
 
 /// The navdata counts of a link's stats, as the summary prints them and the log's last event
@@ -118,6 +126,8 @@ class ArdroneLink : public Link {
   /// s, per control cycle: from the arrival of the navdata packet the cycle ran on to its AT*PCMD
   /// leaving the socket (the latest 100,000).
   std::vector<double> cycle_latencies() const;
+  /// The local port the drone's navdata come to (a test's forger sends there).
+  int navdata_port() const { return nav_sock_->port(); }
 
  private:
   struct Nav {
@@ -160,8 +170,16 @@ class ArdroneLink : public Link {
   Vec4 u_ = Vec4::Zero();
   bool hover_ = true;
   double last_sent_ = -1.0;
+  // The control loop's stamp: link time of its last send() (none outside a flight), and what the
+  // keep-alive did about its silence (under at_mutex_).
+  std::optional<double> cycle_t_;
+  bool stall_hover_ = false;
+  std::atomic<bool> stall_land_{false};
   FlightEnd end_;
   std::string pending_event_;
+  std::uint64_t foreign_told_ = 0;  // foreign navdata counted in the last event about them
+  double foreign_told_t_ = -1e300;  // link time of that event
+  std::string last_foreign_;        // where the last of them came from
   double event_floor_ = -1e300;  // link time of the last event handed on alone: later samples come after it
   double delivered_arrival_ = -1.0;  // arrival of the navdata receive() handed on last
   std::vector<double> latencies_;

@@ -39,6 +39,7 @@ enum class EndCause {
   kEmergency,     ///< the drone reports an emergency
   kTakeOff,       ///< no steady flight after take-off
   kLinkEnded,     ///< the backend ended (a simulation's or replay's end, the emulator gone in lockstep)
+  kStalled,       ///< the control loop stalled until the link's keep-alive landed the drone
 };
 struct FlightEnd {
   EndCause cause = EndCause::kCompleted;
