@@ -1,8 +1,17 @@
-# libFuzzer targets (clang only; fuzz/run.sh builds and runs them): the navdata decoder, PaVE
-# reassembly and the AT command parser, with AddressSanitizer and UndefinedBehaviorSanitizer.
-foreach(target navdata pave at)
-  add_executable(fuzz_${target} fuzz_${target}.cpp)
-  target_link_libraries(fuzz_${target} PRIVATE colibri::ardrone colibri::core)
-  target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
-  colibri_target_defaults(fuzz_${target})
-endforeach()
+# libFuzzer targets (clang only; fuzz/run.sh builds and runs them), with AddressSanitizer and
+# UndefinedBehaviorSanitizer: what comes over the wire (the navdata decoder, PaVE reassembly, the
+# AT command parser) and what people type and load (parameter files, mission files, flight logs,
+# captures).
+function(colibri_fuzz_target name)
+  add_executable(fuzz_${name} fuzz_${name}.cpp)
+  target_link_libraries(fuzz_${name} PRIVATE ${ARGN})
+  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
+  colibri_target_defaults(fuzz_${name})
+endfunction()
+colibri_fuzz_target(navdata colibri::ardrone colibri::core)
+colibri_fuzz_target(pave colibri::ardrone colibri::core)
+colibri_fuzz_target(at colibri::ardrone colibri::core)
+colibri_fuzz_target(params colibri::core)
+colibri_fuzz_target(mission colibri::missions colibri::core)
+colibri_fuzz_target(log colibri::core)
+colibri_fuzz_target(pcap colibri::capture colibri::core)

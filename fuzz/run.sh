@@ -9,7 +9,8 @@ seconds=${1:-60}
 build=build/fuzz
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang \
   -DCOLIBRI_FUZZ=ON -DCOLIBRI_TESTS=OFF -DCOLIBRI_BENCH=OFF >/dev/null
-cmake --build "$build" -j "$(nproc)" --target fuzz_navdata fuzz_pave fuzz_at
+targets=(navdata pave at params mission log pcap)
+cmake --build "$build" -j "$(nproc)" --target "${targets[@]/#/fuzz_}"
 fixtures=../shared/fixtures/ardrone
 seed() {  # seed NAME FILES...: a fresh corpus directory for NAME with copies of FILES
   local dir="$build/corpus/$1"
@@ -30,6 +31,27 @@ fi
 at_dir=$(seed at)
 printf 'AT*REF=1,290718208\rAT*PCMD=2,1,-1085485875,1056964608,0,1065353216\r' >"$at_dir/pcmd"
 printf 'AT*CONFIG=3,"general:navdata_demo","FALSE"\rAT*CTRL=4,5,0\rAT*COMWDG=5\r' >"$at_dir/config"
+params_dir=$(seed params datasets/ardrone_model.yaml)
+mission_dir=$(seed mission datasets/missions/*.yaml)
+log_dir=$(seed log)
+head -n 40 datasets/excite_ardrone_seed2_60s.csv >"$log_dir/excite_head.csv"
+# A capture of one navdata datagram from the drone (192.168.1.1:5554 to 192.168.1.2:5554): a pcap
+# header, a record, Ethernet, IPv4 and UDP, then a real packet when the fixtures are there.
+pcap_dir=$(seed pcap)
+payload="$build/corpus/payload.bin"
+if [ ${#navdata_seeds[@]} -gt 0 ]; then head -c 3000 "${navdata_seeds[0]}" >"$payload"; else printf '\x88\x77\x66\x55' >"$payload"; fi
+n=$(stat -c %s "$payload")
+# The escapes of a number's bytes, for printf: 32 bits little-endian, 16 bits big-endian.
+le32() { printf '%08x' "$1" | sed 's/\(..\)\(..\)\(..\)\(..\)/\\x\4\\x\3\\x\2\\x\1/'; }
+be16() { printf '%04x' "$1" | sed 's/\(..\)\(..\)/\\x\1\\x\2/'; }
+{
+  printf '\xd4\xc3\xb2\xa1\x02\x00\x04\x00\x00\x00\x00\x00\x00\x00\x00\x00\xff\xff\x00\x00\x01\x00\x00\x00'
+  printf "$(le32 1700000000)$(le32 0)$(le32 $((n + 42)))$(le32 $((n + 42)))"
+  printf '\x00\x11\x22\x33\x44\x55\x66\x77\x88\x99\xaa\xbb\x08\x00'
+  printf "\\x45\\x00$(be16 $((n + 28)))\\x00\\x00\\x40\\x00\\x40\\x11\\x00\\x00\\xc0\\xa8\\x01\\x01\\xc0\\xa8\\x01\\x02"
+  printf "$(be16 5554)$(be16 5554)$(be16 $((n + 8)))\\x00\\x00"
+  cat "$payload"
+} >"$pcap_dir/navdata.pcap"
 run() {  # run NAME CORPUS [libFuzzer flags]
   local name=$1 corpus=$2
   shift 2
@@ -40,3 +62,7 @@ run() {  # run NAME CORPUS [libFuzzer flags]
 run navdata "$(seed navdata "${navdata_seeds[@]}")" -max_len=4096
 run pave "$(seed pave "${pave_seeds[@]}")" -max_len=131072
 run at "$at_dir" -max_len=1024
+run params "$params_dir" -max_len=16384
+run mission "$mission_dir" -max_len=4096
+run log "$log_dir" -max_len=8192
+run pcap "$pcap_dir" -max_len=4096
