@@ -63,6 +63,18 @@ target_link_libraries(test_capture PRIVATE colibri::capture colibri::ardrone col
 colibri_test(test_emulator test_emulator.cpp LABELS no-sanitizer)
 target_link_libraries(test_emulator PRIVATE colibri::emulator colibri::ardrone colibri::flight colibri::missions colibri::core)
 add_dependencies(test_emulator colibri)
+
+# A colibri fly killed with SIGKILL against colibri emulate: real time, two processes.
+colibri_test(test_kill test_kill.cpp LABELS no-sanitizer)
+target_link_libraries(test_kill PRIVATE colibri::emulator colibri::ardrone colibri::flight colibri::core)
+add_dependencies(test_kill colibri)
+
+# Two minutes of the soak (bench/soak.sh; an hour outside CI): memory and descriptors must not grow.
+# Its ports lie above every test's (tests/emulator_helpers.hpp, port_base).
+add_test(NAME Soak.TwoMinutesOfFlightWithLinkFaultsGrowNeitherMemoryNorDescriptors
+         COMMAND ${PROJECT_SOURCE_DIR}/bench/soak.sh 120 $<TARGET_FILE:colibri>)
+set_tests_properties(Soak.TwoMinutesOfFlightWithLinkFaultsGrowNeitherMemoryNorDescriptors PROPERTIES
+                     LABELS no-sanitizer TIMEOUT 400 ENVIRONMENT "SAMPLE=10;PORT_BASE=61554")
 # The main job as the README runs it (about 90 s): plain build only.
 colibri_test(test_demo test_demo.cpp LABELS no-sanitizer)
 add_dependencies(test_demo colibri)

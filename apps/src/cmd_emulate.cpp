@@ -35,6 +35,7 @@ void EmulateCommands::add(CLI::App& app) {
   emulate->add_option("--mission", emu_mission, "place the landed drone where this mission starts");
   emulate->add_option("--duration", emu.duration_s, "s to run (0: until Ctrl-C)")->capture_default_str();
   emulate->add_option("--battery", emu.battery_percent, "battery at start, %")->capture_default_str();
+  emulate->add_option("--battery-drain", emu.battery_drain_per_s, "battery drain while flying, % per s (0: a bench supply)")->capture_default_str();
   emulate->add_flag("--no-wind", emu_no_wind, "still air");
   emulate->add_flag("--no-video", emu_no_video, "no camera stream");
   emulate->add_option("--navdata-loss", emu.faults.navdata_loss, "probability a navdata packet is lost")->capture_default_str();

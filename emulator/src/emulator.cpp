@@ -43,6 +43,7 @@ void EmulatorOptions::validate() const {
   faults.validate();
   if (port_base < 1 || port_base > 65533) throw InputError("emulate: --port-base must be in [1, 65533]");
   if (!(battery_percent > 0.0 && battery_percent <= 100.0)) throw InputError("emulate: --battery must be in (0, 100] %");
+  if (!(battery_drain_per_s >= 0.0)) throw InputError("emulate: --battery-drain must be >= 0 % per s");
   if (!(watchdog_hover_s > 0.0) || !(watchdog_land_s > 0.0)) throw InputError("emulate: watchdog times must be > 0 s");
   if (!(duration_s >= 0.0)) throw InputError("emulate: --duration must be >= 0 s");
   if (lockstep && (faults.navdata_loss > 0.0 || faults.navdata_latency_s > 0.0 || faults.navdata_jitter_s > 0.0 ||
