@@ -3,7 +3,7 @@
 #   ./run.sh demo   installs what is missing, builds (Release), runs the main job
 #   ./run.sh test   installs what is missing, builds with warnings as errors, runs the whole test
 #                   suite, then again under AddressSanitizer + UndefinedBehaviorSanitizer, then
-#                   fuzzes the protocol decoders for 60 s each
+#                   fuzzes the protocol decoders and file readers for 60 s each
 # Safe to rerun: packages already installed are skipped, builds are incremental.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -61,7 +61,7 @@ case "${1:-}" in
     log "running the test suite under the sanitizers"
     ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
       ctest --test-dir build/asan --output-on-failure -j "$JOBS" -LE no-sanitizer
-    log "fuzzing the protocol decoders, 60 s each (clang, libFuzzer)"
+    log "fuzzing the protocol decoders and file readers, 60 s each (clang, libFuzzer)"
     fuzz/run.sh 60
     log "all tests passed"
     ;;
