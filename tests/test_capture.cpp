@@ -212,7 +212,7 @@ TEST(Capture, NavdataOnlyImportsWithEmptyCommandsWhichIdentRefuses) {
     ident::identify({back}, ident::IdentOptions{});
     ADD_FAILURE() << "no error";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("navonly.csv: data row 1 has no command"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("navonly.csv: no data row has a command"), std::string::npos) << e.what();
   }
 }
 

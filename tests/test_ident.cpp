@@ -163,6 +163,36 @@ TEST(Ident, SegmentsLeaveOutTheFirmwaresTakeOffAndLandingAndCutAtLostPackets) {
   EXPECT_EQ(segs[1].t.size(), 20u);  // rows 60-79
 }
 
+TEST(Ident, RowsWithoutACommandAroundTheFlightAreLeftOutOfTheFit) {
+  // GIVEN an identification flight, and the same with 2 s of rows without a command before and
+  // after it (a simulated flight's landing, fly's take-off: the firmware's own climb and descent)
+  FlightLog flown = read_log(std::string(COLIBRI_SOURCE_DIR) + "/datasets/excite_ardrone_seed2_60s.csv");
+  FlightLog padded = flown;
+  padded.rows.clear();
+  for (int i = 400; i > 0; --i) {
+    LogRow r = flown.rows.front();
+    r.t -= 0.005 * i;
+    r.has_u = false;
+    r.u = Vec4::Constant(0.9);  // what a row without a command holds must not matter
+    r.nav.z = 0.002 * (400 - i);
+    padded.rows.push_back(r);
+  }
+  padded.rows.insert(padded.rows.end(), flown.rows.begin(), flown.rows.end());
+  for (int i = 1; i <= 400; ++i) {
+    LogRow r = flown.rows.back();
+    r.t += 0.005 * i;
+    r.has_u = false;
+    r.nav.z -= 0.002 * i;
+    padded.rows.push_back(r);
+  }
+  // THEN both fit the same constants and delays
+  const ident::IdentResult a = ident::identify({flown}, {});
+  const ident::IdentResult b = ident::identify({padded}, {});
+  for (int k = 0; k < 8; ++k) EXPECT_NEAR(b.model.K(k), a.model.K(k), 1e-9 * std::abs(a.model.K(k))) << "K" << k + 1;
+  EXPECT_EQ(b.model.delay_s, a.model.delay_s);
+  EXPECT_EQ(b.samples, a.samples);
+}
+
 TEST(Ident, RefusesArrivalTimesUnlessForced) {
   // GIVEN an identification flight whose times are those of a capture's arrivals: 5 % of the
   // packets 13 ms late and the next ones bunched behind them, as Wi-Fi and a loaded machine give

@@ -36,9 +36,13 @@ std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, double ma
     std::vector<double> dts;
     for (std::size_t i = 1; i < log.rows.size(); ++i) dts.push_back(log.rows[i].t - log.rows[i - 1].t);
     const double gap = max_gap_s > 0.0 ? max_gap_s : gap_factor * median(dts);
+    // The commands flown: before the first, the first is taken as in force; a row without one
+    // leaves the last in force.
     auto timeline = std::make_shared<CommandHistory>();
-    timeline->push(std::numeric_limits<double>::lowest(), log.rows.front().u);
-    for (const auto& r : log.rows) timeline->push(r.t, r.u);
+    const auto first = std::find_if(log.rows.begin(), log.rows.end(), [](const LogRow& r) { return r.has_u; });
+    timeline->push(std::numeric_limits<double>::lowest(), first != log.rows.end() ? first->u : Vec4::Zero());
+    for (const auto& r : log.rows)
+      if (r.has_u) timeline->push(r.t, r.u);
     Segment seg;
     double yaw_prev = 0.0, yaw_unwrapped = 0.0;
     auto flush = [&] {
@@ -47,7 +51,8 @@ std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, double ma
     };
     for (std::size_t i = 0; i < log.rows.size(); ++i) {
       const auto& r = log.rows[i];
-      if (r.has_link && !airborne_state(r.state)) {  // the firmware's own take-off and landing: no model (2)
+      // The firmware's own take-off and landing, and any row without a command: no model (2).
+      if (!r.has_u || (r.has_link && !airborne_state(r.state))) {
         flush();
         continue;
       }
@@ -74,12 +79,12 @@ std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, double ma
 }
 
 void check_commands_and_clock(const std::vector<FlightLog>& logs, const IdentOptions& opt) {
+  // Rows without a command (the firmware's own take-off and landing in a flight's log) are left out
+  // of the fit; a log with none at all cannot be fitted.
   for (const auto& log : logs)
-    for (std::size_t i = 0; i < log.rows.size(); ++i)
-      if (!log.rows[i].has_u)
-        throw InputError(log.source + ": data row " + std::to_string(i + 1) +
-                         " has no command (u_* empty): identification needs the commands that were flown; a capture "
-                         "without the command port cannot be identified from");
+    if (std::none_of(log.rows.begin(), log.rows.end(), [](const LogRow& r) { return r.has_u; }))
+      throw InputError(log.source + ": no data row has a command (u_* empty): identification needs the commands that were "
+                       "flown; a capture without the command port cannot be identified from");
   if (opt.force) return;
   // A sampling clock never steps by less than half its period; arrival times do, all the time.
   for (const auto& log : logs) {
