@@ -1,12 +1,15 @@
 // `colibri fly`: a mission flown on an AR.Drone 2.0 (or the emulator).
 #include "commands.hpp"
 
+#include <algorithm>
 #include <csignal>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <memory>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "colibri/core/error.hpp"
@@ -41,6 +44,19 @@ void FlyCommands::add(CLI::App& app) {
   flyc->callback([&] { run(); });
 }
 
+// Once, before take-off: without real-time scheduling a busy machine delays control cycles by
+// milliseconds (docs/performance.md, bench/load_latency.sh). Busy: a 1-minute load average above
+// half the cores.
+void warn_if_loaded_without_realtime(const flight::ArdroneLink& link) {
+  if (link.realtime()) return;
+  double load = 0.0;
+  std::ifstream("/proc/loadavg") >> load;
+  const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+  if (load > 0.5 * cores)
+    std::cerr << "fly: warning: no real-time scheduling on a busy machine (load " << fmt(load, 2) << " on " << cores
+              << " cores): control cycles may wait for other programs; run as root or give an rtprio limit\n";
+}
+
 void FlyCommands::run() {
   const Params p = read_params(real_params);
   const auto mission = missions::load(real_mission);
@@ -52,6 +68,7 @@ void FlyCommands::run() {
   static flight::ArdroneLink* active = nullptr;
   flight::ArdroneLink link(real_link);
   active = &link;
+  warn_if_loaded_without_realtime(link);
   auto on_signal = [](int) {
     if (active) active->stop();
   };
