@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 
@@ -115,19 +116,47 @@ TEST(Ident, ArdronePlantPredictsAHeldOutFlight) {
   EXPECT_NEAR(r.model.K(2), 2.0, 0.15);
 }
 
-TEST(Ident, RefusesAnAxisThatIsNotExcited) {
+TEST(Ident, AnAxisNotExcitedIsSkippedWithAWarningAndRefusedWhenAskedFor) {
+  // GIVEN a flight whose u_z was held constant (the others excited)
   TempDir dir;
   FlightLog log = excitation_flight(default_truth(), 5, 0.0, dir);
-  for (auto& r : log.rows) r.u(2) = 0.01;  // u_z held constant
+  for (auto& r : log.rows) r.u(2) = 0.01;
+  ident::IdentOptions o;
+  o.keep.K(4) = 7.0;
+  o.keep.K(5) = 8.0;
+  o.keep.delay_s(2) = 0.25;
+  // WHEN no axes are named, THEN z is skipped, keeps its constants, and says why
+  const ident::IdentResult r = ident::identify({log}, o);
+  EXPECT_EQ(r.identified, (std::array<bool, 4>{true, true, false, true}));
+  EXPECT_EQ(r.model.K(4), 7.0);
+  EXPECT_EQ(r.model.K(5), 8.0);
+  EXPECT_EQ(r.model.delay_s(2), 0.25);
+  for (int k : {0, 1, 2, 3, 6, 7}) EXPECT_NEAR(r.model.K(k) / default_truth().K(k), 1.0, 0.05) << "K" << k + 1;
+  const auto skipped = std::find_if(r.warnings.begin(), r.warnings.end(), [](const std::string& w) { return w.rfind("not identified: z,", 0) == 0; });
+  ASSERT_NE(skipped, r.warnings.end());
+  EXPECT_NE(skipped->find("axis u_z is not excited"), std::string::npos) << *skipped;
+  EXPECT_TRUE(ident::refusal_reasons(r, std::nullopt).empty());  // the kept axis's figures are not the fit's
+  // WHEN z is asked for, THEN the fit is refused, naming what is missing
+  o.axes = ident::parse_axes("z,yaw");
   try {
-    ident::identify({log}, ident::IdentOptions{});
-    FAIL();
+    ident::identify({log}, o);
+    ADD_FAILURE() << "no error";
   } catch (const InputError& e) {
     const std::string m = e.what();
     EXPECT_NE(m.find("axis u_z is not excited"), std::string::npos) << m;
     EXPECT_NE(m.find("command standard deviation"), std::string::npos) << m;
     EXPECT_NE(m.find("sign changes"), std::string::npos) << m;
   }
+  // AND an axis left out by --axes is kept even when excited
+  o.axes = ident::parse_axes("yaw");
+  const ident::IdentResult y = ident::identify({log}, o);
+  EXPECT_EQ(y.identified, (std::array<bool, 4>{false, false, false, true}));
+  EXPECT_EQ(y.model.K(0), o.keep.K(0));
+  // AND with no axis excited there is nothing to fit
+  for (auto& row : log.rows) row.u = Vec4::Constant(0.01);
+  o.axes.reset();
+  EXPECT_THROW(ident::identify({log}, o), InputError);
+  EXPECT_THROW(ident::parse_axes("vx,vz"), InputError);
 }
 
 TEST(Ident, SegmentsNeverSpanAGap) {

@@ -18,7 +18,7 @@ namespace {
 struct IdentCommands {
   std::string cmdline;
   std::vector<std::string> ident_logs, validate_logs;
-  std::string ident_out, ident_params, ident_report, ident_loss = "huber", ident_start = "paper";
+  std::string ident_out, ident_params, ident_report, ident_loss = "huber", ident_start = "paper", ident_axes;
   ident::IdentOptions io;
   CLI::App* idc = nullptr;
   void add(CLI::App& app);
@@ -42,6 +42,8 @@ void IdentCommands::add(CLI::App& app) {
   idc->add_option("--params", ident_params, "base parameter file (default: colibri params defaults)");
   idc->add_option("--validate", validate_logs, "held-out flight logs to compute the figures on");
   idc->add_option("--report", ident_report, "directory for report.md and the Fig. 2 plots (PNG, SVG; needs gnuplot)");
+  idc->add_option("--axes", ident_axes,
+                  "axes to identify, e.g. z,yaw (vx and vy together); default: every axis the logs excite, the others kept from --params");
   idc->add_option("--loss", ident_loss, "robust loss on each sample: huber, cauchy or none")->capture_default_str();
   idc->add_option("--loss-scale", io.loss_scale, "robust loss scale, in noise standard deviations")->capture_default_str();
   idc->add_option("--window", io.window_s, "multiple-shooting window, s")->capture_default_str();
@@ -52,7 +54,9 @@ void IdentCommands::add(CLI::App& app) {
                 "fit logs whose times look like arrival times, and write a model that would be refused (its reasons go to meta.warnings)");
   idc->callback([&] {
     io.loss = ident::parse_loss(ident_loss);
+    if (!ident_axes.empty()) io.axes = ident::parse_axes(ident_axes);
     Params p = load_params(ident_params);
+    if (p.model) io.keep = *p.model;  // what an axis not identified keeps
     if (ident_start == "ones") io.k_start = Vec8::Ones();
     else if (ident_start == "params") {
       if (ident_params.empty()) throw InputError("--start params needs --params FILE (the constants to start from)");
@@ -88,6 +92,8 @@ void IdentCommands::add(CLI::App& app) {
     p.meta = new_meta(cmdline, inputs);
     p.meta.figures = ident::meta_figures(r, vf);
     for (const auto& why : refuse) p.meta.warnings.push_back("written with --force: " + why);
+    for (const auto& w : r.warnings)
+      if (w.rfind("not identified: ", 0) == 0) p.meta.warnings.push_back(w);
     if (!ident_report.empty()) {
       const bool validation = !vsegs.empty();
       report::write_ident_report(ident_report, r, vf, validation ? vsegs : ident::make_segments(train, io.eval_gap_s, 0.0, 10),

@@ -21,7 +21,9 @@ void delayed_commands(const Segment& s, double shift_s, int axis, std::vector<do
 /// by less than half their period (arrival times, not a sampling clock).
 void check_commands_and_clock(const std::vector<FlightLog>& logs, const IdentOptions& opt);
 /// Throws InputError naming an axis the segments do not excite.
-void check_excitation(const std::vector<Segment>& segs, const IdentOptions& opt);
+/// Per axis (u_vx, u_vy, u_z, u_yaw), why its command does not excite it over the segments, the
+/// whole sentence of the error ("ident: axis u_z is not excited ..."); empty: it is excited.
+std::array<std::string, 4> excitation_problems(const std::vector<Segment>& segs, const IdentOptions& opt);
 
 enum class Group { kHorizontal, kZ, kYaw };
 // Windows the delay search fits (the whole logs when they hold fewer): 30 windows of 2 s are a

@@ -29,11 +29,44 @@ void IdentOptions::validate() const {
       throw InputError("ident: starting value of K" + std::to_string(i + 1) + " must be in (0, 1000)");
 }
 
+std::array<bool, 4> parse_axes(const std::string& list) {
+  static const char* names[4] = {"vx", "vy", "z", "yaw"};
+  std::array<bool, 4> out{};
+  std::stringstream in(list);
+  for (std::string item; std::getline(in, item, ',');) {
+    const auto it = std::find(std::begin(names), std::end(names), item);
+    if (it == std::end(names)) throw InputError("--axes: unknown axis \"" + item + "\" (expected vx, vy, z, yaw, comma-separated)");
+    out[static_cast<std::size_t>(it - std::begin(names))] = true;
+  }
+  if (std::none_of(out.begin(), out.end(), [](bool b) { return b; })) throw InputError("--axes: name at least one axis");
+  return out;
+}
+
+namespace {
+constexpr std::array<std::array<int, 2>, 3> kGroupAxes = {{{0, 1}, {2, 2}, {3, 3}}};
+const char* const kGroupNames[3] = {"vx,vy", "z", "yaw"};
+}  // namespace
+
 IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt) {
   opt.validate();
   check_commands_and_clock(logs, opt);
   std::vector<Segment> segs = make_segments(logs, 0.0, opt.gap_factor, 10);
-  check_excitation(segs, opt);
+  // Which groups to fit: those asked for (each must be excited), or those the logs excite.
+  const std::array<std::string, 4> problems = excitation_problems(segs, opt);
+  std::array<bool, 3> fit{};
+  std::vector<std::string> skipped;
+  for (std::size_t g = 0; g < 3; ++g) {
+    const auto [a0, a1] = kGroupAxes[g];
+    const std::string& why = !problems[static_cast<std::size_t>(a0)].empty() ? problems[static_cast<std::size_t>(a0)] : problems[static_cast<std::size_t>(a1)];
+    if (opt.axes) {
+      fit[g] = (*opt.axes)[static_cast<std::size_t>(a0)] || (*opt.axes)[static_cast<std::size_t>(a1)];
+      if (fit[g] && !why.empty()) throw InputError(why);
+    } else {
+      fit[g] = why.empty();
+      if (!fit[g]) skipped.push_back(why);
+    }
+  }
+  if (std::none_of(fit.begin(), fit.end(), [](bool b) { return b; })) throw InputError(skipped.front());
   std::vector<double> dts;
   for (const auto& s : segs)
     for (std::size_t i = 1; i < s.t.size(); ++i) dts.push_back(s.t[i] - s.t[i - 1]);
@@ -48,7 +81,16 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
     res.segments.push_back({s.source, s.t.front(), s.t.back(), s.t.size()});
   }
 
+  res.model = opt.keep;
+  for (std::size_t g = 0; g < 3; ++g)
+    if (!fit[g]) {
+      for (int a : kGroupAxes[g]) res.identified[static_cast<std::size_t>(a)] = false;
+      res.warnings.push_back("not identified: " + std::string(kGroupNames[g]) + ", whose constants and delay are kept from the parameters given (" +
+                             (opt.axes ? std::string("not asked for by --axes") : skipped[0].substr(7)) + ")");
+      if (!opt.axes) skipped.erase(skipped.begin());
+    }
   for (Group g : {Group::kHorizontal, Group::kZ, Group::kYaw}) {
+    if (!fit[static_cast<std::size_t>(g)]) continue;
     GroupFitter fitter(g, segs, opt, period, n_win);
     if (fitter.windows() < 3)
       throw InputError("ident: the logs hold fewer than 3 windows of " + std::to_string(opt.window_s) + " s without gaps");
@@ -137,8 +179,14 @@ std::vector<std::string> refusal_reasons(const IdentResult& r, const std::option
         out.push_back(m.str());
       }
   };
-  negative(r.train, "training");
-  if (validation) negative(*validation, "validation");
+  auto negative_fitted = [&](const Figures& f, const char* on) {
+    Figures only = f;
+    for (std::size_t a = 0; a < 4; ++a)
+      if (!r.identified[a]) only[a].nrmse_fit_pct = 0.0;  // kept, not fitted: not this fit's to answer for
+    negative(only, on);
+  };
+  negative_fitted(r.train, "training");
+  if (validation) negative_fitted(*validation, "validation");
   return out;
 }
 

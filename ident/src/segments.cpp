@@ -104,8 +104,9 @@ void check_commands_and_clock(const std::vector<FlightLog>& logs, const IdentOpt
   }
 }
 
-void check_excitation(const std::vector<Segment>& segs, const IdentOptions& opt) {
+std::array<std::string, 4> excitation_problems(const std::vector<Segment>& segs, const IdentOptions& opt) {
   static const char* names[4] = {"u_vx", "u_vy", "u_z", "u_yaw"};
+  std::array<std::string, 4> out;
   for (int a = 0; a < 4; ++a) {
     double s = 0, s2 = 0;
     std::size_t n = 0;
@@ -134,8 +135,9 @@ void check_excitation(const std::vector<Segment>& segs, const IdentOptions& opt)
     if (!var_ok && !sign_ok) m << " and";
     if (!sign_ok) m << " " << changes << " sign changes (needs >= " << opt.min_sign_changes << ")";
     m << "; fly with excitation on " << names[a] << " (colibri simulate excite shows one way)";
-    throw InputError(m.str());
+    out[static_cast<std::size_t>(a)] = m.str();
   }
+  return out;
 }
 
 }  // namespace colibri::ident

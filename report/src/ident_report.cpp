@@ -42,6 +42,7 @@ std::string ident_table(const IdentResult& r, const std::optional<Figures>& v) {
                     x.has_10s ? f2(x.fit_10s_pct, 1).c_str() : "-", x.has_10s ? f2(x.vaf_10s_pct, 1).c_str() : "-");
       o << line;
     }
+    if (!r.identified[static_cast<std::size_t>(a)]) o << "  (not identified: kept)";
     o << "\n";
   }
   return o.str();

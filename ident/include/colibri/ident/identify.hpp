@@ -33,8 +33,16 @@ struct IdentOptions {
   /// Fit logs whose times look like arrival times (steps under half the period), which are
   /// otherwise refused; the caller also writes what refusal_reasons would refuse.
   bool force = false;
+  /// The axes to identify (u_vx, u_vy, u_z, u_yaw; vx and vy only together, one fit of eq. (3)'s
+  /// horizontal pair): each must be excited. None: every axis the logs excite, the others skipped
+  /// with a warning. Skipped axes keep `keep`'s constants and delays.
+  std::optional<std::array<bool, 4>> axes;
+  ModelParams keep = *default_params().model;
   void validate() const;       ///< throws InputError naming the bad option
 };
+
+/// "vx,vy,z,yaw" (any of them, at least one) into IdentOptions::axes; else InputError.
+std::array<bool, 4> parse_axes(const std::string& list);
 
 /// One uninterrupted stretch of a log (no gap longer than asked for inside).
 struct Segment {
@@ -88,6 +96,9 @@ struct IdentResult {
   /// Why the fit is not to be trusted, found while fitting: a constant left at its start value
   /// with no covariance, or stopped at the fit's bound (refusal_reasons adds the figures').
   std::vector<std::string> doubts;
+  /// Per axis (vx, vy, z, yaw): identified here, or skipped (its constants and delay are the
+  /// options' `keep`).
+  std::array<bool, 4> identified{true, true, true, true};
   /// model with sigma_K set: what a parameter file's `model` section records.
   ModelParams model_with_sigma() const;
 };
