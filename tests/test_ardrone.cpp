@@ -2,10 +2,12 @@
 // decoders against real captures (../shared/fixtures/ardrone; values from its README's oracle).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iterator>
 #include <set>
+#include <utility>
 
 #include "colibri/ardrone/at_commands.hpp"
 #include "colibri/ardrone/navdata.hpp"
@@ -415,6 +417,39 @@ TEST(Video, RealCaptureDecodesTo56ImagesOf640x360) {
   cv::Scalar mean, sd;
   cv::meanStdDev(images[30].bgr, mean, sd);
   EXPECT_GT(sd[0], 5.0);
+}
+
+// An hour of 200 Hz navdata from a drone whose clock runs `ppm` slow (negative: fast) against the
+// ground's, 1 ms of delay plus up to 3 ms of jitter (one packet in ten at the least delay). Returns
+// the largest error of the mapped time against the send time plus the least delay, after 1 s, for
+// ClockOffset and for a plain running minimum.
+std::pair<double, double> map_an_hour(double ppm) {
+  ClockOffset follower;
+  double running_min = 1e300, worst = 0.0, worst_min = 0.0;
+  std::uint64_t lcg = 12345;
+  for (int i = 0; i < 200 * 3600; ++i) {
+    const double sent = 0.005 * i;                  // s, ground clock
+    const double drone = 100.0 + sent * (1.0 - ppm * 1e-6);
+    lcg = lcg * 6364136223846793005ull + 1442695040888963407ull;
+    const double jitter = i % 10 == 0 ? 0.0 : 0.003 * static_cast<double>(lcg >> 11) / 9007199254740992.0;
+    const double arrival = sent + 0.001 + jitter;
+    const double offset = follower.update(arrival, drone);
+    running_min = std::min(running_min, arrival - drone);
+    if (sent < 1.0) continue;
+    worst = std::max(worst, std::abs(drone + offset - (sent + 0.001)));
+    worst_min = std::max(worst_min, std::abs(drone + running_min - (sent + 0.001)));
+  }
+  return {worst, worst_min};
+}
+
+TEST(ClockOffset, FollowsADroneClockThatDriftsWithoutTakingTheJitter) {
+  // A drone clock 100 ppm slow: a running minimum ends 0.36 s behind, the follower within 1 ms.
+  const auto [slow, slow_min] = map_an_hour(100.0);
+  EXPECT_LT(slow, 1e-3);
+  EXPECT_GT(slow_min, 0.3);
+  // 100 ppm fast, and none: both follow, and the jitter never pulls the follower up.
+  EXPECT_LT(map_an_hour(-100.0).first, 1e-3);
+  EXPECT_LT(map_an_hour(0.0).first, 2e-4);
 }
 
 }  // namespace

@@ -249,6 +249,18 @@ std::string drone_state_name(std::uint32_t state_word, std::uint32_t control_sta
   }
 }
 
+double ClockOffset::update(double arrival_s, double drone_s) {
+  const double sample = arrival_s - drone_s;
+  // The bound the offset may have drifted up to since the least-delayed packet set it.
+  const double allowed = offset_ + kDriftPpm * 1e-6 * (arrival_s - set_at_s_);
+  if (!known_ || sample <= allowed) {
+    offset_ = sample;
+    set_at_s_ = arrival_s;
+    known_ = true;
+  }
+  return offset_;
+}
+
 double DroneClock::unwrap(double option_time_s) {
   constexpr double kWrap = 2048.0;  // 11 bits of seconds
   if (last_ >= 0.0 && option_time_s < last_ - kWrap / 2) wraps_s_ += kWrap;

@@ -165,6 +165,7 @@ void ArdroneLink::navdata_loop() {
   if (!request_realtime()) realtime_ = false;
   NavdataStream stream;
   DroneClock clock;
+  ClockOffset offset;
   while (!quit_) {
     Endpoint from;
     auto d = nav_sock_->receive(0.05, &from);
@@ -195,16 +196,17 @@ void ArdroneLink::navdata_loop() {
       // A new run (the drone rebooted): its clock starts again too, and is mapped afresh.
       add_event(pending_event_, "navdata resynchronised: a new run of sequence numbers from " + std::to_string(p->sequence));
       clock = DroneClock{};
+      offset = ClockOffset{};
       if (!o_.lockstep) clock_offset_ = 1e300;
     }
     stats_.resyncs = ns.sequence.resyncs;
     if (!p) continue;
     ++stats_.navdata;
-    // Drone time to link time: the smallest arrival - drone time seen is the least-delayed packet.
+    // Drone time to link time: the offset of the least-delayed packet, following the clocks' drift.
     double t = arrival;
     if (p->drone_time_s) {
       const double drone = clock.unwrap(*p->drone_time_s);
-      if (!o_.lockstep) clock_offset_ = std::min(clock_offset_, arrival - drone);
+      if (!o_.lockstep) clock_offset_ = offset.update(arrival, drone);
       // Microseconds, the drone clock's resolution: no float noise in the log's times.
       t = std::round((drone + clock_offset_) * 1e6) / 1e6;
     }

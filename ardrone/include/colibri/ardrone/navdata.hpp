@@ -74,6 +74,24 @@ class DroneClock {
   double wraps_s_ = 0.0;
 };
 
+/// The drone's clock onto the ground station's, live: the offset (ground minus drone) of the
+/// least-delayed packet, which may rise by kDriftPpm of the time since it was set. A plain
+/// running minimum holds on to an early packet, and a drone clock that runs slow against the
+/// ground's (crystals differ by tens of ppm) then makes every later packet look older by the drift:
+/// 0.2 s an hour at 50 ppm, close to the link's 0.25 s silence bound.
+class ClockOffset {
+ public:
+  static constexpr double kDriftPpm = 200.0;  ///< the most the two clocks are taken to drift apart
+  /// The offset after a packet of drone time `drone_s` that arrived at ground time `arrival_s`.
+  double update(double arrival_s, double drone_s);
+  double offset() const { return offset_; }
+  bool known() const { return known_; }
+
+ private:
+  double offset_ = 0.0, set_at_s_ = 0.0;
+  bool known_ = false;
+};
+
 /// Decodes one datagram. Throws InputError naming the byte offset for a short packet, a wrong
 /// header, an option running past the end, no checksum option, or a checksum that does not match
 /// the byte sum (nothing of a bad packet is handed on).

@@ -158,7 +158,7 @@ class ArdroneLink : public Link {
   std::deque<LinkInput::Image> image_q_;
   Nav last_nav_{};
   bool have_nav_ = false;
-  double clock_offset_ = 1e300;  // link clock minus drone clock, the smallest seen (s)
+  double clock_offset_ = 1e300;  // link clock minus drone clock (s): ClockOffset's, the least-delayed packet's
   std::uint32_t video_frame_ = 0;  // number of the last PaVE frame read
   std::uint32_t unsynced_ = 0;     // lockstep: the navdata packet handed on but not yet answered (consumer's thread)
   bool handed_on_ = false;         // a packet has been handed on (consumer's thread)
