@@ -13,7 +13,9 @@ cores=$(nproc)
 run() {  # run LABEL [command prefix...]: one latency run under load, its counters
   local label=$1
   shift
-  stress-ng --cpu "$cores" --vm 1 --vm-bytes 256M --timeout 60s --quiet &
+  # The load at the lowest priority: the emulator in the benchmark (the drone's own work, at nice 10)
+  # must still run, or the take-off fails; the link and the control loop compete with it.
+  nice -n 19 stress-ng --cpu "$cores" --vm 1 --vm-bytes 256M --timeout 60s --quiet &
   local load=$!
   sleep 2
   "$@" "$bench" --benchmark_filter='BM_NavdataToPcmdLatency/video:1' --benchmark_format=console 2>/dev/null |
