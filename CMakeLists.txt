@@ -33,6 +33,7 @@ add_subdirectory(ident)
 add_subdirectory(tuning)
 add_subdirectory(report)
 add_subdirectory(capture)
+add_subdirectory(importers)
 add_subdirectory(emulator)
 add_subdirectory(apps)
 

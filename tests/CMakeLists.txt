@@ -84,3 +84,6 @@ colibri_test(test_lockstep test_lockstep.cpp)
 target_link_libraries(test_lockstep PRIVATE colibri::emulator colibri::ardrone colibri::flight colibri::missions colibri::core)
 colibri_test(test_video_vision test_video_vision.cpp)
 target_link_libraries(test_video_vision PRIVATE colibri::ardrone colibri::sim colibri::vision colibri::missions colibri::core)
+
+colibri_test(test_importers test_importers.cpp)
+target_link_libraries(test_importers PRIVATE colibri::importers colibri::core)

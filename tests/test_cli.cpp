@@ -364,6 +364,31 @@ TEST(CliImport, UnreadableCaptureExitsTwoAndWritesNothing) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
+TEST(CliImport, ATableUnderAMapSaysWhatItReadAndABadOneWritesNothing) {
+  TempDir dir;
+  write_text(dir / "m.yaml", "schema: colibri-map/1\ntime: {column: ms, scale: 0.001}\ncolumns:\n  vx: {column: a}\n"
+                             "  vy: {constant: 0}\n  z: {column: h}\n  roll: {constant: 0}\n  pitch: {constant: 0}\n"
+                             "  yaw: {constant: 0}\n");
+  std::string table = "ms,a,h\n";
+  for (int i = 0; i < 50; ++i) table += std::to_string(20 * i + (i >= 30 ? 40 : 0)) + ",0.1,1\n";
+  write_text(dir / "t.csv", table);
+  const auto out = dir / "flight.csv";
+  auto r = run("import " + (dir / "t.csv").string() + " --map " + (dir / "m.yaml").string() + " --out " + out.string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("50 rows of "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("0.000-1.020 s at 50.0 Hz (median step 20.0 ms), 1 gap over 1.5 steps (widest 60.0 ms); no commands"),
+            std::string::npos)
+      << r.out;
+  EXPECT_TRUE(std::filesystem::exists(out));
+  write_text(dir / "t.csv", "ms,a,h\n0,0.1,1\n20,0.1,\n");
+  std::filesystem::remove(out);
+  r = run("import " + (dir / "t.csv").string() + " --map " + (dir / "m.yaml").string() + " --out " + out.string(), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("t.csv:3:3: column 'h': not a finite number"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
 TEST(CliLink, BadEmulatorAndFlightArgumentsExitTwoAndWriteNothing) {
   TempDir dir;
   const auto out = dir / "flight.csv";
