@@ -34,6 +34,7 @@ add_subdirectory(tuning)
 add_subdirectory(report)
 add_subdirectory(capture)
 add_subdirectory(importers)
+add_subdirectory(calibration)
 add_subdirectory(emulator)
 add_subdirectory(apps)
 

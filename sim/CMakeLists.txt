@@ -4,6 +4,7 @@ add_library(colibri_sim
   src/excite.cpp
   src/plant.cpp
   src/random.cpp
+  src/replay.cpp
   src/sensors.cpp
   src/simulator.cpp)
 add_library(colibri::sim ALIAS colibri_sim)

@@ -87,3 +87,6 @@ target_link_libraries(test_video_vision PRIVATE colibri::ardrone colibri::sim co
 
 colibri_test(test_importers test_importers.cpp)
 target_link_libraries(test_importers PRIVATE colibri::importers colibri::core)
+
+colibri_test(test_calibration test_calibration.cpp)
+target_link_libraries(test_calibration PRIVATE colibri::calibration colibri::importers colibri::core)

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "colibri/apps/cli.hpp"
+#include "colibri/core/flight_log.hpp"
 #include "test_helpers.hpp"
 
 namespace {
@@ -386,6 +387,42 @@ TEST(CliImport, ATableUnderAMapSaysWhatItReadAndABadOneWritesNothing) {
   EXPECT_EQ(r.status, 2);
   EXPECT_EQ(lines(r.err), 1) << r.err;
   EXPECT_NE(r.err.find("t.csv:3:3: column 'h': not a finite number"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+TEST(CliSimulate, ReplayFliesALogsCommandsAndRefusesALogWithout) {
+  TempDir dir;
+  const auto excite = dir / "excite.csv", out = dir / "replay.csv";
+  ASSERT_EQ(run("simulate excite --duration 5 --seed 2 --out " + excite.string(), dir).status, 0);
+  auto r = run("simulate replay " + excite.string() + " --seed 2 --out " + out.string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("replayed "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(", from its truth); plant ardrone, seed 2: "), std::string::npos) << r.out;
+  EXPECT_EQ(colibri::read_log(out).groups.gt, true);
+  // A row without a command before rows with one; time that goes back.
+  std::string text = read_text(excite);
+  std::vector<std::string> rows;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) rows.push_back(line);
+  auto without_command = [](const std::string& line) {  // u_vx .. u_yaw (cells 2-5) emptied
+    std::size_t first = line.find(','), fifth = first;
+    for (int i = 0; i < 4; ++i) fifth = line.find(',', fifth + 1);
+    return line.substr(0, first) + ",,,," + line.substr(fifth);
+  };
+  std::string holed = rows[0] + "\n";
+  for (std::size_t i = 1; i < rows.size(); ++i) holed += (i == 7 ? without_command(rows[i]) : rows[i]) + "\n";
+  write_text(dir / "holed.csv", holed);
+  std::filesystem::remove(out);
+  r = run("simulate replay " + (dir / "holed.csv").string() + " --out " + out.string(), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("holed.csv:8: column 'u_vx': no command in this row"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  std::string back = rows[0] + "\n" + rows[1] + "\n" + rows[3] + "\n" + rows[2] + "\n";
+  write_text(dir / "back.csv", back);
+  r = run("simulate replay " + (dir / "back.csv").string() + " --out " + out.string(), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("back.csv:4:1: column 't': time 0.005 does not increase"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 

@@ -6,6 +6,7 @@
 
 #include "colibri/core/flight_log.hpp"
 #include "colibri/sim/excite.hpp"
+#include "colibri/sim/replay.hpp"
 #include "test_helpers.hpp"
 
 namespace colibri::sim {
@@ -14,8 +15,8 @@ namespace {
 using colibri::testing::read_text;
 using colibri::testing::TempDir;
 
-ExciteSummary fly(PlantKind plant, std::uint64_t seed, double duration, const std::filesystem::path& out) {
-  const Params p = default_params();
+ExciteSummary fly(PlantKind plant, std::uint64_t seed, double duration, const std::filesystem::path& out,
+                  const Params& p = default_params()) {
   SimOptions o;
   o.plant = plant;
   o.seed = seed;
@@ -67,6 +68,35 @@ TEST(Excite, SameSeedSameBytesOtherSeedOtherLog) {
   ASSERT_GT(a.size(), 100000u);
   EXPECT_EQ(a, read_text(dir / "b.csv"));
   EXPECT_NE(a, read_text(dir / "c.csv"));
+}
+
+// The excitation flight's commands, replayed with its seed from its first state, fly it again: the
+// same physics steps under the same commands and the same draws.
+TEST(Replay, AnExcitationFlightReplayedIsThatFlight) {
+  TempDir dir;
+  // The replay starts from the log's reported attitude: without its noise, the truth's.
+  Params p = default_params();
+  p.sim->navdata.attitude_noise = 0.0;
+  fly(PlantKind::kArdrone, 4, 15.0, dir / "excite.csv", p);
+  const FlightLog original = read_log(dir / "excite.csv");
+  std::vector<RecordedCommand> cmds;
+  for (const LogRow& r : original.rows) cmds.push_back({r.t, r.u, false});
+  SimOptions o;
+  o.seed = 4;
+  Simulator sim(p, o);
+  std::vector<LogRow> rows;
+  const ReplaySummary sum =
+      fly_replay(sim, cmds, start_state(original.rows.front()), original.rows.back().t, [&](const LogRow& r) { rows.push_back(r); });
+  ASSERT_EQ(rows.size(), original.rows.size());
+  EXPECT_EQ(sum.rows, rows.size());
+  double worst = 0.0;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    ASSERT_NEAR(rows[i].t, original.rows[i].t, 1e-9);
+    worst = std::max(worst, (rows[i].gt.head<3>() - original.rows[i].gt.head<3>()).cwiseAbs().maxCoeff());
+  }
+  // The log's nine digits are all that differ.
+  EXPECT_LT(worst, 1e-5);
+  EXPECT_GT((original.rows.back().gt.head<2>() - original.rows.front().gt.head<2>()).norm(), 0.05);
 }
 
 TEST(Simulator, VisualFixesArriveOneLatencyAfterCapture) {

@@ -9,6 +9,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "colibri/calibration/calibrate.hpp"
 #include "colibri/core/error.hpp"
 #include "colibri/core/files.hpp"
 #include "colibri/core/flight_log.hpp"
@@ -16,6 +17,7 @@
 #include "colibri/missions/mission.hpp"
 #include "colibri/sim/camera.hpp"
 #include "colibri/sim/excite.hpp"
+#include "colibri/sim/replay.hpp"
 #include "colibri/sim/simulator.hpp"
 #include "colibri/simflight/simulate.hpp"
 
@@ -85,6 +87,47 @@ void add_excite_flags(CLI::App* c, ExciteArgs& a, bool out_required) {
   c->add_option("--navdata-rate", a.navdata_rate, "override sim.navdata.rate, Hz (200 full mode, 15 demo mode)");
 }
 
+struct ReplayArgs {
+  std::string log, out, params, plant = "ardrone";
+  std::uint64_t seed = 1;
+  bool no_wind = false;
+};
+
+// The log's commands, with the line of each row for messages. A tail of rows without a command
+// (the landing of a flight `fly` logged) is left out; a row without one before others is an error.
+struct LoggedCommands {
+  std::vector<sim::RecordedCommand> commands;
+  LogRow first;
+  double end_t = 0.0;
+  std::size_t tail_left_out = 0;
+};
+
+LoggedCommands read_commands(const std::string& path) {
+  LogReader reader(path);
+  LoggedCommands c;
+  LogRow row;
+  std::size_t rows = 0, gap_line = 0;
+  while (reader.next(row)) {
+    if (!row.has_nav) continue;
+    if (rows++ == 0) c.first = row;
+    if (!row.has_u) {
+      if (!gap_line) gap_line = reader.line();
+      ++c.tail_left_out;
+      continue;
+    }
+    if (gap_line)
+      throw InputError(path + ":" + std::to_string(gap_line) + ": column 'u_vx': no command in this row, and rows with "
+                       "commands follow (simulate replay flies the log's commands; only a tail without them is left out)");
+    c.commands.push_back({row.t, row.u, row.has_link && row.state == "hovering"});
+    c.end_t = row.t;
+  }
+  if (rows == 0) throw InputError(path + ": no navdata rows to replay");
+  if (c.commands.empty())
+    throw InputError(path + ":2: column 'u_vx': no command in any row (a log without commands cannot be replayed; a "
+                     "column map can give zero commands where they are known to be zero)");
+  return c;
+}
+
 struct SimulateCommands {
   std::string cmdline;
   CLI::App* simulate = nullptr;
@@ -96,6 +139,11 @@ struct SimulateCommands {
   std::vector<double> vision_off, box;
   ExciteArgs ex;
   CLI::App* excite = nullptr;
+  ReplayArgs rp;
+  CLI::App* replay = nullptr;
+  std::vector<std::string> cal_hovers, cal_pulses;
+  std::string cal_params, cal_seeds = "1-5", cal_plant = "ardrone", cal_markdown;
+  CLI::App* calibrate = nullptr;
   std::vector<double> pose;
   std::string render_out, render_params;
   std::uint64_t render_seed = 1;
@@ -171,6 +219,59 @@ void SimulateCommands::add(CLI::App& app) {
   excite->callback([&] {
     const auto sum = run_excite(ex);
     std::cout << excite_summary_text(sum, ex.out, ex.plant.c_str());
+  });
+
+  replay = simulate->add_subcommand("replay", "Fly a log's commands at their times from its first state: the simulator against a real flight");
+  replay->add_option("LOG", rp.log, "flight log with commands (u_*)")->required();
+  replay->add_option("--out", rp.out, "flight log to write, with the simulator's truth (gt_*)")->required();
+  replay->add_option("--params", rp.params, "parameter file (default: colibri params defaults)");
+  replay->add_option("--plant", rp.plant, "linear or ardrone")->capture_default_str();
+  replay->add_option("--seed", rp.seed, "master seed of every noise source")->capture_default_str();
+  replay->add_flag("--no-wind", rp.no_wind, "still air");
+  replay->callback([&] {
+    const LoggedCommands c = read_commands(rp.log);
+    sim::SimOptions so;
+    so.plant = sim::parse_plant(rp.plant);
+    so.seed = rp.seed;
+    so.wind = !rp.no_wind;
+    sim::Simulator simulator(load_params(rp.params), so);
+    ensure_parent_dir(rp.out);
+    LogWriter w(rp.out, sim::replay_log_groups());
+    const sim::ReplaySummary sum = sim::fly_replay(simulator, c.commands, sim::start_state(c.first), c.end_t,
+                                                         [&](const LogRow& r) { w.write(r); });
+    w.close();
+    std::cout << "replayed " << c.commands.size() << " commanded rows of " << rp.log << " (" << fmt(sum.t0, 3) << "-"
+              << fmt(c.end_t, 3) << " s" << (c.first.has_gt ? ", from its truth" : ", from its navdata") << ")";
+    if (c.tail_left_out) std::cout << ", " << c.tail_left_out << " rows without a command at the end left out";
+    std::cout << "; plant " << rp.plant << ", seed " << rp.seed << ": " << sum.rows << " navdata rows; wrote " << rp.out << "\n";
+  });
+
+  calibrate = simulate->add_subcommand(
+      "calibrate", "Hold the simulator against real flights: each statistic on the real logs and on simulated ones");
+  calibrate->add_option("--hover", cal_hovers, "real hover flights with ground truth (flight logs, gt_*)");
+  calibrate->add_option("--pulse", cal_pulses, "real single-axis pulse runs with commands and ground truth");
+  calibrate->add_option("--params", cal_params, "parameter file of the simulator (default: colibri params defaults)");
+  calibrate->add_option("--seeds", cal_seeds, "simulated flights per real one: A-B or a comma list")->capture_default_str();
+  calibrate->add_option("--plant", cal_plant, "linear or ardrone")->capture_default_str();
+  calibrate->add_option("--markdown", cal_markdown, "also write the table (Markdown) to this file");
+  calibrate->callback([&] {
+    calibration::CalibrationOptions o;
+    o.seeds = parse_seeds(cal_seeds);
+    o.plant = cal_plant;
+    sim::parse_plant(cal_plant);
+    std::vector<FlightLog> hovers, pulses;
+    for (const auto& f : cal_hovers) hovers.push_back(read_log(f));
+    for (const auto& f : cal_pulses) pulses.push_back(read_log(f));
+    const calibration::Calibration c = calibration::calibrate(load_params(cal_params), hovers, pulses, o);
+    const std::string table = calibration::markdown(c);
+    std::cout << table;
+    std::size_t outside = 0;
+    for (const auto& s : c.rows) outside += s.inside() ? 0 : 1;
+    std::cout << outside << " of " << c.rows.size() << " statistics outside their band\n";
+    if (!cal_markdown.empty()) {
+      ensure_parent_dir(cal_markdown);
+      write_file_atomic(cal_markdown, table);
+    }
   });
 
   render = simulate->add_subcommand("render", "Render one front-camera image of the mark from a pose");
