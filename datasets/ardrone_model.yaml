@@ -4,36 +4,36 @@ meta:
   command: colibri ident excite_ardrone_seed1_90s.csv --validate excite_ardrone_seed2_60s.csv --out ardrone_model.yaml
   inputs:
     - path: excite_ardrone_seed1_90s.csv
-      sha256: cf557a2d2072c496fc55cdf5030d1abd6f05243b222ba12cb24caf9fda0a83df
+      sha256: aa457cadcffc5ef617b77e45107e03a9b2d3ed38f1e6e2d40d29e08050f746fb
     - path: excite_ardrone_seed2_60s.csv
-      sha256: ebfc9ff8eca28386846bd4372465830fc44c420eb6892ad82643bc8eda303137
+      sha256: 9fd2792c1423762d5af870e0f22190976061e1b8855d0969b5589b8b3002dcdb
   figures:
-    fit_pct_train_vx: 66.51815154370635
-    fit_pct_validate_vx: 51.521645772216004
-    fit_pct_train_vy: 61.55622345779867
-    fit_pct_validate_vy: 61.389067136479
-    fit_pct_train_z: 79.42820457190453
-    fit_pct_validate_z: 71.94984325409912
-    fit10s_pct_train_z: 89.19691621885435
-    fit10s_pct_validate_z: 85.68347613091746
-    fit_pct_train_yaw: 87.88916014470193
-    fit_pct_validate_yaw: 91.38860766227833
-    fit10s_pct_train_yaw: 94.34550787814509
-    fit10s_pct_validate_yaw: 97.63515851749361
+    fit_pct_train_vx: 85.17946087774911
+    fit_pct_validate_vx: 80.22001108890568
+    fit_pct_train_vy: 84.1487838275768
+    fit_pct_validate_vy: 85.51068606536558
+    fit_pct_train_z: 73.86987713102275
+    fit_pct_validate_z: 44.67116989248293
+    fit10s_pct_train_z: 72.08928049277041
+    fit10s_pct_validate_z: 70.83470784619115
+    fit_pct_train_yaw: 61.279838537658485
+    fit_pct_validate_yaw: 66.74723268922051
+    fit10s_pct_train_yaw: 60.40812879479751
+    fit10s_pct_validate_yaw: 65.26325401229707
 model:
-  K1: 2.010801625877149  # m/s^2 per unit u_vx
-  K2: 0.38942558325875637  # 1/s
-  K3: 1.9658284775390469  # m/s^2 per unit u_vy
-  K4: 0.4210392882545046  # 1/s
-  K5: 2.005475851887101  # m/s^2 per unit u_z
-  K6: 2.864476493250477  # 1/s
-  K7: 3.489012504511566  # rad/s^2 per unit u_yaw
-  K8: 2.00124970136042  # 1/s
-  delay_vx: 0.2849999999999939  # s
+  K1: 4.9271885961953705  # m/s^2 per unit u_vx
+  K2: 0.28624378424491026  # 1/s
+  K3: 6.742479186799573  # m/s^2 per unit u_vy
+  K4: 0.543199725236381  # 1/s
+  K5: 2.9970226037453385  # m/s^2 per unit u_z
+  K6: 2.728109220627635  # 1/s
+  K7: 2.6614966313324047  # rad/s^2 per unit u_yaw
+  K8: 1.51623224604378  # 1/s
+  delay_vx: 0.27999999999999403  # s
   delay_vy: 0.27999999999999403  # s
-  delay_z: 0.05999999999999872  # s
-  delay_yaw: 0.05999999999999872  # s
-  sigma: {K1: 0.006998025843708562, K2: 0.009411643492487647, K3: 0.00701417472900917, K4: 0.010118546380924968, K5: 0.012893136015851894, K6: 0.021859372922416975, K7: 0.004849254864167224, K8: 0.00517848219919699}  # one-sigma uncertainty of each K, from identification
+  delay_z: 0.13499999999999712  # s
+  delay_yaw: 0.04499999999999904  # s
+  sigma: {K1: 0.006345263272562325, K2: 0.0035754126157271316, K3: 0.007659099000172811, K4: 0.003283786655962582, K5: 0.021025610391077046, K6: 0.023693532901584914, K7: 0.007891403730682006, K8: 0.010372543831732176}  # one-sigma uncertainty of each K, from identification
 filter:
   process_accel: {x: 1, y: 1, z: 0.5, yaw: 0.5}  # white-noise acceleration, m/s^2/sqrt(Hz) (yaw: rad/s^2/sqrt(Hz))
   position_walk: 0.03  # m/sqrt(s), horizontal position random walk between fixes
@@ -75,27 +75,17 @@ marker:
 sim:
   step: 0.005  # s, physics step
   ardrone:
-    euler_angle_max: 0.20943951023931953  # rad
-    control_vz_max: 0.7  # m/s
-    control_yaw: 1.7453292519943295  # rad/s
-    attitude_frequency: 7  # rad/s
-    attitude_damping: 0.7
-    drag_linear: 0.25  # 1/s
-    drag_quadratic: 0.12  # 1/m
-    vz_time_constant: 0.35  # s
-    yaw_rate_time_constant: 0.5  # s
-    command_delay: 0.06  # s
-    altitude_max: 3  # m
-    hover_velocity_gain: 2.5  # 1/s
-    hover_position_gain: 1.5  # 1/s^2
-    hover_fix_speed: 0.05  # m/s
+    preset: paper  # docs/simulator.md; the keys below differ from it
   navdata:
     rate: 200  # Hz
-    altitude_noise: 0.01  # m
+    altitude_noise: 0.006  # m
+    altitude_noise_tilt: 0.03  # m/rad
+    altitude_offset: 0.004  # m
+    altitude_offset_time: 10  # s
     altitude_outlier_probability: 0.002
     altitude_outlier_size: 0.3  # m
     velocity_noise: 0.05  # m/s
-    velocity_bias: 0.007  # m/s
+    velocity_bias: 0.009  # m/s
     velocity_bias_time: 60  # s
     yaw_noise: 0.003  # rad
     yaw_drift: 6e-04  # rad/s
@@ -109,6 +99,13 @@ sim:
     mean_w: [0, 0]  # m/s, world frame
     gust_std: 0.2  # m/s
     gust_time: 2  # s
+  disturbance:
+    height_slow: 0.02  # m, std of the slow height wander
+    height_slow_time: 4  # s
+    height_fast: 0.04  # m, std of the fast one
+    height_fast_time: 0.3  # s
+    heading: 0.075  # rad, std of the heading wander
+    heading_time: 0.6  # s
   camera:
     rate: 30  # Hz
     latency: 0.1  # s

@@ -135,5 +135,33 @@ TEST(Calibration, RealHoverFlightAndPulseRuns) {
   }
 }
 
+// The default simulator against every real log of the fixtures: each held statistic's seed median
+// inside the real band, but the one row the paper's group and this lab disagree on
+// (docs/simulator.md, "Presets").
+TEST(Calibration, TheDefaultSimulatorLiesInsideTheRealBands) {
+  const auto fx = colibri::testing::fixtures_dir();
+  if (fx.empty()) GTEST_SKIP() << "no ../shared/fixtures/ardrone: the real flights are not here";
+  const std::vector<FlightLog> hovers{
+      import_flight(fx, "expData7_24_8", "tudcor_navdata_mm.yaml", "tudcor_optitrack_7_24_8.yaml"),
+      import_flight(fx, "expData10_29_25", "tudcor_navdata_m.yaml", "tudcor_optitrack.yaml")};
+  const importers::TableMap pulse_map = importers::read_map(map_path("neroufv_pulse.yaml"), importers::TableMap::Role::kLog);
+  std::vector<FlightLog> pulses;
+  for (const auto& entry : std::filesystem::directory_iterator(fx / "pulses"))
+    pulses.push_back(importers::to_log(importers::apply_map(importers::read_table(entry.path()), pulse_map)));
+  const Calibration c = calibrate(default_params(), hovers, pulses, CalibrationOptions{});
+  std::size_t held = 0;
+  for (const Statistic& s : c.rows) {
+    if (!s.checked) continue;
+    ++held;
+    if (s.name == "u_vx to vx: acceleration per unit") {
+      EXPECT_FALSE(s.inside()) << "the paper's K1 and the pitch pulse run agree now: hold this row again";
+      continue;
+    }
+    EXPECT_TRUE(s.inside()) << s.name << ": simulated median " << s.simulated_median() << " outside " << s.lo() << " - "
+                            << s.hi();
+  }
+  EXPECT_EQ(held, 13u);
+}
+
 }  // namespace
 }  // namespace colibri::calibration

@@ -111,9 +111,11 @@ TEST(Ident, ArdronePlantPredictsAHeldOutFlight) {
   ASSERT_TRUE(f[2].has_10s && f[3].has_10s);
   EXPECT_GE(f[2].fit_10s_pct, 85.0);
   EXPECT_GE(f[3].fit_10s_pct, 85.0);
-  // and the firmware's tilt limit shows in the gain: g tan(12 deg) = 2.09 m/s^2 per unit
-  EXPECT_NEAR(r.model.K(0), 2.0, 0.15);
-  EXPECT_NEAR(r.model.K(2), 2.0, 0.15);
+  // and the tilt limits show in the gains, g tan(pitch max) = 5.4 and g tan(roll max) = 7.6 m/s^2
+  // per unit, a little under them at these commands (tan is steeper than the line through it)
+  const ArdronePlantParams a = default_params().sim->ardrone;
+  EXPECT_NEAR(r.model.K(0), 9.81 * std::tan(a.euler_angle_max), 0.4);
+  EXPECT_NEAR(r.model.K(2), 9.81 * std::tan(a.euler_angle_max * a.lateral_tilt_ratio), 0.4);
 }
 
 TEST(Ident, AnAxisNotExcitedIsSkippedWithAWarningAndRefusedWhenAskedFor) {

@@ -2,6 +2,8 @@
 // default camera against the ardrone_autonomy calibration it comes from.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <sys/stat.h>
 
 #include <yaml-cpp/yaml.h>
@@ -39,11 +41,52 @@ TEST(Params, DefaultsRoundTripExactly) {
   EXPECT_EQ(q.sim->pushes[0].dv_w(0), 0.5);
 }
 
-TEST(Params, DefaultModelIsThePaperGroupsConstants) {
-  const Params p = default_params();
+TEST(Params, ThePaperModelIsThePaperGroupsConstants) {
   ModelGains<double> k;
   k << 4.72, 0.28, 6.23, 0.53, 2.65, 2.58, 2.38, 1.52;
-  EXPECT_EQ(p.model->K, k);
+  EXPECT_EQ(paper_model().K, k);
+  EXPECT_EQ(paper_model().delay_s, Vec4::Zero());
+}
+
+// The default model is the default drone as datasets/make.sh identified it, to the last digit.
+TEST(Params, TheDefaultModelIsTheShippedIdentifiedOne) {
+  const Params shipped = read_params(std::filesystem::path(COLIBRI_SOURCE_DIR) / "datasets/ardrone_model.yaml");
+  const ModelParams d = *default_params().model;
+  EXPECT_EQ(d.K, shipped.model->K);
+  EXPECT_EQ(d.delay_s, shipped.model->delay_s);
+  ASSERT_TRUE(d.sigma_K && shipped.model->sigma_K);
+  EXPECT_EQ(*d.sigma_K, *shipped.model->sigma_K);
+  // Every other section is the defaults' too: a flight without --params is the flight with the file.
+  Params a = default_params(), b = shipped;
+  a.meta = MetaParams{};
+  b.meta = MetaParams{};
+  EXPECT_EQ(emit_params(a), emit_params(b));
+  // Each constant within 15 % of the paper's group's (the paper preset's purpose).
+  for (int i = 0; i < 8; ++i) EXPECT_NEAR(d.K(i) / paper_model().K(i), 1.0, 0.15) << "K" << i + 1;
+  EXPECT_EQ(default_params().sim->ardrone.preset, "paper");
+}
+
+TEST(Params, APresetFileHoldsWhatDiffersFromThePreset) {
+  Params p = default_params();
+  std::string text = emit_params(p);
+  EXPECT_NE(text.find("  ardrone:\n    preset: paper"), std::string::npos);
+  EXPECT_EQ(text.find("euler_angle_max"), std::string::npos);
+  p.sim->ardrone.euler_angle_max = 0.4;
+  text = emit_params(p);
+  EXPECT_NE(text.find("    euler_angle_max: 0.4"), std::string::npos) << text;
+  const Params q = parse_params(text, "mem.yaml");
+  EXPECT_EQ(q.sim->ardrone.euler_angle_max, 0.4);
+  EXPECT_EQ(q.sim->ardrone.control_vz_max, ardrone_preset("paper")->control_vz_max);
+  // Another preset, and no preset (every key).
+  const auto at = text.find("preset: paper");
+  text.replace(at, 13, "preset: indoor");
+  const Params indoor = parse_params(text, "mem.yaml");
+  EXPECT_NEAR(indoor.sim->ardrone.control_vz_max, 0.7, 1e-12);
+  EXPECT_EQ(indoor.sim->ardrone.euler_angle_max, 0.4);
+  p.sim->ardrone.preset.clear();
+  const std::string full = emit_params(p);
+  EXPECT_NE(full.find("    control_vz_max: 1  # m/s"), std::string::npos) << full;
+  EXPECT_EQ(parse_params(full, "mem.yaml").sim->ardrone.lateral_tilt_ratio, p.sim->ardrone.lateral_tilt_ratio);
 }
 
 TEST(Params, SectionsAreOptionalButCommandsNameTheMissingOne) {
@@ -92,7 +135,11 @@ TEST_P(MalformedParams, GivesAnErrorNamingTheKeyPath) {
   const auto& c = GetParam();
   const auto at = text.find(c.edit_from);
   ASSERT_NE(at, std::string::npos) << c.edit_from;
-  text.replace(at, c.edit_from.size(), c.edit_to);
+  // "key: " stands for the key and its whole value (the default model's digits change when the
+  // default drone is identified again).
+  std::size_t len = c.edit_from.size();
+  if (c.edit_from.ends_with(": ")) len = std::min(text.find("  #", at), text.find('\n', at)) - at;
+  text.replace(at, len, c.edit_to);
   write_text(dir / "bad.yaml", text);
   try {
     read_params(dir / "bad.yaml");
@@ -119,26 +166,29 @@ TEST_P(MalformedParams, GivesAnErrorNamingTheKeyPath) {
 INSTANTIATE_TEST_SUITE_P(
     Cases, MalformedParams,
     ::testing::Values(
-        BadParams{"negative_K", "K3: 6.23", "K3: -6.23", "model.K3: must be > 0, got -6.23"},
-        BadParams{"zero_K", "K8: 1.52", "K8: 0", "model.K8: must be > 0"},
-        BadParams{"unknown_key", "K1: 4.72", "K1: 4.72\n  K9: 1", "model.K9: unknown key"},
+        BadParams{"negative_K", "K3: ", "K3: -6.74", "model.K3: must be > 0, got -6.74"},
+        BadParams{"zero_K", "K8: ", "K8: 0", "model.K8: must be > 0"},
+        BadParams{"unknown_key", "K1: ", "K1: 4.92\n  K9: 1", "model.K9: unknown key"},
         BadParams{"misspelled_key", "kp: {x: 4,", "kpp: {x: 4,", "controller.kpp: unknown key (a misspelling of 'kp'?)"},
         BadParams{"zero_walk_is_none", "position_walk: 0.03", "position_walk: -0.01", "filter.position_walk: must be >= 0, got -0.01"},
-        BadParams{"missing_key", "  K5: 2.65  # m/s^2 per unit u_z\n", "", "model.K5: missing key"},
-        BadParams{"wrong_type", "K2: 0.28", "K2: fast", "model.K2: expected a number, got \"fast\""},
-        BadParams{"not_finite", "K4: 0.53", "K4: .nan", "model.K4: value is not finite"},
+        BadParams{"missing_key", "K5: ", "", "model.K5: missing key"},
+        BadParams{"wrong_type", "K2: ", "K2: fast", "model.K2: expected a number, got \"fast\""},
+        BadParams{"not_finite", "K4: ", "K4: .nan", "model.K4: value is not finite"},
         BadParams{"negative_std", "vx: 0.05  # m/s, body frame", "vx: -0.05", "filter.measurement.vx: must be > 0"},
         BadParams{"negative_gain", "kp: {x: 4,", "kp: {x: -4,", "controller.kp.x: must be > 0"},
-        BadParams{"delay_too_long", "delay_z: 0", "delay_z: 2", "model.delay_z: must be in [0, 1] s"},
+        BadParams{"delay_too_long", "delay_z: ", "delay_z: 2", "model.delay_z: must be in [0, 1] s"},
         BadParams{"short_list", "distortion: [", "distortion: [0.1, 0.2]\n  old_distortion: [", "camera.distortion: expected a list of 5 numbers"},
         BadParams{"bad_schema", "schema: colibri-params/1", "schema: colibri-params/9", "meta.schema: unsupported schema"},
         BadParams{"unknown_section", "model:", "modle:\n  x: 1\nmodel:", "modle: unknown key"},
-        BadParams{"yaml_syntax", "K1: 4.72", "K1: [4.72", "YAML syntax error"},
+        BadParams{"yaml_syntax", "K1: ", "K1: [4.92", "YAML syntax error"},
         BadParams{"probability", "loss_probability: 0.005", "loss_probability: 1.5",
                   "sim.navdata.loss_probability: must be in [0, 1)"},
         BadParams{"hue_range", "hsv_low: [3, 100, 80]", "hsv_low: [200, 100, 80]", "hue must be in [0, 180]"},
         BadParams{"bad_sha", "inputs:\n    []", "inputs:\n    - {path: a.csv, sha256: xyz}", "meta.inputs[0].sha256"},
         BadParams{"map_expected", "controller:\n", "controller: 3\nx:\n", "controller: expected a mapping"},
+        BadParams{"unknown_preset", "preset: paper", "preset: outdoor", "sim.ardrone.preset: unknown preset \"outdoor\""},
+        BadParams{"tilt_ratio", "preset: paper", "preset: paper\n    lateral_tilt_ratio: 3",
+                  "sim.ardrone.lateral_tilt_ratio: must be in [0.5, 2]"},
         BadParams{"occluder_count", "occluder:\n      []", "occluder:\n      - [1, 2, 3]",
                   "sim.camera.occluder: expected [] or a list of 4 corners"}),
     [](const ::testing::TestParamInfo<BadParams>& i) { return std::string(i.param.name); });

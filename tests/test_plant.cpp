@@ -95,10 +95,10 @@ TEST(ArdronePlant, ClimbAndYawRatesReachTheFirmwareLimits) {
   TruthState s0;
   s0.s(kZ) = 0.5;
   plant->reset(s0);
-  for (int i = 0; i < 600; ++i) plant->step(Vec4(0, 0, 1, 1), Hover{}, Vec2::Zero());  // 3 s
-  const auto t = plant->truth();
-  EXPECT_NEAR(t.s(kZDot), a.control_vz_max, 1e-3);
-  EXPECT_NEAR(t.s(kPsiDot), a.control_yaw, 1e-2);
+  for (int i = 0; i < 400; ++i) plant->step(Vec4(0, 0, 1, 1), Hover{}, Vec2::Zero());  // 2 s, under the ceiling
+  EXPECT_NEAR(plant->truth().s(kZDot), a.control_vz_max, 1e-3);
+  for (int i = 0; i < 400; ++i) plant->step(Vec4(0, 0, 0, 1), Hover{}, Vec2::Zero());
+  EXPECT_NEAR(plant->truth().s(kPsiDot), a.control_yaw, 1e-2);
   // Left command: banks right side up (negative roll) and accelerates along +y.
   plant->reset(s0);
   for (int i = 0; i < 200; ++i) plant->step(Vec4(0, 1, 0, 0), Hover{}, Vec2::Zero());

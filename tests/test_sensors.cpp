@@ -30,8 +30,9 @@ TruthState hover() {
 
 TEST(Navdata, WhiteNoiseHasTheConfiguredStandardDeviation) {
   NavdataSimParams p = default_params().sim->navdata;
-  // Isolate the white noise: no outliers, no bias, no drift, no loss.
+  // Isolate the white noise: no outliers, no bias, no drift, no sonar offset, no loss.
   p.altitude_outlier_probability = 0.0;
+  p.altitude_offset = 0.0;
   p.velocity_bias = 0.0;
   p.yaw_drift = 0.0;
   p.loss_probability = 0.0;
@@ -48,12 +49,38 @@ TEST(Navdata, WhiteNoiseHasTheConfiguredStandardDeviation) {
     pitch.push_back(n->pitch + 0.01);
     yaw.push_back(n->yaw - 0.4);
   }
-  EXPECT_NEAR(sample_std(z), p.altitude_noise, 0.1 * p.altitude_noise);
+  // The sonar's noise grows with the tilt: hover() leans by hypot(0.02, 0.01) rad.
+  const double sonar = p.altitude_noise + p.altitude_noise_tilt * std::hypot(0.02, 0.01);
+  EXPECT_NEAR(sample_std(z), sonar, 0.1 * p.altitude_noise);
   EXPECT_NEAR(sample_std(vx), p.velocity_noise, 0.1 * p.velocity_noise);
   EXPECT_NEAR(sample_std(vy), p.velocity_noise, 0.1 * p.velocity_noise);
   EXPECT_NEAR(sample_std(roll), p.attitude_noise, 0.1 * p.attitude_noise);
   EXPECT_NEAR(sample_std(pitch), p.attitude_noise, 0.1 * p.attitude_noise);
   EXPECT_NEAR(sample_std(yaw), p.yaw_noise, 0.1 * p.yaw_noise);
+}
+
+// The sonar's offset wanders slowly (Gauss-Markov, started stationary) and its noise grows with
+// the tilt: at 0.3 rad, by 0.03 m/rad x 0.3 rad.
+TEST(Navdata, TheSonarsOffsetWandersAndItsNoiseGrowsWithTheTilt) {
+  NavdataSimParams p = default_params().sim->navdata;
+  p.altitude_outlier_probability = 0.0;
+  p.loss_probability = 0.0;
+  std::vector<double> offsets;
+  for (std::uint64_t seed = 1; seed <= 200; ++seed) {
+    NavdataSensor s(p, Rng(seed), Rng(seed + 1000));
+    offsets.push_back(s.sample(0.0, hover())->z - 1.2);
+  }
+  // Across seeds, the first sample's error: the offset's spread and the noise's, together.
+  const double level = p.altitude_noise + p.altitude_noise_tilt * std::hypot(0.02, 0.01);
+  EXPECT_NEAR(sample_std(offsets), std::hypot(p.altitude_offset, level), 0.0015);
+  p.altitude_offset = 0.0;
+  TruthState tilted = hover();
+  tilted.roll = 0.3;
+  tilted.pitch = 0.0;
+  NavdataSensor s(p, Rng(7), Rng(8));
+  std::vector<double> z;
+  for (int i = 0; i < 10000; ++i) z.push_back(s.sample(i * 0.005, tilted)->z - 1.2);
+  EXPECT_NEAR(sample_std(z), p.altitude_noise + 0.3 * p.altitude_noise_tilt, 0.0008);
 }
 
 double mean_drift_after(double seconds, const NavdataSimParams& p, int seeds) {

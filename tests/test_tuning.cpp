@@ -2,6 +2,8 @@
 // found again from deliberately poor starts.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <filesystem>
 
 #include "colibri/core/error.hpp"
@@ -97,10 +99,12 @@ TEST(FilterTuning, LikelihoodFindsTheNavdataNoiseWithoutTruth) {
   o.objective = Objective::kNll;
   o.max_evaluations = 150;
   const FilterTuningResult r = tune_filter(logs, identified(), o);
-  // THEN the navdata standard deviations come out within a factor of 1.5 of the simulator's
+  // THEN the navdata standard deviations come out within a factor of 1.5 of the simulator's; the
+  // sonar's is its white noise (at the circle's tilt of about 0.05 rad) and its slow offset together
   const Params p = identified();
   const auto& n = p.sim->navdata;
-  const std::pair<double, double> pairs[] = {{r.tuned.meas_z, n.altitude_noise},
+  const double sonar = std::hypot(n.altitude_noise + 0.05 * n.altitude_noise_tilt, n.altitude_offset);
+  const std::pair<double, double> pairs[] = {{r.tuned.meas_z, sonar},
                                              {r.tuned.meas_yaw, n.yaw_noise},
                                              {r.tuned.meas_vx, n.velocity_noise},
                                              {r.tuned.meas_vy, n.velocity_noise}};

@@ -17,7 +17,7 @@ namespace {
 struct ParamsCommands {
   std::string cmdline;
   CLI::App* params = nullptr;
-  std::string defaults_out;
+  std::string defaults_out, defaults_model = "identified";
   CLI::App* defaults = nullptr;
   std::string check_file;
   CLI::App* pcheck = nullptr;
@@ -29,8 +29,15 @@ void ParamsCommands::add(CLI::App& app) {
   params->require_subcommand(1);
   defaults = params->add_subcommand("defaults", "Print (or write) a complete default parameter file");
   defaults->add_option("--out", defaults_out, "write here (atomically) instead of printing");
+  defaults->add_option("--model", defaults_model,
+                       "the model section: identified (the default drone as identification finds it) or paper (the paper's "
+                       "group's constants, zero delays)")
+      ->capture_default_str();
   defaults->callback([&] {
     Params p = default_params();
+    if (defaults_model == "paper") p.model = paper_model();
+    else if (defaults_model != "identified")
+      throw InputError("--model: unknown model \"" + defaults_model + "\" (expected identified or paper)");
     p.meta.created = utc_timestamp_now();
     p.meta.command = cmdline;
     if (defaults_out.empty()) std::cout << emit_params(p);

@@ -49,9 +49,15 @@ double Statistic::hi() const {
   const auto v = real_values();
   return (1.0 + kWiden) * *std::max_element(v.begin(), v.end());
 }
+double Statistic::simulated_median() const {
+  std::vector<double> v = simulated;
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
 bool Statistic::inside() const {
-  if (!checked || real_values().empty()) return true;
-  return std::all_of(simulated.begin(), simulated.end(), [&](double v) { return v >= lo() && v <= hi(); });
+  if (!checked || real_values().empty() || simulated.empty()) return true;
+  const double m = simulated_median();
+  return m >= lo() && m <= hi();
 }
 
 Calibration calibrate(const Params& p, const std::vector<FlightLog>& hovers, const std::vector<FlightLog>& pulses,
@@ -148,13 +154,13 @@ std::string markdown(const Calibration& c) {
     return v.size() == 1 || format_fixed(lo, digits) == format_fixed(hi, digits) ? format_fixed(lo, digits)
                                                                                  : format_fixed(lo, digits) + " - " + format_fixed(hi, digits);
   };
-  o << "| statistic | unit | real | band | simulated | in band |\n|---|---|---|---|---|---|\n";
+  o << "| statistic | unit | real | band | simulated: median (range) | in band |\n|---|---|---|---|---|---|\n";
   for (const Statistic& s : c.rows) {
     if (s.real_values().empty() || s.simulated.empty()) continue;
     o << "| " << s.name << " | " << s.unit << " | ";
     for (std::size_t i = 0; i < s.real.size(); ++i) o << (i ? ", " : "") << (std::isnan(s.real[i]) ? "-" : range({s.real[i]}, s.scale));
     o << " | " << (s.checked ? range({s.lo(), s.hi()}, s.scale) : std::string("(not held)")) << " | "
-      << range(s.simulated, s.scale) << " | " << (s.checked ? (s.inside() ? "yes" : "**no**") : "") << " |\n";
+      << range({s.simulated_median()}, s.scale) << " (" << range(s.simulated, s.scale) << ") | " << (s.checked ? (s.inside() ? "yes" : "**no**") : "") << " |\n";
   }
   return o.str();
 }

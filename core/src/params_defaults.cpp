@@ -6,13 +6,64 @@
 
 namespace colibri {
 
-Params default_params() {
-  Params p;
+std::optional<ArdronePlantParams> ardrone_preset(const std::string& name) {
+  ArdronePlantParams a;
+  a.preset = name;
+  // The firmware's hover (docs/simulator.md) and the ceiling are the same in both.
+  a.altitude_max = 3.0;
+  a.hover_velocity_gain = 2.5;
+  a.hover_position_gain = 1.5;
+  a.hover_fix_speed = 0.05;
+  a.attitude_frequency = 7.0;
+  a.attitude_damping = 0.7;
+  a.command_delay = 0.06;
+  if (name == "paper") {
+    // The drone the paper's group flew (docs/simulator.md, "Presets"): its K1..K8 within 15 %.
+    a.euler_angle_max = 0.50;
+    a.lateral_tilt_ratio = 1.32;
+    a.drag_linear = 0.12;
+    a.drag_quadratic = 0.08;
+    a.lateral_drag_ratio = 1.9;
+    a.control_vz_max = 1.0;
+    a.vz_time_constant = 0.25;
+    a.vertical_delay = 0.12;
+    a.control_yaw = 1.45;
+    a.yaw_rate_time_constant = 0.52;
+    return a;
+  }
+  if (name == "indoor") {
+    // The firmware's indoor limits (12 deg, 0.7 m/s, 100 deg/s) on a symmetric drone.
+    a.euler_angle_max = 12.0 * std::numbers::pi / 180.0;
+    a.control_vz_max = 0.7;
+    a.control_yaw = 100.0 * std::numbers::pi / 180.0;
+    a.drag_linear = 0.25;
+    a.drag_quadratic = 0.12;
+    a.vz_time_constant = 0.35;
+    a.yaw_rate_time_constant = 0.5;
+    return a;
+  }
+  return std::nullopt;
+}
+
+ModelParams paper_model() {
   ModelParams m;
-  // The paper's group's simulation constants (../paper NOTES: 4.72, 0.28, 6.23, 0.53, 2.65, 2.58,
-  // 2.38, 1.52): a nominal plant and a starting guess for identification.
   m.K << 4.72, 0.28, 6.23, 0.53, 2.65, 2.58, 2.38, 1.52;
   m.delay_s.setZero();
+  return m;
+}
+
+Params default_params() {
+  Params p;
+  // The default drone (the `paper` preset) as identification finds it: datasets/make.sh writes
+  // these into datasets/ardrone_model.yaml, and a test holds the two equal.
+  ModelParams m;
+  m.K << 4.9271885961953705, 0.28624378424491026, 6.742479186799573, 0.543199725236381,
+      2.9970226037453385, 2.728109220627635, 2.6614966313324047, 1.51623224604378;
+  m.delay_s << 0.27999999999999403, 0.27999999999999403, 0.13499999999999712, 0.04499999999999904;
+  ModelGains<double> sigma;
+  sigma << 0.006345263272562325, 0.0035754126157271316, 0.007659099000172811, 0.003283786655962582,
+      0.021025610391077046, 0.023693532901584914, 0.007891403730682006, 0.010372543831732176;
+  m.sigma_K = sigma;
   p.model = m;
 
   FilterParams f;
@@ -69,28 +120,17 @@ Params default_params() {
 
   SimParams s;
   s.step = 0.005;
-  auto& a = s.ardrone;
-  a.euler_angle_max = 12.0 * std::numbers::pi / 180.0;
-  a.control_vz_max = 0.7;
-  a.control_yaw = 100.0 * std::numbers::pi / 180.0;
-  a.attitude_frequency = 7.0;
-  a.attitude_damping = 0.7;
-  a.drag_linear = 0.25;
-  a.drag_quadratic = 0.12;
-  a.vz_time_constant = 0.35;
-  a.yaw_rate_time_constant = 0.5;
-  a.command_delay = 0.06;
-  a.altitude_max = 3.0;
-  a.hover_velocity_gain = 2.5;
-  a.hover_position_gain = 1.5;
-  a.hover_fix_speed = 0.05;
+  s.ardrone = *ardrone_preset("paper");
   auto& n = s.navdata;
   n.rate = 200.0;
-  n.altitude_noise = 0.01;
+  n.altitude_noise = 0.006;
+  n.altitude_noise_tilt = 0.03;
+  n.altitude_offset = 0.004;
+  n.altitude_offset_time = 10.0;
   n.altitude_outlier_probability = 0.002;
   n.altitude_outlier_size = 0.3;
   n.velocity_noise = 0.05;
-  n.velocity_bias = 0.007;
+  n.velocity_bias = 0.009;
   n.velocity_bias_time = 60.0;
   n.yaw_noise = 0.003;
   n.yaw_drift = 6e-4;
@@ -103,6 +143,13 @@ Params default_params() {
   s.wind.mean_w.setZero();
   s.wind.gust_std = 0.2;
   s.wind.gust_time = 2.0;
+  auto& d = s.disturbance;
+  d.height_slow = 0.02;
+  d.height_slow_time = 4.0;
+  d.height_fast = 0.04;
+  d.height_fast_time = 0.3;
+  d.heading = 0.075;
+  d.heading_time = 0.6;
   auto& cs = s.camera;
   cs.rate = 30.0;
   cs.latency = 0.1;

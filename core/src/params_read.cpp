@@ -115,11 +115,21 @@ MarkerParams read_marker(YamlMap m) {
 }
 
 SimParams read_sim(YamlMap m) {
-  m.expect({"step", "ardrone", "navdata", "wind", "camera", "pushes"});
+  m.expect({"step", "ardrone", "navdata", "wind", "disturbance", "camera", "pushes"});
   SimParams s;
   s.step = m.num("step");
   YamlMap a = m.sub("ardrone");
-  read_scalars(a, s.ardrone, kArdroneKeys);
+  if (a.has("preset")) {
+    // A preset, and the keys that differ from it.
+    const std::string name = a.str("preset");
+    const auto preset = ardrone_preset(name);
+    if (!preset) a.fail_at(a.node()["preset"], a.join("preset"), "unknown preset \"" + name + "\" (expected paper or indoor)");
+    s.ardrone = *preset;
+    for (const auto& k : kArdroneKeys)
+      if (a.has(k.key)) s.ardrone.*k.member = a.num(k.key);
+  } else {
+    read_scalars(a, s.ardrone, kArdroneKeys);
+  }
   a.done();
   YamlMap n = m.sub("navdata");
   read_scalars(n, s.navdata, kNavdataKeys);
@@ -129,6 +139,9 @@ SimParams read_sim(YamlMap m) {
   s.wind.gust_std = w.num("gust_std");
   s.wind.gust_time = w.num("gust_time");
   w.done();
+  YamlMap d = m.sub("disturbance");
+  read_scalars(d, s.disturbance, kDisturbanceKeys);
+  d.done();
   YamlMap c = m.sub("camera");
   read_scalars(c, s.camera, kCameraSimKeys);
   const YAML::Node occ = c.list("occluder", "corners [x, y, z]");

@@ -72,15 +72,18 @@ inline const Scalar<FilterParams> kMeasurementKeys[] = {
 
 inline const Scalar<ArdronePlantParams> kArdroneKeys[] = {
     {"euler_angle_max", &ArdronePlantParams::euler_angle_max, Range{0.0, 0.6, true, false, "must be in (0, 0.6] rad"}, "rad"},
+    {"lateral_tilt_ratio", &ArdronePlantParams::lateral_tilt_ratio, Range{0.5, 2.0, false, false, "must be in [0.5, 2]"}, nullptr},
     {"control_vz_max", &ArdronePlantParams::control_vz_max, kPositive, "m/s"},
     {"control_yaw", &ArdronePlantParams::control_yaw, kPositive, "rad/s"},
     {"attitude_frequency", &ArdronePlantParams::attitude_frequency, kPositive, "rad/s"},
     {"attitude_damping", &ArdronePlantParams::attitude_damping, kPositive, nullptr},
     {"drag_linear", &ArdronePlantParams::drag_linear, kNonNeg, "1/s"},
     {"drag_quadratic", &ArdronePlantParams::drag_quadratic, kNonNeg, "1/m"},
+    {"lateral_drag_ratio", &ArdronePlantParams::lateral_drag_ratio, Range{0.2, 5.0, false, false, "must be in [0.2, 5]"}, nullptr},
     {"vz_time_constant", &ArdronePlantParams::vz_time_constant, kPositive, "s"},
     {"yaw_rate_time_constant", &ArdronePlantParams::yaw_rate_time_constant, kPositive, "s"},
     {"command_delay", &ArdronePlantParams::command_delay, kDelay, "s"},
+    {"vertical_delay", &ArdronePlantParams::vertical_delay, kDelay, "s"},
     {"altitude_max", &ArdronePlantParams::altitude_max, kPositive, "m"},
     {"hover_velocity_gain", &ArdronePlantParams::hover_velocity_gain, kPositive, "1/s"},
     {"hover_position_gain", &ArdronePlantParams::hover_position_gain, kNonNeg, "1/s^2"},
@@ -90,6 +93,9 @@ inline const Scalar<ArdronePlantParams> kArdroneKeys[] = {
 inline const Scalar<NavdataSimParams> kNavdataKeys[] = {
     {"rate", &NavdataSimParams::rate, Range{0.0, 2000.0, true, false, "must be in (0, 2000] Hz"}, "Hz"},
     {"altitude_noise", &NavdataSimParams::altitude_noise, kNonNeg, "m"},
+    {"altitude_noise_tilt", &NavdataSimParams::altitude_noise_tilt, kNonNeg, "m/rad"},
+    {"altitude_offset", &NavdataSimParams::altitude_offset, kNonNeg, "m"},
+    {"altitude_offset_time", &NavdataSimParams::altitude_offset_time, kPositive, "s"},
     {"altitude_outlier_probability", &NavdataSimParams::altitude_outlier_probability, kProb, nullptr},
     {"altitude_outlier_size", &NavdataSimParams::altitude_outlier_size, kNonNeg, "m"},
     {"velocity_noise", &NavdataSimParams::velocity_noise, kNonNeg, "m/s"},
@@ -103,6 +109,15 @@ inline const Scalar<NavdataSimParams> kNavdataKeys[] = {
     {"burst_rate", &NavdataSimParams::burst_rate, kNonNeg, "1/s"},
     {"burst_duration", &NavdataSimParams::burst_duration, kNonNeg, "s"},
     {"burst_packet_rate", &NavdataSimParams::burst_packet_rate, kPositive, "Hz"},
+};
+
+inline const Scalar<DisturbanceParams> kDisturbanceKeys[] = {
+    {"height_slow", &DisturbanceParams::height_slow, kNonNeg, "m, std of the slow height wander"},
+    {"height_slow_time", &DisturbanceParams::height_slow_time, kPositive, "s"},
+    {"height_fast", &DisturbanceParams::height_fast, kNonNeg, "m, std of the fast one"},
+    {"height_fast_time", &DisturbanceParams::height_fast_time, kPositive, "s"},
+    {"heading", &DisturbanceParams::heading, kNonNeg, "rad, std of the heading wander"},
+    {"heading_time", &DisturbanceParams::heading_time, kPositive, "s"},
 };
 
 inline const Scalar<CameraSimParams> kCameraSimKeys[] = {

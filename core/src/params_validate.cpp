@@ -81,6 +81,9 @@ std::optional<ParamIssue> SimParams::validate() const {
   if (auto why = kStep.check(step)) return ParamIssue{"step", *why};
   if (auto e = check_scalars(ardrone, kArdroneKeys, "ardrone.")) return e;
   if (auto e = check_scalars(navdata, kNavdataKeys, "navdata.")) return e;
+  if (auto e = check_scalars(disturbance, kDisturbanceKeys, "disturbance.")) return e;
+  if (!ardrone.preset.empty() && !ardrone_preset(ardrone.preset))
+    return ParamIssue{"ardrone.preset", "unknown preset \"" + ardrone.preset + "\" (expected paper or indoor)"};
   if (auto why = kNonNeg.check(wind.gust_std)) return ParamIssue{"wind.gust_std", *why};
   if (auto why = kPositive.check(wind.gust_time)) return ParamIssue{"wind.gust_time", *why};
   if (auto e = check_scalars(camera, kCameraSimKeys, "camera.")) return e;

@@ -131,7 +131,13 @@ void emit_sim(YAML::Emitter& e, const SimParams& s) {
   e << YAML::Key << "sim" << YAML::Value << YAML::BeginMap;
   kv(e, "step", s.step, "s, physics step");
   e << YAML::Key << "ardrone" << YAML::Value << YAML::BeginMap;
-  emit_scalars(e, s.ardrone, kArdroneKeys);
+  if (const auto preset = ardrone_preset(s.ardrone.preset)) {
+    e << YAML::Key << "preset" << YAML::Value << s.ardrone.preset << YAML::Comment("docs/simulator.md; the keys below differ from it");
+    for (const auto& k : kArdroneKeys)
+      if (s.ardrone.*k.member != (*preset).*k.member) kv(e, k.key, s.ardrone.*k.member, k.unit);
+  } else {
+    emit_scalars(e, s.ardrone, kArdroneKeys);
+  }
   e << YAML::EndMap;
   e << YAML::Key << "navdata" << YAML::Value << YAML::BeginMap;
   emit_scalars(e, s.navdata, kNavdataKeys);
@@ -140,6 +146,9 @@ void emit_sim(YAML::Emitter& e, const SimParams& s) {
   list<2>(e, "mean_w", s.wind.mean_w, "m/s, world frame");
   kv(e, "gust_std", s.wind.gust_std, "m/s");
   kv(e, "gust_time", s.wind.gust_time, "s");
+  e << YAML::EndMap;
+  e << YAML::Key << "disturbance" << YAML::Value << YAML::BeginMap;
+  emit_scalars(e, s.disturbance, kDisturbanceKeys);
   e << YAML::EndMap;
   const auto& c = s.camera;
   e << YAML::Key << "camera" << YAML::Value << YAML::BeginMap;

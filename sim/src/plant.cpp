@@ -127,7 +127,7 @@ class LinearPlant final : public Plant {
     delay_ = DelayLine(delay_s_, dt_);
     hold_ = HoverHold(hover_params_, delay_s_(0), dt_);
   }
-  void step(const Vec4& u, const Hover& hover, const Vec2& wind_w) override {
+  void step(const Vec4& u, const Hover& hover, const Vec2& wind_w, const LoopRates& /*loop*/) override {
     delay_.push(u);
     std::array<double, 5> frac{};
     std::array<Vec4, 5> cmd{};
@@ -169,18 +169,22 @@ using State12 = Eigen::Matrix<double, 12, 1>;
 enum : int { kTheta = 8, kThetaDot = 9, kPhi = 10, kPhiDot = 11 };
 
 class ArdronePlant final : public Plant {
+  static Vec4 delays(const ArdronePlantParams& a) {
+    return Vec4(a.command_delay, a.command_delay, a.command_delay + a.vertical_delay, a.command_delay);
+  }
+
  public:
   ArdronePlant(const ArdronePlantParams& a, double dt)
-      : a_(a), dt_(dt), delay_(Vec4::Constant(a.command_delay), dt), hold_(a, a.command_delay, dt) {}
+      : a_(a), dt_(dt), delay_(delays(a), dt), hold_(a, a.command_delay, dt) {}
   void reset(const TruthState& s) override {
     x_.setZero();
     x_.head<8>() = s.s;
     x_(kTheta) = s.pitch;
     x_(kPhi) = s.roll;
-    delay_ = DelayLine(Vec4::Constant(a_.command_delay), dt_);
+    delay_ = DelayLine(delays(a_), dt_);
     hold_ = HoverHold(a_, a_.command_delay, dt_);
   }
-  void step(const Vec4& u, const Hover& hover, const Vec2& wind_w) override {
+  void step(const Vec4& u, const Hover& hover, const Vec2& wind_w, const LoopRates& loop) override {
     delay_.push(u.cwiseMax(-1.0).cwiseMin(1.0));
     std::array<double, 5> frac{};
     std::array<Vec4, 5> cmd{};
@@ -188,7 +192,7 @@ class ArdronePlant final : public Plant {
     const bool held = hold_.begin(hover, x_(kPsi), x_.segment<2>(kXDot));
     for (int i = 0; i < n; ++i) {
       const Vec4& c = cmd[static_cast<std::size_t>(i)];
-      x_ = rk4_step<double>([&](const State12& x) { return derivative(x, c, held, wind_w); }, x_,
+      x_ = rk4_step<double>([&](const State12& x) { return derivative(x, c, held, wind_w, loop); }, x_,
                             frac[static_cast<std::size_t>(i)] * dt_);
     }
     if (held) hold_.end(x_(kPsi), x_.segment<2>(kXDot), dt_);
@@ -202,28 +206,30 @@ class ArdronePlant final : public Plant {
   TruthState truth() const override { return TruthState{x_.head<8>(), x_(kPhi), x_(kTheta)}; }
   Vec4 authority() const override {
     const double g = 9.81;
-    return Vec4(g * std::tan(a_.euler_angle_max), g * std::tan(a_.euler_angle_max),
+    return Vec4(g * std::tan(a_.euler_angle_max), g * std::tan(a_.euler_angle_max * a_.lateral_tilt_ratio),
                 a_.control_vz_max / a_.vz_time_constant, a_.control_yaw / a_.yaw_rate_time_constant);
   }
 
  private:
   // held: the firmware's hover flies the tilt instead of u.
-  State12 derivative(const State12& x, const Vec4& u, bool held, const Vec2& wind_w) const {
+  State12 derivative(const State12& x, const Vec4& u, bool held, const Vec2& wind_w, const LoopRates& loop) const {
     constexpr double g = 9.81;  // m/s^2
     // Firmware set-points from the normalized command (docs/conventions.md for the signs).
-    double theta_sp = u(0) * a_.euler_angle_max;   // nose down: accelerate forward
-    double phi_sp = -u(1) * a_.euler_angle_max;    // right side down: accelerate right
+    const double pitch_max = a_.euler_angle_max, roll_max = a_.euler_angle_max * a_.lateral_tilt_ratio;
+    double theta_sp = u(0) * pitch_max;   // nose down: accelerate forward
+    double phi_sp = -u(1) * roll_max;     // right side down: accelerate right
     double r_sp = u(3) * a_.control_yaw;
     if (held) {
       // The tilt that gives the hold's acceleration, within the tilt limit.
       const Vec2 a_b = rotate_yaw<double>(-x(kPsi), hold_.acceleration(x(kPsi), x.segment<2>(kXDot)));
-      const double lim = a_.euler_angle_max;
-      theta_sp = std::clamp(std::atan(a_b(0) / g), -lim, lim);
-      phi_sp = std::clamp(-std::atan(a_b(1) / g), -lim, lim);
+      theta_sp = std::clamp(std::atan(a_b(0) / g), -pitch_max, pitch_max);
+      phi_sp = std::clamp(-std::atan(a_b(1) / g), -roll_max, roll_max);
       r_sp = 0.0;
     }
     double vz_sp = u(2) * a_.control_vz_max;
     if (x(kZ) >= a_.altitude_max && vz_sp > 0.0) vz_sp = 0.0;
+    vz_sp += loop.vz;
+    r_sp += loop.yaw_rate;
     const double wn = a_.attitude_frequency, zeta = a_.attitude_damping;
     State12 d;
     d.segment<3>(0) = x.segment<3>(kXDot);
@@ -233,8 +239,11 @@ class ArdronePlant final : public Plant {
     const double th = x(kTheta), ph = x(kPhi);
     const Vec2 a_head(g * std::tan(th), -g * std::tan(ph) / std::cos(th));
     const Vec2 a_thrust = rotate_yaw<double>(x(kPsi), a_head);
+    // Drag on the air-relative velocity, in the body frame: y_b takes lateral_drag_ratio times x_b's.
     const Vec2 v_air = x.segment<2>(kXDot) - wind_w;
-    const Vec2 a_drag = -(a_.drag_linear + a_.drag_quadratic * v_air.norm()) * v_air;
+    const Vec2 v_air_b = rotate_yaw<double>(-x(kPsi), v_air);
+    const Vec2 drag_b = -(a_.drag_linear + a_.drag_quadratic * v_air.norm()) * Vec2(v_air_b(0), a_.lateral_drag_ratio * v_air_b(1));
+    const Vec2 a_drag = rotate_yaw<double>(x(kPsi), drag_b);
     d.segment<2>(kXDot) = a_thrust + a_drag;
     d(kZDot) = (vz_sp - x(kZDot)) / a_.vz_time_constant;
     d(kPsiDot) = (r_sp - x(kPsiDot)) / a_.yaw_rate_time_constant;

@@ -36,6 +36,7 @@ Simulator::Simulator(const Params& p, const SimOptions& o)
       plant_(make_plant(o.plant, p, dt_)),
       nav_(p.sim->navdata, rng(Source::kNavdataNoise), rng(Source::kNavdataLoss)),
       wind_(p.sim->wind, rng(Source::kWind), o.wind),
+      loop_(p.sim->disturbance, dt_, rng(Source::kAir), o.wind && o.plant == PlantKind::kArdrone),
       fix_model_(require_section(p.camera, p, "camera", "the simulator"),
                  require_section(p.marker, p, "marker", "the simulator"), p.sim->camera,
                  rng(Source::kCameraFix)) {
@@ -58,9 +59,10 @@ SimOutput Simulator::reset(const TruthState& s0) {
 }
 
 SimOutput Simulator::step(const Vec4& u, bool hover) {
-  plant_->step(u, Hover{hover, nav_.velocity_bias()}, wind_now_);
+  plant_->step(u, Hover{hover, nav_.velocity_bias()}, wind_now_, LoopRates{loop_.vz(), loop_.yaw_rate()});
   ++k_;
   wind_now_ = wind_.advance(dt_);
+  loop_.advance();
   const auto& pushes = params_.sim->pushes;
   pushed_ = false;
   while (next_push_ < pushes.size() && pushes[next_push_].t <= time() + 1e-9) {

@@ -16,8 +16,9 @@ struct CalibrationOptions {
   double hover_s = 60.0;  ///< s of steady hover the simulator flies per seed
 };
 
-/// One statistic: its value on each real flight and on each simulated one, and the band the
-/// simulated ones must lie in: the real values' range widened by 25 % at each end.
+/// One statistic: its value on each real flight and on each simulated one, and the band the median
+/// of the simulated ones must lie in: the real values' range widened by 25 % at each end. (The
+/// median, because a random statistic of one seed, a dead reckoning, may lie anywhere.)
 struct Statistic {
   std::string name;
   std::string unit;
@@ -28,7 +29,8 @@ struct Statistic {
   std::vector<double> real_values() const;  ///< real without the NaNs
   double lo() const;
   double hi() const;
-  bool inside() const;         ///< every simulated value in [lo, hi] (true when not checked)
+  double simulated_median() const;
+  bool inside() const;         ///< the simulated median in [lo, hi] (true when not checked)
 };
 
 struct Calibration {

@@ -29,7 +29,7 @@ struct IdentOptions {
   int min_sign_changes = 10;      ///< excitation check: sign changes of the command over all logs
   double gap_factor = 1.5;     ///< fitting: a step longer than gap_factor x the median period is a gap
   double eval_gap_s = 0.5;     ///< figures and plots: the free run steps across gaps up to this long
-  Vec8 k_start = default_params().model->K;  ///< where the fit of K1..K8 starts (the paper's values)
+  Vec8 k_start = paper_model().K;  ///< where the fit of K1..K8 starts (the paper's values)
   /// Fit logs whose times look like arrival times (steps under half the period), which are
   /// otherwise refused; the caller also writes what refusal_reasons would refuse.
   bool force = false;

@@ -41,6 +41,14 @@ struct Hover {
   Vec2 velocity_bias_b = Vec2::Zero();  ///< m/s, body frame: the navdata's velocity error now
 };
 
+/// Disturbances of the firmware's loops over a step (LoopDisturbance): added to the vertical-speed
+/// (m/s) and yaw-rate (rad/s) set-points. The `ardrone` plant flies them; the `linear` plant, eq. (3)
+/// to the letter, has no such loops.
+struct LoopRates {
+  double vz = 0.0;
+  double yaw_rate = 0.0;
+};
+
 /// The firmware's own take-off and landing, flown within its hover: the climb and descent it
 /// commands (normalized u_z) and the heights (m) where each ends.
 inline constexpr double kTakeOffClimb = 0.8, kLandingDescent = -0.6;
@@ -94,8 +102,9 @@ class Plant {
   /// Sets the truth state (world frame) and forgets the command history.
   virtual void reset(const TruthState& s) = 0;
   /// Advances dt seconds (the step given at construction) with the command issued now, the hover
-  /// flag issued with it, and a horizontal wind (m/s, world frame) held over the step.
-  virtual void step(const Vec4& u, const Hover& hover, const Vec2& wind_w) = 0;
+  /// flag issued with it, a horizontal wind (m/s, world frame) and the loops' disturbances, both
+  /// held over the step.
+  virtual void step(const Vec4& u, const Hover& hover, const Vec2& wind_w, const LoopRates& loop = {}) = 0;
   /// Adds a velocity impulse (m/s, world frame), as a push on the vehicle.
   virtual void push(const Vec3& dv_w) = 0;
   virtual TruthState truth() const = 0;

@@ -20,6 +20,7 @@ enum class Source : std::uint64_t {
   kCameraImage = 5,
   kExcitation = 6,
   kGroundCamera = 7,  ///< the emulator's camera while the drone stands landed
+  kAir = 8,           ///< the disturbances inside the firmware's loops
 };
 
 /// SplitMix64 finalizer: a well-mixed 64-bit seed for `source` from the master seed.
@@ -46,7 +47,7 @@ struct DrawTape {
 struct NoiseRecording {
   std::uint64_t seed = 0;  ///< the master seed it was recorded with
   bool complete = false;   ///< set by whoever recorded it once the flight is over; then read-only
-  std::array<DrawTape, static_cast<std::size_t>(Source::kExcitation) + 1> by_source;  ///< indexed by Source
+  std::array<DrawTape, static_cast<std::size_t>(Source::kAir) + 1> by_source;  ///< indexed by Source
 };
 
 /// A generator with the few draws the simulator needs. libstdc++'s distributions are

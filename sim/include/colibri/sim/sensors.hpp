@@ -62,12 +62,47 @@ class NavdataSensor {
   double last_due_ = 0.0;
   bool started_ = false;
   Vec2 bias_b_ = Vec2::Zero();
+  double altitude_offset_ = 0.0;  // m, the sonar's wandering offset
   double yaw_drift_ = 0.0;       // rad, accumulated yaw error
   double yaw_rate_bias_ = 0.0;   // rad/s
-  GaussMarkovStep bias_step_, yaw_rate_step_;
+  GaussMarkovStep bias_step_, yaw_rate_step_, altitude_offset_step_;
   double burst_until_ = -1.0;
   double next_burst_delivery_ = 0.0;
   NavdataStats stats_;
+};
+
+/// A critically damped second-order Gauss-Markov process, exactly discretized over a fixed step:
+/// a smooth wander w (stationary std sigma, time constant `time`) and its rate. Started from its
+/// stationary distribution.
+class SmoothWander {
+ public:
+  SmoothWander(double sigma, double time, double dt, Rng& rng);
+  /// Advances one step; two draws.
+  void advance(Rng& rng);
+  double value() const { return w_; }
+  double rate() const { return v_; }
+
+ private:
+  double phi_[2][2]{};  // state transition over dt
+  double l_[2][2]{};    // Cholesky factor of the step's noise covariance
+  double w_ = 0.0, v_ = 0.0;
+};
+
+/// The disturbances inside the firmware's loops (DisturbanceParams): the rates of the height's and
+/// the heading's wanders, to add to the vertical-speed and yaw-rate set-points.
+class LoopDisturbance {
+ public:
+  /// Disabled (still air, or the `linear` plant), it draws nothing and gives zeros.
+  LoopDisturbance(const DisturbanceParams& p, double dt, Rng rng, bool enabled);
+  /// Advances one step: six draws.
+  void advance();
+  double vz() const { return enabled_ ? slow_.rate() + fast_.rate() : 0.0; }  ///< m/s
+  double yaw_rate() const { return enabled_ ? heading_.rate() : 0.0; }       ///< rad/s
+
+ private:
+  Rng rng_;
+  bool enabled_;
+  SmoothWander slow_, fast_, heading_;
 };
 
 /// Horizontal wind: mean plus a first-order Gauss-Markov gust per axis (stationary std gust_std,

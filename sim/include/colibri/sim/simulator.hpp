@@ -19,7 +19,7 @@ namespace colibri::sim {
 struct SimOptions {
   PlantKind plant = PlantKind::kArdrone;
   std::uint64_t seed = 1;        ///< master seed; each noise source derives its own (random.hpp)
-  bool wind = true;              ///< false: still air
+  bool wind = true;              ///< false: still air, and no disturbance in the loops
   bool geometric_fixes = true;   ///< deliver VisualFix values from the geometric model
   bool render = false;           ///< deliver rendered images
   /// Common random numbers without their cost (random.hpp): with `record_noise`, the flight keeps
@@ -83,6 +83,7 @@ class Simulator {
   NavdataSensor nav_;
   Wind wind_;
   Vec2 wind_now_ = Vec2::Zero();
+  LoopDisturbance loop_;
   GeometricFixModel fix_model_;
   std::optional<MarkRenderer> renderer_;
   std::int64_t k_ = 0;
