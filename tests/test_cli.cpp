@@ -472,6 +472,33 @@ TEST(CliLink, AddingTruthNeedsATruthRowForEveryRowAndWritesNothingElse) {
   EXPECT_NE(joined.out.find("groups: gt"), std::string::npos) << joined.out;
 }
 
+// Truth on another clock (motion capture's), lined up by altitude.
+TEST(CliLink, AddingTruthOnAnotherClockFindsItsOffset) {
+  TempDir dir;
+  const auto flight = dir / "excite.csv";
+  ASSERT_EQ(run("simulate excite --duration 20 --seed 3 --out " + flight.string(), dir).status, 0);
+  colibri::FlightLog log = colibri::read_log(flight), truth = log;
+  for (colibri::LogRow& r : truth.rows) r.t += 0.3, r.nav.t += 0.3;  // its clock 0.3 s ahead
+  for (colibri::LogRow& r : log.rows) r.has_gt = false;
+  log.groups.gt = false;
+  truth.events.clear();
+  colibri::write_log(dir / "flight.csv", log);
+  colibri::write_log(dir / "truth.csv", truth);
+  const auto out = dir / "joined.csv";
+  const auto r = run("log add-truth " + (dir / "flight.csv").string() + " --truth " + (dir / "truth.csv").string() + " --align 2 --out " +
+                         out.string(),
+                     dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.out, m, std::regex("truth time = log time \\+ ([0-9.]+) s \\(altitude correlation ([0-9.]+)\\)")))
+      << r.out;
+  EXPECT_NEAR(std::stod(m[1].str()), 0.3, 0.005);  // the sonar's noise against the truth
+  EXPECT_GT(std::stod(m[2].str()), 0.99);
+  const colibri::FlightLog joined = colibri::read_log(out);
+  const colibri::LogRow& mid = joined.rows[joined.rows.size() / 2];
+  EXPECT_NEAR(mid.gt(colibri::kZ), colibri::read_log(flight).rows[joined.rows.size() / 2].gt(colibri::kZ), 1e-3);
+}
+
 TEST(CliLink, FlyingToADroneThatDoesNotAnswerFailsWithOneLineAndWritesNothing) {
   TempDir dir;
   const auto out = dir / "flight.csv";

@@ -45,7 +45,7 @@ void ImportCommands::import_table() {
     if (import->count("--align")) {
       const importers::Alignment a = importers::align_altitude(log, truth, align_max_s, 0.9);
       offset = a.offset_s;
-      notes.push_back("truth clock: log time - " + fmt(offset, 3) + " s (altitude correlation " + fmt(a.correlation, 3) + ")");
+      notes.push_back(truth_clock_text(offset) + " (altitude correlation " + fmt(a.correlation, 3) + ")");
     }
     for (const std::string& n : truth.notes) notes.push_back(n);
     log = importers::add_truth(log, truth, offset);

@@ -11,6 +11,7 @@
 #include "colibri/core/error.hpp"
 #include "colibri/core/flight_log.hpp"
 #include "colibri/core/log_trim.hpp"
+#include "colibri/importers/table.hpp"
 
 namespace colibri::apps {
 namespace {
@@ -21,6 +22,7 @@ struct LogCommands {
   std::vector<std::string> log_files;
   CLI::App* lcheck = nullptr;
   std::string join_log, join_truth, join_out;
+  double join_align_s = 0.0;
   CLI::App* ljoin = nullptr;
   std::string trim_log_file, trim_out;
   LogTrim trim;
@@ -78,11 +80,29 @@ void LogCommands::add(CLI::App& app) {
               << "-" << fmt(out.rows.back().t, 3) << " s\n";
   });
 
-  ljoin = log->add_subcommand("add-truth", "Add the emulator's ground truth (emulate --truth) to a log flown against it");
+  ljoin = log->add_subcommand("add-truth",
+                               "Add ground truth (the emulator's, emulate --truth, or any log with gt_*) to a log of the same flight");
   ljoin->add_option("FILE", join_log, "flight log `colibri fly` wrote")->required();
-  ljoin->add_option("--truth", join_truth, "the emulator's own log of that flight")->required();
+  ljoin->add_option("--truth", join_truth, "a log of that flight with gt_* (the emulator's own)")->required();
   ljoin->add_option("--out", join_out, "flight log to write (atomically), with the gt columns")->required();
+  ljoin->add_option("--align", join_align_s,
+                    "the truth is on another clock: find the offset within +-S s by correlating z with gt_z, and "
+                    "interpolate the truth at each row");
   ljoin->callback([&] {
+    if (ljoin->count("--align")) {
+      if (!(join_align_s > 0.0 && join_align_s <= 600.0)) throw InputError("add-truth: --align must be in (0, 600] s");
+      const FlightLog flight = read_log(join_log);
+      const importers::Mapped truth = importers::truth_of(read_log(join_truth));
+      const importers::Alignment a = importers::align_altitude(flight, truth, join_align_s, 0.9);
+      const FlightLog joined = importers::add_truth(flight, truth, a.offset_s);
+      std::size_t with = 0;
+      for (const LogRow& r : joined.rows) with += r.has_gt ? 1 : 0;
+      ensure_parent_dir(join_out);
+      write_log(join_out, joined);
+      std::cout << "wrote " << join_out << ": " << with << " of " << joined.rows.size() << " rows with ground truth; "
+                << truth_clock_text(a.offset_s) << " (altitude correlation " << fmt(a.correlation, 3) << ")\n";
+      return;
+    }
     // 0.5 ms: navdata carries its time to the microsecond, and packets are 5 ms apart.
     const FlightLog joined = with_truth(read_log(join_log), read_log(join_truth), 5e-4);
     ensure_parent_dir(join_out);

@@ -32,6 +32,9 @@ MetaParams new_meta(const std::string& command, std::vector<InputRecord> inputs)
 /// "1-4" or "1,3,7".
 std::vector<std::uint64_t> parse_seeds(const std::string& s);
 std::string fmt(double v, int prec = 3);
+/// "log time - 0.095 s" (or "+ ..."): where a second clock's time lies, for an offset found by
+/// importers::align_altitude.
+std::string truth_clock_text(double offset_s);
 /// A file this command reads, with its SHA-256, for `meta`.
 InputRecord hashed_input(const std::string& path);
 /// Reads every log and records it (path, SHA-256) in inputs, so that bad input fails before any

@@ -1,6 +1,8 @@
 // The helpers every command group shares (commands.hpp).
 #include "commands.hpp"
 
+#include <cmath>
+
 #include <cstdio>
 #include <sstream>
 
@@ -54,6 +56,10 @@ MetaParams new_meta(const std::string& command, std::vector<InputRecord> inputs)
 }
 
 // "1-4" or "1,3,7".
+std::string truth_clock_text(double offset_s) {
+  return std::string("truth time = log time ") + (offset_s < 0.0 ? "+ " : "- ") + fmt(std::abs(offset_s), 3) + " s";
+}
+
 std::vector<std::uint64_t> parse_seeds(const std::string& s) {
   std::vector<std::uint64_t> out;
   auto num = [&](const std::string& t) {

@@ -230,6 +230,19 @@ FlightLog to_log(const Mapped& m) {
   return log;
 }
 
+Mapped truth_of(const FlightLog& log) {
+  Mapped m;
+  m.source = log.source;
+  if (!log.groups.gt) throw InputError(log.source + ": no gt_* columns, so no truth to add");
+  for (const char* n : kTruth) m.values.emplace_back(n, std::vector<double>{});
+  for (const LogRow& r : log.rows) {
+    if (!r.has_gt) continue;
+    m.t.push_back(r.t);
+    for (std::size_t a = 0; a < 8; ++a) m.values[a].second.push_back(r.gt(static_cast<int>(a)));
+  }
+  return m;
+}
+
 FlightLog add_truth(const FlightLog& log, const Mapped& truth, double offset_s) {
   FlightLog out = log;
   out.groups.gt = true;

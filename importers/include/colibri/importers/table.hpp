@@ -77,6 +77,9 @@ Mapped apply_map(const Table& table, const TableMap& map);
 /// The flight log of a log map's table (the gt group when the map has one).
 FlightLog to_log(const Mapped& m);
 
+/// The gt group of a log's rows that have one, as a truth to line up and add to another log.
+Mapped truth_of(const FlightLog& log);
+
 /// How a second clock lines up with the log's: truth time = log time - offset_s.
 struct Alignment {
   double offset_s = 0.0;
