@@ -4,18 +4,18 @@ meta:
   command: colibri ident excite_ardrone_seed1_90s.csv --validate excite_ardrone_seed2_60s.csv --out ardrone_model.yaml
   inputs:
     - path: excite_ardrone_seed1_90s.csv
-      sha256: aa457cadcffc5ef617b77e45107e03a9b2d3ed38f1e6e2d40d29e08050f746fb
+      sha256: 22407fcb3f24e4eee580b8b7ec99fbf6ee730d72ebf1884fd0ec2b5d628500f6
     - path: excite_ardrone_seed2_60s.csv
-      sha256: 9fd2792c1423762d5af870e0f22190976061e1b8855d0969b5589b8b3002dcdb
+      sha256: 35c60236db99d7a8cfcf6b2648b30083c5939f5179d1a1dd6ae742e552c35db0
   figures:
     fit_pct_train_vx: 85.17946087774911
     fit_pct_validate_vx: 80.22001108890568
     fit_pct_train_vy: 84.1487838275768
     fit_pct_validate_vy: 85.51068606536558
-    fit_pct_train_z: 73.86987713102275
-    fit_pct_validate_z: 44.67116989248293
-    fit10s_pct_train_z: 72.08928049277041
-    fit10s_pct_validate_z: 70.83470784619115
+    fit_pct_train_z: 73.70147618945866
+    fit_pct_validate_z: 41.298139938510424
+    fit10s_pct_train_z: 67.87419498469363
+    fit10s_pct_validate_z: 69.12777402896897
     fit_pct_train_yaw: 61.279838537658485
     fit_pct_validate_yaw: 66.74723268922051
     fit10s_pct_train_yaw: 60.40812879479751
@@ -25,15 +25,15 @@ model:
   K2: 0.28624378424491026  # 1/s
   K3: 6.742479186799573  # m/s^2 per unit u_vy
   K4: 0.543199725236381  # 1/s
-  K5: 2.9970226037453385  # m/s^2 per unit u_z
-  K6: 2.728109220627635  # 1/s
+  K5: 2.6181576288861756  # m/s^2 per unit u_z
+  K6: 2.5197307397474593  # 1/s
   K7: 2.6614966313324047  # rad/s^2 per unit u_yaw
   K8: 1.51623224604378  # 1/s
   delay_vx: 0.27999999999999403  # s
   delay_vy: 0.27999999999999403  # s
-  delay_z: 0.13499999999999712  # s
+  delay_z: 0.12499999999999734  # s
   delay_yaw: 0.04499999999999904  # s
-  sigma: {K1: 0.006345263272562325, K2: 0.0035754126157271316, K3: 0.007659099000172811, K4: 0.003283786655962582, K5: 0.021025610391077046, K6: 0.023693532901584914, K7: 0.007891403730682006, K8: 0.010372543831732176}  # one-sigma uncertainty of each K, from identification
+  sigma: {K1: 0.006345263272562325, K2: 0.0035754126157271316, K3: 0.007659099000172811, K4: 0.003283786655962582, K5: 0.019574223381060282, K6: 0.02387759384281048, K7: 0.007891403730682006, K8: 0.010372543831732176}  # one-sigma uncertainty of each K, from identification
 filter:
   process_accel: {x: 1, y: 1, z: 0.5, yaw: 0.5}  # white-noise acceleration, m/s^2/sqrt(Hz) (yaw: rad/s^2/sqrt(Hz))
   position_walk: 0.03  # m/sqrt(s), horizontal position random walk between fixes

@@ -264,7 +264,7 @@ TEST(Ident, AFitThatExplainsNothingIsRefusedAndNotWritten) {
   const auto r = colibri::testing::run_colibri("ident " + (dir / "backwards.csv").string() + " --out " + (dir / "m.yaml").string(), dir.path());
   EXPECT_EQ(r.status, 3) << r.out << r.err;
   EXPECT_NE(r.out.find("\nident: refused to write " + (dir / "m.yaml").string() + ": "), std::string::npos) << r.out;
-  EXPECT_NE(r.err.find("colibri: ident: the z fit on the training logs is -"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("colibri: ident: the z fit (restarted every 10 s) on the training logs is -"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "m.yaml"));
   // and with --force it is written, and says why it should not have been
   const auto f = colibri::testing::run_colibri("ident " + (dir / "backwards.csv").string() + " --force --out " + (dir / "m.yaml").string(), dir.path());

@@ -85,7 +85,7 @@ TEST(Params, APresetFileHoldsWhatDiffersFromThePreset) {
   EXPECT_EQ(indoor.sim->ardrone.euler_angle_max, 0.4);
   p.sim->ardrone.preset.clear();
   const std::string full = emit_params(p);
-  EXPECT_NE(full.find("    control_vz_max: 1  # m/s"), std::string::npos) << full;
+  EXPECT_NE(full.find("    control_vz_max: 0.92  # m/s"), std::string::npos) << full;
   EXPECT_EQ(parse_params(full, "mem.yaml").sim->ardrone.lateral_tilt_ratio, p.sim->ardrone.lateral_tilt_ratio);
 }
 

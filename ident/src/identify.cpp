@@ -170,19 +170,25 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
 std::vector<std::string> refusal_reasons(const IdentResult& r, const std::optional<Figures>& validation) {
   static const char* names[4] = {"vx", "vy", "z", "yaw"};
   std::vector<std::string> out = r.doubts;
+  // z and yaw integrate: a free run over minutes measures the wander the model does not see (the
+  // height's, the heading's), not the model, so they are judged restarted every 10 s.
   auto negative = [&](const Figures& f, const char* on) {
-    for (std::size_t a = 0; a < 4; ++a)
-      if (f[a].nrmse_fit_pct < 0.0) {
+    for (std::size_t a = 0; a < 4; ++a) {
+      const bool restarted = f[a].has_10s;
+      const double fit = restarted ? f[a].fit_10s_pct : f[a].nrmse_fit_pct;
+      if (fit < 0.0) {
         std::ostringstream m;
         m.precision(3);
-        m << "the " << names[a] << " fit on the " << on << " logs is " << f[a].nrmse_fit_pct << " %: the model explains less than their mean";
+        m << "the " << names[a] << " fit" << (restarted ? " (restarted every 10 s)" : "") << " on the " << on << " logs is "
+          << fit << " %: the model explains less than their mean";
         out.push_back(m.str());
       }
+    }
   };
   auto negative_fitted = [&](const Figures& f, const char* on) {
     Figures only = f;
     for (std::size_t a = 0; a < 4; ++a)
-      if (!r.identified[a]) only[a].nrmse_fit_pct = 0.0;  // kept, not fitted: not this fit's to answer for
+      if (!r.identified[a]) only[a].nrmse_fit_pct = only[a].fit_10s_pct = 0.0;  // kept, not fitted: not this fit's to answer for
     negative(only, on);
   };
   negative_fitted(r.train, "training");
