@@ -1,7 +1,7 @@
 # libFuzzer targets (clang only; fuzz/run.sh builds and runs them), with AddressSanitizer and
 # UndefinedBehaviorSanitizer: what comes over the wire (the navdata decoder, PaVE reassembly, the
 # AT command parser) and what people type and load (parameter files, mission files, flight logs,
-# captures).
+# captures, other tools' tables).
 function(colibri_fuzz_target name)
   add_executable(fuzz_${name} fuzz_${name}.cpp)
   target_link_libraries(fuzz_${name} PRIVATE ${ARGN})
@@ -15,3 +15,5 @@ colibri_fuzz_target(params colibri::core)
 colibri_fuzz_target(mission colibri::missions colibri::core)
 colibri_fuzz_target(log colibri::core)
 colibri_fuzz_target(pcap colibri::capture colibri::core)
+colibri_fuzz_target(import colibri::importers colibri::core)
+target_compile_definitions(fuzz_import PRIVATE COLIBRI_PULSE_MAP="${PROJECT_SOURCE_DIR}/datasets/maps/neroufv_pulse.yaml")

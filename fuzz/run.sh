@@ -9,7 +9,7 @@ seconds=${1:-60}
 build=build/fuzz
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang \
   -DCOLIBRI_FUZZ=ON -DCOLIBRI_TESTS=OFF -DCOLIBRI_BENCH=OFF >/dev/null
-targets=(navdata pave at params mission log pcap)
+targets=(navdata pave at params mission log pcap import)
 cmake --build "$build" -j "$(nproc)" --target "${targets[@]/#/fuzz_}"
 fixtures=../shared/fixtures/ardrone
 seed() {  # seed NAME FILES...: a fresh corpus directory for NAME with copies of FILES
@@ -66,3 +66,8 @@ run params "$params_dir" -max_len=16384
 run mission "$mission_dir" -max_len=4096
 run log "$log_dir" -max_len=8192
 run pcap "$pcap_dir" -max_len=4096
+# Tables: the real pulse runs' heads under the shipped map, and a map with its table.
+import_dir=$(seed import)
+if [ -d "$fixtures/pulses" ]; then for f in "$fixtures"/pulses/*.csv; do head -n 30 "$f" >"$import_dir/$(basename "$f")"; done; fi
+printf 'schema: colibri-map/1\ntime: {column: ms, scale: 0.001}\ncolumns:\n  vx: {column: a}\n  vy: {derivative: vx, window: 0.1}\n  z: {column: h, offset: 0.1}\n  roll: {constant: 0}\n  pitch: {constant: 0}\n  yaw: {column: a}\n%%%%\nms,a,h\n0,0.1,1\n20,0.2,1.1\n40,0.1,1.2\n' >"$import_dir/map_and_table"
+run import "$import_dir" -max_len=8192

@@ -97,6 +97,10 @@ TEST(Importers, BadTablesAndMapsNameThePlace) {
   write_text(dir / "c.csv", "time_ms,pitch_cmd,px,py,heading\n0,0,0,0,0\n");
   EXPECT_EQ(error_of([&] { apply_map(read_table(dir / "c.csv"), map); }),
             (dir / "m.yaml").string() + ":10: gt_z: no column 'pz' in " + (dir / "c.csv").string());
+  // A command the log cannot hold, named at its line.
+  write_text(dir / "e.csv", "time_ms,pitch_cmd,px,py,pz,heading\n0,0,0,0,1,0\n20,8,0,0,1,0\n");
+  EXPECT_EQ(error_of([&] { to_log(apply_map(read_table(dir / "e.csv"), map)); }),
+            (dir / "e.csv").string() + ":3: u_vx = -8 is outside [-1, 1] (the map's scale?)");
   write_text(dir / "d.csv", "t,a\n0,1\n1,2,3\n");
   EXPECT_EQ(error_of([&] { read_table(dir / "d.csv"); }), (dir / "d.csv").string() + ":3: 3 cells, the header has 2");
 

@@ -161,6 +161,7 @@ const std::vector<double>* Mapped::get(const std::string& target) const {
 Mapped apply_map(const Table& table, const TableMap& map) {
   Mapped out;
   out.source = table.source;
+  out.lines = table.lines;
   auto column = [&](const ColumnRule& r) {
     const auto c = table.find(r.column);
     if (!c)
@@ -196,6 +197,10 @@ Mapped apply_map(const Table& table, const TableMap& map) {
         break;
       }
     }
+    for (std::size_t i = 0; i < v.size(); ++i)
+      if (!std::isfinite(v[i]))
+        throw InputError(table.source + ":" + std::to_string(table.lines[i]) + ": " + r.target + " comes out not finite (map " +
+                         map.source + ":" + std::to_string(r.line) + ")");
     out.values.emplace_back(r.target, std::move(v));
   }
   return out;
@@ -214,7 +219,12 @@ FlightLog to_log(const Mapped& m) {
     r.nav.t = r.t;
     r.has_u = has_u;
     if (has_u)
-      for (int a = 0; a < 4; ++a) r.u(a) = (*col(kCommand[a]))[i];
+      for (int a = 0; a < 4; ++a) {
+        r.u(a) = (*col(kCommand[a]))[i];
+        if (!(std::abs(r.u(a)) <= 1.0))
+          throw InputError(m.source + ":" + (i < m.lines.size() ? std::to_string(m.lines[i]) : std::string("?")) + ": " +
+                           kCommand[a] + " = " + format_double(r.u(a)) + " is outside [-1, 1] (the map's scale?)");
+      }
     r.nav.vx_b = (*col("vx"))[i];
     r.nav.vy_b = (*col("vy"))[i];
     r.nav.z = (*col("z"))[i];

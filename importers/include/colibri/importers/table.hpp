@@ -65,16 +65,19 @@ TableMap read_map(const std::filesystem::path& path, TableMap::Role role);
 struct Mapped {
   std::string source;
   std::vector<double> t;                       ///< s, strictly increasing
+  std::vector<std::size_t> lines;              ///< the table's line of each row, for messages
   std::vector<std::pair<std::string, std::vector<double>>> values;  ///< by target, the map's order
   std::vector<std::string> notes;              ///< one line per derived target: what and its lag
   const std::vector<double>* get(const std::string& target) const;
 };
 
 /// Applies the map. Throws InputError naming the table's file and line when time does not
-/// increase, and the map's file and line when a column it names is not in the table.
+/// increase or a value comes out not finite, and the map's file and line when a column it names
+/// is not in the table.
 Mapped apply_map(const Table& table, const TableMap& map);
 
-/// The flight log of a log map's table (the gt group when the map has one).
+/// The flight log of a log map's table (the gt group when the map has one). Throws InputError
+/// naming the table's line when a command lies outside [-1, 1].
 FlightLog to_log(const Mapped& m);
 
 /// The gt group of a log's rows that have one, as a truth to line up and add to another log.
