@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 #include <vector>
 
 #include "colibri/core/angles.hpp"
@@ -76,7 +77,7 @@ HoverStats hover_statistics(const FlightLog& log) {
     if (r.has_gt && r.t >= s.t0 && r.t <= s.t1) rows.push_back(&r);
   std::vector<double> t, z, psi;
   for (const LogRow* r : rows) t.push_back(r->t), z.push_back(r->gt(kZ)), psi.push_back(r->gt(kPsi));
-  for (std::size_t i = 1; i < psi.size(); ++i) psi[i] = psi[i - 1] + wrap_angle(psi[i] - psi[i - 1]);
+  psi = unwrap_angles(std::move(psi));
   s.z_std = stddev(z);
   const std::vector<double> slow = moving_average(t, z, 1.0);
   std::vector<double> fast(z.size());

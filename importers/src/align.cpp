@@ -5,16 +5,15 @@
 #include "colibri/core/error.hpp"
 #include "colibri/core/files.hpp"
 #include "colibri/importers/table.hpp"
+#include "bracket.hpp"
 
 namespace colibri::importers {
 namespace {
 
 // y(t) by linear interpolation on increasing t; k is a cursor kept between calls of rising t.
 double at(const std::vector<double>& ts, const std::vector<double>& ys, double t, std::size_t& k) {
-  while (k + 2 < ts.size() && ts[k + 1] < t) ++k;
-  while (k > 0 && ts[k] > t) --k;
-  const double w = (t - ts[k]) / (ts[k + 1] - ts[k]);
-  return ys[k] + std::clamp(w, 0.0, 1.0) * (ys[k + 1] - ys[k]);
+  const Bracket b = bracket(ts, t, k);
+  return ys[b.k] + b.w * (ys[b.k + 1] - ys[b.k]);
 }
 
 struct Score {

@@ -10,6 +10,7 @@
 #include "colibri/core/files.hpp"
 #include "colibri/core/yaml_reader.hpp"
 #include "colibri/importers/table.hpp"
+#include "bracket.hpp"
 
 namespace colibri::importers {
 namespace {
@@ -91,11 +92,6 @@ std::vector<double> derivative(const std::vector<double>& t, const std::vector<d
     d[i] = stt > 0.0 ? sty / stt : 0.0;
   }
   return d;
-}
-
-std::vector<double> unwrapped(std::vector<double> a) {
-  for (std::size_t i = 1; i < a.size(); ++i) a[i] = a[i - 1] + wrap_angle(a[i] - a[i - 1]);
-  return a;
 }
 
 }  // namespace
@@ -183,7 +179,7 @@ Mapped apply_map(const Table& table, const TableMap& map) {
       case ColumnRule::Kind::kConstant: v.assign(out.t.size(), r.value); break;
       case ColumnRule::Kind::kDerivative: {
         const std::vector<double>& y = *out.get(r.of);
-        v = derivative(out.t, is_angle(r.of) ? unwrapped(y) : y, 0.5 * r.window_s);
+        v = derivative(out.t, is_angle(r.of) ? unwrap_angles(y) : y, 0.5 * r.window_s);
         out.notes.push_back(r.target + " = d/dt " + r.of + ", a line through " + format_fixed(r.window_s, 3) +
                             " s centred on each row (no lag; it averages over that window)");
         break;
@@ -259,17 +255,15 @@ FlightLog add_truth(const FlightLog& log, const Mapped& truth, double offset_s) 
   if (truth.t.size() < 2) throw InputError(truth.source + ": the truth needs at least two rows");
   std::array<std::vector<double>, 8> g;
   for (int a = 0; a < 8; ++a) g[static_cast<std::size_t>(a)] = *truth.get(kTruth[a]);
-  g[kPsi] = unwrapped(g[kPsi]);
+  g[kPsi] = unwrap_angles(g[kPsi]);
   const std::vector<double>& tt = truth.t;
   std::size_t k = 0;
   for (LogRow& r : out.rows) {
     const double t = r.t - offset_s;
     r.has_gt = t >= tt.front() && t <= tt.back();
     if (!r.has_gt) continue;
-    while (k + 2 < tt.size() && tt[k + 1] < t) ++k;
-    while (k > 0 && tt[k] > t) --k;
-    const double w = tt[k + 1] > tt[k] ? std::clamp((t - tt[k]) / (tt[k + 1] - tt[k]), 0.0, 1.0) : 0.0;
-    for (std::size_t a = 0; a < 8; ++a) r.gt(static_cast<int>(a)) = (1.0 - w) * g[a][k] + w * g[a][k + 1];
+    const Bracket b = bracket(tt, t, k);
+    for (std::size_t a = 0; a < 8; ++a) r.gt(static_cast<int>(a)) = (1.0 - b.w) * g[a][b.k] + b.w * g[a][b.k + 1];
     r.gt(kPsi) = wrap_angle(r.gt(kPsi));
   }
   return out;

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -15,6 +16,13 @@ T wrap_angle(const T& a) {
   const double two_pi = 2.0 * std::numbers::pi;
   // a - 2 pi * ceil((a - pi) / (2 pi)) lies in (-pi, pi].
   return a - two_pi * ceil((a - std::numbers::pi) / two_pi);
+}
+
+/// A sequence of angles (rad) made continuous: each step taken as its wrapped difference, so a yaw
+/// crossing +-pi does not jump (for derivatives and interpolation of headings).
+inline std::vector<double> unwrap_angles(std::vector<double> a) {
+  for (std::size_t i = 1; i < a.size(); ++i) a[i] = a[i - 1] + wrap_angle(a[i] - a[i - 1]);
+  return a;
 }
 
 /// Rotates a body-frame horizontal vector into the world frame by yaw psi (paper eq. (7)).
