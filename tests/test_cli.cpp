@@ -426,6 +426,23 @@ TEST(CliSimulate, ReplayFliesALogsCommandsAndRefusesALogWithout) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
+TEST(CliSimulate, CalibrateRefusesNoFlightsAndAFlightThatIsNoHover) {
+  TempDir dir;
+  const auto md = dir / "table.md";
+  auto r = run("simulate calibrate --markdown " + md.string(), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("calibrate: no real flights to hold the simulator against"), std::string::npos) << r.err;
+  // A flight with its truth, but shorter than the 10 s of hover the statistics need.
+  const auto excite = dir / "excite.csv";
+  ASSERT_EQ(run("simulate excite --duration 8 --seed 3 --out " + excite.string(), dir).status, 0);
+  r = run("simulate calibrate --seeds 1 --hover " + excite.string() + " --markdown " + md.string(), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find(excite.string() + ": under 10 s of steady hover"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(md));
+}
+
 TEST(CliLink, BadEmulatorAndFlightArgumentsExitTwoAndWriteNothing) {
   TempDir dir;
   const auto out = dir / "flight.csv";
@@ -476,7 +493,7 @@ TEST(CliLink, AddingTruthNeedsATruthRowForEveryRowAndWritesNothingElse) {
 TEST(CliLink, AddingTruthOnAnotherClockFindsItsOffset) {
   TempDir dir;
   const auto flight = dir / "excite.csv";
-  ASSERT_EQ(run("simulate excite --duration 20 --seed 3 --out " + flight.string(), dir).status, 0);
+  ASSERT_EQ(run("simulate excite --duration 8 --seed 3 --out " + flight.string(), dir).status, 0);
   colibri::FlightLog log = colibri::read_log(flight), truth = log;
   for (colibri::LogRow& r : truth.rows) r.t += 0.3, r.nav.t += 0.3;  // its clock 0.3 s ahead
   for (colibri::LogRow& r : log.rows) r.has_gt = false;
