@@ -493,7 +493,7 @@ TEST(CliLink, AddingTruthNeedsATruthRowForEveryRowAndWritesNothingElse) {
 TEST(CliLink, AddingTruthOnAnotherClockFindsItsOffset) {
   TempDir dir;
   const auto flight = dir / "excite.csv";
-  ASSERT_EQ(run("simulate excite --duration 8 --seed 3 --out " + flight.string(), dir).status, 0);
+  ASSERT_EQ(run("simulate excite --duration 20 --seed 3 --out " + flight.string(), dir).status, 0);
   colibri::FlightLog log = colibri::read_log(flight), truth = log;
   for (colibri::LogRow& r : truth.rows) r.t += 0.3, r.nav.t += 0.3;  // its clock 0.3 s ahead
   for (colibri::LogRow& r : log.rows) r.has_gt = false;
@@ -509,7 +509,8 @@ TEST(CliLink, AddingTruthOnAnotherClockFindsItsOffset) {
   std::smatch m;
   ASSERT_TRUE(std::regex_search(r.out, m, std::regex("truth time = log time \\+ ([0-9.]+) s \\(altitude correlation ([0-9.]+)\\)")))
       << r.out;
-  EXPECT_NEAR(std::stod(m[1].str()), 0.3, 0.005);  // the sonar's noise against the truth
+  // The sonar's noise and slow offset against the truth: 8 ms off over 8 s of flight, 3 ms over 20 s.
+  EXPECT_NEAR(std::stod(m[1].str()), 0.3, 0.005);
   EXPECT_GT(std::stod(m[2].str()), 0.99);
   const colibri::FlightLog joined = colibri::read_log(out);
   const colibri::LogRow& mid = joined.rows[joined.rows.size() / 2];
