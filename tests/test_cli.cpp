@@ -176,6 +176,30 @@ TEST(CliIdent, WritesTheModelWithProvenanceAndTheReport) {
     EXPECT_TRUE(std::filesystem::exists(dir / "rep" / f)) << f;
 }
 
+TEST(CliIdent, AClosedLoopMissionThatHoldsItsHeadingIdentifiesAllButYaw) {
+  // GIVEN the waypoint mission flown by the runtime in closed loop: it moves in x, y and z and
+  // holds its heading, its yaw commands the hold loop's answers to the air's heading disturbance
+  TempDir dir;
+  const auto flight = dir / "waypoints.csv", out = dir / "model.yaml";
+  ASSERT_EQ(run("simulate waypoints --out " + flight.string(), dir).status, 0);
+  // WHEN identified with no --axes
+  const auto r = run("ident " + flight.string() + " --out " + out.string(), dir);
+  // THEN the file is written; yaw is skipped with one warning line that says why, and kept
+  ASSERT_EQ(r.status, 0) << r.out << r.err;
+  const std::regex skipped("not identified: ");
+  EXPECT_EQ(std::distance(std::sregex_iterator(r.err.begin(), r.err.end(), skipped), std::sregex_iterator()), 1) << r.err;
+  EXPECT_NE(r.err.find("warning: not identified: yaw, whose constants (K7, K8) and delay are kept"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("its fit is no result"), std::string::npos) << r.err;
+  const colibri::Params p = colibri::read_params(out), d = colibri::default_params();
+  EXPECT_EQ(p.model->K(6), d.model->K(6));
+  EXPECT_EQ(p.model->delay_s(3), d.model->delay_s(3));
+  // and vx, vy and z come out near the simulated drone's identified model (closed-loop data bias
+  // the fit: K3 low by about a tenth)
+  for (int k : {0, 2})
+    EXPECT_NEAR(p.model->K(k) / d.model->K(k), 1.0, 0.15) << "K" << k + 1;
+  EXPECT_NEAR((p.model->K(4) / p.model->K(5)) / (d.model->K(4) / d.model->K(5)), 1.0, 0.1);
+}
+
 TEST(CliIdent, BadInputExitsTwoAndWritesNothing) {
   TempDir dir;
   const std::filesystem::path src(COLIBRI_SOURCE_DIR);

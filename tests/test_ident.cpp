@@ -10,6 +10,7 @@
 #include "colibri/core/error.hpp"
 #include "colibri/ident/identify.hpp"
 #include "colibri/sim/excite.hpp"
+#include "colibri/sim/replay.hpp"
 #include "test_helpers.hpp"
 
 namespace colibri {
@@ -104,7 +105,7 @@ TEST(Ident, ArdronePlantPredictsAHeldOutFlight) {
   const FlightLog held_out = fly(default_params(), sim::PlantKind::kArdrone, 6, eo, dir);
   // WHEN the model is identified on one and run freely on the other
   const auto r = ident::identify({train}, ident::IdentOptions{});
-  const auto f = ident::evaluate(ident::make_segments({held_out}, ident::IdentOptions{}.eval_gap_s, 0.0, 10), r.model);
+  const auto f = ident::evaluate(ident::make_segments({held_out}, ident::figures_cut(ident::IdentOptions{})), r.model);
   // THEN vx and vy fit >= 85 % over the whole flight, z and yaw over 10 s restarted windows
   EXPECT_GE(f[0].nrmse_fit_pct, 85.0);
   EXPECT_GE(f[1].nrmse_fit_pct, 85.0);
@@ -147,7 +148,7 @@ TEST(Ident, AnAxisNotExcitedIsSkippedWithAWarningAndRefusedWhenAskedFor) {
     const std::string m = e.what();
     EXPECT_NE(m.find("axis u_z is not excited"), std::string::npos) << m;
     EXPECT_NE(m.find("command standard deviation"), std::string::npos) << m;
-    EXPECT_NE(m.find("sign changes"), std::string::npos) << m;
+    EXPECT_NE(m.find("changes of level by 0.05 or more (needs >= 4)"), std::string::npos) << m;
   }
   // AND an axis left out by --axes is kept even when excited
   o.axes = ident::parse_axes("yaw");
@@ -161,6 +162,112 @@ TEST(Ident, AnAxisNotExcitedIsSkippedWithAWarningAndRefusedWhenAskedFor) {
   EXPECT_THROW(ident::parse_axes("vx,vz"), InputError);
 }
 
+// A lab's pulse run of one axis on the linear plant, as the neroUFV runs are: from a hover at
+// 1 m, 12 s of the command stepping every 2 s between levels of alternating sign that grow, the
+// log starting with the first pulse, its rows at about 30 Hz on a jittered host clock (steps of
+// 0.6 to 1.6 periods of 33 ms, on the simulator's 5 ms step so that a row's command is the one
+// sent at its time).
+FlightLog pulse_run(const ModelParams& truth, int axis, std::uint64_t seed) {
+  Params p = default_params();
+  p.model = truth;
+  sim::SimOptions o;
+  o.plant = sim::PlantKind::kLinear;
+  o.seed = seed;
+  o.wind = false;
+  sim::Simulator simulator(p, o);
+  std::mt19937 rng(static_cast<std::uint32_t>(seed));
+  std::uniform_real_distribution<double> step(0.6, 1.6);
+  std::vector<double> times;
+  for (double t = 1.0; t < 13.0; t += step(rng) / 30.0) times.push_back(0.005 * std::round(t / 0.005));
+  std::vector<sim::RecordedCommand> cmds{{0.0, Vec4::Zero(), false}};
+  for (int k = 0; k < 6; ++k) {
+    Vec4 u = Vec4::Zero();
+    u(axis) = (k % 2 == 0 ? 1.0 : -1.0) * (0.4 + 0.04 * k);
+    cmds.push_back({*std::lower_bound(times.begin(), times.end(), 1.0 + 2.0 * k), u, false});
+  }
+  TruthState start;
+  start.s(2) = 1.0;  // m
+  std::vector<LogRow> rows;
+  sim::fly_replay(simulator, cmds, start, 13.0, [&](const LogRow& r) { rows.push_back(r); });
+  FlightLog log;
+  log.source = "pulse_axis" + std::to_string(axis) + ".csv";
+  auto next = times.begin();
+  for (const LogRow& r : rows)
+    if (next != times.end() && r.t >= *next - 1e-9) {
+      if (log.rows.empty() && r.u(axis) == 0.0) continue;  // the log begins with the first pulse
+      log.rows.push_back(r);
+      while (next != times.end() && *next <= r.t + 1e-9) ++next;
+    }
+  return log;
+}
+
+TEST(Ident, ShortJitteredPulseRunsOfOneAxisEachAreFittedJointly) {
+  // GIVEN four 12 s pulse runs at about 30 Hz, one axis each, of a known model
+  ModelParams truth = other_truth();
+  truth.delay_s = Vec4(0.2, 0.3, 0.1, 0.067);
+  std::vector<FlightLog> runs;
+  for (int a = 0; a < 4; ++a) runs.push_back(pulse_run(truth, a, 20 + static_cast<std::uint64_t>(a)));
+  // WHEN they are identified together, from the hover they start from
+  ident::IdentOptions o;
+  o.delay_max_s = 0.5;
+  o.from_hover = true;
+  const ident::IdentResult r = ident::identify(runs, o);
+  // THEN every axis is, each run its own segment; per axis the steady gain comes within 5 %, the
+  // gain within 8 %, and the delay within two periods of the clock (a single run trades the
+  // time constant against the delay, as the real runs do)
+  EXPECT_EQ(r.identified, (std::array<bool, 4>{true, true, true, true}));
+  EXPECT_EQ(r.segments.size(), 4u);
+  for (int a = 0; a < 4; ++a) {
+    const double k = r.model.K(2 * a), damping = r.model.K(2 * a + 1);
+    EXPECT_NEAR((k / damping) / (truth.K(2 * a) / truth.K(2 * a + 1)), 1.0, 0.05) << "axis " << a;
+    EXPECT_NEAR(k / truth.K(2 * a), 1.0, 0.08) << "axis " << a << ": K" << 2 * a + 1 << " = " << k;
+    EXPECT_NEAR(r.model.delay_s(a), truth.delay_s(a), 0.067) << "axis " << a;
+  }
+  EXPECT_TRUE(ident::refusal_reasons(r, std::nullopt).empty());
+  // AND taking the first pulse as in force before the log began fits worse
+  ident::IdentOptions first = o;
+  first.from_hover = false;
+  const ident::IdentResult f = ident::identify(runs, first);
+  for (std::size_t a = 0; a < 2; ++a) EXPECT_LT(f.train[a].nrmse_fit_pct, r.train[a].nrmse_fit_pct) << "axis " << a;
+  // AND the pitch run alone identifies vx only: vy, z and yaw are skipped with a warning each,
+  // and vy's constants and delay stay the kept ones
+  o.keep = *default_params().model;
+  const ident::IdentResult x = ident::identify({runs[0]}, o);
+  EXPECT_EQ(x.identified, (std::array<bool, 4>{true, false, false, false}));
+  EXPECT_NEAR(x.model.K(0) / truth.K(0), 1.0, 0.08);
+  EXPECT_EQ(x.model.K(2), o.keep.K(2));
+  EXPECT_EQ(x.model.K(3), o.keep.K(3));
+  EXPECT_EQ(x.model.delay_s(1), o.keep.delay_s(1));
+  ASSERT_TRUE(o.keep.sigma_K.has_value());
+  EXPECT_EQ(x.sigma_K[2], (*o.keep.sigma_K)(2));  // kept with the uncertainty it came with
+  EXPECT_NE(x.sigma_K[0], (*o.keep.sigma_K)(0));
+  for (const char* axis : {"not identified: vy,", "not identified: z,", "not identified: yaw,"})
+    EXPECT_EQ(std::count_if(x.warnings.begin(), x.warnings.end(), [&](const std::string& w) { return w.rfind(axis, 0) == 0; }), 1)
+        << axis;
+  // AND asking for vy on it names the axis and what is missing
+  o.axes = ident::parse_axes("vx,vy");
+  try {
+    ident::identify({runs[0]}, o);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("axis u_vy is not excited"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Ident, ADelayAtTheSearchsBoundIsADoubt) {
+  // GIVEN a run whose delay (0.3 s) lies beyond the search's 0.2 s
+  ModelParams truth = other_truth();
+  truth.delay_s = Vec4(0.3, 0.3, 0.3, 0.3);
+  ident::IdentOptions o;
+  o.delay_max_s = 0.2;
+  o.from_hover = true;
+  const ident::IdentResult r = ident::identify({pulse_run(truth, 2, 7)}, o);
+  // THEN the fit says so, and is not written
+  const auto reasons = ident::refusal_reasons(r, std::nullopt);
+  ASSERT_FALSE(reasons.empty());
+  EXPECT_NE(reasons.front().find("the delay of z stopped at --delay-max"), std::string::npos) << reasons.front();
+}
+
 TEST(Ident, SegmentsNeverSpanAGap) {
   FlightLog log;
   for (int i = 0; i < 100; ++i) {
@@ -170,7 +277,7 @@ TEST(Ident, SegmentsNeverSpanAGap) {
     r.nav.yaw = wrap_angle(r.nav.yaw);
     log.rows.push_back(r);
   }
-  const auto segs = ident::make_segments({log}, 0.0, 1.5, 10);
+  const auto segs = ident::make_segments({log}, ident::SegmentCut{});
   ASSERT_EQ(segs.size(), 2u);
   EXPECT_EQ(segs[0].t.size(), 50u);
   EXPECT_NEAR(segs[1].yaw.back() - segs[1].yaw.front(), 0.002 * 49, 1e-9);
@@ -187,7 +294,7 @@ TEST(Ident, SegmentsLeaveOutTheFirmwaresTakeOffAndLandingAndCutAtLostPackets) {
     r.state = i < 10 ? "taking-off" : i < 40 ? "flying" : i < 80 ? "hovering" : "landing";
     log.rows.push_back(r);
   }
-  const auto segs = ident::make_segments({log}, 0.0, 1.5, 10);
+  const auto segs = ident::make_segments({log}, ident::SegmentCut{});
   ASSERT_EQ(segs.size(), 2u);
   EXPECT_EQ(segs[0].t.front(), 10 * 0.005);
   EXPECT_EQ(segs[0].t.size(), 50u);  // rows 10-59
@@ -286,7 +393,7 @@ TEST(Ident, TheFitAndTheRuntimeReadTheSameCommandAtSampleBoundaries) {
     log.rows.push_back(r);
     t += 0.005;
   }
-  const auto segs = ident::make_segments({log}, 0.0, 1.5, 10);
+  const auto segs = ident::make_segments({log}, ident::SegmentCut{});
   ASSERT_EQ(segs.size(), 1u);
   // the runtime's history, as fly() fills it: each command pushed at its row's time
   CommandHistory flown;

@@ -50,6 +50,8 @@ void IdentCommands::add(CLI::App& app) {
   idc->add_option("--delay-max", io.delay_max_s, "largest input delay searched, s")->capture_default_str();
   idc->add_option("--start", ident_start, "where K1..K8 start: paper (its values), ones (all 1) or params (the --params file's)")
       ->capture_default_str();
+  idc->add_flag("--from-hover", io.from_hover,
+                "the logs start from a hover: no command before each log's first row (a pulse test's first pulse)");
   idc->add_flag("--force", io.force,
                 "fit logs whose times look like arrival times, and write a model that would be refused (its reasons go to meta.warnings)");
   idc->callback([&] {
@@ -75,7 +77,7 @@ void IdentCommands::add(CLI::App& app) {
     std::optional<ident::Figures> vf;
     std::vector<ident::Segment> vsegs;
     if (!valid.empty()) {
-      vsegs = ident::make_segments(valid, io.eval_gap_s, 0.0, 10);
+      vsegs = ident::make_segments(valid, ident::figures_cut(io));
       vf = ident::evaluate(vsegs, r.model);
     }
     for (const auto& w : r.warnings) std::cerr << "colibri: warning: " << w << "\n";
@@ -96,7 +98,7 @@ void IdentCommands::add(CLI::App& app) {
       if (w.rfind("not identified: ", 0) == 0) p.meta.warnings.push_back(w);
     if (!ident_report.empty()) {
       const bool validation = !vsegs.empty();
-      report::write_ident_report(ident_report, r, vf, validation ? vsegs : ident::make_segments(train, io.eval_gap_s, 0.0, 10),
+      report::write_ident_report(ident_report, r, vf, validation ? vsegs : ident::make_segments(train, ident::figures_cut(io)),
                                  validation, cmdline);
     }
     write_params(ident_out, p);

@@ -20,6 +20,12 @@ Vec4 CommandHistory::at(double t) const {
   return i == 0 ? Vec4::Zero() : cmd(i - 1).u;
 }
 
+std::vector<Command> CommandHistory::between(double t0, double t1) const {
+  std::vector<Command> out;
+  for (std::size_t i = after(t0); i < size() && cmd(i).t <= t1 - kCommandTieTolerance_s; ++i) out.push_back(cmd(i));
+  return out;
+}
+
 Vec4 CommandHistory::delayed(double t, const Vec4& delay_s) const { return Reader(*this, delay_s).delayed(t); }
 
 void CommandHistory::trim(double t, double keep_s) {

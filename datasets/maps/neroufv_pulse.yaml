@@ -1,6 +1,7 @@
 # The neroUFV lab's pulse tests of an AR.Drone 2.0 (one PCMD channel pulsed at a time, OptiTrack),
 # as in ../shared/fixtures/ardrone/pulses: host time, the AT*PCMD arguments as sent, the sonar and
-# the motion-capture pose. Its navdata velocities were unusable, so vx, vy come from the pose.
+# the motion-capture pose. Its navdata velocities were unusable, so vx, vy come from the pose. Each
+# run begins with its first pulse, from a hover: identify with `colibri ident --from-hover`.
 schema: colibri-map/1
 time: {column: t_s}
 columns:
@@ -21,7 +22,9 @@ columns:
   gt_yawrate: {derivative: gt_yaw, window: 0.15}
   vx: {body: x, world: [gt_vx, gt_vy], yaw: gt_yaw}
   vy: {body: y, world: [gt_vx, gt_vy], yaw: gt_yaw}
-  z: {column: nav_alt_m}
+  # The sonar (nav_alt_m) is logged stale: 30-45 distinct values in 12 s, one held for up to
+  # 1.7 s. The motion capture is the height here.
+  z: {column: opt_z_m}
   roll: {column: opt_phi_rad}
   pitch: {column: opt_theta_rad}
   yaw: {column: opt_psi_rad}

@@ -30,6 +30,12 @@ enum class Group { kHorizontal, kZ, kYaw };
 // minute of flight, enough to place a delay within a few samples; the choice is then checked
 // on many more.
 inline constexpr std::size_t kSearchWindows = 30;
+// Logs that hold fewer plain windows than this are cut into windows kOverlap times as many,
+// overlapping (window_fitter.cpp).
+inline constexpr std::size_t kOverlapBelow = 30;
+inline constexpr std::size_t kOverlap = 3;
+// Up to this many samples of delay, the search tries every one.
+inline constexpr int kEveryDelayUpTo = 24;
 inline constexpr int kParams[3] = {4, 2, 2};
 // Free initial state per window that Ceres sees (horizontal: velocity; z, yaw: rate), and the
 // per-window terms that enter the residuals linearly and additively, eliminated in closed form
@@ -52,10 +58,12 @@ struct Fit {
 };
 
 // Multiple-shooting fits of one group's constants over windows cut from the segments
-// (window_fitter.cpp).
+// (window_fitter.cpp). `lanes`: which of the group's axes are fitted (the horizontal pair: body x,
+// body y); the other's constants are held where each solve's k0 puts them.
 class GroupFitter {
  public:
-  GroupFitter(Group g, const std::vector<Segment>& segs, const IdentOptions& opt, double period, std::size_t n_win);
+  GroupFitter(Group g, const std::vector<Segment>& segs, const IdentOptions& opt, double period, std::size_t n_win,
+              std::array<bool, 2> lanes = {true, true});
   ~GroupFitter();
   GroupFitter(const GroupFitter&) = delete;
   GroupFitter& operator=(const GroupFitter&) = delete;
@@ -72,8 +80,10 @@ class GroupFitter {
 };
 
 /// The delays (samples, per axis of the group: the horizontal pair, or z or yaw twice) at which
-/// the group fits best, searched from constants k0 up to max_delay samples; f is left as the fit
-/// at those delays over the checking windows (delay_search.cpp).
-std::array<int, 2> search_delays(GroupFitter& fitter, Group g, const std::array<double, 4>& k0, int max_delay, Fit& f);
+/// the group fits best, searched from constants k0 up to max_delay samples for the lanes searched;
+/// a lane not searched stays at its `held` delay. f is left as the fit at those delays over the
+/// checking windows (delay_search.cpp).
+std::array<int, 2> search_delays(GroupFitter& fitter, Group g, const std::array<double, 4>& k0, int max_delay, Fit& f,
+                                 std::array<bool, 2> searched = {true, true}, std::array<int, 2> held = {0, 0});
 
 }  // namespace colibri::ident

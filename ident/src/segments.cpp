@@ -28,25 +28,48 @@ void delayed_commands(const Segment& s, double shift_s, int axis, std::vector<do
 }
 
 
-std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, double max_gap_s, double gap_factor,
-                                   std::size_t min_samples) {
+SegmentCut fit_cut(const IdentOptions& opt) {
+  SegmentCut c;
+  c.gap_factor = opt.gap_factor;
+  c.min_gap_s = opt.gap_min_s;
+  c.from_hover = opt.from_hover;
+  return c;
+}
+
+SegmentCut figures_cut(const IdentOptions& opt) {
+  SegmentCut c;
+  c.max_gap_s = opt.eval_gap_s;
+  c.from_hover = opt.from_hover;
+  return c;
+}
+
+std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, const SegmentCut& cut) {
   std::vector<Segment> out;
   for (const auto& log : logs) {
     if (log.rows.size() < 2) continue;
     std::vector<double> dts;
     for (std::size_t i = 1; i < log.rows.size(); ++i) dts.push_back(log.rows[i].t - log.rows[i - 1].t);
-    const double gap = max_gap_s > 0.0 ? max_gap_s : gap_factor * median(dts);
-    // The commands flown: before the first, the first is taken as in force; a row without one
-    // leaves the last in force.
+    // On a regular clock a long step is a lost sample, and ends a segment. A jittered clock (over
+    // 1 % of its steps long: the 30 Hz host times of a lab's logs step by up to 2 periods) steps
+    // long all the time; there only a step over min_gap_s is a gap, the fit integrating over each
+    // step at its own length.
+    double gap = cut.max_gap_s;
+    if (gap <= 0.0) {
+      gap = cut.gap_factor * median(dts);
+      const auto long_steps = std::count_if(dts.begin(), dts.end(), [&](double d) { return d > gap; });
+      if (static_cast<double>(long_steps) > 0.01 * static_cast<double>(dts.size())) gap = std::max(gap, cut.min_gap_s);
+    }
+    // The commands flown: before the first, the first is taken as in force (or, from a hover,
+    // none); a row without one leaves the last in force.
     auto timeline = std::make_shared<CommandHistory>();
     const auto first = std::find_if(log.rows.begin(), log.rows.end(), [](const LogRow& r) { return r.has_u; });
-    timeline->push(std::numeric_limits<double>::lowest(), first != log.rows.end() ? first->u : Vec4::Zero());
+    timeline->push(std::numeric_limits<double>::lowest(), first != log.rows.end() && !cut.from_hover ? first->u : Vec4::Zero());
     for (const auto& r : log.rows)
       if (r.has_u) timeline->push(r.t, r.u);
     Segment seg;
     double yaw_prev = 0.0, yaw_unwrapped = 0.0;
     auto flush = [&] {
-      if (seg.t.size() >= min_samples) out.push_back(std::move(seg));
+      if (seg.t.size() >= cut.min_samples) out.push_back(std::move(seg));
       seg = Segment{};
     };
     for (std::size_t i = 0; i < log.rows.size(); ++i) {
@@ -110,30 +133,33 @@ std::array<std::string, 4> excitation_problems(const std::vector<Segment>& segs,
   for (int a = 0; a < 4; ++a) {
     double s = 0, s2 = 0;
     std::size_t n = 0;
-    int changes = 0;
+    // Moves to a new level: a random multi-level excitation and a pulse test both step the
+    // command between levels; a hold loop's small corrections rarely move it that far.
+    int moves = 0;
     for (const auto& seg : segs) {
-      double prev = 0.0;
+      double level = seg.u.empty() ? 0.0 : seg.u.front()(a);
       for (const Vec4& uv : seg.u) {
         const double u = uv(a);
         s += u;
         s2 += u * u;
         ++n;
-        if (u != 0.0) {
-          if (prev != 0.0 && (u > 0) != (prev > 0)) ++changes;
-          prev = u;
+        if (std::abs(u - level) >= opt.min_level_step) {
+          ++moves;
+          level = u;
         }
       }
     }
     const double mean = n ? s / static_cast<double>(n) : 0.0;
     const double sd = n ? std::sqrt(std::max(0.0, s2 / static_cast<double>(n) - mean * mean)) : 0.0;
-    const bool var_ok = sd >= opt.min_command_std, sign_ok = changes >= opt.min_sign_changes;
-    if (var_ok && sign_ok) continue;
+    const bool var_ok = sd >= opt.min_command_std, moves_ok = moves >= opt.min_level_changes;
+    if (var_ok && moves_ok) continue;
     std::ostringstream m;
     m.precision(3);
     m << "ident: axis " << names[a] << " is not excited in the stretches that can be fitted (airborne, without gaps):";
     if (!var_ok) m << " command standard deviation " << sd << " (needs >= " << opt.min_command_std << ")";
-    if (!var_ok && !sign_ok) m << " and";
-    if (!sign_ok) m << " " << changes << " sign changes (needs >= " << opt.min_sign_changes << ")";
+    if (!var_ok && !moves_ok) m << " and";
+    if (!moves_ok)
+      m << " " << moves << " changes of level by " << opt.min_level_step << " or more (needs >= " << opt.min_level_changes << ")";
     m << "; fly with excitation on " << names[a] << " (colibri simulate excite shows one way)";
     out[static_cast<std::size_t>(a)] = m.str();
   }

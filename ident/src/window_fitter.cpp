@@ -7,6 +7,7 @@
 #include <cmath>
 #include <memory>
 #include <numeric>
+#include <cstdint>
 #include <tuple>
 
 #include "colibri/core/angles.hpp"
@@ -26,8 +27,16 @@ struct SegmentData {
   std::vector<double> c_yaw, s_yaw;  // reported heading at each sample (horizontal)
   std::vector<double> c_mid, s_mid;  // heading at mid-step (horizontal)
   std::vector<double> sw;            // sqrt(robust weight) / channel sigma, per sample
-  std::array<std::vector<double>, 2> u;  // delayed commands in force over step i, refilled per delay
+  std::array<std::vector<double>, 2> u;  // delayed commands in force at the start of step i, refilled per delay
   std::array<int, 2> u_delay{-1, -1};    // samples of delay u was filled for
+  // Steps inside which a delayed command changes (a low-rate log's delay is no whole number of
+  // its steps), flown piece by piece: step i's pieces are pieces[piece_at[i] .. piece_at[i + 1]).
+  struct Piece {
+    double dt;       // s
+    double u[2];     // the commands in force over it
+  };
+  std::vector<std::uint32_t> piece_at;
+  std::vector<Piece> pieces;
 };
 
 // A multiple-shooting window: samples i0 .. i0 + n - 1 of one segment.
@@ -78,6 +87,15 @@ struct WindowCost {
         swr[1] += w * r[2 * j + 1];
         if (j + 1 == n) break;
         const double cm = d->c_mid[i], sm = d->s_mid[i];
+        if (d->piece_at[i] != d->piece_at[i + 1]) {
+          for (std::uint32_t q = d->piece_at[i]; q < d->piece_at[i + 1]; ++q) {
+            const SegmentData::Piece& pc = d->pieces[q];
+            const Eigen::Matrix<T, 4, 1> h = horizontal_step<T, double, double>(
+                v, cm, sm, pc.u[0], pc.u[1], gx, gy, axis_discretization<T>(k[1], T(pc.dt)), axis_discretization<T>(k[3], T(pc.dt)), still);
+            v = Eigen::Matrix<T, 2, 1>(h(2), h(3));
+          }
+          continue;
+        }
         const Eigen::Matrix<T, 4, 1> h =
             dt[j] == dt0 ? horizontal_step<T, double, double>(v, cm, sm, u0[j], u1[j], gx, gy, qx0, qy0, still)
                          : horizontal_step<T, double, double>(v, cm, sm, u0[j], u1[j], gx, gy,
@@ -108,6 +126,15 @@ struct WindowCost {
         sr += w * r[j];
         str += w * tau * r[j];
         if (j + 1 == n) break;
+        if (d->piece_at[i0 + j] != d->piece_at[i0 + j + 1]) {
+          for (std::uint32_t q = d->piece_at[i0 + j]; q < d->piece_at[i0 + j + 1]; ++q) {
+            const SegmentData::Piece& pc = d->pieces[q];
+            const AxisStep<T> a = axis_step<T, double>(p, v, pc.u[0], g, axis_discretization<T>(k[1], T(pc.dt)));
+            p = a.p;
+            v = a.v;
+          }
+          continue;
+        }
         const AxisStep<T> a = dt[j] == dt0 ? axis_step<T, double>(p, v, u0[j], g, q0)
                                            : axis_step<T, double>(p, v, u0[j], g, axis_discretization<T>(k[1], T(dt[j])));
         p = a.p;
@@ -162,16 +189,31 @@ double noise_level(const std::vector<Segment>& segs, Group g) {
 
 class GroupFitter::Impl {
  public:
-  Impl(Group g, const std::vector<Segment>& segs, const IdentOptions& opt, double period, std::size_t n_win)
+  Impl(Group g, const std::vector<Segment>& segs, const IdentOptions& opt, double period, std::size_t n_win,
+       std::array<bool, 2> lanes)
       : g_(g), opt_(opt), segs_(segs), sigma_(noise_level(segs, g)), period_(period) {
+    // The constants held: the horizontal pair's lane not fitted (K1, K2 for body x; K3, K4 for y).
+    if (g_ == Group::kHorizontal)
+      for (int lane = 0; lane < 2; ++lane)
+        if (!lanes[static_cast<std::size_t>(lane)]) {
+          held_.push_back(2 * lane);
+          held_.push_back(2 * lane + 1);
+        }
     // Windows of n_win samples cut from each segment; a remainder of at least a quarter window is
-    // a shorter window of its own.
+    // a shorter window of its own. Few windows (short runs, pulse tests) start a third of a window
+    // apart instead, overlapping: otherwise the fit hangs on where the windows fall against the
+    // command's edges (a 12 s pulse run's K1 moved from 4.4 to 6.3 with a 0.7 s shift).
     const std::size_t min_len = std::max<std::size_t>(10, n_win / 4);
+    std::size_t plain = 0;
+    for (const Segment& s : segs)
+      for (std::size_t i0 = 0; i0 + min_len <= s.t.size(); i0 += n_win) ++plain;
+    overlap_ = plain < kOverlapBelow ? kOverlap : 1;
+    const std::size_t step = std::max<std::size_t>(1, n_win / overlap_);
     for (std::size_t si = 0; si < segs.size(); ++si) {
       const Segment& s = segs[si];
       data_.push_back(segment_data(s));
       if (opt_.loss != Loss::kNone) prefilter_weights(data_.back());
-      for (std::size_t i0 = 0; i0 + min_len <= s.t.size(); i0 += n_win) {
+      for (std::size_t i0 = 0; i0 + min_len <= s.t.size(); i0 += step) {
         windows_.push_back({si, i0, std::min(n_win, s.t.size() - i0)});
         // Each window starts from its measured state; later solves start from the last one's.
         if (g_ == Group::kHorizontal) x0_.push_back({s.v_w[i0](0), s.v_w[i0](1)});
@@ -199,6 +241,7 @@ class GroupFitter::Impl {
       problem.AddResidualBlock(make_cost(windows_[wi], 0.0), nullptr, f.k.data(), x0_[wi].data());
       f.residuals += windows_[wi].n * (g_ == Group::kHorizontal ? 2 : 1);
     }
+    if (!held_.empty()) problem.SetManifold(f.k.data(), new ceres::SubsetManifold(np, held_));
     for (int i = 0; i < np; ++i) {
       problem.SetParameterLowerBound(f.k.data(), i, kKLower);
       problem.SetParameterUpperBound(f.k.data(), i, kKUpper);
@@ -300,18 +343,59 @@ class GroupFitter::Impl {
     return d;
   }
 
-  // Fills every segment's delayed commands for `delay` (samples).
+  // Fills every segment's delayed commands for `delay` (samples), and the pieces of the steps
+  // inside which one changes.
   void set_delay(const std::array<int, 2>& delay) {
     const int first_axis = g_ == Group::kHorizontal ? 0 : g_ == Group::kZ ? 2 : 3;
     const std::size_t lanes = g_ == Group::kHorizontal ? 2 : 1;
     for (std::size_t si = 0; si < segs_.size(); ++si) {
       SegmentData& d = data_[si];
+      bool changed = false;
       for (std::size_t lane = 0; lane < lanes; ++lane) {
         if (d.u_delay[lane] == delay[lane]) continue;
         delayed_commands(segs_[si], delay[lane] * period_, first_axis + static_cast<int>(lane), d.u[lane]);
         d.u_delay[lane] = delay[lane];
+        changed = true;
       }
+      if (changed) cut_pieces(segs_[si], d, delay, first_axis, lanes);
     }
+  }
+
+  // The changes of each lane's delayed command strictly inside each step, as pieces of the step.
+  void cut_pieces(const Segment& s, SegmentData& d, const std::array<int, 2>& delay, int first_axis, std::size_t lanes) const {
+    const std::size_t n = s.t.size();
+    d.piece_at.assign(n + 1, 0);
+    d.pieces.clear();
+    struct Change {
+      double t;  // s, when it comes into force on the vehicle
+      std::size_t lane;
+      double u;
+    };
+    std::vector<Change> changes;
+    for (std::size_t i = 0; i + 1 < n; ++i) {
+      d.piece_at[i] = static_cast<std::uint32_t>(d.pieces.size());
+      changes.clear();
+      for (std::size_t lane = 0; lane < lanes; ++lane) {
+        const double shift = delay[lane] * period_;
+        for (const Command& c : s.commands->between(s.t[i] - shift, s.t[i + 1] - shift))
+          changes.push_back({c.t + shift, lane, c.u(first_axis + static_cast<int>(lane))});
+      }
+      if (changes.empty()) continue;
+      std::stable_sort(changes.begin(), changes.end(), [](const Change& a, const Change& b) { return a.t < b.t; });
+      double from = s.t[i];
+      SegmentData::Piece cur{0.0, {d.u[0][i], lanes > 1 ? d.u[1][i] : 0.0}};
+      for (const Change& c : changes) {
+        if (c.t > from) {
+          cur.dt = c.t - from;
+          d.pieces.push_back(cur);
+          from = c.t;
+        }
+        cur.u[c.lane] = c.u;
+      }
+      cur.dt = s.t[i + 1] - from;
+      d.pieces.push_back(cur);
+    }
+    d.piece_at[n - 1] = d.piece_at[n] = static_cast<std::uint32_t>(d.pieces.size());
   }
 
   ceres::CostFunction* make_cost(const Window& w, double unit_weight) const {
@@ -338,7 +422,11 @@ class GroupFitter::Impl {
   void covariance_of_k(const std::vector<std::size_t>& used, Fit& f) const {
     const int np = kParams[static_cast<int>(g_)];
     const int nx = kStates[static_cast<int>(g_)];
-    Eigen::MatrixXd info = Eigen::MatrixXd::Zero(np, np);
+    std::vector<int> free;  // the constants fitted; a held one has no covariance (zero)
+    for (int i = 0; i < np; ++i)
+      if (std::find(held_.begin(), held_.end(), i) == held_.end()) free.push_back(i);
+    const int nf = static_cast<int>(free.size());
+    Eigen::MatrixXd info = Eigen::MatrixXd::Zero(nf, nf);
     std::vector<double> r, jk, jx;
     for (std::size_t wi : used) {
       const Window& w = windows_[wi];
@@ -351,7 +439,8 @@ class GroupFitter::Impl {
       double* jac[2] = {jk.data(), jx.data()};
       cf->Evaluate(params, r.data(), jac);
       using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-      const Eigen::Map<const RowMajor> Jk(jk.data(), nr, np), Jx(jx.data(), nr, nx);
+      const Eigen::Map<const RowMajor> Jk_all(jk.data(), nr, np), Jx(jx.data(), nr, nx);
+      const RowMajor Jk = Jk_all(Eigen::all, free);
       const Eigen::MatrixXd Hxx = Jx.transpose() * Jx, Hxk = Jx.transpose() * Jk;
       info += Jk.transpose() * Jk - Hxk.transpose() * Hxx.ldlt().solve(Hxk);
     }
@@ -359,10 +448,12 @@ class GroupFitter::Impl {
     if (!lu.isInvertible()) return;
     const Eigen::MatrixXd cov = lu.inverse();
     const double per_window = kStates[static_cast<int>(g_)] + kEliminated[static_cast<int>(g_)];
-    const double dof = std::max(1.0, static_cast<double>(f.residuals) - np - per_window * static_cast<double>(used.size()));
-    const double s2 = 2.0 * f.cost / dof;
-    for (int i = 0; i < np; ++i)
-      for (int j = 0; j < np; ++j) f.cov[static_cast<std::size_t>(i * np + j)] = s2 * cov(i, j);
+    const double dof = std::max(1.0, static_cast<double>(f.residuals) - nf - per_window * static_cast<double>(used.size()));
+    // Overlapping windows count each sample overlap_ times: the information is that much too large.
+    const double s2 = 2.0 * f.cost / dof * static_cast<double>(overlap_);
+    for (int i = 0; i < nf; ++i)
+      for (int j = 0; j < nf; ++j)
+        f.cov[static_cast<std::size_t>(free[static_cast<std::size_t>(i)] * np + free[static_cast<std::size_t>(j)])] = s2 * cov(i, j);
     f.cov_ok = true;
   }
 
@@ -374,10 +465,13 @@ class GroupFitter::Impl {
   std::vector<SegmentData> data_;
   std::vector<Window> windows_;
   std::vector<std::array<double, 2>> x0_;  // per window: free initial state (kStates of it)
+  std::vector<int> held_;                  // indices into k held constant
+  std::size_t overlap_ = 1;                // windows per sample
 };
 
-GroupFitter::GroupFitter(Group g, const std::vector<Segment>& segs, const IdentOptions& opt, double period, std::size_t n_win)
-    : impl_(std::make_unique<Impl>(g, segs, opt, period, n_win)) {}
+GroupFitter::GroupFitter(Group g, const std::vector<Segment>& segs, const IdentOptions& opt, double period, std::size_t n_win,
+                         std::array<bool, 2> lanes)
+    : impl_(std::make_unique<Impl>(g, segs, opt, period, n_win, lanes)) {}
 GroupFitter::~GroupFitter() = default;
 std::size_t GroupFitter::windows() const { return impl_->windows(); }
 Fit GroupFitter::solve(const std::array<int, 2>& delay, const std::array<double, 4>& k0, std::size_t stride, int max_iter,

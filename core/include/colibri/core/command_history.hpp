@@ -24,6 +24,10 @@ class CommandHistory {
   Vec4 at(double t) const;
   /// Per axis, the command acting on the vehicle at time t: the one sent at t - delay.
   Vec4 delayed(double t, const Vec4& delay_s) const;
+  /// The commands that come into force after t0 and before t1, oldest first: stamped in
+  /// (t0 + tolerance, t1 - tolerance], so that one in force at t0 or at t1 by the tie rule is not
+  /// among them (the changes inside a step from t0 to t1).
+  std::vector<Command> between(double t0, double t1) const;
   /// Drops commands no longer needed for times after t - keep_s.
   void trim(double t, double keep_s);
 

@@ -26,16 +26,21 @@ struct IdentOptions {
   Loss loss = Loss::kHuber;    ///< robust loss on each sample's normalized residual
   double loss_scale = 3.0;     ///< in standard deviations of the channel's noise
   double min_command_std = 0.02;  ///< excitation check: std of the command over all logs
-  int min_sign_changes = 10;      ///< excitation check: sign changes of the command over all logs
-  double gap_factor = 1.5;     ///< fitting: a step longer than gap_factor x the median period is a gap
+  double min_level_step = 0.05;   ///< excitation check: a move of the command to a new level, at least this
+  int min_level_changes = 4;      ///< excitation check: such moves over all logs (a pulse is two)
+  double gap_factor = 1.5;     ///< fitting: a step longer than gap_factor x the median period is a gap,
+  double gap_min_s = 0.2;      ///< s, and on a jittered clock (over 1 % of steps that long) also longer than this
+  /// The logs start from a hover: no command before a log's first row (a pulse test's first
+  /// pulse is its first row). Otherwise the first row's command is taken as already in force.
+  bool from_hover = false;
   double eval_gap_s = 0.5;     ///< figures and plots: the free run steps across gaps up to this long
   Vec8 k_start = paper_model().K;  ///< where the fit of K1..K8 starts (the paper's values)
   /// Fit logs whose times look like arrival times (steps under half the period), which are
   /// otherwise refused; the caller also writes what refusal_reasons would refuse.
   bool force = false;
-  /// The axes to identify (u_vx, u_vy, u_z, u_yaw; vx and vy only together, one fit of eq. (3)'s
-  /// horizontal pair): each must be excited. None: every axis the logs excite, the others skipped
-  /// with a warning. Skipped axes keep `keep`'s constants and delays.
+  /// The axes to identify (u_vx, u_vy, u_z, u_yaw): each must be excited. None: every axis the logs
+  /// excite, the others skipped with a warning. Skipped axes keep `keep`'s constants and delays (vx
+  /// and vy are one fit of eq. (3)'s horizontal pair, one of them then held at `keep`'s).
   std::optional<std::array<bool, 4>> axes;
   ModelParams keep = *default_params().model;
   void validate() const;       ///< throws InputError naming the bad option
@@ -57,12 +62,21 @@ struct Segment {
   std::vector<double> yaw;     ///< rad, unwrapped
 };
 
-/// Cuts logs into segments where two rows are more than `max_gap_s` apart (or, when max_gap_s is
-/// zero, more than gap_factor median periods), where packets were lost (the link group's sequence
-/// numbers), and around rows whose drone is not airborne (its state: take-off, landing, landed);
-/// segments shorter than `min_samples` are dropped.
-std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, double max_gap_s, double gap_factor,
-                                   std::size_t min_samples);
+/// How logs are cut into segments.
+struct SegmentCut {
+  double max_gap_s = 0.0;        ///< s, a step longer is a gap; 0: gap_factor and min_gap_s decide
+  double gap_factor = 1.5;       ///< a step longer than this many median periods is a gap,
+  double min_gap_s = 0.0;        ///< s, and on a jittered clock (over 1 % of steps that long) longer than this
+  std::size_t min_samples = 10;  ///< shorter segments are dropped
+  bool from_hover = false;       ///< before a log's first row, no command (else its first row's)
+};
+/// The cut the fit uses, and the one its figures and plots use (across gaps up to eval_gap_s).
+SegmentCut fit_cut(const IdentOptions& opt);
+SegmentCut figures_cut(const IdentOptions& opt);
+
+/// Cuts logs into segments at gaps, where packets were lost (the link group's sequence numbers),
+/// and around rows whose drone is not airborne (its state: take-off, landing, landed).
+std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, const SegmentCut& cut);
 
 /// Fit figures of one channel on a set of flights.
 struct ChannelFigures {
@@ -87,7 +101,7 @@ struct SegmentUse {
 
 struct IdentResult {
   ModelParams model;                     ///< K1..K8 and delays
-  std::array<double, 8> sigma_K{};       ///< one-sigma uncertainty of each K, from Ceres' covariance
+  std::array<double, 8> sigma_K{};       ///< one-sigma uncertainty of each K, from Ceres' covariance (kept axes: keep's)
   Figures train;                         ///< figures on the training flights
   std::vector<std::string> warnings;     ///< ill-conditioning and similar, one line each
   std::size_t samples = 0;               ///< samples used

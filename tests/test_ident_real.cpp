@@ -1,0 +1,89 @@
+// Identification on the real pulse runs of ../shared/fixtures/ardrone/pulses (the neroUFV lab's
+// AR.Drone 2.0, one PCMD channel each, 12 s at about 30 Hz, OptiTrack), imported with the shipped
+// map. Skipped, saying so, where the fixtures are not.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <map>
+#include <string>
+
+#include "colibri/ident/identify.hpp"
+#include "colibri/importers/table.hpp"
+#include "test_helpers.hpp"
+
+namespace colibri {
+namespace {
+
+// The runs by the channel they pulse.
+std::map<std::string, FlightLog> pulse_runs(const std::filesystem::path& fx) {
+  const importers::TableMap map = importers::read_map(std::filesystem::path(COLIBRI_SOURCE_DIR) / "datasets/maps/neroufv_pulse.yaml",
+                                                      importers::TableMap::Role::kLog);
+  std::map<std::string, FlightLog> out;
+  for (const auto& entry : std::filesystem::directory_iterator(fx / "pulses"))
+    for (const char* channel : {"gaz", "pitch", "roll", "yaw"})
+      if (entry.path().filename().string().find(std::string("_") + channel + "_") != std::string::npos)
+        out[channel] = importers::to_log(importers::apply_map(importers::read_table(entry.path()), map));
+  return out;
+}
+
+ident::IdentResult identify_axis(const FlightLog& run, const char* axis) {
+  ident::IdentOptions o;
+  o.axes = ident::parse_axes(axis);
+  o.delay_max_s = 0.8;  // the lab's delays include its Wi-Fi and capture path
+  o.from_hover = true;  // each run begins with its first pulse, from a hover
+  return ident::identify({run}, o);
+}
+
+TEST(IdentReal, EachPulseRunIdentifiesItsAxis) {
+  const auto fx = colibri::testing::fixtures_dir();
+  if (fx.empty()) GTEST_SKIP() << "no ../shared/fixtures/ardrone: the real pulse runs are not here";
+  auto runs = pulse_runs(fx);
+  ASSERT_EQ(runs.size(), 4u);
+  // Tilt to horizontal speed: about 6 m/s^2 per unit, the speed decaying over seconds (a near
+  // integrator), and 0.4 s (pitch) to 0.63 s (roll) from command to motion, beyond the lab's
+  // 0.40-0.47 s on roll as this run's plain fit is too (0.69 s). Free-run fit over 50 %.
+  for (const auto& [channel, axis, lane] : {std::tuple{"pitch", "vx", 0}, std::tuple{"roll", "vy", 1}}) {
+    const ident::IdentResult r = identify_axis(runs[channel], axis);
+    EXPECT_NEAR(r.model.K(2 * lane), 5.8, 0.5) << channel;
+    EXPECT_GT(1.0 / r.model.K(2 * lane + 1), 2.0) << channel << ": decay time, s";
+    EXPECT_GE(r.model.delay_s(lane), 0.39) << channel;
+    EXPECT_LE(r.model.delay_s(lane), 0.67) << channel;
+    EXPECT_GT(r.train[static_cast<std::size_t>(lane)].nrmse_fit_pct, 50.0) << channel;
+    EXPECT_TRUE(ident::refusal_reasons(r, std::nullopt).empty()) << channel;
+  }
+  // Gaz to vertical speed: 0.83-0.95 m/s per unit at steady state, as the lab's fits; this run
+  // puts 0.03 s in the delay and 0.46 s in the time constant (their sum inside the lab's
+  // 0.37-0.53 s). Its free-run fit stays low: the first pulse takes 0.8 s to leave the hover
+  // and the descent 0.55 s, the others 0.05-0.1 s, which no one delay follows.
+  const ident::IdentResult z = identify_axis(runs["gaz"], "z");
+  const double vz_gain = z.model.K(4) / z.model.K(5), lag = z.model.delay_s(2) + 1.0 / z.model.K(5);
+  EXPECT_GE(vz_gain, 0.83);
+  EXPECT_LE(vz_gain, 0.95);
+  EXPECT_GE(lag, 0.37);
+  EXPECT_LE(lag, 0.53);
+  EXPECT_GT(z.train[2].nrmse_fit_pct, 20.0);
+  // Yaw to yaw rate: 2.3 rad/s per unit at steady state (the run's plain fit: 2.0).
+  const ident::IdentResult y = identify_axis(runs["yaw"], "yaw");
+  EXPECT_NEAR(y.model.K(6) / y.model.K(7), 2.3, 0.2);
+}
+
+TEST(IdentReal, TheFourRunsTogetherIdentifyEveryAxis) {
+  const auto fx = colibri::testing::fixtures_dir();
+  if (fx.empty()) GTEST_SKIP() << "no ../shared/fixtures/ardrone: the real pulse runs are not here";
+  std::vector<FlightLog> runs;
+  for (auto& [channel, log] : pulse_runs(fx)) runs.push_back(std::move(log));
+  ident::IdentOptions o;
+  o.delay_max_s = 0.8;
+  o.from_hover = true;
+  const ident::IdentResult r = ident::identify(runs, o);
+  EXPECT_EQ(r.identified, (std::array<bool, 4>{true, true, true, true}));
+  EXPECT_EQ(r.segments.size(), 4u);
+  // The same figures as each run alone, within their uncertainties.
+  EXPECT_NEAR(r.model.K(0), 5.8, 0.5);
+  EXPECT_NEAR(r.model.K(2), 5.8, 0.5);
+  EXPECT_NEAR(r.model.K(4) / r.model.K(5), 0.87, 0.04);
+  EXPECT_TRUE(ident::refusal_reasons(r, std::nullopt).empty());
+}
+
+}  // namespace
+}  // namespace colibri
