@@ -116,6 +116,23 @@ TEST(CommandHistory, ACommandStampedBeforeTheNewestReplacesIt) {
   EXPECT_EQ(h.at(2.0), Vec4::Constant(0.3));
 }
 
+TEST(CommandHistory, BetweenGivesTheChangesInsideAStepAndNotThoseAtItsEnds) {
+  CommandHistory h;
+  for (int i = 0; i <= 4; ++i) h.push(0.1 * i, Vec4::Constant(i));
+  // A step from 0.1 to 0.35: the command of 0.1 is in force at its start, 0.2 and 0.3 change
+  // inside it.
+  auto inside = h.between(0.1, 0.35);
+  ASSERT_EQ(inside.size(), 2u);
+  EXPECT_EQ(inside[0].u, Vec4::Constant(2));
+  EXPECT_EQ(inside[1].t, 0.1 * 3);
+  // An end that lands on a command by the rounding of a subtraction (0.3 - 1e-12) leaves it to the
+  // next step, which starts with it in force.
+  inside = h.between(0.15, 0.3 - 1e-12);
+  ASSERT_EQ(inside.size(), 1u);
+  EXPECT_EQ(inside[0].u, Vec4::Constant(2));
+  EXPECT_TRUE(h.between(0.3 - 1e-12, 0.4 - 1e-12).empty());
+}
+
 TEST(PredictAhead, IsTheModelDrivenByTheCommandsStillInFlight) {
   // GIVEN commands sent over the last 0.3 s, a horizontal delay of 0.3 s
   ModelParams m = *default_params().model;
