@@ -88,8 +88,8 @@ target_link_libraries(test_video_vision PRIVATE colibri::ardrone colibri::sim co
 colibri_test(test_importers test_importers.cpp)
 target_link_libraries(test_importers PRIVATE colibri::importers colibri::core)
 
-colibri_test(test_ident_real test_ident_real.cpp LABELS no-sanitizer)
-target_link_libraries(test_ident_real PRIVATE colibri::ident colibri::importers colibri::core)
+colibri_test(test_real_data test_real_data.cpp LABELS no-sanitizer)
+target_link_libraries(test_real_data PRIVATE colibri::ident colibri::tuning colibri::importers colibri::core)
 
 colibri_test(test_calibration test_calibration.cpp)
 target_link_libraries(test_calibration PRIVATE colibri::calibration colibri::importers colibri::core)

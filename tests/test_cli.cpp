@@ -349,6 +349,12 @@ TEST(CliTune, BadFilterTuningExitsTwoAndWritesNothing) {
     EXPECT_EQ(lines(r.err), 1) << r.err;
     EXPECT_FALSE(std::filesystem::exists(out)) << args;
   }
+  // A held-out flight without truth has nothing to score the filter against.
+  write_text(dir / "notruth.csv", "t,u_vx,u_vy,u_z,u_yaw,vx,vy,z,roll,pitch,yaw\n0,0,0,0,0,0,0,1,0,0,0\n0.005,0,0,0,0,0,0,1,0,0,0\n");
+  const auto r = run("tune filter " + log + " --params " + params + " --validate " + (dir / "notruth.csv").string() + " --out " + out.string(), dir);
+  EXPECT_EQ(r.status, 2) << r.err;
+  EXPECT_NE(r.err.find("notruth.csv: --validate needs ground truth (gt_* columns)"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
 }
 
 TEST(CliNavdata, DecodePrintsOneJsonLinePerPacketAndRefusesABadOne) {

@@ -19,7 +19,7 @@ namespace {
 struct TuneCommands {
   std::string cmdline;
   CLI::App* tune = nullptr;
-  std::vector<std::string> tune_logs;
+  std::vector<std::string> tune_logs, validate_logs;
   std::string tune_params, tune_out, tune_objective = "truth";
   tuning::FilterTuningOptions tfo;
   CLI::App* tfilter = nullptr;
@@ -38,6 +38,7 @@ void TuneCommands::add(CLI::App& app) {
   tfilter->add_option("--out", tune_out, "parameter file to write (atomically): --params with its filter section tuned")->required();
   tfilter->add_option("--objective", tune_objective, "truth (RMSE against gt_* columns) or nll (innovations' likelihood)")
       ->capture_default_str();
+  tfilter->add_option("--validate", validate_logs, "held-out flight logs with truth: the filter before and after, scored on them");
   tfilter->add_option("--algorithm", tfo.algorithm, "NLopt derivative-free algorithm")->capture_default_str();
   tfilter->add_option("--max-evals", tfo.max_evaluations, "largest number of candidates")->capture_default_str();
   tfilter->add_option("--consistency-weight", tfo.consistency_weight,
@@ -49,6 +50,9 @@ void TuneCommands::add(CLI::App& app) {
     Params p = read_params(tune_params);
     std::vector<InputRecord> inputs{hashed_input(tune_params)};
     const std::vector<FlightLog> logs = read_hashed_logs(tune_logs, inputs);
+    const std::vector<FlightLog> held_out = read_hashed_logs(validate_logs, inputs);
+    for (const FlightLog& l : held_out)
+      if (!l.groups.gt) throw InputError(l.source + ": --validate needs ground truth (gt_* columns) to score the filter on");
     ensure_parent_dir(tune_out);
     const auto r = tuning::tune_filter(logs, p, tfo);
     auto line = [](const char* name, const tuning::ReplayFigures& f) {
@@ -56,7 +60,9 @@ void TuneCommands::add(CLI::App& app) {
       o << name << ": ";
       if (f.has_truth)
         o << "position RMSE " << fmt(f.position_rmse, 4) << " m, z " << fmt(f.z_rmse, 4) << " m, yaw " << fmt(f.yaw_rmse, 4)
-          << " rad; NEES mean " << fmt(f.nees.mean, 2) << " (95 % band " << fmt(f.nees.mean_lo, 2) << "-" << fmt(f.nees.mean_hi, 2)
+          << " rad; less their means z " << fmt(f.z_rmse_unbiased, 4) << " m, yaw " << fmt(f.yaw_rmse_unbiased, 4) << " rad; velocity "
+          << fmt(f.velocity_rmse, 4) << " m/s (the navdata's own: z " << fmt(f.navdata_z_rmse, 4) << " m, " << fmt(f.navdata_z_rmse_unbiased, 4)
+          << " less its mean, velocity " << fmt(f.navdata_velocity_rmse, 4) << " m/s); NEES mean " << fmt(f.nees.mean, 2) << " (95 % band " << fmt(f.nees.mean_lo, 2) << "-" << fmt(f.nees.mean_hi, 2)
           << ", " << fmt(100 * f.nees.share_in_band, 1) << " % of samples in band); ";
       o << "navdata NIS mean " << fmt(f.nav_nis.mean, 2) << " (band " << fmt(f.nav_nis.mean_lo, 2) << "-" << fmt(f.nav_nis.mean_hi, 2)
         << ", " << fmt(100 * f.nav_nis.share_in_band, 1) << " % in band; z " << fmt(f.nav_z_nis.mean, 2) << " of 1, yaw and velocity "
@@ -69,17 +75,20 @@ void TuneCommands::add(CLI::App& app) {
       o << "; nll " << fmt(f.nll, 4) << "\n";
       return o.str();
     };
+    std::optional<tuning::Validation> v;
+    if (!held_out.empty()) v = tuning::validate_filter(held_out, p, r);
     p.filter = r.tuned;
     p.meta = new_meta(cmdline, inputs);
-    p.meta.figures = tuning::meta_figures(r, tfo);
+    p.meta.figures = tuning::meta_figures(r, tfo, v);
     for (const auto& h : r.held) {
       std::cerr << "tune filter: " << h << " kept at its value: no log holds a visual fix to observe it\n";
       p.meta.warnings.push_back(h + " not tuned: no visual fix in the logs");
     }
     write_params(tune_out, p);
-    std::cout << line("before", r.before) << line("after", r.after) << "objective " << tune_objective << ": "
-              << fmt(r.cost_before, 5) << " -> " << fmt(r.cost_after, 5) << " in " << r.evaluations << " candidates, " << r.replays << " replays ("
-              << tfo.algorithm << "); wrote " << tune_out << "\n";
+    std::cout << line("before", r.before) << line("after", r.after);
+    if (v) std::cout << line("held out, before", v->before) << line("held out, after", v->after);
+    std::cout << "objective " << tune_objective << ": " << fmt(r.cost_before, 5) << " -> " << fmt(r.cost_after, 5) << " in "
+              << r.evaluations << " candidates, " << r.replays << " replays (" << tfo.algorithm << "); wrote " << tune_out << "\n";
   });
 
   tgains = tune->add_subcommand("gains", "Tune kp and kd in closed-loop simulation over missions and seeds");

@@ -92,7 +92,7 @@ ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const 
   out.has_truth = !logs.empty();
   for (const auto& l : logs) out.has_truth = out.has_truth && l.groups.gt;
   Acc nav{4}, fix{2}, nees{8}, nav_z{1}, nav_planar{3};
-  double se_pos = 0, se_z = 0, se_yaw = 0, nll = 0;
+  double se_pos = 0, se_z = 0, se_yaw = 0, sum_z = 0, sum_yaw = 0, se_vel = 0, se_nav_vel = 0, se_nav_z = 0, sum_nav_z = 0, nll = 0;
   std::size_t n = 0, updates = 0;
   const double log2pi = std::log(2.0 * std::numbers::pi);
   for (const FlightLog& log : logs) {
@@ -131,6 +131,13 @@ ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const 
         se_pos += e.head<2>().squaredNorm();
         se_z += e(kZ) * e(kZ);
         se_yaw += e(kPsi) * e(kPsi);
+        sum_yaw += e(kPsi);
+        sum_z += e(kZ);
+        sum_nav_z += r.nav.z - r.gt(kZ);
+        const Vec2 v_true_b = rotate_yaw<double>(-r.gt(kPsi), Vec2(r.gt(kXDot), r.gt(kYDot)));
+        se_vel += (rotate_yaw<double>(-x(kPsi), Vec2(x(kXDot), x(kYDot))) - v_true_b).squaredNorm();
+        se_nav_vel += (Vec2(r.nav.vx_b, r.nav.vy_b) - v_true_b).squaredNorm();
+        se_nav_z += (r.nav.z - r.gt(kZ)) * (r.nav.z - r.gt(kZ));
         nees.add(e.dot(kf.state().P.ldlt().solve(e)));
         ++n;
       }
@@ -140,7 +147,17 @@ ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const 
     out.position_rmse = std::sqrt(se_pos / static_cast<double>(n));
     out.z_rmse = std::sqrt(se_z / static_cast<double>(n));
     out.yaw_rmse = std::sqrt(se_yaw / static_cast<double>(n));
+    const double dn = static_cast<double>(n);
+    // sqrt(mean(e^2) - mean(e)^2): the RMSE less the error's mean
+    auto unbiased = [&](double se, double sum) { return std::sqrt(std::max(0.0, se / dn - (sum / dn) * (sum / dn))); };
+    out.yaw_rmse_unbiased = unbiased(se_yaw, sum_yaw);
+    out.z_rmse_unbiased = unbiased(se_z, sum_z);
+    out.navdata_z_rmse_unbiased = unbiased(se_nav_z, sum_nav_z);
+    out.velocity_rmse = std::sqrt(se_vel / static_cast<double>(n));
+    out.navdata_velocity_rmse = std::sqrt(se_nav_vel / static_cast<double>(n));
+    out.navdata_z_rmse = std::sqrt(se_nav_z / static_cast<double>(n));
   }
+  out.has_fixes = fix.get().n > 0;
   out.nll = updates ? nll / static_cast<double>(updates) : 0.0;
   out.nav_nis = nav.get();
   out.fix_nis = fix.get();
@@ -161,6 +178,7 @@ double planar_consistency_penalty(const ReplayFigures& r) {
 
 double cost(const ReplayFigures& r, Objective o, double consistency_weight) {
   if (o == Objective::kNll) return r.nll;
+  if (!r.has_fixes) return 1.0 * r.velocity_rmse + r.z_rmse_unbiased + 1.0 * r.yaw_rmse_unbiased;  // m/s at 1 s, m, rad at 1 m/rad
   return r.position_rmse + r.z_rmse + 1.0 * r.yaw_rmse  // m, m, rad at 1 m/rad
          + consistency_weight * planar_consistency_penalty(r);
 }
@@ -265,11 +283,32 @@ FilterTuningResult tune_filter(const std::vector<FlightLog>& logs, const Params&
   return res;
 }
 
-std::vector<std::pair<std::string, double>> meta_figures(const FilterTuningResult& r, const FilterTuningOptions& o) {
+Validation validate_filter(const std::vector<FlightLog>& logs, const Params& p, const FilterTuningResult& r) {
+  Params tuned = p;
+  tuned.filter = r.tuned;
+  return {replay(logs, p, estimation::EstimatorOptions{}), replay(logs, tuned, estimation::EstimatorOptions{})};
+}
+
+std::vector<std::pair<std::string, double>> meta_figures(const FilterTuningResult& r, const FilterTuningOptions& o,
+                                                         const std::optional<Validation>& held_out) {
   auto f = tuning_figures(r.evaluations, r.cost_before, r.cost_after);
   if (o.objective == Objective::kTruth) f.emplace_back("consistency_weight", o.consistency_weight);
   f.emplace_back("navdata_nis_mean_after", r.after.nav_nis.mean);
   f.emplace_back("fix_nis_mean_after", r.after.fix_nis.mean);
+  auto rmses = [&](const std::string& prefix, const ReplayFigures& before, const ReplayFigures& after) {
+    if (!before.has_truth) return;
+    f.emplace_back(prefix + "z_rmse_before", before.z_rmse);
+    f.emplace_back(prefix + "z_rmse_after", after.z_rmse);
+    f.emplace_back(prefix + "z_error_std_before", before.z_rmse_unbiased);
+    f.emplace_back(prefix + "z_error_std_after", after.z_rmse_unbiased);
+    f.emplace_back(prefix + "velocity_rmse_before", before.velocity_rmse);
+    f.emplace_back(prefix + "velocity_rmse_after", after.velocity_rmse);
+    f.emplace_back(prefix + "navdata_z_rmse", before.navdata_z_rmse);
+    f.emplace_back(prefix + "navdata_z_error_std", before.navdata_z_rmse_unbiased);
+    f.emplace_back(prefix + "navdata_velocity_rmse", before.navdata_velocity_rmse);
+  };
+  rmses("", r.before, r.after);
+  if (held_out) rmses("validate_", held_out->before, held_out->after);
   for (const auto& v : filter_tuning_values()) {
     f.emplace_back(std::string("bound_lo_") + v.name, v.lo);
     f.emplace_back(std::string("bound_hi_") + v.name, v.hi);

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -29,9 +30,22 @@ struct Consistency {
 /// What one replay of the logs gives.
 struct ReplayFigures {
   bool has_truth = false;
+  bool has_fixes = false;      ///< some log holds a visual fix
   double position_rmse = 0.0;  ///< m, horizontal, against gt_x, gt_y
   double z_rmse = 0.0;         ///< m
   double yaw_rmse = 0.0;       ///< rad
+  /// rad, the yaw error less its mean: without fixes the filter's heading is the navdata's, whose
+  /// zero is not the truth's.
+  double yaw_rmse_unbiased = 0.0;
+  /// m, the z error less its mean: motion capture's zero is not the sonar's (its markers ride on
+  /// top of the drone).
+  double z_rmse_unbiased = 0.0;
+  /// m/s, horizontal velocity, each in its own body frame (the estimate's turned by its heading,
+  /// the truth's by the true one): no heading's zero enters it.
+  double velocity_rmse = 0.0;
+  /// The navdata's own error, what dead reckoning flies on: its body velocities (m/s) and its
+  /// altitude (m) against the truth.
+  double navdata_velocity_rmse = 0.0, navdata_z_rmse = 0.0, navdata_z_rmse_unbiased = 0.0;
   double nll = 0.0;            ///< negative log-likelihood of every innovation, per update
   Consistency nav_nis, fix_nis, nees;  ///< NEES over the 8 states, with truth
   /// nav_nis split into its z row (1 dof, the vertical block) and its yaw and velocity rows (3
@@ -104,14 +118,24 @@ BlockScales consistency_scales(const ReplayFigures& r);
 FilterParams scaled(FilterParams f, const BlockScales& s);
 
 /// Cost of a replay: truth, position RMSE + z RMSE + 1 m/rad x yaw RMSE + consistency_weight x the
-/// planar consistency penalty; nll, the mean negative log-likelihood.
+/// planar consistency penalty; without fixes (the position dead reckoning, in a frame of its own)
+/// 1 s x velocity RMSE + the unbiased z RMSE + 1 m/rad x the unbiased yaw RMSE; nll, the mean negative
+/// log-likelihood.
 double cost(const ReplayFigures& r, Objective o, double consistency_weight);
 
 /// Tunes p.filter's standard deviations (filter_tuning_values()) from p.filter's.
 FilterTuningResult tune_filter(const std::vector<FlightLog>& logs, const Params& p, const FilterTuningOptions& o);
 
+/// Held-out flights replayed with the filter before and after tuning.
+struct Validation {
+  ReplayFigures before, after;
+};
+Validation validate_filter(const std::vector<FlightLog>& logs, const Params& p, const FilterTuningResult& r);
+
 /// What a tuned file's `meta` records: candidates, the objective before and after, the
-/// consistency weight (truth), the mean NIS after, and the bounds.
-std::vector<std::pair<std::string, double>> meta_figures(const FilterTuningResult& r, const FilterTuningOptions& o);
+/// consistency weight (truth), the mean NIS after, the RMSEs before and after (with truth) and
+/// the navdata's own, the same on held-out flights when given, and the bounds.
+std::vector<std::pair<std::string, double>> meta_figures(const FilterTuningResult& r, const FilterTuningOptions& o,
+                                                         const std::optional<Validation>& v = std::nullopt);
 
 }  // namespace colibri::tuning

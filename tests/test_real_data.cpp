@@ -1,6 +1,7 @@
-// Identification on the real pulse runs of ../shared/fixtures/ardrone/pulses (the neroUFV lab's
-// AR.Drone 2.0, one PCMD channel each, 12 s at about 30 Hz, OptiTrack), imported with the shipped
-// map. Skipped, saying so, where the fixtures are not.
+// Real AR.Drone 2.0 data in every stage, imported with the shipped maps: identification on the
+// pulse runs of ../shared/fixtures/ardrone/pulses (the neroUFV lab's, one PCMD channel each, 12 s
+// at about 30 Hz, OptiTrack), the filter on the tud-cor hover flights of .../flights (navdata at
+// 200 Hz, OptiTrack on a clock of its own). Skipped, saying so, where the fixtures are not.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -9,15 +10,17 @@
 
 #include "colibri/ident/identify.hpp"
 #include "colibri/importers/table.hpp"
+#include "colibri/tuning/filter_tuning.hpp"
 #include "test_helpers.hpp"
 
 namespace colibri {
 namespace {
 
+std::filesystem::path map_path(const char* name) { return std::filesystem::path(COLIBRI_SOURCE_DIR) / "datasets/maps" / name; }
+
 // The runs by the channel they pulse.
 std::map<std::string, FlightLog> pulse_runs(const std::filesystem::path& fx) {
-  const importers::TableMap map = importers::read_map(std::filesystem::path(COLIBRI_SOURCE_DIR) / "datasets/maps/neroufv_pulse.yaml",
-                                                      importers::TableMap::Role::kLog);
+  const importers::TableMap map = importers::read_map(map_path("neroufv_pulse.yaml"), importers::TableMap::Role::kLog);
   std::map<std::string, FlightLog> out;
   for (const auto& entry : std::filesystem::directory_iterator(fx / "pulses"))
     for (const char* channel : {"gaz", "pitch", "roll", "yaw"})
@@ -83,6 +86,39 @@ TEST(IdentReal, TheFourRunsTogetherIdentifyEveryAxis) {
   EXPECT_NEAR(r.model.K(2), 5.8, 0.5);
   EXPECT_NEAR(r.model.K(4) / r.model.K(5), 0.87, 0.04);
   EXPECT_TRUE(ident::refusal_reasons(r, std::nullopt).empty());
+}
+
+// A tud-cor hover flight with its OptiTrack as gt_*, the clocks lined up by altitude.
+FlightLog hover_flight(const std::filesystem::path& fx, const std::string& name, const char* nav_map, const char* truth_map) {
+  using namespace importers;
+  const Mapped nav = apply_map(read_table(fx / "flights" / (name + "_ardrone_navdata.csv")), read_map(map_path(nav_map), TableMap::Role::kLog));
+  const Mapped truth =
+      apply_map(read_table(fx / "flights" / (name + "_optitrack.csv")), read_map(map_path(truth_map), TableMap::Role::kTruth));
+  const FlightLog log = to_log(nav);
+  return add_truth(log, truth, align_altitude(log, truth, 10.0, 0.9).offset_s);
+}
+
+TEST(FilterReal, TunedOnOneHoverFlightItBeatsTheNavdataOnTheOther) {
+  const auto fx = colibri::testing::fixtures_dir();
+  if (fx.empty()) GTEST_SKIP() << "no ../shared/fixtures/ardrone: the real flights are not here";
+  // GIVEN the 63 s flight to tune on, and the 18.5 s one, which turns twice, held out
+  const FlightLog train = hover_flight(fx, "expData10_29_25", "tudcor_navdata_m.yaml", "tudcor_optitrack.yaml");
+  const FlightLog held_out = hover_flight(fx, "expData7_24_8", "tudcor_navdata_mm.yaml", "tudcor_optitrack_7_24_8.yaml");
+  // WHEN the filter (navdata only: no fixes, no commands) is tuned against the truth
+  const Params p = read_params(std::filesystem::path(COLIBRI_SOURCE_DIR) / "datasets/ardrone_model.yaml");
+  const tuning::FilterTuningResult r = tuning::tune_filter({train}, p, tuning::FilterTuningOptions{});
+  const tuning::Validation v = tuning::validate_filter({held_out}, p, r);
+  // THEN on the held-out flight its velocity beats the untuned filter's and the navdata's own
+  EXPECT_LT(v.after.velocity_rmse, v.before.velocity_rmse);
+  EXPECT_LT(v.after.velocity_rmse, v.after.navdata_velocity_rmse);
+  EXPECT_LT(r.after.velocity_rmse, 0.85 * r.after.navdata_velocity_rmse);  // on its own flight by much more
+  // and its height (less motion capture's offset) beats the untuned filter's and is the sonar's:
+  // the sonar's error is slow, and nothing else measures the height
+  EXPECT_LT(v.after.z_rmse_unbiased, v.before.z_rmse_unbiased);
+  EXPECT_NEAR(v.after.z_rmse_unbiased / v.after.navdata_z_rmse_unbiased, 1.0, 0.01);
+  // and the figures say they come from a flight with truth but no fixes
+  EXPECT_TRUE(v.after.has_truth);
+  EXPECT_FALSE(v.after.has_fixes);
 }
 
 }  // namespace
