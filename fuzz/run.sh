@@ -9,8 +9,8 @@ seconds=${1:-60}
 build=build/fuzz
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang \
   -DCOLIBRI_FUZZ=ON -DCOLIBRI_TESTS=OFF -DCOLIBRI_BENCH=OFF >/dev/null
-targets=(navdata pave at params mission log pcap import)
-cmake --build "$build" -j "$(nproc)" --target "${targets[@]/#/fuzz_}"
+targets=(navdata pave at params mission log pcap import mat)
+cmake --build "$build" -j "$(nproc)" --target "${targets[@]/#/fuzz_}" mat_seed
 fixtures=../shared/fixtures/ardrone
 seed() {  # seed NAME FILES...: a fresh corpus directory for NAME with copies of FILES
   local dir="$build/corpus/$1"
@@ -56,7 +56,7 @@ run() {  # run NAME CORPUS [libFuzzer flags]
   local name=$1 corpus=$2
   shift 2
   echo "fuzz/run.sh: fuzz_$name for $seconds s" >&2
-  ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+  ASAN_OPTIONS=detect_leaks=1${ASAN_EXTRA:+:$ASAN_EXTRA} UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
     "$build/fuzz/fuzz_$name" -max_total_time="$seconds" -print_final_stats=1 -artifact_prefix="$build/fuzz_$name-" "$@" "$corpus"
 }
 run navdata "$(seed navdata "${navdata_seeds[@]}")" -max_len=4096
@@ -71,3 +71,10 @@ import_dir=$(seed import)
 if [ -d "$fixtures/pulses" ]; then for f in "$fixtures"/pulses/*.csv; do head -n 30 "$f" >"$import_dir/$(basename "$f")"; done; fi
 printf 'schema: colibri-map/1\ntime: {column: ms, scale: 0.001}\ncolumns:\n  vx: {column: a}\n  vy: {derivative: vx, window: 0.1}\n  z: {column: h, offset: 0.1}\n  roll: {constant: 0}\n  pitch: {constant: 0}\n  yaw: {column: a}\n%%%%\nms,a,h\n0,0.1,1\n20,0.2,1.1\n40,0.1,1.2\n' >"$import_dir/map_and_table"
 run import "$import_dir" -max_len=8192
+# MATLAB files, from a v5 seed (a v7.3 file is HDF5, read by libhdf5 behind matio). matio sizes
+# its buffers by the file's own headers: a 4 KB file can ask for 8 GB, which a real machine's
+# overcommit grants lazily and matio then gives back with an error. Here an allocation over 1 GB
+# fails instead, as under `ulimit -v`, so that the fuzzer looks for what goes wrong after it.
+mat_dir=$(seed mat)
+"$build/fuzz/mat_seed" "$mat_dir/seed_v5.mat" 5
+ASAN_EXTRA=allocator_may_return_null=1:max_allocation_size_mb=1024 run mat "$mat_dir" -max_len=4096 -malloc_limit_mb=2048

@@ -86,7 +86,9 @@ colibri_test(test_video_vision test_video_vision.cpp)
 target_link_libraries(test_video_vision PRIVATE colibri::ardrone colibri::sim colibri::vision colibri::missions colibri::core)
 
 colibri_test(test_importers test_importers.cpp)
-target_link_libraries(test_importers PRIVATE colibri::importers colibri::core)
+pkg_check_modules(TEST_MATIO REQUIRED IMPORTED_TARGET matio)
+target_link_libraries(test_importers PRIVATE colibri::importers colibri::core PkgConfig::TEST_MATIO)
+add_dependencies(test_importers colibri)
 
 colibri_test(test_real_data test_real_data.cpp LABELS no-sanitizer)
 target_link_libraries(test_real_data PRIVATE colibri::ident colibri::tuning colibri::importers colibri::core)

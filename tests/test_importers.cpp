@@ -1,7 +1,9 @@
 // CSV tables under a column map into flight logs; two clocks lined up by altitude; the shipped maps
 // on the real fixtures.
 #include <gtest/gtest.h>
+#include <matio.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <numbers>
@@ -125,6 +127,130 @@ TEST(Importers, BadTablesAndMapsNameThePlace) {
 
 // A log whose z is a take-off and a wander, and a truth of the same motion on a clock 0.237 s
 // behind, sampled at other times.
+// nav_table's numbers as a lab's MATLAB script would save them: a row vector of times, a matrix
+// with one column per series, and the command as single precision in a struct.
+void write_nav_mat(const std::filesystem::path& path, mat_ft version) {
+  constexpr std::size_t n = 101;
+  std::vector<double> t(n), state(4 * n);
+  std::vector<float> pitch(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double ti = 0.02 * static_cast<double>(i);
+    t[i] = 1000.0 * ti;
+    const double row[4] = {0.3 * ti, -0.1 * ti, 1.5, std::remainder(3.0 + 0.2 * ti, 2.0 * std::numbers::pi)};
+    for (std::size_t c = 0; c < 4; ++c) state[i + c * n] = row[c];  // column-major
+    pitch[i] = i < 50 ? 0.25f : -0.25f;
+  }
+  mat_t* mat = Mat_CreateVer(path.c_str(), nullptr, version);
+  ASSERT_NE(mat, nullptr);
+  std::size_t row_dims[2] = {1, n}, state_dims[2] = {n, 4}, one[2] = {1, 1};
+  matvar_t* vt = Mat_VarCreate("t_ms", MAT_C_DOUBLE, MAT_T_DOUBLE, 2, row_dims, t.data(), 0);
+  matvar_t* vs = Mat_VarCreate("state", MAT_C_DOUBLE, MAT_T_DOUBLE, 2, state_dims, state.data(), 0);
+  const char* fields[2] = {"pitch", nullptr};
+  matvar_t* lab = Mat_VarCreateStruct2("lab", 2, one, fields);
+  Mat_VarSetStructFieldByName(lab, "pitch", 0, Mat_VarCreate(nullptr, MAT_C_SINGLE, MAT_T_SINGLE, 2, row_dims, pitch.data(), 0));
+  for (matvar_t* v : {vt, vs, lab}) {
+    EXPECT_EQ(Mat_VarWrite(mat, v, MAT_COMPRESSION_NONE), 0);
+    Mat_VarFree(v);
+  }
+  Mat_Close(mat);
+}
+
+constexpr const char* kNavMatMap = R"map(schema: colibri-map/1
+time: {column: t_ms, scale: 0.001}
+columns:
+  u_vx: {column: lab.pitch, scale: -1}
+  u_vy: {constant: 0}
+  u_z: {constant: 0}
+  u_yaw: {constant: 0}
+  gt_x: {column: "state(:,1)"}
+  gt_y: {column: "state(:,2)"}
+  gt_z: {column: "state(:,3)", offset: -0.5}
+  gt_yaw: {column: "state(:,4)"}
+  gt_vx: {derivative: gt_x, window: 0.05}
+  gt_vy: {derivative: gt_y, window: 0.05}
+  gt_vz: {derivative: gt_z, window: 0.05}
+  gt_yawrate: {derivative: gt_yaw, window: 0.05}
+  vx: {body: x, world: [gt_vx, gt_vy], yaw: gt_yaw}
+  vy: {body: y, world: [gt_vx, gt_vy], yaw: gt_yaw}
+  z: {column: "state(:,3)"}
+  roll: {constant: 0}
+  pitch: {constant: 0}
+  yaw: {column: "state(:,4)"}
+)map";
+
+TEST(Importers, AMatlabFileV5OrV73GivesWhatTheSameNumbersInACsvGive) {
+  TempDir dir;
+  write_text(dir / "t.csv", nav_table());
+  write_text(dir / "m.yaml", kNavMap);
+  write_text(dir / "mat.yaml", kNavMatMap);
+  const Mapped from_csv = apply_map(read_table(dir / "t.csv"), read_map(dir / "m.yaml", TableMap::Role::kLog));
+  const TableMap mat_map = read_map(dir / "mat.yaml", TableMap::Role::kLog);
+  for (const auto& [name, version] : {std::pair{"v5.mat", MAT_FT_MAT5}, std::pair{"v73.mat", MAT_FT_MAT73}}) {
+    write_nav_mat(dir / name, version);
+    // v7.3 is HDF5 behind a 512-byte MATLAB header: the file is the format it says.
+    EXPECT_EQ(colibri::testing::read_text(dir / name).substr(512, 4) == "\x89HDF", version == MAT_FT_MAT73) << name;
+    const Table table = read_source(dir / name, mat_map);
+    ASSERT_EQ(table.rows(), 101u) << name;
+    EXPECT_EQ(table.lines.back(), 101u);  // a sample's place is its index
+    const Mapped from_mat = apply_map(table, mat_map);
+    ASSERT_EQ(from_mat.t.size(), from_csv.t.size());
+    for (std::size_t i = 0; i < from_csv.t.size(); ++i) EXPECT_NEAR(from_mat.t[i], from_csv.t[i], 1e-12) << name << " row " << i;
+    for (const char* target : {"u_vx", "gt_x", "gt_y", "gt_z", "gt_yaw", "vx", "vy", "z", "yaw"}) {
+      const std::vector<double>& a = *from_mat.get(target);
+      const std::vector<double>& b = *from_csv.get(target);
+      for (std::size_t i = 0; i < a.size(); ++i) ASSERT_NEAR(a[i], b[i], 1e-9) << name << " " << target << " row " << i;
+    }
+    EXPECT_EQ(to_log(from_mat).rows.size(), 101u);
+  }
+}
+
+TEST(Importers, ABadMatlabFileOrMapNamesTheVariableAndTheMapsLine) {
+  TempDir dir;
+  write_nav_mat(dir / "lab.mat", MAT_FT_MAT5);
+  auto error_with = [&](const std::string& from, const std::string& to) {
+    std::string text = kNavMatMap;
+    text.replace(text.find(from), from.size(), to);
+    write_text(dir / "bad.yaml", text);
+    const TableMap map = read_map(dir / "bad.yaml", TableMap::Role::kLog);
+    return error_of([&] { apply_map(read_source(dir / "lab.mat", map), map); });
+  };
+  const std::string mat = (dir / "lab.mat").string(), yaml = (dir / "bad.yaml").string();
+  EXPECT_EQ(error_with("lab.pitch", "pitch_cmd"), mat + ": no variable 'pitch_cmd' (" + yaml + ":4); it holds t_ms, state, lab");
+  EXPECT_EQ(error_with("lab.pitch", "lab.roll"), mat + ": lab has no field 'roll' (" + yaml + ":4)");
+  EXPECT_EQ(error_with("lab.pitch", "t_ms.x"), mat + ": t_ms is not a struct, so it has no field 'x' (" + yaml + ":4)");
+  EXPECT_EQ(error_with("\"state(:,1)\"", "state"),
+            mat + ": state is a 101x4 matrix: name its column, state(:,k), or its row, state(k,:) (" + yaml + ":8)");
+  EXPECT_EQ(error_with("state(:,2)", "state(:,5)"), mat + ": state has 4 columns, not 5 (" + yaml + ":9)");
+  EXPECT_EQ(error_with("state(:,2)", "state(2,:)"), mat + ": state(2,:) has 4 samples, t_ms 101: every series must be as long (" + yaml + ":9)");
+  EXPECT_EQ(error_with("state(:,2)", "state(:,x)"), yaml + ":9: 'state(:,x)': the index must be a whole number from 1");
+  write_text(dir / "text.mat", "t,a\n0,1\n");  // a CSV named .mat
+  write_text(dir / "ok.yaml", kNavMatMap);
+  const TableMap map = read_map(dir / "ok.yaml", TableMap::Role::kLog);
+  EXPECT_EQ(error_of([&] { read_source(dir / "text.mat", map); }), (dir / "text.mat").string() + ": cannot read it as a MATLAB file (v5, v7 or v7.3)");
+}
+
+TEST(Importers, ImportingAMatlabFileSaysWhatItReadOrWritesNothing) {
+  TempDir dir;
+  write_nav_mat(dir / "lab.mat", MAT_FT_MAT73);
+  write_text(dir / "ok.yaml", kNavMatMap);
+  const auto out = dir / "log.csv";
+  auto r = colibri::testing::run_colibri("import " + (dir / "lab.mat").string() + " --map " + (dir / "ok.yaml").string() + " --out " + out.string(),
+                                         dir.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out.rfind("101 rows of " + (dir / "lab.mat").string() + ", 0.000-2.000 s at 50.0 Hz", 0), 0u) << r.out;
+  EXPECT_EQ(read_log(out).rows.size(), 101u);
+  std::filesystem::remove(out);
+  std::string text = kNavMatMap;
+  text.replace(text.find("lab.pitch"), 9, "lab.roll");
+  write_text(dir / "bad.yaml", text);
+  r = colibri::testing::run_colibri("import " + (dir / "lab.mat").string() + " --map " + (dir / "bad.yaml").string() + " --out " + out.string(),
+                                    dir.path());
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.err.find("lab.mat: lab has no field 'roll' ("), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
 TEST(Importers, LinesUpTwoClocksByAltitude) {
   auto height = [](double t) { return t < 2.0 ? 0.0 : 0.8 * (1.0 - std::exp(-(t - 2.0))) + 0.03 * std::sin(2.1 * t); };
   FlightLog log;

@@ -33,14 +33,14 @@ void ImportCommands::import_table() {
   if (!truth_file.empty() && truth_map_file.empty()) throw InputError("import: --truth needs --truth-map");
   if (import->count("--align") && !(align_max_s > 0.0 && align_max_s <= 600.0))
     throw InputError("import: --align must be in (0, 600] s");
-  const importers::Mapped m = importers::apply_map(importers::read_table(capture_file),
-                                                   importers::read_map(map_file, importers::TableMap::Role::kLog));
+  const importers::TableMap log_map = importers::read_map(map_file, importers::TableMap::Role::kLog);
+  const importers::Mapped m = importers::apply_map(importers::read_source(capture_file, log_map), log_map);
   FlightLog log = importers::to_log(m);
   std::vector<std::string> notes = m.notes;
   if (!truth_file.empty()) {
     if (log.groups.gt) throw InputError("import: " + map_file + " maps gt_* already; leave out --truth");
-    const importers::Mapped truth = importers::apply_map(importers::read_table(truth_file),
-                                                         importers::read_map(truth_map_file, importers::TableMap::Role::kTruth));
+    const importers::TableMap truth_map = importers::read_map(truth_map_file, importers::TableMap::Role::kTruth);
+    const importers::Mapped truth = importers::apply_map(importers::read_source(truth_file, truth_map), truth_map);
     double offset = 0.0;
     if (import->count("--align")) {
       const importers::Alignment a = importers::align_altitude(log, truth, align_max_s, 0.9);
@@ -83,9 +83,9 @@ void ImportCommands::add(CLI::App& app) {
   import = app.add_subcommand("import",
                               "Turn a capture (tcpdump, Wireshark) of a session with an AR.Drone, or another tool's CSV under "
                               "a column map, into a flight log");
-  import->add_option("FILE", capture_file, "pcap file, or a CSV table with --map")->required();
-  auto* map = import->add_option("--map", map_file, "column map (colibri-map/1, docs/formats.md): FILE is a CSV table");
-  auto* truth = import->add_option("--truth", truth_file, "motion capture's CSV table, for the gt columns")->needs(map);
+  import->add_option("FILE", capture_file, "pcap file, or a CSV table or MATLAB .mat file with --map")->required();
+  auto* map = import->add_option("--map", map_file, "column map (colibri-map/1, docs/formats.md): FILE is a CSV table or a .mat");
+  auto* truth = import->add_option("--truth", truth_file, "motion capture's CSV table or .mat, for the gt columns")->needs(map);
   import->add_option("--truth-map", truth_map_file, "column map of the --truth table (its gt_* columns)")->needs(truth);
   import->add_option("--align", align_max_s,
                      "the truth's clock is another one: find its offset within +-S s by correlating the log's z with gt_z")

@@ -1,5 +1,5 @@
-// Other tools' logs into flight log v1: a numeric CSV table and a column map that says, per log
-// column, where it comes from (docs/formats.md, "Column maps").
+// Other tools' logs into flight log v1: a numeric CSV table or a MATLAB file and a column map that
+// says, per log column, where it comes from (docs/formats.md, "Column maps").
 #pragma once
 
 #include <array>
@@ -70,6 +70,18 @@ struct Mapped {
   std::vector<std::string> notes;              ///< one line per derived target: what and its lag
   const std::vector<double>* get(const std::string& target) const;
 };
+
+/// Whether a path names a MATLAB file (.mat, any case).
+bool is_mat_file(const std::filesystem::path& path);
+
+/// The series a map reads from a MATLAB file (v5, v7 or v7.3): each `column` a variable, a
+/// struct's field (VAR.field.sub) or a matrix's column VAR(:,k) or row VAR(k,:), k from 1, all as
+/// long as each other. A sample's place in later messages is its index from 1. Throws InputError
+/// naming the file, the variable and the map's line.
+Table read_mat(const std::filesystem::path& path, const TableMap& map);
+
+/// read_mat for a .mat, read_table otherwise.
+Table read_source(const std::filesystem::path& path, const TableMap& map);
 
 /// Applies the map. Throws InputError naming the table's file and line when time does not
 /// increase or a value comes out not finite, and the map's file and line when a column it names
