@@ -155,34 +155,24 @@ void write_nav_mat(const std::filesystem::path& path, mat_ft version) {
   Mat_Close(mat);
 }
 
-constexpr const char* kNavMatMap = R"map(schema: colibri-map/1
-time: {column: t_ms, scale: 0.001}
-columns:
-  u_vx: {column: lab.pitch, scale: -1}
-  u_vy: {constant: 0}
-  u_z: {constant: 0}
-  u_yaw: {constant: 0}
-  gt_x: {column: "state(:,1)"}
-  gt_y: {column: "state(:,2)"}
-  gt_z: {column: "state(:,3)", offset: -0.5}
-  gt_yaw: {column: "state(:,4)"}
-  gt_vx: {derivative: gt_x, window: 0.05}
-  gt_vy: {derivative: gt_y, window: 0.05}
-  gt_vz: {derivative: gt_z, window: 0.05}
-  gt_yawrate: {derivative: gt_yaw, window: 0.05}
-  vx: {body: x, world: [gt_vx, gt_vy], yaw: gt_yaw}
-  vy: {body: y, world: [gt_vx, gt_vy], yaw: gt_yaw}
-  z: {column: "state(:,3)"}
-  roll: {constant: 0}
-  pitch: {constant: 0}
-  yaw: {column: "state(:,4)"}
-)map";
+// kNavMap with the .mat's names for its columns.
+std::string nav_mat_map() {
+  std::string m = kNavMap;
+  for (const auto& [from, to] : {std::pair<std::string, std::string>{"column: time_ms", "column: t_ms"},
+                                 {"column: pitch_cmd", "column: lab.pitch"},
+                                 {"column: px", "column: \"state(:,1)\""},
+                                 {"column: py", "column: \"state(:,2)\""},
+                                 {"column: pz", "column: \"state(:,3)\""},
+                                 {"column: heading", "column: \"state(:,4)\""}})
+    for (std::size_t at = m.find(from); at != std::string::npos; at = m.find(from, at + to.size())) m.replace(at, from.size(), to);
+  return m;
+}
 
 TEST(Importers, AMatlabFileV5OrV73GivesWhatTheSameNumbersInACsvGive) {
   TempDir dir;
   write_text(dir / "t.csv", nav_table());
   write_text(dir / "m.yaml", kNavMap);
-  write_text(dir / "mat.yaml", kNavMatMap);
+  write_text(dir / "mat.yaml", nav_mat_map());
   const Mapped from_csv = apply_map(read_table(dir / "t.csv"), read_map(dir / "m.yaml", TableMap::Role::kLog));
   const TableMap mat_map = read_map(dir / "mat.yaml", TableMap::Role::kLog);
   for (const auto& [name, version] : {std::pair{"v5.mat", MAT_FT_MAT5}, std::pair{"v73.mat", MAT_FT_MAT73}}) {
@@ -208,7 +198,7 @@ TEST(Importers, ABadMatlabFileOrMapNamesTheVariableAndTheMapsLine) {
   TempDir dir;
   write_nav_mat(dir / "lab.mat", MAT_FT_MAT5);
   auto error_with = [&](const std::string& from, const std::string& to) {
-    std::string text = kNavMatMap;
+    std::string text = nav_mat_map();
     text.replace(text.find(from), from.size(), to);
     write_text(dir / "bad.yaml", text);
     const TableMap map = read_map(dir / "bad.yaml", TableMap::Role::kLog);
@@ -224,7 +214,7 @@ TEST(Importers, ABadMatlabFileOrMapNamesTheVariableAndTheMapsLine) {
   EXPECT_EQ(error_with("state(:,2)", "state(2,:)"), mat + ": state(2,:) has 4 samples, t_ms 101: every series must be as long (" + yaml + ":9)");
   EXPECT_EQ(error_with("state(:,2)", "state(:,x)"), yaml + ":9: 'state(:,x)': the index must be a whole number from 1");
   write_text(dir / "text.mat", "t,a\n0,1\n");  // a CSV named .mat
-  write_text(dir / "ok.yaml", kNavMatMap);
+  write_text(dir / "ok.yaml", nav_mat_map());
   const TableMap map = read_map(dir / "ok.yaml", TableMap::Role::kLog);
   EXPECT_EQ(error_of([&] { read_source(dir / "text.mat", map); }), (dir / "text.mat").string() + ": cannot read it as a MATLAB file (v5, v7 or v7.3)");
 }
@@ -232,7 +222,7 @@ TEST(Importers, ABadMatlabFileOrMapNamesTheVariableAndTheMapsLine) {
 TEST(Importers, ImportingAMatlabFileSaysWhatItReadOrWritesNothing) {
   TempDir dir;
   write_nav_mat(dir / "lab.mat", MAT_FT_MAT73);
-  write_text(dir / "ok.yaml", kNavMatMap);
+  write_text(dir / "ok.yaml", nav_mat_map());
   const auto out = dir / "log.csv";
   auto r = colibri::testing::run_colibri("import " + (dir / "lab.mat").string() + " --map " + (dir / "ok.yaml").string() + " --out " + out.string(),
                                          dir.path());
@@ -240,7 +230,7 @@ TEST(Importers, ImportingAMatlabFileSaysWhatItReadOrWritesNothing) {
   EXPECT_EQ(r.out.rfind("101 rows of " + (dir / "lab.mat").string() + ", 0.000-2.000 s at 50.0 Hz", 0), 0u) << r.out;
   EXPECT_EQ(read_log(out).rows.size(), 101u);
   std::filesystem::remove(out);
-  std::string text = kNavMatMap;
+  std::string text = nav_mat_map();
   text.replace(text.find("lab.pitch"), 9, "lab.roll");
   write_text(dir / "bad.yaml", text);
   r = colibri::testing::run_colibri("import " + (dir / "lab.mat").string() + " --map " + (dir / "bad.yaml").string() + " --out " + out.string(),
