@@ -11,7 +11,8 @@ cd "$(dirname "$0")"
 PACKAGES=(build-essential cmake ninja-build pkg-config
           libeigen3-dev libceres-dev libnlopt-cxx-dev libopencv-dev libgtest-dev libgmock-dev
           libyaml-cpp-dev libcli11-dev libbenchmark-dev libssl-dev gnuplot-nox
-          libavcodec-dev libavutil-dev libswscale-dev libpcap-dev libmatio-dev clang libclang-rt-14-dev)
+          libavcodec-dev libavutil-dev libswscale-dev libpcap-dev libmatio-dev
+          librosbag-storage-dev python3-rosbag clang libclang-rt-14-dev)
 JOBS=$(nproc)
 
 log() { printf '[run.sh] %s\n' "$*" >&2; }

@@ -4,7 +4,7 @@ add_library(colibri_apps src/cli.cpp src/common.cpp src/cmd_params.cpp src/cmd_l
   src/cmd_vision.cpp src/cmd_demo.cpp src/cmd_link.cpp src/marker_svg.cpp)
 add_library(colibri::apps ALIAS colibri_apps)
 target_include_directories(colibri_apps PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(colibri_apps PUBLIC colibri::flight PRIVATE colibri::emulator colibri::ardrone colibri::capture colibri::importers colibri::calibration colibri::tuning colibri::vision colibri::simflight colibri::flight colibri::missions colibri::ident colibri::report colibri::sim colibri::core CLI11::CLI11 opencv_imgcodecs)
+target_link_libraries(colibri_apps PUBLIC colibri::flight PRIVATE colibri::emulator colibri::ardrone colibri::capture colibri::importers colibri::rosbags colibri::calibration colibri::tuning colibri::vision colibri::simflight colibri::flight colibri::missions colibri::ident colibri::report colibri::sim colibri::core CLI11::CLI11 opencv_imgcodecs)
 colibri_target_defaults(colibri_apps)
 
 add_executable(colibri src/main.cpp)

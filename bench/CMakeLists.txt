@@ -25,3 +25,7 @@ target_compile_definitions(bench_tuning PRIVATE COLIBRI_SOURCE_DIR="${PROJECT_SO
 colibri_bench(bench_link bench_link.cpp)
 target_link_libraries(bench_link PRIVATE colibri::flight colibri::emulator colibri::ardrone colibri::missions colibri::core)
 target_compile_definitions(bench_link PRIVATE COLIBRI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+colibri_bench(bench_import bench_import.cpp)
+target_link_libraries(bench_import PRIVATE colibri::rosbags colibri::core)
+target_compile_definitions(bench_import PRIVATE COLIBRI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

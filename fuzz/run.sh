@@ -9,7 +9,7 @@ seconds=${1:-60}
 build=build/fuzz
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang \
   -DCOLIBRI_FUZZ=ON -DCOLIBRI_TESTS=OFF -DCOLIBRI_BENCH=OFF >/dev/null
-targets=(navdata pave at params mission log pcap import mat)
+targets=(navdata pave at params mission log pcap import mat bag)
 cmake --build "$build" -j "$(nproc)" --target "${targets[@]/#/fuzz_}" mat_seed
 fixtures=../shared/fixtures/ardrone
 seed() {  # seed NAME FILES...: a fresh corpus directory for NAME with copies of FILES
@@ -78,3 +78,12 @@ run import "$import_dir" -max_len=8192
 mat_dir=$(seed mat)
 "$build/fuzz/mat_seed" "$mat_dir/seed_v5.mat" 5
 ASAN_EXTRA=allocator_may_return_null=1:max_allocation_size_mb=1024 run mat "$mat_dir" -max_len=4096 -malloc_limit_mb=2048
+# ROS bags, by hand only (FUZZ_BAG=1): rosbag_storage 1.15 reads a chunk's index offsets and the
+# records inside a chunk without bounds, and a damaged bag crashes it within a few hundred runs
+# (docs/formats.md). colibri checks the top-level records' lengths before it; what lies inside a
+# chunk it cannot check without decompressing it as rosbag_storage does.
+if [ -n "${FUZZ_BAG:-}" ]; then
+  bag_dir=$(seed bag)
+  /usr/bin/python3 tests/write_ardrone_bag.py "$bag_dir/navdata.bag" 0.1 200
+  ASAN_EXTRA=allocator_may_return_null=1:max_allocation_size_mb=1024 run bag "$bag_dir" -max_len=16384 -malloc_limit_mb=2048
+fi

@@ -90,6 +90,10 @@ pkg_check_modules(TEST_MATIO REQUIRED IMPORTED_TARGET matio)
 target_link_libraries(test_importers PRIVATE colibri::importers colibri::core PkgConfig::TEST_MATIO)
 add_dependencies(test_importers colibri)
 
+colibri_test(test_rosbags test_rosbags.cpp)
+target_link_libraries(test_rosbags PRIVATE colibri::rosbags colibri::core)
+add_dependencies(test_rosbags colibri)
+
 colibri_test(test_real_data test_real_data.cpp LABELS no-sanitizer)
 target_link_libraries(test_real_data PRIVATE colibri::ident colibri::tuning colibri::importers colibri::core)
 

@@ -12,6 +12,7 @@
 #include "colibri/core/error.hpp"
 #include "colibri/core/log_trim.hpp"
 #include "colibri/importers/table.hpp"
+#include "colibri/rosbags/bag.hpp"
 
 namespace colibri::apps {
 namespace {
@@ -22,12 +23,20 @@ struct ImportCommands {
   std::string map_file, truth_file, truth_map_file;
   double align_max_s = 0.0;
   capture::CaptureOptions capture_opt;
+  rosbags::BagOptions bag_opt;
   int port_base = 0;
   LogTrim trim;
   CLI::App* import = nullptr;
   void add(CLI::App& app);
   void import_table();
+  void import_bag();
+  void write_and_say(FlightLog log, const std::vector<std::string>& notes);
 };
+
+void ImportCommands::import_bag() {
+  rosbags::BagImport b = rosbags::import_bag(capture_file, bag_opt);
+  write_and_say(std::move(b.log), b.notes);
+}
 
 void ImportCommands::import_table() {
   if (!truth_file.empty() && truth_map_file.empty()) throw InputError("import: --truth needs --truth-map");
@@ -53,6 +62,11 @@ void ImportCommands::import_table() {
     for (const LogRow& r : log.rows) with += r.has_gt ? 1 : 0;
     notes.push_back(std::to_string(with) + " of " + std::to_string(log.rows.size()) + " rows within the truth's span");
   }
+  write_and_say(std::move(log), notes);
+}
+
+// Trims, writes, and says in one line what was read: rows, span, rate, gaps; then the notes.
+void ImportCommands::write_and_say(FlightLog log, const std::vector<std::string>& notes) {
   const std::size_t read = log.rows.size();
   if (trim.from_s || trim.to_s || trim.excitation_only) log = trim_log(log, trim);
   if (log.rows.empty()) throw InputError("import: " + capture_file + ": no rows left after --from/--to");
@@ -81,9 +95,10 @@ void ImportCommands::import_table() {
 
 void ImportCommands::add(CLI::App& app) {
   import = app.add_subcommand("import",
-                              "Turn a capture (tcpdump, Wireshark) of a session with an AR.Drone, or another tool's CSV under "
-                              "a column map, into a flight log");
-  import->add_option("FILE", capture_file, "pcap file, or a CSV table or MATLAB .mat file with --map")->required();
+                              "Turn a capture (tcpdump, Wireshark) of a session with an AR.Drone, a ROS bag of ardrone_autonomy, "
+                              "or another tool's CSV or MATLAB file under a column map, into a flight log");
+  import->add_option("FILE", capture_file, "pcap file, ROS bag (.bag, ardrone_autonomy), or a CSV table or MATLAB .mat file with --map")
+      ->required();
   auto* map = import->add_option("--map", map_file, "column map (colibri-map/1, docs/formats.md): FILE is a CSV table or a .mat");
   auto* truth = import->add_option("--truth", truth_file, "motion capture's CSV table or .mat, for the gt columns")->needs(map);
   import->add_option("--truth-map", truth_map_file, "column map of the --truth table (its gt_* columns)")->needs(truth);
@@ -96,10 +111,17 @@ void ImportCommands::add(CLI::App& app) {
   import->add_option("--at-port", capture_opt.at_port, "UDP port the drone takes AT commands on")->capture_default_str()->excludes(base);
   import->add_option("--from", trim.from_s, "keep rows from this log time on, s");
   import->add_option("--to", trim.to_s, "keep rows up to this log time, s");
+  import->add_option("--navdata-topic", bag_opt.navdata_topic, "ROS bag: the ardrone_autonomy/Navdata topic")
+      ->capture_default_str()->excludes(map);
+  import->add_option("--cmd-topic", bag_opt.cmd_topic, "ROS bag: the geometry_msgs/Twist command topic")
+      ->capture_default_str()->excludes(map);
   import->add_flag("--excitation-only", trim.excitation_only,
                    "keep the rows from the first to the last non-zero command while the drone flies (no take-off, no landing)");
   import->callback([&] {
     if (!map_file.empty()) return import_table();
+    if (rosbags::is_bag_file(capture_file)) return import_bag();
+    if (import->count("--navdata-topic") || import->count("--cmd-topic"))
+      throw InputError("import: --navdata-topic and --cmd-topic are for a ROS bag (FILE.bag)");
     if (import->count("--port-base")) {
       if (port_base < 1 || port_base > 65533) throw InputError("import: --port-base must be in [1, 65533]");
       capture_opt.navdata_port = port_base;
