@@ -190,6 +190,7 @@ TEST(CliIdent, AClosedLoopMissionThatHoldsItsHeadingIdentifiesAllButYaw) {
   EXPECT_EQ(std::distance(std::sregex_iterator(r.err.begin(), r.err.end(), skipped), std::sregex_iterator()), 1) << r.err;
   EXPECT_NE(r.err.find("warning: not identified: yaw, whose constants (K7, K8) and delay are kept"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("its fit is no result"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find("warning: K8 "), std::string::npos) << r.err;  // the skipped fit's own warnings go with it
   const colibri::Params p = colibri::read_params(out), d = colibri::default_params();
   EXPECT_EQ(p.model->K(6), d.model->K(6));
   EXPECT_EQ(p.model->delay_s(3), d.model->delay_s(3));

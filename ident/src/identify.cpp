@@ -223,6 +223,9 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
     }
     res.identified[a] = false;
     skipped_any = true;
+    // Its fit's own warnings go with it.
+    const std::string k1 = "K" + std::to_string(2 * a + 1) + " ", k2 = "K" + std::to_string(2 * a + 2) + " ";
+    std::erase_if(res.warnings, [&](const std::string& w) { return w.rfind(k1, 0) == 0 || w.rfind(k2, 0) == 0; });
     res.model.K(static_cast<int>(2 * a)) = opt.keep.K(static_cast<int>(2 * a));
     res.model.K(static_cast<int>(2 * a + 1)) = opt.keep.K(static_cast<int>(2 * a + 1));
     res.model.delay_s(static_cast<int>(a)) = opt.keep.delay_s(static_cast<int>(a));
