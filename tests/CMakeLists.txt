@@ -96,6 +96,7 @@ add_dependencies(test_rosbags colibri)
 
 colibri_test(test_real_data test_real_data.cpp LABELS no-sanitizer)
 target_link_libraries(test_real_data PRIVATE colibri::ident colibri::tuning colibri::importers colibri::core)
+add_dependencies(test_real_data colibri)
 
 colibri_test(test_calibration test_calibration.cpp)
 target_link_libraries(test_calibration PRIVATE colibri::calibration colibri::importers colibri::core)

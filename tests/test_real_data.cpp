@@ -16,6 +16,8 @@
 namespace colibri {
 namespace {
 
+using colibri::testing::TempDir;
+
 std::filesystem::path map_path(const char* name) { return std::filesystem::path(COLIBRI_SOURCE_DIR) / "datasets/maps" / name; }
 
 // The runs by the channel they pulse.
@@ -68,6 +70,26 @@ TEST(IdentReal, EachPulseRunIdentifiesItsAxis) {
   // Yaw to yaw rate: 2.3 rad/s per unit at steady state (the run's plain fit: 2.0).
   const ident::IdentResult y = identify_axis(runs["yaw"], "yaw");
   EXPECT_NEAR(y.model.K(6) / y.model.K(7), 2.3, 0.2);
+}
+
+TEST(IdentReal, ThePulseRunsFigureTwoIsDrawn) {
+  const auto fx = colibri::testing::fixtures_dir();
+  if (fx.empty()) GTEST_SKIP() << "no ../shared/fixtures/ardrone: the real pulse runs are not here";
+  TempDir dir;
+  const std::string src = COLIBRI_SOURCE_DIR;
+  std::filesystem::path pitch;
+  for (const auto& entry : std::filesystem::directory_iterator(fx / "pulses"))
+    if (entry.path().filename().string().find("_pitch_") != std::string::npos) pitch = entry.path();
+  auto r = colibri::testing::run_colibri("import " + pitch.string() + " --map " + src + "/datasets/maps/neroufv_pulse.yaml --out " +
+                                             (dir / "pitch.csv").string(),
+                                         dir.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  r = colibri::testing::run_colibri("ident " + (dir / "pitch.csv").string() + " --axes vx --from-hover --delay-max 0.8 --out " +
+                                        (dir / "pitch.yaml").string() + " --report " + (dir / "report").string(),
+                                    dir.path());
+  ASSERT_EQ(r.status, 0) << r.err;
+  for (const char* f : {"report.md", "fig2_vx.png", "fig2_vx.svg"}) EXPECT_TRUE(std::filesystem::exists(dir / "report" / f)) << f;
+  EXPECT_NE(colibri::testing::read_text(dir / "report" / "report.md").find("vx"), std::string::npos);
 }
 
 TEST(IdentReal, TheFourRunsTogetherIdentifyEveryAxis) {
