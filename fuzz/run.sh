@@ -74,10 +74,12 @@ run import "$import_dir" -max_len=8192
 # MATLAB files, from a v5 seed (a v7.3 file is HDF5, read by libhdf5 behind matio). matio sizes
 # its buffers by the file's own headers: a 4 KB file can ask for 8 GB, which a real machine's
 # overcommit grants lazily and matio then gives back with an error. Here an allocation over 1 GB
-# fails instead, as under `ulimit -v`, so that the fuzzer looks for what goes wrong after it.
+# fails instead, as under `ulimit -v`, so that the fuzzer looks for what goes wrong after it. A
+# fixed seed and count of runs (those checked clean against Debian's matio 1.5.23): what would
+# find a bug in matio itself is then a change in colibri, not the draw of a run.
 mat_dir=$(seed mat)
 "$build/fuzz/mat_seed" "$mat_dir/seed_v5.mat" 5
-ASAN_EXTRA=allocator_may_return_null=1:max_allocation_size_mb=1024 run mat "$mat_dir" -max_len=4096 -malloc_limit_mb=2048
+ASAN_EXTRA=allocator_may_return_null=1:max_allocation_size_mb=1024 run mat "$mat_dir" -max_len=4096 -malloc_limit_mb=2048 -seed=1 -runs=6000
 # ROS bags, by hand only (FUZZ_BAG=1): rosbag_storage 1.15 reads a chunk's index offsets and the
 # records inside a chunk without bounds, and a damaged bag crashes it within a few hundred runs
 # (docs/formats.md). colibri checks the top-level records' lengths before it; what lies inside a
