@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <sstream>
 
 #include "colibri/core/error.hpp"
@@ -60,12 +61,13 @@ std::string negative_fit(const ChannelFigures& f, const char* axis, const char* 
 }
 }  // namespace
 
-IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt) {
-  opt.validate();
-  check_commands_and_clock(logs, opt);
-  std::vector<Segment> segs = make_segments(logs, fit_cut(opt));
-  // Which axes to fit: those asked for (each must be excited), or those the logs excite.
-  const std::array<std::string, 4> problems = excitation_problems(segs, opt);
+namespace {
+
+const char* const kAxisNames[4] = {"vx", "vy", "z", "yaw"};
+const char* const kAxisConstants[4] = {"K1, K2", "K3, K4", "K5, K6", "K7, K8"};
+
+// Which axes to fit: those asked for (each must be excited), or those the logs excite.
+std::array<bool, 4> axes_to_fit(const std::array<std::string, 4>& problems, const IdentOptions& opt) {
   std::array<bool, 4> fit_axis{};
   for (std::size_t a = 0; a < 4; ++a) {
     if (opt.axes) {
@@ -77,140 +79,134 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
   }
   if (std::none_of(fit_axis.begin(), fit_axis.end(), [](bool b) { return b; }))
     throw InputError(*std::find_if(problems.begin(), problems.end(), [](const std::string& p) { return !p.empty(); }));
-  std::array<bool, 3> fit{};
-  for (std::size_t g = 0; g < 3; ++g)
-    fit[g] = fit_axis[static_cast<std::size_t>(kGroupAxes[g][0])] || fit_axis[static_cast<std::size_t>(kGroupAxes[g][1])];
-  std::vector<double> dts;
-  for (const auto& s : segs)
-    for (std::size_t i = 1; i < s.t.size(); ++i) dts.push_back(s.t[i] - s.t[i - 1]);
-  if (dts.empty()) throw InputError("ident: the logs hold no stretch of navdata long enough to fit");
-  const double period = median(dts);
-  const std::size_t n_win = std::max<std::size_t>(5, static_cast<std::size_t>(std::lround(opt.window_s / period)));
-  const int max_delay = static_cast<int>(std::floor(opt.delay_max_s / period + 1e-9));
+  return fit_axis;
+}
 
-  IdentResult res;
-  for (const auto& s : segs) {
-    res.samples += s.t.size();
-    res.segments.push_back({s.source, s.t.front(), s.t.back(), s.t.size()});
-  }
+// An axis left as the options keep it, with the uncertainty it came with, and the warning why.
+void keep_axis(std::size_t a, const IdentOptions& opt, const std::string& why, IdentResult& res) {
+  res.identified[a] = false;
+  res.model.K(static_cast<int>(2 * a)) = opt.keep.K(static_cast<int>(2 * a));
+  res.model.K(static_cast<int>(2 * a + 1)) = opt.keep.K(static_cast<int>(2 * a + 1));
+  res.model.delay_s(static_cast<int>(a)) = opt.keep.delay_s(static_cast<int>(a));
+  for (std::size_t i = 2 * a; i < 2 * a + 2; ++i) res.sigma_K[i] = opt.keep.sigma_K ? (*opt.keep.sigma_K)(static_cast<int>(i)) : 0.0;
+  res.warnings.push_back("not identified: " + std::string(kAxisNames[a]) + ", whose constants (" + kAxisConstants[a] +
+                         ") and delay are kept from the parameters given (" + why + ")");
+}
 
-  res.model = opt.keep;
-  static const char* const axis_names[4] = {"vx", "vy", "z", "yaw"};
-  static const char* const axis_constants[4] = {"K1, K2", "K3, K4", "K5, K6", "K7, K8"};
-  for (std::size_t a = 0; a < 4; ++a) {
-    res.identified[a] = fit_axis[a];
-    if (fit_axis[a]) continue;
-    // Kept, with the uncertainty it came with.
-    if (opt.keep.sigma_K)
-      for (std::size_t i = 2 * a; i < 2 * a + 2; ++i) res.sigma_K[i] = (*opt.keep.sigma_K)(static_cast<int>(i));
-    res.warnings.push_back("not identified: " + std::string(axis_names[a]) + ", whose constants (" + axis_constants[a] +
-                           ") and delay are kept from the parameters given (" +
-                           (opt.axes ? std::string("not asked for by --axes") : problems[a].substr(7)) + ")");
+// What the logs' sampling sets for every group.
+struct Grid {
+  double period = 0.0;    // s, the median step
+  std::size_t n_win = 0;  // samples per window
+  int max_delay = 0;      // samples
+};
+
+// Ill-conditioning: large relative uncertainty or a near-perfect correlation, one warning each.
+void conditioning_warnings(Group g, const Fit& f, const std::function<bool(int)>& held_k, IdentResult& res) {
+  const int gi = static_cast<int>(g), np = kParams[gi];
+  if (!f.cov_ok) {
+    res.warnings.push_back("covariance of the " + std::string(g == Group::kHorizontal ? "horizontal" : g == Group::kZ ? "z" : "yaw") +
+                           " constants could not be computed: the fit is ill-conditioned");
+    return;
   }
-  std::array<std::vector<std::string>, 4> axis_doubts;  // per axis: why its fit is not a result
-  for (Group g : {Group::kHorizontal, Group::kZ, Group::kYaw}) {
-    if (!fit[static_cast<std::size_t>(g)]) continue;
-    const int gi = static_cast<int>(g);
-    const std::array<bool, 2> lanes{fit_axis[static_cast<std::size_t>(kGroupAxes[static_cast<std::size_t>(gi)][0])],
-                                    fit_axis[static_cast<std::size_t>(kGroupAxes[static_cast<std::size_t>(gi)][1])]};
-    GroupFitter fitter(g, segs, opt, period, n_win, lanes);
-    if (fitter.windows() < 3)
-      throw InputError("ident: the logs hold fewer than 3 windows of " + std::to_string(opt.window_s) + " s without gaps");
-    res.windows = fitter.windows();
-    // A lane held (one of the horizontal pair): its constants and delay are the kept model's.
-    auto held_k = [&](int i) { return !lanes[static_cast<std::size_t>(g == Group::kHorizontal ? i / 2 : 0)]; };
-    std::array<double, 4> k0{};
-    for (int i = 0; i < kParams[gi]; ++i)
-      k0[static_cast<std::size_t>(i)] = held_k(i) ? opt.keep.K(kFirstK[gi] + i) : opt.k_start(kFirstK[gi] + i);
-    std::array<int, 2> held_delay{};
-    for (std::size_t lane = 0; lane < 2; ++lane)
-      held_delay[lane] = static_cast<int>(std::lround(opt.keep.delay_s(kGroupAxes[static_cast<std::size_t>(gi)][lane]) / period));
-    Fit f;
-    const std::array<int, 2> delay = search_delays(fitter, g, k0, max_delay, f, lanes, held_delay);
-    // All windows at the chosen delays; with a robust loss, reweighted from that fit (iteratively
-    // reweighted least squares, one pass) and fitted again; the covariance from the last fit.
-    if (opt.loss == Loss::kNone) {
-      f = fitter.solve(delay, f.k, 1, 50, true);
-    } else {
-      f = fitter.solve(delay, f.k, 1, 50, false);
-      fitter.reweight(f, delay);
-      f = fitter.solve(delay, f.k, 1, 50, true);
-    }
-    const int np = kParams[gi];
-    for (int i = 0; i < np; ++i) {
-      if (held_k(i)) continue;
-      const int ki = kFirstK[gi] + i;
-      res.model.K(ki) = f.k[static_cast<std::size_t>(i)];
-      res.sigma_K[static_cast<std::size_t>(ki)] =
-          f.cov_ok ? std::sqrt(std::max(0.0, f.cov[static_cast<std::size_t>(i * np + i)])) : 0.0;
-    }
-    for (std::size_t lane = 0; lane < (g == Group::kHorizontal ? 2u : 1u); ++lane) {
-      if (!lanes[lane]) continue;
-      const int axis = kGroupAxes[static_cast<std::size_t>(gi)][lane];
-      res.model.delay_s(axis) = delay[lane] * period;
-      // The search's upper end is no finding: the best delay may lie beyond it.
-      if (delay[lane] == max_delay && max_delay > 0) {
-        std::ostringstream m;
-        m.precision(3);
-        m << "the delay of " << axis_names[axis] << " stopped at --delay-max (" << max_delay * period
-          << " s): the best may lie beyond it; fit again with a larger --delay-max";
-        axis_doubts[static_cast<std::size_t>(axis)].push_back(m.str());
-      }
-    }
-    // A constant the data did not move, with no covariance to say how well it is known, or one
-    // the fit ran into a bound with: not a result.
-    for (int i = 0; i < np; ++i) {
-      if (held_k(i)) continue;
-      const int ki = kFirstK[gi] + i;
-      const double k = res.model.K(ki), k0v = opt.k_start(ki);
+  for (int i = 0; i < np; ++i) {
+    if (held_k(i)) continue;
+    const int ki = kFirstK[gi] + i;
+    const double rel = res.sigma_K[static_cast<std::size_t>(ki)] / res.model.K(ki);
+    if (rel > 0.1) {
       std::ostringstream m;
-      m.precision(4);
-      if (!f.cov_ok && std::abs(k - k0v) <= 1e-6 * std::abs(k0v))
-        m << "K" << ki + 1 << " stayed at its start value " << k0v << " and its covariance could not be computed: the data do not determine it";
-      else if (k <= kKLower * 1.01 || k >= kKUpper * 0.99)
-        m << "K" << ki + 1 << " = " << k << " stopped at the fit's bound [" << kKLower << ", " << kKUpper << "]: the fit ran away";
-      if (!m.str().empty()) axis_doubts[static_cast<std::size_t>(ki / 2)].push_back(m.str());
+      m.precision(2);
+      m << "K" << ki + 1 << " is poorly determined (one sigma " << 100 * rel << " % of its value): excite that axis more";
+      res.warnings.push_back(m.str());
     }
-    // Ill-conditioning: large relative uncertainty or a near-perfect correlation.
-    if (!f.cov_ok) {
-      res.warnings.push_back("covariance of the " + std::string(g == Group::kHorizontal ? "horizontal" : g == Group::kZ ? "z" : "yaw") +
-                             " constants could not be computed: the fit is ill-conditioned");
-    } else {
-      for (int i = 0; i < np; ++i) {
-        if (held_k(i)) continue;
-        const int ki = kFirstK[gi] + i;
-        const double rel = res.sigma_K[static_cast<std::size_t>(ki)] / res.model.K(ki);
-        if (rel > 0.1) {
-          std::ostringstream m;
-          m.precision(2);
-          m << "K" << ki + 1 << " is poorly determined (one sigma " << 100 * rel << " % of its value): excite that axis more";
-          res.warnings.push_back(m.str());
-        }
-        for (int j = i + 1; j < np; ++j) {
-          if (held_k(j)) continue;
-          const double cij = f.cov[static_cast<std::size_t>(i * np + j)];
-          const double rho = cij / std::sqrt(f.cov[static_cast<std::size_t>(i * np + i)] * f.cov[static_cast<std::size_t>(j * np + j)]);
-          if (std::abs(rho) > 0.995) {
-            std::ostringstream m;
-            m.precision(4);
-            m << "K" << ki + 1 << " and K" << kFirstK[gi] + j + 1 << " are correlated at " << rho
-              << ": the fit cannot tell them apart";
-            res.warnings.push_back(m.str());
-          }
-        }
+    for (int j = i + 1; j < np; ++j) {
+      if (held_k(j)) continue;
+      const double cij = f.cov[static_cast<std::size_t>(i * np + j)];
+      const double rho = cij / std::sqrt(f.cov[static_cast<std::size_t>(i * np + i)] * f.cov[static_cast<std::size_t>(j * np + j)]);
+      if (std::abs(rho) > 0.995) {
+        std::ostringstream m;
+        m.precision(4);
+        m << "K" << ki + 1 << " and K" << kFirstK[gi] + j + 1 << " are correlated at " << rho << ": the fit cannot tell them apart";
+        res.warnings.push_back(m.str());
       }
     }
   }
-  const std::vector<Segment> figure_segs = make_segments(logs, figures_cut(opt));
-  res.train = evaluate(figure_segs, res.model);
-  // Without --axes, an axis whose fit is no result (a constant at a bound, a fit that explains
-  // less than the mean: a closed loop's hold commands, small against the air's disturbance) is
-  // skipped as one not excited is, while another axis's fit stands.
+}
+
+// One group's fit: its delays searched, its constants fitted on every window with the robust
+// loss's reweighting, written into res; why an axis's result is none goes into axis_doubts.
+void fit_group(Group g, const std::vector<Segment>& segs, const IdentOptions& opt, const Grid& grid, const std::array<bool, 2>& lanes,
+               IdentResult& res, std::array<std::vector<std::string>, 4>& axis_doubts) {
+  const int gi = static_cast<int>(g);
+  GroupFitter fitter(g, segs, opt, grid.period, grid.n_win, lanes);
+  if (fitter.windows() < 3)
+    throw InputError("ident: the logs hold fewer than 3 windows of " + std::to_string(opt.window_s) + " s without gaps");
+  res.windows = fitter.windows();
+  // A lane held (one of the horizontal pair): its constants and delay are the kept model's.
+  const std::function<bool(int)> held_k = [&](int i) { return !lanes[static_cast<std::size_t>(g == Group::kHorizontal ? i / 2 : 0)]; };
+  std::array<double, 4> k0{};
+  for (int i = 0; i < kParams[gi]; ++i)
+    k0[static_cast<std::size_t>(i)] = held_k(i) ? opt.keep.K(kFirstK[gi] + i) : opt.k_start(kFirstK[gi] + i);
+  std::array<int, 2> held_delay{};
+  for (std::size_t lane = 0; lane < 2; ++lane)
+    held_delay[lane] = static_cast<int>(std::lround(opt.keep.delay_s(kGroupAxes[static_cast<std::size_t>(gi)][lane]) / grid.period));
+  Fit f;
+  const std::array<int, 2> delay = search_delays(fitter, g, k0, grid.max_delay, f, lanes, held_delay);
+  // All windows at the chosen delays; with a robust loss, reweighted from that fit (iteratively
+  // reweighted least squares, one pass) and fitted again; the covariance from the last fit.
+  if (opt.loss == Loss::kNone) {
+    f = fitter.solve(delay, f.k, 1, 50, true);
+  } else {
+    f = fitter.solve(delay, f.k, 1, 50, false);
+    fitter.reweight(f, delay);
+    f = fitter.solve(delay, f.k, 1, 50, true);
+  }
+  const int np = kParams[gi];
+  for (int i = 0; i < np; ++i) {
+    if (held_k(i)) continue;
+    const int ki = kFirstK[gi] + i;
+    res.model.K(ki) = f.k[static_cast<std::size_t>(i)];
+    res.sigma_K[static_cast<std::size_t>(ki)] = f.cov_ok ? std::sqrt(std::max(0.0, f.cov[static_cast<std::size_t>(i * np + i)])) : 0.0;
+  }
+  for (std::size_t lane = 0; lane < (g == Group::kHorizontal ? 2u : 1u); ++lane) {
+    if (!lanes[lane]) continue;
+    const int axis = kGroupAxes[static_cast<std::size_t>(gi)][lane];
+    res.model.delay_s(axis) = delay[lane] * grid.period;
+    // The search's upper end is no finding: the best delay may lie beyond it.
+    if (delay[lane] == grid.max_delay && grid.max_delay > 0) {
+      std::ostringstream m;
+      m.precision(3);
+      m << "the delay of " << kAxisNames[axis] << " stopped at --delay-max (" << grid.max_delay * grid.period
+        << " s): the best may lie beyond it; fit again with a larger --delay-max";
+      axis_doubts[static_cast<std::size_t>(axis)].push_back(m.str());
+    }
+  }
+  // A constant the data did not move, with no covariance to say how well it is known, or one
+  // the fit ran into a bound with: not a result.
+  for (int i = 0; i < np; ++i) {
+    if (held_k(i)) continue;
+    const int ki = kFirstK[gi] + i;
+    const double k = res.model.K(ki), k0v = opt.k_start(ki);
+    std::ostringstream m;
+    m.precision(4);
+    if (!f.cov_ok && std::abs(k - k0v) <= 1e-6 * std::abs(k0v))
+      m << "K" << ki + 1 << " stayed at its start value " << k0v << " and its covariance could not be computed: the data do not determine it";
+    else if (k <= kKLower * 1.01 || k >= kKUpper * 0.99)
+      m << "K" << ki + 1 << " = " << k << " stopped at the fit's bound [" << kKLower << ", " << kKUpper << "]: the fit ran away";
+    if (!m.str().empty()) axis_doubts[static_cast<std::size_t>(ki / 2)].push_back(m.str());
+  }
+  conditioning_warnings(g, f, held_k, res);
+}
+
+// Without --axes, an axis whose fit is no result (a constant at a bound, a fit that explains less
+// than the mean: a closed loop's hold commands, small against the air's disturbance) is skipped as
+// one not excited is, while another axis's fit stands; otherwise its doubts refuse the fit.
+// Whether any was skipped.
+bool skip_failed_axes(const IdentOptions& opt, const std::array<std::vector<std::string>, 4>& axis_doubts, IdentResult& res) {
   std::array<std::string, 4> why_not;
   for (std::size_t a = 0; a < 4; ++a) {
     if (!res.identified[a]) continue;
     if (!axis_doubts[a].empty()) why_not[a] = axis_doubts[a].front();
-    else if (const std::string neg = negative_fit(res.train[a], axis_names[a], "training"); !neg.empty()) why_not[a] = neg;
+    else if (const std::string neg = negative_fit(res.train[a], kAxisNames[a], "training"); !neg.empty()) why_not[a] = neg;
   }
   std::size_t standing = 0;
   for (std::size_t a = 0; a < 4; ++a) standing += res.identified[a] && why_not[a].empty();
@@ -221,19 +217,56 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
       res.doubts.insert(res.doubts.end(), axis_doubts[a].begin(), axis_doubts[a].end());
       continue;
     }
-    res.identified[a] = false;
     skipped_any = true;
     // Its fit's own warnings go with it.
-    const std::string k1 = "K" + std::to_string(2 * a + 1) + " ", k2 = "K" + std::to_string(2 * a + 2) + " ";
+    auto constant = [](std::size_t k) {
+      std::ostringstream m;
+      m << 'K' << k << ' ';
+      return m.str();
+    };
+    const std::string k1 = constant(2 * a + 1), k2 = constant(2 * a + 2);
     std::erase_if(res.warnings, [&](const std::string& w) { return w.rfind(k1, 0) == 0 || w.rfind(k2, 0) == 0; });
-    res.model.K(static_cast<int>(2 * a)) = opt.keep.K(static_cast<int>(2 * a));
-    res.model.K(static_cast<int>(2 * a + 1)) = opt.keep.K(static_cast<int>(2 * a + 1));
-    res.model.delay_s(static_cast<int>(a)) = opt.keep.delay_s(static_cast<int>(a));
-    for (std::size_t i = 2 * a; i < 2 * a + 2; ++i) res.sigma_K[i] = opt.keep.sigma_K ? (*opt.keep.sigma_K)(static_cast<int>(i)) : 0.0;
-    res.warnings.push_back("not identified: " + std::string(axis_names[a]) + ", whose constants (" + axis_constants[a] +
-                           ") and delay are kept from the parameters given (its fit is no result: " + why_not[a] + ")");
+    std::string why = "its fit is no result: ";
+    why += why_not[a];
+    keep_axis(a, opt, why, res);
   }
-  if (skipped_any) res.train = evaluate(figure_segs, res.model);
+  return skipped_any;
+}
+
+}  // namespace
+
+IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt) {
+  opt.validate();
+  check_commands_and_clock(logs, opt);
+  std::vector<Segment> segs = make_segments(logs, fit_cut(opt));
+  const std::array<std::string, 4> problems = excitation_problems(segs, opt);
+  const std::array<bool, 4> fit_axis = axes_to_fit(problems, opt);
+  std::vector<double> dts;
+  for (const auto& s : segs)
+    for (std::size_t i = 1; i < s.t.size(); ++i) dts.push_back(s.t[i] - s.t[i - 1]);
+  if (dts.empty()) throw InputError("ident: the logs hold no stretch of navdata long enough to fit");
+  Grid grid;
+  grid.period = median(dts);
+  grid.n_win = std::max<std::size_t>(5, static_cast<std::size_t>(std::lround(opt.window_s / grid.period)));
+  grid.max_delay = static_cast<int>(std::floor(opt.delay_max_s / grid.period + 1e-9));
+
+  IdentResult res;
+  for (const auto& s : segs) {
+    res.samples += s.t.size();
+    res.segments.push_back({s.source, s.t.front(), s.t.back(), s.t.size()});
+  }
+  res.model = opt.keep;
+  for (std::size_t a = 0; a < 4; ++a)
+    if (!fit_axis[a]) keep_axis(a, opt, opt.axes ? std::string("not asked for by --axes") : problems[a].substr(7), res);
+  std::array<std::vector<std::string>, 4> axis_doubts;  // per axis: why its fit is not a result
+  for (Group g : {Group::kHorizontal, Group::kZ, Group::kYaw}) {
+    const auto& ga = kGroupAxes[static_cast<std::size_t>(g)];
+    const std::array<bool, 2> lanes{fit_axis[static_cast<std::size_t>(ga[0])], fit_axis[static_cast<std::size_t>(ga[1])]};
+    if (lanes[0] || lanes[1]) fit_group(g, segs, opt, grid, lanes, res, axis_doubts);
+  }
+  const std::vector<Segment> figure_segs = make_segments(logs, figures_cut(opt));
+  res.train = evaluate(figure_segs, res.model);
+  if (skip_failed_axes(opt, axis_doubts, res)) res.train = evaluate(figure_segs, res.model);
   return res;
 }
 
