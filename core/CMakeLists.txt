@@ -1,5 +1,6 @@
 # colibri::core: value types, the model function of eq. (3), the flight-log and parameter files.
 add_library(colibri_core
+  src/camera_info.cpp
   src/command_history.cpp
   src/files.cpp
   src/flight_log.cpp

@@ -457,6 +457,19 @@ TEST(CliSimulate, ReplayFliesALogsCommandsAndRefusesALogWithout) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
+TEST(CliParams, ACameraInfoWithAnotherModelExitsTwoAndWritesNothing) {
+  TempDir dir;
+  write_text(dir / "cam.yaml",
+             "image_width: 640\nimage_height: 360\ncamera_matrix: {rows: 3, cols: 3, data: [500, 0, 320, 0, 500, 180, 0, 0, 1]}\n"
+             "distortion_model: equidistant\ndistortion_coefficients: {rows: 1, cols: 4, data: [0, 0, 0, 0]}\n");
+  const auto out = dir / "p.yaml";
+  const auto r = run("params camera --from " + (dir / "cam.yaml").string() + " --out " + out.string(), dir);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("cam.yaml:4: distortion_model: \"equidistant\": only plumb_bob"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
 TEST(CliSimulate, CalibrateRefusesNoFlightsAndAFlightThatIsNoHover) {
   TempDir dir;
   const auto md = dir / "table.md";

@@ -8,6 +8,7 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include "colibri/core/camera_info.hpp"
 #include "colibri/core/error.hpp"
 #include "colibri/core/params.hpp"
 #include "test_helpers.hpp"
@@ -18,6 +19,78 @@ namespace {
 using colibri::testing::read_text;
 using colibri::testing::TempDir;
 using colibri::testing::write_text;
+
+// A ROS camera_info file as camera_calibration writes one.
+std::string camera_info(const std::string& model = "plumb_bob", const std::string& k = "[600.5, 0, 320.25, 0, 601.75, 180.125, 0, 0, 1]",
+                        const std::string& d = "[-0.5, 0.25, 0.001, -0.002, 0.0001]") {
+  return "image_width: 640\nimage_height: 360\ncamera_name: front\ncamera_matrix:\n  rows: 3\n  cols: 3\n  data: " + k +
+         "\ndistortion_model: " + model + "\ndistortion_coefficients:\n  rows: 1\n  cols: 5\n  data: " + d +
+         "\nrectification_matrix:\n  rows: 3\n  cols: 3\n  data: [1, 0, 0, 0, 1, 0, 0, 0, 1]\nprojection_matrix:\n  rows: 3\n  cols: 4\n"
+         "  data: [500, 0, 320, 0, 0, 500, 180, 0, 0, 0, 1, 0]\n";
+}
+
+void expect_intrinsics(const CameraParams& c, const std::array<double, 9>& want) {
+  const double got[9] = {c.fx, c.fy, c.cx, c.cy, c.distortion[0], c.distortion[1], c.distortion[2], c.distortion[3], c.distortion[4]};
+  for (std::size_t i = 0; i < 9; ++i) EXPECT_NEAR(got[i], want[i], 1e-9) << "value " << i;
+}
+
+TEST(CameraInfo, ARosCalibrationReadsIntoTheCameraSectionAndBackTo1e9) {
+  TempDir dir;
+  write_text(dir / "cam.yaml", camera_info());
+  Params p = default_params();
+  p.camera->t_b_c = Vec3(0.2, 0.0, 0.05);
+  const CameraParams c = read_camera_info(dir / "cam.yaml", *p.camera);
+  const std::array<double, 9> want{600.5, 601.75, 320.25, 180.125, -0.5, 0.25, 0.001, -0.002, 0.0001};
+  expect_intrinsics(c, want);
+  EXPECT_EQ(c.width, 640);
+  EXPECT_EQ(c.height, 360);
+  EXPECT_EQ(c.t_b_c, Vec3(0.2, 0.0, 0.05));  // where the camera sits is the parameter file's
+  p.camera = c;
+  write_params(dir / "p.yaml", p);
+  expect_intrinsics(*read_params(dir / "p.yaml").camera, want);
+}
+
+TEST(CameraInfo, TheTwoSharedArdroneCalibrations) {
+  const auto fx = colibri::testing::fixtures_dir();
+  if (fx.empty()) GTEST_SKIP() << "no ../shared/fixtures/ardrone: the shared calibrations are not here";
+  TempDir dir;
+  const CameraParams base = *default_params().camera;
+  const std::pair<const char*, std::array<double, 9>> cases[] = {
+      {"ardrone_autonomy_front.yaml",
+       {569.883158064802, 568.007065238522, 331.403348466206, 135.879365106014, -0.526629354780687, 0.274357114262035,
+        0.0211426202132638, -0.0063942451330052, 0}},
+      {"tum_ardrone2_front.yml", {561.999146, 561.782697, 307.433982, 190.144373, -0.50758, 0.24911, 0.000579, 0.000996, 0}}};
+  for (const auto& [name, want] : cases) {
+    Params p = default_params();
+    p.camera = read_camera_info(fx / "camera" / name, base);
+    expect_intrinsics(*p.camera, want);
+    write_params(dir / "p.yaml", p);
+    expect_intrinsics(*read_params(dir / "p.yaml").camera, want);
+  }
+}
+
+TEST(CameraInfo, AnotherModelASkewAWrongSizeOrAMisspeltKeyNameThePlace) {
+  TempDir dir;
+  const std::string f = (dir / "bad.yaml").string();
+  auto error_of = [&](const std::string& text) {
+    write_text(dir / "bad.yaml", text);
+    try {
+      read_camera_info(dir / "bad.yaml", *default_params().camera);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_EQ(error_of(camera_info("rational_polynomial")),
+            f + ":8: distortion_model: \"rational_polynomial\": only plumb_bob (k1, k2, p1, p2, k3) is read");
+  EXPECT_EQ(error_of(camera_info("plumb_bob", "[600, 0.5, 320, 0, 600, 180, 0, 0, 1]")),
+            f + ":5: camera_matrix: expected [fx, 0, cx, 0, fy, cy, 0, 0, 1] (no skew)");
+  EXPECT_EQ(error_of(camera_info("plumb_bob", "[600, 0, 320, 0, 600, 180, 0, 0, 1]", "[-0.5, 0.25, 0, 0]")),
+            f + ":12: distortion_coefficients.data: expected a list of 5 numbers");
+  std::string misspelt = camera_info();
+  misspelt.replace(misspelt.find("camera_matrix"), 13, "camera_matrx");
+  EXPECT_NE(error_of(misspelt).find("camera_matrx"), std::string::npos) << error_of(misspelt);
+}
 
 TEST(Params, DefaultsRoundTripExactly) {
   Params p = default_params();

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "colibri/core/camera_info.hpp"
 #include "colibri/core/error.hpp"
 #include "colibri/core/files.hpp"
 #include "colibri/core/params.hpp"
@@ -21,6 +22,8 @@ struct ParamsCommands {
   CLI::App* defaults = nullptr;
   std::string check_file;
   CLI::App* pcheck = nullptr;
+  std::string camera_from, camera_params, camera_out;
+  CLI::App* pcamera = nullptr;
   void add(CLI::App& app);
 };
 
@@ -42,6 +45,25 @@ void ParamsCommands::add(CLI::App& app) {
     p.meta.command = cmdline;
     if (defaults_out.empty()) std::cout << emit_params(p);
     else write_params(defaults_out, p);
+  });
+  pcamera = params->add_subcommand("camera", "Take the camera's intrinsics from a ROS camera_info YAML (camera_calibration, ardrone_autonomy)");
+  pcamera->add_option("--from", camera_from, "ROS camera_info YAML (plumb_bob)")->required();
+  pcamera->add_option("--params", camera_params, "parameter file to start from (default: colibri params defaults)");
+  pcamera->add_option("--out", camera_out, "parameter file to write (atomically): --params with its camera intrinsics replaced")->required();
+  pcamera->callback([&] {
+    Params p = camera_params.empty() ? default_params() : read_params(camera_params);
+    std::vector<InputRecord> inputs;
+    if (!camera_params.empty()) inputs.push_back(hashed_input(camera_params));
+    const CameraParams base = p.camera ? *p.camera : *default_params().camera;
+    const CameraParams c = read_camera_info(camera_from, base);
+    inputs.push_back(hashed_input(camera_from));
+    p.camera = c;
+    p.meta = new_meta(cmdline, inputs);
+    ensure_parent_dir(camera_out);
+    write_params(camera_out, p);
+    std::cout << camera_from << ": " << c.width << "x" << c.height << " px, fx " << fmt(c.fx, 3) << ", fy " << fmt(c.fy, 3) << ", cx "
+              << fmt(c.cx, 3) << ", cy " << fmt(c.cy, 3) << ", k1 " << fmt(c.distortion[0], 4) << "; the camera's place on the body kept; wrote "
+              << camera_out << "\n";
   });
   pcheck = params->add_subcommand("check", "Validate a parameter file and list its sections");
   pcheck->add_option("FILE", check_file, "parameter file")->required();
