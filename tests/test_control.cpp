@@ -131,6 +131,16 @@ TEST(CommandHistory, BetweenGivesTheChangesInsideAStepAndNotThoseAtItsEnds) {
   ASSERT_EQ(inside.size(), 1u);
   EXPECT_EQ(inside[0].u, Vec4::Constant(2));
   EXPECT_TRUE(h.between(0.3 - 1e-12, 0.4 - 1e-12).empty());
+  // A walk over steps with one cursor gives what each step's own search gives.
+  std::vector<Command> walked;
+  std::size_t cursor = 0;
+  for (int i = 0; i < 9; ++i) {
+    const double t0 = 0.05 * i - 0.02, t1 = 0.05 * (i + 1) - 0.02;
+    h.between(t0, t1, walked, cursor);
+    const std::vector<Command> searched = h.between(t0, t1);
+    ASSERT_EQ(walked.size(), searched.size()) << "step " << i;
+    for (std::size_t k = 0; k < walked.size(); ++k) EXPECT_EQ(walked[k].t, searched[k].t) << "step " << i;
+  }
 }
 
 TEST(PredictAhead, IsTheModelDrivenByTheCommandsStillInFlight) {

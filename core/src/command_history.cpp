@@ -22,8 +22,18 @@ Vec4 CommandHistory::at(double t) const {
 
 std::vector<Command> CommandHistory::between(double t0, double t1) const {
   std::vector<Command> out;
-  for (std::size_t i = after(t0); i < size() && cmd(i).t <= t1 - kCommandTieTolerance_s; ++i) out.push_back(cmd(i));
+  std::size_t cursor = 0;
+  between(t0, t1, out, cursor);
   return out;
+}
+
+void CommandHistory::between(double t0, double t1, std::vector<Command>& out, std::size_t& cursor) const {
+  // The first command not in force at t0: searched for on the first call, then walked to from
+  // the last call's.
+  if (cursor == 0) cursor = after(t0);
+  while (cursor < size() && cmd(cursor).t <= t0 + kCommandTieTolerance_s) ++cursor;
+  out.clear();
+  for (std::size_t i = cursor; i < size() && cmd(i).t <= t1 - kCommandTieTolerance_s; ++i) out.push_back(cmd(i));
 }
 
 Vec4 CommandHistory::delayed(double t, const Vec4& delay_s) const { return Reader(*this, delay_s).delayed(t); }

@@ -372,13 +372,15 @@ class GroupFitter::Impl {
       double u;
     };
     std::vector<Change> changes;
+    std::vector<Command> inside;
+    std::array<std::size_t, 2> cursor{};  // per lane, along the commands as the steps go on
     for (std::size_t i = 0; i + 1 < n; ++i) {
       d.piece_at[i] = static_cast<std::uint32_t>(d.pieces.size());
       changes.clear();
       for (std::size_t lane = 0; lane < lanes; ++lane) {
         const double shift = delay[lane] * period_;
-        for (const Command& c : s.commands->between(s.t[i] - shift, s.t[i + 1] - shift))
-          changes.push_back({c.t + shift, lane, c.u(first_axis + static_cast<int>(lane))});
+        s.commands->between(s.t[i] - shift, s.t[i + 1] - shift, inside, cursor[lane]);
+        for (const Command& c : inside) changes.push_back({c.t + shift, lane, c.u(first_axis + static_cast<int>(lane))});
       }
       if (changes.empty()) continue;
       std::stable_sort(changes.begin(), changes.end(), [](const Change& a, const Change& b) { return a.t < b.t; });

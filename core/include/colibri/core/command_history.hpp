@@ -28,6 +28,9 @@ class CommandHistory {
   /// (t0 + tolerance, t1 - tolerance], so that one in force at t0 or at t1 by the tie rule is not
   /// among them (the changes inside a step from t0 to t1).
   std::vector<Command> between(double t0, double t1) const;
+  /// The same into `out`, for steps of non-decreasing t0: `cursor` (0 to begin: the first call
+  /// searches) is kept between calls, so a walk over a log is linear instead of a search a step.
+  void between(double t0, double t1, std::vector<Command>& out, std::size_t& cursor) const;
   /// Drops commands no longer needed for times after t - keep_s.
   void trim(double t, double keep_s);
 
