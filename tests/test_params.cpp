@@ -10,6 +10,7 @@
 
 #include "colibri/core/camera_info.hpp"
 #include "colibri/core/error.hpp"
+#include "colibri/core/files.hpp"
 #include "colibri/core/params.hpp"
 #include "test_helpers.hpp"
 
@@ -32,6 +33,14 @@ std::string camera_info(const std::string& model = "plumb_bob", const std::strin
 void expect_intrinsics(const CameraParams& c, const std::array<double, 9>& want) {
   const double got[9] = {c.fx, c.fy, c.cx, c.cy, c.distortion[0], c.distortion[1], c.distortion[2], c.distortion[3], c.distortion[4]};
   for (std::size_t i = 0; i < 9; ++i) EXPECT_NEAR(got[i], want[i], 1e-9) << "value " << i;
+}
+
+TEST(Files, AnImportTellsItsFileByTheExtensionInAnyCase) {
+  EXPECT_TRUE(has_extension("lab/run.MAT", ".mat"));
+  EXPECT_TRUE(has_extension("flight.bag", ".bag"));
+  EXPECT_FALSE(has_extension("flight.bag.csv", ".bag"));
+  EXPECT_FALSE(has_extension("matlab", ".mat"));
+  EXPECT_FALSE(has_extension("run.mat5", ".mat"));
 }
 
 TEST(CameraInfo, ARosCalibrationReadsIntoTheCameraSectionAndBackTo1e9) {

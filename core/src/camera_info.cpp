@@ -1,11 +1,12 @@
 // ROS camera_info YAML into the camera section, through the one strict YAML reader.
 #include "colibri/core/camera_info.hpp"
 
-#include <cmath>
-#include <fstream>
-#include <sstream>
+#include <cstdint>
+#include <string_view>
+#include <vector>
 
 #include "colibri/core/error.hpp"
+#include "colibri/core/files.hpp"
 #include "colibri/core/yaml_reader.hpp"
 
 namespace colibri {
@@ -27,11 +28,8 @@ Eigen::Matrix<double, R * C, 1> matrix(YamlMap& top, const char* key) {
 
 CameraParams read_camera_info(const std::filesystem::path& path, const CameraParams& base) {
   const std::string file = path.string();
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(file + ": cannot open the file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  const YAML::Node root = parse_yaml(ss.str(), file);
+  const std::vector<std::uint8_t> bytes = read_file_bytes(path);
+  const YAML::Node root = parse_yaml(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), file);
   if (!root.IsMap()) throw InputError(file + ":1: expected a ROS camera_info mapping (image_width, camera_matrix, ...)");
   YamlMap top(root, "", file);
   top.expect({"image_width", "image_height", "camera_name", "camera_matrix", "distortion_model", "distortion_coefficients",

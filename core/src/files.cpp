@@ -5,7 +5,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
+#include <cctype>
 #include <cstdlib>
 #include <charconv>
 #include <chrono>
@@ -97,6 +99,13 @@ std::vector<std::uint8_t> read_file_bytes(const std::filesystem::path& path) {
   std::vector<std::uint8_t> out((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   if (in.bad()) throw InputError(path.string() + ": read error");
   return out;
+}
+
+bool has_extension(const std::filesystem::path& path, std::string_view ext) {
+  const std::string e = path.extension().string();
+  return e.size() == ext.size() && std::equal(e.begin(), e.end(), ext.begin(), [](char a, char b) {
+           return std::tolower(static_cast<unsigned char>(a)) == std::tolower(static_cast<unsigned char>(b));
+         });
 }
 
 std::string sha256_file(const std::filesystem::path& path) {

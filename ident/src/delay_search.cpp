@@ -39,7 +39,7 @@ std::array<int, 2> search_delays(GroupFitter& fitter, Group g, const std::array<
   const bool every = max_delay <= kEveryDelayUpTo;
   for (int d = 0; d <= max_delay; d += every ? 1 : 8) trial({d, d});
   for (int half : {4, 2, 1}) {
-    if (every) break;
+    if (every) break;  // every delay was tried: nothing to bisect
     const std::array<int, 2> centre = delay;
     for (int o : {-half, half}) {
       std::array<int, 2> dd{};

@@ -4,7 +4,6 @@
 #include <matio.h>
 
 #include <algorithm>
-#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -12,6 +11,7 @@
 #include <set>
 
 #include "colibri/core/error.hpp"
+#include "colibri/core/files.hpp"
 #include "colibri/importers/table.hpp"
 
 namespace colibri::importers {
@@ -101,11 +101,7 @@ std::string dims_text(const matvar_t* v) {
 
 }  // namespace
 
-bool is_mat_file(const std::filesystem::path& path) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext == ".mat";
-}
+bool is_mat_file(const std::filesystem::path& path) { return has_extension(path, ".mat"); }
 
 Table read_mat(const std::filesystem::path& path, const TableMap& map) {
   Table t;

@@ -9,7 +9,6 @@
 #include <rosbag/view.h>
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -22,6 +21,7 @@
 
 #include "colibri/core/angles.hpp"
 #include "colibri/core/error.hpp"
+#include "colibri/core/files.hpp"
 
 namespace colibri::rosbags {
 namespace {
@@ -221,11 +221,7 @@ void check_records(const std::string& file) {
 
 }  // namespace
 
-bool is_bag_file(const std::filesystem::path& path) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext == ".bag";
-}
+bool is_bag_file(const std::filesystem::path& path) { return has_extension(path, ".bag"); }
 
 BagImport import_bag(const std::filesystem::path& path, const BagOptions& o) {
   const std::string file = path.string();

@@ -21,6 +21,10 @@ std::string sha256_file(const std::filesystem::path& path);
 /// A whole file's bytes (captures, packets). Throws InputError naming the file when it cannot be read.
 std::vector<std::uint8_t> read_file_bytes(const std::filesystem::path& path);
 
+/// Whether a path's extension is `ext` (".mat", ".bag"), whatever its case: how an import tells
+/// the file it was given.
+bool has_extension(const std::filesystem::path& path, std::string_view ext);
+
 /// Lower-case hex SHA-256 of a byte string.
 std::string sha256_bytes(std::string_view bytes);
 
