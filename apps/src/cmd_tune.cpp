@@ -62,8 +62,8 @@ void TuneCommands::add(CLI::App& app) {
         o << "position RMSE " << fmt(f.position_rmse, 4) << " m, z " << fmt(f.z_rmse, 4) << " m, yaw " << fmt(f.yaw_rmse, 4)
           << " rad; less their means z " << fmt(f.z_rmse_unbiased, 4) << " m, yaw " << fmt(f.yaw_rmse_unbiased, 4) << " rad; velocity "
           << fmt(f.velocity_rmse, 4) << " m/s (the navdata's own: z " << fmt(f.navdata_z_rmse, 4) << " m, " << fmt(f.navdata_z_rmse_unbiased, 4)
-          << " less its mean, velocity " << fmt(f.navdata_velocity_rmse, 4) << " m/s); NEES mean " << fmt(f.nees.mean, 2) << " (95 % band " << fmt(f.nees.mean_lo, 2) << "-" << fmt(f.nees.mean_hi, 2)
-          << ", " << fmt(100 * f.nees.share_in_band, 1) << " % of samples in band); ";
+          << " less its mean, velocity " << fmt(f.navdata_velocity_rmse, 4) << " m/s); NEES mean " << fmt(f.nees.mean, 2)
+          << " (95 % band " << fmt(f.nees.mean_lo, 2) << "-" << fmt(f.nees.mean_hi, 2) << ", " << fmt(100 * f.nees.share_in_band, 1) << " % of samples in band); ";
       o << "navdata NIS mean " << fmt(f.nav_nis.mean, 2) << " (band " << fmt(f.nav_nis.mean_lo, 2) << "-" << fmt(f.nav_nis.mean_hi, 2)
         << ", " << fmt(100 * f.nav_nis.share_in_band, 1) << " % in band; z " << fmt(f.nav_z_nis.mean, 2) << " of 1, yaw and velocity "
         << fmt(f.nav_planar_nis.mean, 2) << " of 3), ";

@@ -133,29 +133,31 @@ ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const 
         se_yaw += e(kPsi) * e(kPsi);
         sum_yaw += e(kPsi);
         sum_z += e(kZ);
-        sum_nav_z += r.nav.z - r.gt(kZ);
+        const double e_nav_z = r.nav.z - r.gt(kZ);
+        sum_nav_z += e_nav_z;
+        se_nav_z += e_nav_z * e_nav_z;
         const Vec2 v_true_b = rotate_yaw<double>(-r.gt(kPsi), Vec2(r.gt(kXDot), r.gt(kYDot)));
         se_vel += (rotate_yaw<double>(-x(kPsi), Vec2(x(kXDot), x(kYDot))) - v_true_b).squaredNorm();
         se_nav_vel += (Vec2(r.nav.vx_b, r.nav.vy_b) - v_true_b).squaredNorm();
-        se_nav_z += (r.nav.z - r.gt(kZ)) * (r.nav.z - r.gt(kZ));
         nees.add(e.dot(kf.state().P.ldlt().solve(e)));
         ++n;
       }
     }
   }
   if (n > 0) {
-    out.position_rmse = std::sqrt(se_pos / static_cast<double>(n));
-    out.z_rmse = std::sqrt(se_z / static_cast<double>(n));
-    out.yaw_rmse = std::sqrt(se_yaw / static_cast<double>(n));
     const double dn = static_cast<double>(n);
+    auto rms = [&](double se) { return std::sqrt(se / dn); };
     // sqrt(mean(e^2) - mean(e)^2): the RMSE less the error's mean
     auto unbiased = [&](double se, double sum) { return std::sqrt(std::max(0.0, se / dn - (sum / dn) * (sum / dn))); };
+    out.position_rmse = rms(se_pos);
+    out.z_rmse = rms(se_z);
+    out.yaw_rmse = rms(se_yaw);
     out.yaw_rmse_unbiased = unbiased(se_yaw, sum_yaw);
     out.z_rmse_unbiased = unbiased(se_z, sum_z);
     out.navdata_z_rmse_unbiased = unbiased(se_nav_z, sum_nav_z);
-    out.velocity_rmse = std::sqrt(se_vel / static_cast<double>(n));
-    out.navdata_velocity_rmse = std::sqrt(se_nav_vel / static_cast<double>(n));
-    out.navdata_z_rmse = std::sqrt(se_nav_z / static_cast<double>(n));
+    out.velocity_rmse = rms(se_vel);
+    out.navdata_velocity_rmse = rms(se_nav_vel);
+    out.navdata_z_rmse = rms(se_nav_z);
   }
   out.has_fixes = fix.get().n > 0;
   out.nll = updates ? nll / static_cast<double>(updates) : 0.0;
