@@ -166,8 +166,11 @@ struct NavMessage {
 // length held to what the file holds and a chunk's uncompressed size to kMaxChunkBytes.
 constexpr std::uint32_t kMaxChunkBytes = 256u << 20;
 
+// What to do about a bag that ends early, said wherever one is found.
+constexpr const char* kCutShort = " (cut short? rosbag reindex repairs a bag whose recording stopped)";
+
 void check_records(const std::string& file) {
-  const std::string cut = " (cut short? rosbag reindex repairs a bag whose recording stopped)";
+  const std::string cut = kCutShort;
   std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(file + ": cannot read the file");
   const std::string magic = "#ROSBAG V2.0\n";
@@ -268,10 +271,9 @@ BagImport import_bag(const std::filesystem::path& path, const BagOptions& o) {
       } else {
         if (m.getDataType() != "geometry_msgs/Twist")
           throw InputError(file + ": topic " + o.cmd_topic + " holds " + m.getDataType() + ", not geometry_msgs/Twist (--cmd-topic)");
-        Decoder d(buf, where);
-        const std::vector<Field> twist = {{"float64", "lx", 0}, {"float64", "ly", 0}, {"float64", "lz", 0},
-                                          {"float64", "ax", 0}, {"float64", "ay", 0}, {"float64", "az", 0}};
-        const auto v = d.decode(twist);
+        static const std::vector<Field> twist = {{"float64", "lx", 0}, {"float64", "ly", 0}, {"float64", "lz", 0},
+                                                 {"float64", "ax", 0}, {"float64", "ay", 0}, {"float64", "az", 0}};
+        const auto v = Decoder(buf, where).decode(twist);
         // ardrone_autonomy sends roll -linear.y, pitch -linear.x, gaz linear.z, yaw -angular.z;
         // colibri's u is minus roll and pitch and yaw (docs/conventions.md), so the Twist's own.
         Vec4 u(v.at("lx"), v.at("ly"), v.at("lz"), v.at("az"));
@@ -280,7 +282,7 @@ BagImport import_bag(const std::filesystem::path& path, const BagOptions& o) {
     }
   } catch (const rosbag::BagException& e) {
     throw InputError(file + ": cannot read the bag" + (index ? " after message " + std::to_string(index) : std::string()) + ": " + e.what() +
-                     " (cut short, or still being recorded? rosbag reindex rebuilds a bag's index)");
+                     kCutShort);
   } catch (const ros::Exception& e) {
     throw InputError(file + ": cannot read the bag" + (index ? " after message " + std::to_string(index) : std::string()) + ": " + e.what());
   }
@@ -291,8 +293,11 @@ BagImport import_bag(const std::filesystem::path& path, const BagOptions& o) {
   for (std::size_t i = 1; i < nav.size() && drone_clock; ++i) drone_clock = nav[i].tm > nav[i - 1].tm;
   // Host to drone: the navdata arrive late by at least the link's shortest latency, so the
   // largest tm - stamp is the clocks' offset less it.
-  double offset = std::numeric_limits<double>::lowest();
-  for (const NavMessage& n : nav) offset = std::max(offset, drone_clock ? 1e-6 * n.tm - n.stamp : 0.0);
+  double offset = 0.0;  // s, drone clock less host clock
+  if (drone_clock) {
+    offset = std::numeric_limits<double>::lowest();
+    for (const NavMessage& n : nav) offset = std::max(offset, 1e-6 * n.tm - n.stamp);
+  }
   const double t0 = drone_clock ? 1e-6 * nav.front().tm : nav.front().stamp;
   BagImport out;
   out.log.source = file;
@@ -303,7 +308,7 @@ BagImport import_bag(const std::filesystem::path& path, const BagOptions& o) {
   double last_t = std::numeric_limits<double>::lowest();
   std::size_t dropped = 0;
   for (NavMessage& n : nav) {
-    LogRow r = n.row;
+    LogRow r = std::move(n.row);
     r.t = (drone_clock ? 1e-6 * n.tm : n.stamp) - t0;
     r.t_rx = n.bag_t - nav.front().bag_t;
     if (!(r.t > last_t)) {
