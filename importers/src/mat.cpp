@@ -7,6 +7,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <set>
 
@@ -119,10 +120,12 @@ Table read_mat(const std::filesystem::path& path, const TableMap& map) {
   if (!f.mat) throw InputError(t.source + ": cannot read it as a MATLAB file (v5, v7 or v7.3)");
   std::size_t rows = 0;
   std::string first;
+  std::map<std::string, Var> read;  // each variable read once, however many series it gives
   for (const auto& [name, line] : wanted) {
     const std::string where = map.source + ":" + std::to_string(line);
     const SeriesName sn = parse_series(name, where);
-    Var var(Mat_VarRead(f.mat, sn.variable.c_str()));
+    Var& var = read[sn.variable];
+    if (!var) var.reset(Mat_VarRead(f.mat, sn.variable.c_str()));
     if (!var) {
       // Say what the file does hold: the likeliest fix is a name.
       std::string names;
