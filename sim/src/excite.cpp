@@ -20,10 +20,9 @@ void ExciteOptions::validate() const {
 }
 
 ExcitationPilot::ExcitationPilot(const ExciteOptions& o, const Vec4& authority, std::uint64_t seed)
-    : o_(o), authority_(authority), rng_(seed) {
+    : o_(o), authority_(authority), steps_(Vec4::Constant(o.amplitude), o.hold_min_s, o.hold_max_s, seed) {
   const Vec3 c = 0.5 * (o.room_min_w + o.room_max_w);
   setpoint_ = Pose4(c(0), c(1), c(2), 0.0);
-  until_.fill(-1.0);
 }
 
 Vec4 ExcitationPilot::command(double t, const TruthState& truth) {
@@ -47,15 +46,7 @@ Vec4 ExcitationPilot::command(double t, const TruthState& truth) {
   u(1) = a_b(1) / authority_(1);
   u(2) = (spring(2) - kd * s(kZDot)) / authority_(2);
   u(3) = (kp_yaw * wrap_angle(setpoint_(3) - s(kPsi)) - kd_yaw * s(kPsiDot)) / authority_(3);
-  // Multi-level random steps: levels +-1 and +-0.5 of the amplitude, random holds.
-  static constexpr double kLevels[4] = {-1.0, -0.5, 0.5, 1.0};
-  for (std::size_t i = 0; i < 4; ++i) {
-    if (t >= until_[i]) {
-      level_[i] = o_.amplitude * kLevels[static_cast<std::size_t>(rng_.uniform() * 4.0) % 4];
-      until_[i] = t + rng_.uniform(o_.hold_min_s, o_.hold_max_s);
-    }
-    u(static_cast<int>(i)) += level_[i];
-  }
+  u += steps_.at(t);
   return u.cwiseMax(-1.0).cwiseMin(1.0);
 }
 

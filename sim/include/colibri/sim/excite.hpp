@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <string>
 
+#include "colibri/core/excitation.hpp"
 #include "colibri/core/flight_log.hpp"
 #include "colibri/sim/random.hpp"
 #include "colibri/sim/simulator.hpp"
@@ -23,7 +24,7 @@ struct ExciteOptions {
 };
 
 /// A pilot that sees the truth (as a person watching the drone would), holds the room's centre
-/// with a stiff PD law, and adds random multi-level steps to every channel. Commands are in [-1, 1].
+/// with a stiff PD law, and adds random multi-level steps (StepExcitation) to every channel. Commands are in [-1, 1].
 class ExcitationPilot {
  public:
   ExcitationPilot(const ExciteOptions& o, const Vec4& authority, std::uint64_t seed);
@@ -35,10 +36,8 @@ class ExcitationPilot {
  private:
   ExciteOptions o_;
   Vec4 authority_;
-  Rng rng_;
+  StepExcitation steps_;
   Pose4 setpoint_;
-  std::array<double, 4> level_{};
-  std::array<double, 4> until_{};
 };
 
 struct ExciteSummary {
