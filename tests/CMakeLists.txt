@@ -43,6 +43,10 @@ target_link_libraries(test_stages PRIVATE colibri::simflight colibri::flight col
 colibri_test(test_flight test_flight.cpp LABELS no-sanitizer)
 target_link_libraries(test_flight PRIVATE colibri::report colibri::simflight colibri::flight colibri::missions colibri::sim colibri::core)
 
+# Identification flights through the whole runtime, then identified: plain build only.
+colibri_test(test_fly_excite test_fly_excite.cpp LABELS no-sanitizer)
+target_link_libraries(test_fly_excite PRIVATE colibri::ident colibri::simflight colibri::flight colibri::missions colibri::core)
+
 colibri_test(test_vision test_vision.cpp)
 target_link_libraries(test_vision PRIVATE colibri::vision colibri::sim colibri::core opencv_imgproc)
 

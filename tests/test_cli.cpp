@@ -279,6 +279,31 @@ TEST(CliRuntime, BadMissionsAndLogsExitTwoNamingThePlace) {
   EXPECT_FALSE(std::filesystem::exists(dir / "rep"));
 }
 
+TEST(CliRuntime, AnIdentificationFlightRefusesBadInputBeforeTakeOff) {
+  TempDir dir;
+  const std::string params = (std::filesystem::path(COLIBRI_SOURCE_DIR) / "datasets" / "ardrone_model.yaml").string();
+  const auto out = dir / "excite.csv";
+  const std::string fly = "fly excite --params " + params + " --drone 127.0.0.1 --port-base 29554 --out " + out.string();
+  const std::string box = " --box -1.2,1.2,-1.2,1.2,0.3,2.2";
+  for (const auto& [args, needle] : std::vector<std::pair<std::string, std::string>>{
+           {fly, "fly excite: --box is required on a real drone; for the hold at (0, 0, 1.2) m in front of the mark, for "
+                 "instance --box -1.2,1.2,-1.2,1.2,0.3,2.2"},
+           {fly + box + " --amplitude 1.5", "--amplitude: must be in (0, 1], got 1.500"},
+           {fly + box + " --amplitude 0", "--amplitude: must be in (0, 1], got 0.000"},
+           {fly + box + " --duration 10", "--duration: an identification flight needs at least 20 s, got 10.0"},
+           {fly + box + " --hold-gain 3", "--hold-gain: must be in (0, 2], got 3.000"},
+           {"fly hover --params " + params + " --amplitude 0.3 --out " + out.string(), "--amplitude: only for `colibri fly excite`"},
+           {"simulate excite --pilot runtime --duration 10 --out " + out.string(), "--duration: an identification flight needs at least 20 s"},
+           {"simulate excite --pilot someone --out " + out.string(), "--pilot: unknown value \"someone\" (expected truth or runtime)"},
+           {"simulate excite --hold-gain 0.5 --out " + out.string(), "--hold-gain: only with --pilot runtime"}}) {
+    const auto r = run(args, dir);
+    EXPECT_EQ(r.status, 2) << args;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << args << ": " << r.err;
+    EXPECT_EQ(lines(r.err), 1) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(out)) << args;
+  }
+}
+
 TEST(CliRuntime, VisionLocatePrintsJsonLinesAndAnnotates) {
   TempDir dir;
   ASSERT_EQ(run("simulate render --pose 0.3,-0.2,1.1,0.3,0.05,0.1 --out " + (dir / "a.png").string(), dir).status, 0);

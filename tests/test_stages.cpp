@@ -10,6 +10,7 @@
 #include "colibri/core/angles.hpp"
 #include "colibri/core/error.hpp"
 #include "colibri/estimation/estimator.hpp"
+#include "colibri/flight/excitation.hpp"
 #include "colibri/flight/safety.hpp"
 #include "colibri/flight/tracking.hpp"
 #include "colibri/missions/mission.hpp"
@@ -232,6 +233,113 @@ TEST(Estimator, DrivenOverAFlownLogItGivesTheFlightsOwnEstimates) {
   // THEN every estimate is the flight's, to the log's nine digits
   EXPECT_GT(fixes, 400u);
   EXPECT_LT(worst, 1e-5);
+}
+
+}  // namespace
+}  // namespace colibri::flight
+
+namespace colibri::flight {
+namespace {
+
+ExcitationOptions excite_options() {
+  ExcitationOptions o;
+  o.amplitude = 0.4;
+  o.yaw_field_rad = 0.3;
+  o.seed = 7;
+  return o;
+}
+
+TEST(Excitation, SettlesRunsPausesResumesAndEndsBeforeTheTail) {
+  ExcitationOptions o = excite_options();
+  o.hold_gain = 0.6;
+  Excitation e(o, 30.0);
+  std::vector<std::pair<double, std::string>> events;
+  double largest = 0.0;
+  for (double t = 0.0; t < 30.0; t += 0.005) {
+    const bool hover = t >= 12.0 && t < 14.0;     // the safety hovers
+    const double since_fix = t >= 20.0 && t < 22.0 ? t - 20.0 : 0.0;  // the mark lost for 2 s
+    const Excitation::Step s = e.at(t, Vec8::Zero(), Vec4::Zero(), hover, since_fix);
+    if (!s.event.empty()) events.emplace_back(t, s.event);
+    if (t < 5.0 || hover || (t >= 21.0 && t < 22.0) || t >= 27.0) {
+      EXPECT_EQ(s.u, Vec4::Zero()) << "t " << t;
+    }
+    largest = std::max(largest, s.u.cwiseAbs().maxCoeff());
+  }
+  EXPECT_DOUBLE_EQ(largest, 0.4);
+  ASSERT_EQ(events.size(), 6u);
+  EXPECT_NEAR(events[0].first, 5.0, 0.006);
+  EXPECT_EQ(events[0].second, "excite: on, seed 7, amplitude 0.400, hold gain 0.60, within 0.80 m, 0.40 m in z and 0.300 rad in yaw");
+  EXPECT_EQ(events[1].second, "excite: paused, the safety hovers");
+  EXPECT_NEAR(events[1].first, 12.0, 0.006);
+  EXPECT_EQ(events[2].second, "excite: resumed");
+  EXPECT_EQ(events[3].second, "excite: paused, no visual fix for 1.0 s");
+  EXPECT_NEAR(events[3].first, 21.0, 0.006);
+  EXPECT_EQ(events[4].second, "excite: resumed");
+  EXPECT_NEAR(events[4].first, 22.0, 0.006);
+  EXPECT_EQ(events[5].second, "excite: off, holding before landing");
+  EXPECT_NEAR(events[5].first, 27.0, 0.006);
+  EXPECT_NEAR(e.excited_s(), 30.0 - 5.0 - 3.0 - 2.0 - 1.0, 0.03);
+}
+
+TEST(Excitation, HoldGainScalesEveryAxisAtTheSameDamping) {
+  const ControllerParams c = default_params().controller.value();
+  const ControllerParams h = hold_gains(c, 0.5);
+  for (int a = 0; a < 4; ++a) {
+    EXPECT_NEAR(h.kp(a), 0.25 * c.kp(a), 1e-12);
+    EXPECT_NEAR(h.kd(a), 0.5 * c.kd(a), 1e-12);
+    EXPECT_NEAR(h.kd(a) / std::sqrt(h.kp(a)), c.kd(a) / std::sqrt(c.kp(a)), 1e-12);
+  }
+}
+
+TEST(Excitation, PastALimitEveryLevelPushesBack) {
+  // Each case: the estimate (world frame) whose projection 0.3 s ahead is past one channel's
+  // limit, the channel, and the sign its levels must take.
+  struct Case {
+    Vec8 x;
+    int channel;
+    double sign;
+  };
+  Vec8 ahead_x = Vec8::Zero(), moving_y = Vec8::Zero(), turned = Vec8::Zero(), high = Vec8::Zero(), rotated = Vec8::Zero();
+  ahead_x(kX) = 0.9;                         // 0.1 m past the 0.8 m wander
+  moving_y(kY) = 0.5, moving_y(kYDot) = 1.2;  // 0.5 m now, 0.86 m projected
+  turned(kPsi) = -0.25, turned(kPsiDot) = -0.3;  // -0.34 rad projected, past the 0.3 rad field
+  high(kZ) = 0.45;                            // above the hold, past 0.4 m
+  rotated(kY) = 0.9, rotated(kPsi) = std::numbers::pi / 2;  // facing +y: the offset is along x_b
+  const std::vector<Case> cases = {{ahead_x, 0, -1.0}, {moving_y, 1, -1.0}, {turned, 3, 1.0}, {high, 2, -1.0}, {rotated, 0, -1.0}};
+  for (std::size_t c = 0; c < cases.size(); ++c) {
+    Excitation e(excite_options(), 200.0);
+    int back = 0, away = 0;
+    for (double t = 5.0; t < 190.0; t += 0.005) {
+      const Excitation::Step s = e.at(t, cases[c].x, Vec4(0.0, 0.0, 0.0, 0.0), false, 0.0);
+      if (t < 5.01) continue;  // the first level, drawn before the guard saw the estimate, is dropped
+      (s.u(cases[c].channel) * cases[c].sign > 0.0 ? back : away)++;
+    }
+    EXPECT_EQ(away, 0) << "case " << c;
+    EXPECT_GT(back, 30000) << "case " << c;
+  }
+}
+
+TEST(Excitation, TheMarksFieldIsWhereEveryBlobStaysInTheImage) {
+  const Params p = default_params();
+  const Vec4 hold(0.0, 0.0, 1.2, 0.0);
+  const double f = mark_yaw_field(p, hold);
+  // 2.4 m from the mark, the camera's half-fields to the middle 80 % are 0.41 and 0.44 rad; the
+  // mark's half-width takes about 0.075 of them.
+  EXPECT_GT(f, 0.28);
+  EXPECT_LT(f, 0.34);
+  const CameraParams& cam = *p.camera;
+  const MarkerParams& mark = *p.marker;
+  // Turned 0.1 rad towards the nearer edge, 0.1 rad less is left (the mark sits right of the
+  // image's centre, cx = 331 of 640: turning left brings it to the right edge first).
+  EXPECT_NEAR(mark_yaw_field(cam, mark, hold.head<3>(), 0.1), f - 0.1, 0.0051);
+  EXPECT_GT(mark_yaw_field(cam, mark, hold.head<3>(), -0.1), f - 0.1 + 0.01);
+  EXPECT_EQ(mark_yaw_field(cam, mark, hold.head<3>(), f + 0.02), 0.0);
+  // Facing away from the mark: no field, and an identification flight is refused.
+  EXPECT_EQ(mark_yaw_field(cam, mark, hold.head<3>(), 3.0), 0.0);
+  EXPECT_THROW(mark_yaw_field(p, Vec4(0.0, 0.0, 1.2, 3.0)), InputError);
+  Params bare = p;
+  bare.camera.reset();
+  EXPECT_THROW(mark_yaw_field(bare, hold), InputError);
 }
 
 }  // namespace

@@ -26,6 +26,7 @@ struct FlyCommands {
   flight::ArdroneLinkOptions real_link;
   flight::FlightOptions real_opt;
   std::vector<double> real_box;
+  flight::ExcitationOptions real_ex;
   CLI::App* flyc = nullptr;
   void add(CLI::App& app);
   void run();
@@ -33,13 +34,18 @@ struct FlyCommands {
 
 void FlyCommands::add(CLI::App& app) {
   flyc = app.add_subcommand("fly", "Fly a mission on an AR.Drone 2.0 (or the emulator): take off, fly, land (docs/real-drone.md)");
-  flyc->add_option("MISSION", real_mission, "hover, waypoints, circle, eight or a mission file")->required();
+  flyc->add_option("MISSION", real_mission,
+                   "hover, waypoints, circle, eight, a mission file, or excite (an identification flight, docs/ident.md)")
+      ->required();
   flyc->add_option("--params", real_params, "parameter file (model, filter, controller, camera, marker)")->required();
   flyc->add_option("--drone", real_link.host, "the drone's IPv4 address")->capture_default_str();
   flyc->add_option("--port-base", real_link.port_base, "navdata port; video on +1, AT commands on +2")->capture_default_str();
   flyc->add_option("--out", real_out, "flight log to write")->required();
   flyc->add_option("--duration", real_opt.duration_s, "mission time flown, s (default: the mission's length)");
   add_box_option(flyc, real_box);
+  flyc->add_option("--amplitude", real_ex.amplitude, "excite: peak excitation per command channel, in (0, 1]")->capture_default_str();
+  flyc->add_option("--hold-gain", real_ex.hold_gain, "excite: the hold's stiffness against the controller's, in (0, 2]")->capture_default_str();
+  flyc->add_option("--seed", real_ex.seed, "excite: seed of the excitation (written in the log)")->capture_default_str();
   flyc->add_flag("--lockstep", real_link.lockstep, "against `colibri emulate --lockstep` on 127.0.0.1: the same flight on every run, as fast as it computes");
   flyc->callback([&] { run(); });
 }
@@ -61,6 +67,16 @@ void FlyCommands::run() {
   const Params p = read_params(real_params);
   const auto mission = missions::load(real_mission);
   if (flyc->count("--duration") == 0) real_opt.duration_s = mission->duration();
+  const bool excite = real_mission == "excite";
+  for (const char* o : {"--amplitude", "--hold-gain", "--seed"})
+    if (!excite && flyc->count(o) > 0) throw InputError(std::string(o) + ": only for `colibri fly excite`");
+  if (excite) {
+    // The excitation moves the drone by up to a metre: on a real drone the box is not optional.
+    if (real_box.empty() && !real_link.lockstep)
+      throw InputError("fly excite: --box is required on a real drone; for the hold at (0, 0, 1.2) m in front of the mark, "
+                       "for instance --box " + std::string(kExciteBox));
+    real_opt.excitation = real_ex;
+  }
   real_opt.safety.box = checked_box(real_box, *mission, real_opt.duration_s, "not taking off");
   real_opt.vision_thread = !real_link.lockstep;  // lockstep: each image before the packet that announces it
   real_opt.validate();
@@ -127,6 +143,7 @@ void FlyCommands::run() {
   std::cout << "flew " << mission->name() << ": " << sum.cycles << " cycles, " << sum.fixes_logged << " visual fixes from "
             << sum.images << " images (" << ls.images << " received), " << sum.safety_hovers << " cycles of safety hover, "
             << ls.silence_hovers << " hovers on navdata silence; " << flight::navdata_counts(ls) << "; wrote " << real_out << "\n";
+  if (excite) std::cout << excitation_text(sum) << "\n";
   const std::string landing = landed ? "landed" : "landing not confirmed (no navdata)";
   if (end) throw CommandExit{exit_status(end->cause), "ended early: " + end->reason + "; " + landing};
   if (!landed) throw CommandExit{kExitNotLanded, "mission flown; " + landing};

@@ -51,7 +51,51 @@ struct ExciteArgs {
   double amplitude = 0.4;
   bool no_wind = false;
   double navdata_rate = 0.0;
+  // --pilot runtime: the flight runtime holds the excite mission on its estimate.
+  std::string pilot = "truth";
+  double hold_gain = flight::ExcitationOptions{}.hold_gain;
+  bool geometric = false;
+  std::vector<double> vision_off, box;
 };
+
+// `simulate excite --pilot runtime`: `fly excite` in the simulator, through the whole runtime.
+void run_runtime_excite(const ExciteArgs& a, bool amplitude_given) {
+  Params p = load_params(a.params);
+  require_section(p.sim, p, "sim", "simulate excite");
+  if (a.navdata_rate > 0.0) p.sim->navdata.rate = a.navdata_rate;
+  const auto mission = missions::builtin("excite");
+  flight::FlightOptions fo;
+  fo.duration_s = a.duration;
+  flight::ExcitationOptions eo;
+  if (amplitude_given) eo.amplitude = a.amplitude;
+  eo.hold_gain = a.hold_gain;
+  eo.seed = sim::derive_seed(a.seed, sim::Source::kExcitation);
+  fo.excitation = eo;
+  if (!a.vision_off.empty()) {
+    if (!(a.vision_off[1] > a.vision_off[0])) throw InputError("--vision-off: TO must be after FROM");
+    fo.vision_off = flight::TimeWindow{a.vision_off[0], a.vision_off[1]};
+  }
+  fo.safety.box = checked_box(a.box, *mission, fo.duration_s, "not flown");
+  fo.validate();
+  simflight::SimulateOptions so;
+  so.plant = a.plant;
+  so.seed = a.seed;
+  so.wind = !a.no_wind;
+  so.render = !a.geometric;
+  ensure_parent_dir(a.out);
+  LogWriter w(a.out, flight::flight_log_groups());
+  simflight::SimLanding landing;
+  const auto sum = simflight::simulate_mission(p, *mission, so, fo, &w, &landing);
+  w.close();
+  std::cout << "flew excite for " << fmt(sum.flown_s, 1) << " s on the runtime's hold: " << sum.cycles << " cycles, "
+            << sum.filter.fixes << " visual fixes, " << sum.safety_hovers << " cycles of safety hover; wrote " << a.out << "\n";
+  std::cout << excitation_text(sum) << "\n";
+  if (fo.safety.box)
+    std::cout << "the truth " << (landing.outside_box_m > 0.0 ? "went " + fmt(landing.outside_box_m, 2) + " m outside" : std::string("stayed inside"))
+              << " the box\n";
+  if (sum.end_cause != flight::EndCause::kCompleted && sum.end_cause != flight::EndCause::kLinkEnded)
+    throw CommandExit{exit_status(sum.end_cause), "ended early: " + sum.end_reason};
+}
 
 sim::ExciteSummary run_excite(const ExciteArgs& a) {
   const sim::PlantKind kind = sim::parse_plant(a.plant);
@@ -85,6 +129,13 @@ void add_excite_flags(CLI::App* c, ExciteArgs& a, bool out_required) {
   c->add_option("--amplitude", a.amplitude, "peak excitation per command channel, in (0, 1]")->capture_default_str();
   c->add_flag("--no-wind", a.no_wind, "still air (no mean wind, no gusts)");
   c->add_option("--navdata-rate", a.navdata_rate, "override sim.navdata.rate, Hz (200 full mode, 15 demo mode)");
+  c->add_option("--pilot", a.pilot, "truth (a pilot that sees the truth holds the room) or runtime (fly excite: the runtime's "
+                                    "controller holds the excite mission on its estimate)")
+      ->capture_default_str();
+  c->add_option("--hold-gain", a.hold_gain, "runtime pilot: the hold's stiffness against the controller's, in (0, 2]")->capture_default_str();
+  c->add_flag("--geometric", a.geometric, "runtime pilot: the simulator's geometric fixes, no rendering (fast)");
+  c->add_option("--vision-off", a.vision_off, "runtime pilot: hide the mark from FROM to TO s of mission time")->expected(2)->delimiter(',');
+  add_box_option(c, a.box);
 }
 
 struct ReplayArgs {
@@ -217,6 +268,10 @@ void SimulateCommands::add(CLI::App& app) {
   excite = simulate->add_subcommand("excite", "Identification flight: a pilot holds the room, excitation on all four commands");
   add_excite_flags(excite, ex, true);
   excite->callback([&] {
+    if (ex.pilot == "runtime") return run_runtime_excite(ex, excite->count("--amplitude") > 0);
+    if (ex.pilot != "truth") throw InputError("--pilot: unknown value \"" + ex.pilot + "\" (expected truth or runtime)");
+    for (const char* o : {"--hold-gain", "--geometric", "--vision-off", "--box"})
+      if (excite->count(o) > 0) throw InputError(std::string(o) + ": only with --pilot runtime");
     const auto sum = run_excite(ex);
     std::cout << excite_summary_text(sum, ex.out, ex.plant.c_str());
   });

@@ -14,6 +14,7 @@
 #include "colibri/core/flight_log.hpp"
 #include "colibri/core/params.hpp"
 #include "colibri/apps/cli.hpp"
+#include "colibri/flight/runtime.hpp"
 #include "colibri/flight/safety.hpp"
 #include "colibri/missions/mission.hpp"
 
@@ -46,6 +47,12 @@ void add_box_option(CLI::App* c, std::vector<double>& v);
 /// the mission's start point or reference leaves it, the message ending with `refusal`.
 std::optional<flight::Box> checked_box(const std::vector<double>& v, const missions::Mission& m, double duration_s,
                                        const std::string& refusal);
+/// The box `fly excite`'s refusal offers for the excite mission's hold at (0, 0, 1.2) m, 2.5 m
+/// from the default mark: what its flights need (docs/ident.md), with margin.
+inline constexpr const char* kExciteBox = "-1.2,1.2,-1.2,1.2,0.3,2.2";
+/// One line on an identification flight: time excited, amplitude, per channel the sign changes
+/// and the levels the guards dropped.
+std::string excitation_text(const flight::FlightSummary& s);
 
 /// Thrown by a command to end with `status`, after printing `message` (one line, on stdout) as
 /// the last thing it says; cli.cpp maps it.

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstddef>
 #include <memory>
+#include <string_view>
 #include <vector>
 
 #include "colibri/ident/identify.hpp"
@@ -12,6 +13,10 @@
 namespace colibri::ident {
 
 double median(std::vector<double> v);
+
+/// Whether one of a row's events (joined by "; ") begins with `prefix`: the flight runtime's
+/// "hover:" and "resume:" bound the stretches its safety flew in the firmware's hover.
+bool runtime_event(std::string_view events, std::string_view prefix);
 
 // The command of `axis` in force at each of a segment's samples shifted back by `shift_s` (s),
 // read along the log's timeline by one walk.

@@ -72,10 +72,13 @@ std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, const Seg
       if (seg.t.size() >= cut.min_samples) out.push_back(std::move(seg));
       seg = Segment{};
     };
+    bool hovering = false;  // in a hover the flight runtime's safety commanded
     for (std::size_t i = 0; i < log.rows.size(); ++i) {
       const auto& r = log.rows[i];
-      // The firmware's own take-off and landing, and any row without a command: no model (2).
-      if (!r.has_u || (r.has_link && !airborne_state(r.state))) {
+      if (runtime_event(r.event, "hover:")) hovering = true;
+      if (runtime_event(r.event, "resume:")) hovering = false;
+      // The firmware's own take-off, landing and hover, and any row without a command: no model (2).
+      if (!r.has_u || hovering || (r.has_link && !airborne_state(r.state))) {
         flush();
         continue;
       }
@@ -125,6 +128,16 @@ void check_commands_and_clock(const std::vector<FlightLog>& logs, const IdentOpt
       << "the drone's clock; --force fits it anyway)";
     throw InputError(m.str());
   }
+}
+
+bool runtime_event(std::string_view events, std::string_view prefix) {
+  for (std::size_t at = 0; at < events.size();) {
+    if (events.substr(at, prefix.size()) == prefix) return true;
+    const std::size_t next = events.find("; ", at);
+    if (next == std::string_view::npos) break;
+    at = next + 2;
+  }
+  return false;
 }
 
 std::array<std::string, 4> excitation_problems(const std::vector<Segment>& segs, const IdentOptions& opt) {

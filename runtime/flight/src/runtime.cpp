@@ -34,6 +34,13 @@ void FlightOptions::validate() const {
   if (vision_off && !(vision_off->from_s <= vision_off->to_s)) throw InputError("flight: the vision's hidden window ends before it begins");
   if (!(brake_max_s >= 0)) throw InputError("flight: brake_max_s must be >= 0 s (0: off)");
   if (!(brake_speed > 0)) throw InputError("flight: brake_speed must be > 0 m/s");
+  if (excitation) {
+    excitation->validate();
+    // Under 20 s, the default holds leave 12 s excited: too few levels for a fit.
+    const double least = std::max(20.0, excitation->settle_s + excitation->tail_s + 10.0);
+    if (!(duration_s >= least))
+      throw InputError("--duration: an identification flight needs at least " + format_fixed(least, 0) + " s, got " + format_fixed(duration_s, 1));
+  }
 }
 
 LogGroups flight_log_groups() {
@@ -241,7 +248,14 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
   o.validate();
   const ModelParams& model = require_section(p.model, p, "model", "the flight runtime");
   const FilterParams& fp = require_section(p.filter, p, "filter", "the flight runtime");
-  const ControllerParams& cp = require_section(p.controller, p, "controller", "the flight runtime");
+  const ControllerParams& cp0 = require_section(p.controller, p, "controller", "the flight runtime");
+  const ControllerParams cp = o.excitation ? hold_gains(cp0, o.excitation->hold_gain) : cp0;
+  std::optional<Excitation> excite;
+  if (o.excitation) {
+    ExcitationOptions eo = *o.excitation;
+    if (!eo.yaw_field_rad) eo.yaw_field_rad = mark_yaw_field(p, m.at(0.0).x);
+    excite.emplace(eo, o.duration_s);
+  }
   estimation::Estimator est(fp, o.estimator, model);
   Safety safety(o.safety);
   TrackingScore score;
@@ -254,6 +268,7 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
   std::string events;  // the link's and the brake's, logged with the next row
   bool ended = false;  // by the link, not by the mission or the safety
   std::optional<Brake> brake;
+  Vec4 last_u = Vec4::Zero();
   for (;;) {
     if (!link.receive(in)) {
       ended = true;
@@ -290,8 +305,20 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     if (!brake) add_event(ev, v.end);
     add_event(ev, events);
     events.clear();
+    if (excite && !brake) {
+      const Excitation::Step e = excite->at(tm, x, ref.x, hover, since_fix);
+      add_event(ev, e.event);
+      for (int a = 0; a < 4; ++a) {
+        const double u = c.u(a) + e.u(a);
+        c.saturated[static_cast<std::size_t>(a)] = c.saturated[static_cast<std::size_t>(a)] || std::abs(u) > cp.u_max(a);
+        c.u(a) = std::clamp(u, -cp.u_max(a), cp.u_max(a));
+      }
+    }
     const bool any = note_saturation(c, v.lost, was_saturated, ev);
     if (any) ++sum.saturated;
+    for (std::size_t a = 0; a < 4; ++a)
+      if (sum.cycles > 0 && c.u(static_cast<int>(a)) * last_u(static_cast<int>(a)) < 0.0) ++sum.sign_changes[a];
+    last_u = c.u;
     link.send(nav.t, c.u, hover);
     est.sent(nav.t, c.u);
     ++sum.cycles;
@@ -337,6 +364,11 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
   sum.scored_saturated = score.saturated();
   sum.filter = est.filter().stats();
   sum.heading_offset = est.heading().offset();
+  if (excite) {
+    sum.excited_s = excite->excited_s();
+    sum.excitation_amplitude = excite->amplitude();
+    sum.excitation_guarded = excite->guarded();
+  }
   return sum;
 }
 

@@ -111,7 +111,7 @@ AxisSignal sine(double offset, double amplitude, double omega, double phase = 0.
 
 }  // namespace
 
-std::vector<std::string> builtin_names() { return {"hover", "waypoints", "circle", "eight"}; }
+std::vector<std::string> builtin_names() { return {"hover", "waypoints", "circle", "eight", "excite"}; }
 
 std::unique_ptr<Mission> builtin(const std::string& name) {
   constexpr double kPi = std::numbers::pi;
@@ -120,6 +120,11 @@ std::unique_ptr<Mission> builtin(const std::string& name) {
     std::vector<Push> pushes = {{10.0, Vec3(0.5, 0.0, 0.0)}, {20.0, Vec3(0.0, -0.5, 0.0)}, {30.0, Vec3(-0.35, 0.35, 0.0)}};
     return std::make_unique<WaypointMission>("hover", std::vector<WaypointMission::Waypoint>{{Vec4(0, 0, 1.2, 0), 40.0}},
                                              pushes);
+  }
+  if (name == "excite") {
+    // The identification flight's hold: experiment 1's point, no pushes; `fly excite` adds the
+    // excitation (flight/excitation.hpp).
+    return std::make_unique<WaypointMission>("excite", std::vector<WaypointMission::Waypoint>{{Vec4(0, 0, 1.2, 0), 120.0}});
   }
   if (name == "waypoints") {
     // Experiment 2: a house in a plane tilted towards the mark (which faces -x from x = 2.5 m):

@@ -28,6 +28,7 @@ class StepExcitation {
     until_[i] = -1e300;
   }
   const Vec4& amplitude() const { return amplitude_; }
+  double level(std::size_t i) const { return level_[i]; }  ///< channel i's level in force
 
  private:
   Vec4 amplitude_;

@@ -3,6 +3,7 @@
 // safety, and logs every cycle (paper Fig. 7, docs/runtime.md).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -15,6 +16,7 @@
 #include "colibri/core/params.hpp"
 #include "colibri/core/types.hpp"
 #include "colibri/estimation/estimator.hpp"
+#include "colibri/flight/excitation.hpp"
 #include "colibri/flight/safety.hpp"
 #include "colibri/missions/mission.hpp"
 #include "colibri/vision/marker.hpp"
@@ -116,6 +118,9 @@ struct FlightOptions {
   /// AR.Drone's hover does (docs/runtime.md).
   double brake_max_s = 3.0;
   double brake_speed = 0.1;
+  /// An identification flight (`fly excite`): the mission held with the hold's gains and the
+  /// excitation added to the command.
+  std::optional<ExcitationOptions> excitation;
   void validate() const;  ///< throws InputError naming the bad field
 };
 
@@ -137,6 +142,10 @@ struct FlightSummary {
   std::uint64_t fixes_logged = 0;    ///< visual fixes in the log's rows (one a row: fewer than fused when two came in one cycle)
   double brake_s = 0.0;              ///< s braked after the mission (FlightOptions::brake_max_s)
   std::optional<Vec2> last_position_w;  ///< m, world frame: the estimate's x, y at the last cycle
+  std::array<std::uint64_t, 4> sign_changes{};  ///< per channel, sign changes of the command sent
+  double excited_s = 0.0;            ///< s of mission time with the excitation on (FlightOptions::excitation)
+  Vec4 excitation_amplitude = Vec4::Zero();  ///< per channel, the excitation's amplitude flown
+  std::array<std::uint64_t, 4> excitation_guarded{};  ///< per channel, levels the guards dropped
   /// Why the flight ended before its mission did: empty, and kCompleted, when it flew it all.
   std::string end_reason;
   EndCause end_cause = EndCause::kCompleted;

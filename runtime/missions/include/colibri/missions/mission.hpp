@@ -98,7 +98,8 @@ class SetpointMission : public Mission {
 };
 
 /// The paper's experiments: "hover" (1: at (0, 0, 1.2, 0), three 0.5 m/s pushes), "waypoints" (2:
-/// the house-shaped polygon, a corner every 5 s), "circle" (3), "eight" (4).
+/// the house-shaped polygon, a corner every 5 s), "circle" (3), "eight" (4), and "excite" (the
+/// identification flight's hold: experiment 1's point for 120 s, no pushes).
 std::unique_ptr<Mission> builtin(const std::string& name);
 /// Names builtin() knows.
 std::vector<std::string> builtin_names();

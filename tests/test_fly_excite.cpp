@@ -1,0 +1,119 @@
+// The runtime's identification flight: held on the estimate, it identifies the plant it flew; the
+// mark hidden, it hovers, resumes, and identification leaves the hover out.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <string>
+
+#include "colibri/core/flight_log.hpp"
+#include "colibri/flight/runtime.hpp"
+#include "colibri/ident/identify.hpp"
+#include "colibri/missions/mission.hpp"
+#include "colibri/simflight/simulate.hpp"
+#include "test_helpers.hpp"
+
+namespace colibri::flight {
+namespace {
+
+using colibri::testing::TempDir;
+
+struct Flown {
+  FlightSummary sum;
+  FlightLog log;
+};
+
+// The excite mission in the simulator, the linear plant (model (3) exactly, the parameters' K and
+// delays), geometric fixes.
+Flown fly_excite(const TempDir& dir, double duration_s, std::optional<TimeWindow> vision_off = {}) {
+  const Params p = default_params();
+  FlightOptions o;
+  o.duration_s = duration_s;
+  o.vision_off = vision_off;
+  ExcitationOptions e;
+  e.hold_gain = 0.6;
+  e.amplitude = 0.4;
+  e.seed = 11;
+  o.excitation = e;
+  simflight::SimulateOptions so;
+  so.plant = "linear";
+  so.seed = 3;
+  so.render = false;
+  const auto m = missions::builtin("excite");
+  Flown f;
+  {
+    LogWriter w(dir / "excite.csv", flight_log_groups());
+    f.sum = simflight::simulate_mission(p, *m, so, o, &w);
+    w.close();
+  }
+  f.log = read_log(dir / "excite.csv");
+  return f;
+}
+
+std::vector<std::pair<double, std::string>> events_of(const FlightLog& log) {
+  std::vector<std::pair<double, std::string>> out;
+  for (const LogRow& r : log.rows)
+    if (!r.event.empty()) out.emplace_back(r.t, r.event);
+  return out;
+}
+
+TEST(FlyExcite, HeldOnItsEstimateItIdentifiesThePlantItFlew) {
+  TempDir dir;
+  const Flown f = fly_excite(dir, 120.0);
+  EXPECT_EQ(f.sum.end_cause, EndCause::kCompleted) << f.sum.end_reason;
+  EXPECT_NEAR(f.sum.excited_s, 112.0, 0.1);
+  for (std::size_t a = 0; a < 4; ++a) EXPECT_GE(f.sum.sign_changes[a], 100u) << kAxisNames[a];
+  // The log says what was flown, and where the excitation was on.
+  const auto ev = events_of(f.log);
+  const auto on = std::find_if(ev.begin(), ev.end(), [](const auto& e) { return e.second.rfind("excite: on, seed 11,", 0) == 0; });
+  ASSERT_NE(on, ev.end());
+  EXPECT_NEAR(on->first, 5.0, 0.01);
+  const auto off = std::find_if(ev.begin(), ev.end(), [](const auto& e) { return e.second == "excite: off, holding before landing"; });
+  ASSERT_NE(off, ev.end());
+  EXPECT_NEAR(off->first, 117.0, 0.01);
+  // The truth stayed inside the box `fly excite` offers: 1.2 m each way, 0.3 to 2.2 m high.
+  Vec3 lo = Vec3::Constant(1e9), hi = Vec3::Constant(-1e9);
+  for (const LogRow& r : f.log.rows) {
+    lo = lo.cwiseMin(r.gt.head<3>());
+    hi = hi.cwiseMax(r.gt.head<3>());
+  }
+  EXPECT_GT(lo.minCoeff(), -1.2);
+  EXPECT_LT(hi.head<2>().maxCoeff(), 1.2);
+  EXPECT_GT(lo(2), 0.3);
+  EXPECT_LT(hi(2), 2.2);
+  // Closed loop, but the hold soft against the excitation: every constant within 3 % of the plant's.
+  ident::IdentOptions io;
+  const ident::IdentResult r = ident::identify({f.log}, io);
+  const ModelParams truth = *default_params().model;
+  for (int k = 0; k < 8; ++k) EXPECT_NEAR(r.model.K(k), truth.K(k), 0.03 * truth.K(k)) << "K" << k + 1;
+  for (int a = 0; a < 4; ++a) EXPECT_NEAR(r.model.delay_s(a), truth.delay_s(a), 0.0101) << kAxisNames[static_cast<std::size_t>(a)];
+}
+
+TEST(FlyExcite, TheMarkHiddenItHoversResumesAndIdentificationLeavesTheHoverOut) {
+  TempDir dir;
+  const Flown f = fly_excite(dir, 90.0, TimeWindow{40.0, 45.0});
+  EXPECT_EQ(f.sum.end_cause, EndCause::kCompleted) << f.sum.end_reason;
+  std::string order;
+  double hover_from = -1.0, hover_to = -1.0;
+  for (const auto& [t, e] : events_of(f.log)) {
+    if (t < 39.0 || t > 47.0) continue;
+    order += e + "\n";
+    if (e.rfind("hover:", 0) == 0) hover_from = t;
+    if (e.rfind("resume:", 0) == 0) hover_to = t;
+  }
+  // Paused a second after the last fix, hovered at the fixless limit (3 s), resumed on the mark.
+  EXPECT_EQ(order, "excite: paused, no visual fix for 1.0 s\nhover: no visual fix for 3.0 s (the mark lost)\n"
+                   "resume: estimate recovered; excite: resumed\n");
+  EXPECT_NEAR(hover_from, 43.0, 0.15);
+  EXPECT_NEAR(hover_to, 45.0, 0.25);
+  // No segment reaches into the hover.
+  ident::SegmentCut cut;
+  for (const ident::Segment& s : ident::make_segments({f.log}, cut))
+    EXPECT_TRUE(s.t.back() < hover_from || s.t.front() >= hover_to) << s.t.front() << " .. " << s.t.back() << " s";
+  ident::IdentOptions io;
+  const ident::IdentResult r = ident::identify({f.log}, io);
+  const ModelParams truth = *default_params().model;
+  for (int k = 0; k < 8; ++k) EXPECT_NEAR(r.model.K(k), truth.K(k), 0.03 * truth.K(k)) << "K" << k + 1;
+}
+
+}  // namespace
+}  // namespace colibri::flight
