@@ -2,6 +2,9 @@
 // found again from deliberately poor starts.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
+
 #include <cmath>
 
 #include <filesystem>
@@ -133,14 +136,6 @@ TEST(FilterTuning, WithoutFixesTheFixesDeviationsAndThePositionWalkAreKept) {
   EXPECT_NE(r.tuned.meas_vx, p.filter->meas_vx);  // the rest is tuned
 }
 
-TEST(GainTuning, GainsOnTheSearchsBoundsAreNamed) {
-  ControllerParams c = *identified().controller;
-  c.kd(3) = kKdMax;
-  c.kp(0) = kKpMin;
-  EXPECT_EQ(gains_on_bounds(c), (std::vector<std::string>{"kp x = 0.2 (its lower bound)", "kd yaw = 20 (its upper bound)"}));
-  EXPECT_TRUE(gains_on_bounds(*identified().controller).empty());
-}
-
 TEST(FilterTuning, BadOptionsAreRefusedByName) {
   FilterTuningOptions o;
   o.algorithm = "LN_NOSUCH";
@@ -181,7 +176,9 @@ TEST(GainTuning, LowersTheTrackingCostWithCommonRandomNumbers) {
   // relative to the starting gains, flight by flight and axis by axis (+ the saturated share)
   EXPECT_GE(r.cost_before, 1.0);
   EXPECT_LT(r.cost_before, 1.0 + o.w_saturation);
-  EXPECT_LT(r.cost_after, 0.95 * r.cost_before);
+  // (the circle tunes x and y only: z's and yaw's terms stay near their 1 of the start)
+  EXPECT_LT(r.cost_after, 0.96 * r.cost_before);
+  EXPECT_LT(r.absolute_after, 0.95 * r.absolute_before);
   EXPECT_NEAR(tracking_cost(p, o), r.absolute_before, 1e-9 * r.absolute_before);
   Params tuned = p;
   tuned.controller = r.tuned;
@@ -197,6 +194,43 @@ TEST(GainTuning, LowersTheTrackingCostWithCommonRandomNumbers) {
     EXPECT_GE(r.tuned.kp(i), kKpMin);
     EXPECT_LE(r.tuned.kd(i), kKdMax);
   }
+}
+
+TEST(GainTuning, AnAxisNoMissionMovesOrPushesKeepsItsGains) {
+  // The circle moves x and y; the house z too; the hover pushes x and y; only the eight turns.
+  EXPECT_EQ(tuned_axes({"circle"}, 60.0), (std::array<bool, 4>{true, true, false, false}));
+  EXPECT_EQ(tuned_axes({"circle", "waypoints"}, 60.0), (std::array<bool, 4>{true, true, true, false}));
+  EXPECT_EQ(tuned_axes({"hover"}, 40.0), (std::array<bool, 4>{true, true, false, false}));
+  EXPECT_EQ(tuned_axes({"eight"}, 60.0), (std::array<bool, 4>{true, true, true, true}));
+  // GIVEN a tuning on the circle alone
+  const Params p = identified();
+  const GainTuningResult r = tune_gains(p, short_gain_run());
+  // THEN z and yaw keep their gains to the bit, and x and y are tuned
+  EXPECT_EQ(r.tuned_axis, (std::array<bool, 4>{true, true, false, false}));
+  for (int a : {2, 3}) {
+    EXPECT_EQ(r.tuned.kp(a), p.controller->kp(a));
+    EXPECT_EQ(r.tuned.kd(a), p.controller->kd(a));
+  }
+  EXPECT_NE(r.tuned.kp(0), p.controller->kp(0));
+  const auto f = meta_figures(r, short_gain_run());
+  EXPECT_NE(std::find(f.begin(), f.end(), std::pair<std::string, double>{"tuned_axis_yaw", 0.0}), f.end());
+  EXPECT_NE(std::find(f.begin(), f.end(), std::pair<std::string, double>{"tuned_axis_x", 1.0}), f.end());
+}
+
+TEST(GainTuning, AGainLeftOnABoundIsNamedWithWhy) {
+  // GIVEN x's kd started on its upper bound, and a search that cannot move it (one candidate)
+  Params p = identified();
+  p.controller->kd(0) = kKdMax;
+  GainTuningOptions o = short_gain_run();
+  o.max_evaluations = 1;
+  const GainTuningResult r = tune_gains(p, o);
+  // THEN it is named, with the cost 10 % inside the bound; a kd of 20 on x overdamps the circle,
+  // so inside is better, and kept
+  ASSERT_EQ(r.on_bounds.size(), 1u);
+  EXPECT_EQ(r.on_bounds[0].rfind("kd x = 20 (its upper bound): 10 % inside it is ", 0), 0u) << r.on_bounds[0];
+  EXPECT_NE(r.on_bounds[0].find("% better, and is kept: the search had stopped short"), std::string::npos) << r.on_bounds[0];
+  EXPECT_NEAR(r.tuned.kd(0), kKdMax / 1.1, 1e-9);
+  EXPECT_LT(r.cost_after, r.cost_before);
 }
 
 TEST(GainTuning, StopsWithTheBestSoFarAndRefusesAMissionThatSaturates) {

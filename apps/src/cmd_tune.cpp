@@ -123,9 +123,18 @@ void TuneCommands::add(CLI::App& app) {
     p.controller = r.tuned;
     p.meta = new_meta(cmdline, {input});
     p.meta.figures = tuning::meta_figures(r, tgo);
-    for (const auto& b : tuning::gains_on_bounds(r.tuned)) {
-      std::cerr << "tune gains: warning: " << b << ": the search stopped at the bound, not at a best value\n";
-      p.meta.warnings.push_back(b + ": on the search's bound");
+    static const char* axes[4] = {"x", "y", "z", "yaw"};
+    for (std::size_t a = 0; a < 4; ++a) {
+      if (r.tuned_axis[a]) continue;
+      const std::string kept = std::string(axes[a]) + ": no mission moves its reference or pushes along it, so its gains are kept (kp " +
+                               fmt(r.tuned.kp(static_cast<int>(a)), 2) + ", kd " + fmt(r.tuned.kd(static_cast<int>(a)), 2) +
+                               "); add a mission that does to tune them";
+      std::cerr << "tune gains: warning: " << kept << "\n";
+      p.meta.warnings.push_back(kept);
+    }
+    for (const auto& b : r.on_bounds) {
+      std::cerr << "tune gains: warning: " << b << "\n";
+      p.meta.warnings.push_back(b);
     }
     write_params(gains_out, p);
     std::cout << (r.stopped ? "stopped; best so far: " : "") << "cost " << fmt(r.cost_before, 5) << " -> " << fmt(r.cost_after, 5)

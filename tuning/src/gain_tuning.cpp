@@ -2,6 +2,7 @@
 #include "colibri/tuning/gain_tuning.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -153,11 +154,13 @@ Flights make_flights(const Params& p, const GainTuningOptions& o) {
   return f;
 }
 
-ControllerParams gains_from(const ControllerParams& base, const std::vector<double>& x) {
+// The search's vector holds the log-gains of the tuned axes only: kp of each, then kd of each.
+ControllerParams gains_from(const ControllerParams& base, const std::vector<double>& x, const std::vector<int>& axes) {
   ControllerParams c = base;
-  for (int i = 0; i < 4; ++i) {
-    c.kp(i) = std::exp(x[static_cast<std::size_t>(i)]);
-    c.kd(i) = std::exp(x[static_cast<std::size_t>(4 + i)]);
+  const std::size_t n = axes.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    c.kp(axes[i]) = std::exp(x[i]);
+    c.kd(axes[i]) = std::exp(x[n + i]);
   }
   return c;
 }
@@ -179,20 +182,41 @@ double tracking_cost(const Params& p, const GainTuningOptions& o) {
   return sum / static_cast<double>(c.size());
 }
 
+std::array<bool, 4> tuned_axes(const std::vector<std::string>& names, double duration_s) {
+  std::array<bool, 4> out{};
+  for (const auto& name : names) {
+    const auto m = missions::load(name);
+    Vec4 lo = m->at(0.0).x, hi = lo;
+    for (double t = 0.0; t <= duration_s; t += 0.05) {
+      lo = lo.cwiseMin(m->at(t).x);
+      hi = hi.cwiseMax(m->at(t).x);
+    }
+    for (std::size_t a = 0; a < 4; ++a) out[a] = out[a] || hi(static_cast<int>(a)) - lo(static_cast<int>(a)) > 0.05;
+    for (const Push& push : m->pushes())
+      for (std::size_t a = 0; a < 3; ++a) out[a] = out[a] || std::abs(push.dv_w(static_cast<int>(a))) > 0.05;
+  }
+  return out;
+}
+
 GainTuningResult tune_gains(const Params& p, const GainTuningOptions& o, const std::function<void(const GainTuningProgress&)>& progress) {
   o.validate();
   const ControllerParams& start = require_section(p.controller, p, "controller", "tune gains");
   require_section(p.model, p, "model", "tune gains");
   const Flights flights = make_flights(p, o);
-  std::vector<double> x(8), lo(8), hi(8);
-  for (int i = 0; i < 4; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    lo[k] = std::log(kKpMin), hi[k] = std::log(kKpMax);
-    lo[k + 4] = std::log(kKdMin), hi[k + 4] = std::log(kKdMax);
-    x[k] = std::clamp(std::log(start.kp(i)), lo[k], hi[k]);
-    x[k + 4] = std::clamp(std::log(start.kd(i)), lo[k + 4], hi[k + 4]);
-  }
   GainTuningResult res;
+  res.tuned_axis = tuned_axes(o.missions, o.duration_s);
+  std::vector<int> axes;
+  for (int a = 0; a < 4; ++a)
+    if (res.tuned_axis[static_cast<std::size_t>(a)]) axes.push_back(a);
+  if (axes.empty()) throw InputError("tune gains: no mission moves a reference or pushes the drone: there is nothing to tune for");
+  const std::size_t n = axes.size();
+  std::vector<double> x(2 * n), lo(2 * n), hi(2 * n);
+  for (std::size_t i = 0; i < n; ++i) {
+    lo[i] = std::log(kKpMin), hi[i] = std::log(kKpMax);
+    lo[n + i] = std::log(kKdMin), hi[n + i] = std::log(kKdMax);
+    x[i] = std::clamp(std::log(start.kp(axes[i])), lo[i], hi[i]);
+    x[n + i] = std::clamp(std::log(start.kd(axes[i])), lo[n + i], hi[n + i]);
+  }
   Params q = p;
   const auto t0 = std::chrono::steady_clock::now();
   std::vector<double> best_x = x;
@@ -205,7 +229,7 @@ GainTuningResult tune_gains(const Params& p, const GainTuningOptions& o, const s
       if (current) current->force_stop();
       return best;
     }
-    q.controller = gains_from(start, v);
+    q.controller = gains_from(start, v, axes);
     const std::vector<FlightTerms> t = fly_jobs(q, flights.jobs, o);
     if (start_terms.empty()) start_terms = t;
     const double c = mean_cost(t, o, o.relative ? &start_terms : nullptr);
@@ -227,7 +251,7 @@ GainTuningResult tune_gains(const Params& p, const GainTuningOptions& o, const s
   const nlopt::algorithm alg = derivative_free_algorithm(o.algorithm);
   const bool global = o.algorithm[0] == 'G';
   for (int round = 0; round <= (global ? 0 : o.restarts) && res.evaluations < o.max_evaluations && !res.stopped; ++round) {
-    nlopt::opt opt(alg, 8);
+    nlopt::opt opt(alg, static_cast<unsigned>(2 * n));
     current = &opt;
     opt.set_lower_bounds(lo);
     opt.set_upper_bounds(hi);
@@ -237,24 +261,31 @@ GainTuningResult tune_gains(const Params& p, const GainTuningOptions& o, const s
     minimize(opt, xr, eval);
     current = nullptr;
   }
-  res.tuned = gains_from(start, best_x);
+  // Why a gain stayed on a bound: the cost 10 % inside it, the other gains as tuned. A point
+  // inside that is better replaces the tuned one (eval keeps the best): the search stopped short.
+  static const char* kGainAxes[4] = {"x", "y", "z", "yaw"};
+  for (std::size_t i = 0; i < 2 * n && !res.stopped; ++i) {
+    const double width = hi[i] - lo[i];
+    const bool at_lo = best_x[i] <= lo[i] + 0.002 * width, at_hi = best_x[i] >= hi[i] - 0.002 * width;
+    if (!at_lo && !at_hi) continue;
+    const double at_bound = best, v = std::round(std::exp(best_x[i]) * 1e6) / 1e6;  // exp(log(20)) is not 20
+    std::vector<double> inside = best_x;
+    inside[i] += at_lo ? std::log(1.1) : -std::log(1.1);
+    const double change = 100.0 * (eval(inside) - at_bound) / std::max(1e-12, std::abs(at_bound));
+    std::string why = std::string(i < n ? "kp " : "kd ") + kGainAxes[axes[i % n]] + " = " + format_double(v) + " (its " +
+                      (at_lo ? "lower" : "upper") + " bound): ";
+    if (change < 0.0)
+      why += "10 % inside it is " + format_fixed(-change, 2) + " % better, and is kept: the search had stopped short";
+    else if (change < 0.1)
+      why += "the missions barely depend on it (the cost moves " + format_fixed(change, 3) + " % 10 % inside the bound)";
+    else
+      why += "the cost still falls towards the bound (" + format_fixed(change, 2) + " % worse 10 % inside it): the missions want a gain past it";
+    res.on_bounds.push_back(why);
+  }
+  res.tuned = gains_from(start, best_x, axes);
   res.cost_after = best;
   res.absolute_after = best_absolute;
   return res;
-}
-
-std::vector<std::string> gains_on_bounds(const ControllerParams& c) {
-  static const char* axes[4] = {"x", "y", "z", "yaw"};
-  std::vector<std::string> out;
-  auto check = [&](const char* name, int a, double v, double lo, double hi) {
-    if (v <= lo * 1.01) out.push_back(std::string(name) + " " + axes[a] + " = " + format_double(v) + " (its lower bound)");
-    else if (v >= hi * 0.99) out.push_back(std::string(name) + " " + axes[a] + " = " + format_double(v) + " (its upper bound)");
-  };
-  for (int a = 0; a < 4; ++a) {
-    check("kp", a, c.kp(a), kKpMin, kKpMax);
-    check("kd", a, c.kd(a), kKdMin, kKdMax);
-  }
-  return out;
 }
 
 std::vector<std::pair<std::string, double>> meta_figures(const GainTuningResult& r, const GainTuningOptions& o) {
@@ -266,6 +297,8 @@ std::vector<std::pair<std::string, double>> meta_figures(const GainTuningResult&
   f.emplace_back("bound_kp_max", kKpMax);
   f.emplace_back("bound_kd_min", kKdMin);
   f.emplace_back("bound_kd_max", kKdMax);
+  static const char* axes[4] = {"x", "y", "z", "yaw"};
+  for (std::size_t a = 0; a < 4; ++a) f.emplace_back(std::string("tuned_axis_") + axes[a], r.tuned_axis[a] ? 1.0 : 0.0);
   return f;
 }
 

@@ -3,6 +3,7 @@
 // (docs/tuning.md).
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <functional>
@@ -43,21 +44,28 @@ struct GainTuningProgress {
 
 struct GainTuningResult {
   ControllerParams tuned;
+  /// Per axis x, y, z, yaw: whether the missions excite it (tuned_axes); an axis they do not keeps
+  /// its starting gains, out of the search.
+  std::array<bool, 4> tuned_axis{};
+  /// Each gain the search left on a bound (within 0.2 % of the log range), as "kd yaw = 20 (its
+  /// upper bound): " and why: the cost 10 % inside the bound against the cost at it.
+  std::vector<std::string> on_bounds;
   double cost_before = 0.0, cost_after = 0.0;  ///< the objective (relative: 1 + saturation term before)
   double absolute_before = 0.0, absolute_after = 0.0;  ///< the plain mean of the flights' costs
   int evaluations = 0;
   bool stopped = false;  ///< by the stop flag
 };
 
+/// Per axis x, y, z, yaw, whether some mission moves its reference by more than 0.05 (m or rad)
+/// over [0, duration_s], or pushes the vehicle along it (x, y, z) by more than 0.05 m/s: an axis
+/// neither moves nor pushes gives the cost nothing to tell its gains by (the yaw of a circle).
+std::array<bool, 4> tuned_axes(const std::vector<std::string>& missions, double duration_s);
+
 /// Bounds of kp and kd, 1/s^2 and 1/s, every axis.
 inline constexpr double kKpMin = 0.2, kKpMax = 30.0, kKdMin = 0.2, kKdMax = 20.0;
 
-/// The tuned gains that sit on a bound (within 1 %), as "kd yaw = 20 (its upper bound)": the
-/// search wanted further, and the bound, not the data, chose the value.
-std::vector<std::string> gains_on_bounds(const ControllerParams& c);
-
 /// What a tuned file's `meta` records: candidates, the objective before and after (relative and
-/// absolute), the seeds flown and the bounds.
+/// absolute), the seeds flown, the bounds and which axes were tuned (1) or kept (0).
 std::vector<std::pair<std::string, double>> meta_figures(const GainTuningResult& r, const GainTuningOptions& o);
 
 /// The absolute cost: mean over missions and seeds of sum RMSE(x, y, z) + w_yaw RMSE(yaw) + w_max
