@@ -45,7 +45,7 @@ target_link_libraries(test_flight PRIVATE colibri::report colibri::simflight col
 
 # Identification flights through the whole runtime, then identified: plain build only.
 colibri_test(test_fly_excite test_fly_excite.cpp LABELS no-sanitizer)
-target_link_libraries(test_fly_excite PRIVATE colibri::ident colibri::simflight colibri::flight colibri::missions colibri::core)
+target_link_libraries(test_fly_excite PRIVATE colibri::ident colibri::simflight colibri::emulator colibri::ardrone colibri::flight colibri::missions colibri::core)
 
 colibri_test(test_vision test_vision.cpp)
 target_link_libraries(test_vision PRIVATE colibri::vision colibri::sim colibri::core opencv_imgproc)

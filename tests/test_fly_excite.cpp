@@ -6,10 +6,13 @@
 #include <string>
 
 #include "colibri/core/flight_log.hpp"
+#include "colibri/emulator/emulator.hpp"
+#include "colibri/flight/ardrone_link.hpp"
 #include "colibri/flight/runtime.hpp"
 #include "colibri/ident/identify.hpp"
 #include "colibri/missions/mission.hpp"
 #include "colibri/simflight/simulate.hpp"
+#include "emulator_helpers.hpp"
 #include "test_helpers.hpp"
 
 namespace colibri::flight {
@@ -113,6 +116,49 @@ TEST(FlyExcite, TheMarkHiddenItHoversResumesAndIdentificationLeavesTheHoverOut) 
   const ident::IdentResult r = ident::identify({f.log}, io);
   const ModelParams truth = *default_params().model;
   for (int k = 0; k < 8; ++k) EXPECT_NEAR(r.model.K(k), truth.K(k), 0.03 * truth.K(k)) << "K" << k + 1;
+}
+
+TEST(FlyExcite, OverTheProtocolTheFrozenVideoPausesHoversAndResumes) {
+  // GIVEN the excite mission against the emulator in lockstep (the calibrated default drone), its
+  // video frozen for 5 s in the middle of the excitation
+  TempDir dir;
+  const auto m = missions::builtin("excite");
+  emulator::EmulatorOptions eo = colibri::testing::emulator_at(colibri::testing::port_base(0), *m);
+  eo.duration_s = 0.0;
+  eo.lockstep = true;
+  eo.faults.video_freeze_from_s = 25.0;  // the emulator's clock: take-off comes first
+  eo.faults.video_freeze_to_s = 30.0;
+  colibri::testing::Drone drone(eo);
+  ArdroneLinkOptions lo = colibri::testing::link_to(eo.port_base);
+  lo.lockstep = true;
+  ArdroneLink link(lo);
+  ASSERT_FALSE(link.take_off().has_value());
+  FlightOptions o;
+  o.duration_s = 40.0;
+  o.excitation = ExcitationOptions{};
+  const auto path = dir / "excite.csv";
+  const FlightSummary s = colibri::testing::fly_logged(link, *m, o, path);
+  link.land();
+  drone.finish();
+  // THEN it flew to its end, excited, and said when it paused, hovered and came back
+  EXPECT_EQ(s.end_cause, EndCause::kCompleted) << s.end_reason;
+  EXPECT_GT(s.excited_s, 25.0);
+  for (std::size_t a = 0; a < 4; ++a) EXPECT_GT(s.sign_changes[a], 25u) << kAxisNames[a];
+  const FlightLog log = read_log(path);
+  std::vector<std::string> order;
+  double paused = -1.0, hovered = -1.0, resumed = -1.0;
+  for (const LogRow& r : log.rows) {
+    if (r.event.find("excite: paused, no visual fix") != std::string::npos && paused < 0) paused = r.t;
+    if (r.event.rfind("hover: no visual fix", 0) == 0) hovered = r.t;
+    if (r.event.find("excite: resumed") != std::string::npos && hovered > 0 && resumed < 0) resumed = r.t;
+  }
+  ASSERT_GT(hovered, 0.0) << "no fixless hover";
+  EXPECT_NEAR(hovered - paused, 2.0, 0.2);  // paused at 1 s without a fix, hovered at 3 s
+  EXPECT_GT(resumed, hovered);
+  EXPECT_LT(resumed - hovered, 4.0);
+  // AND identification leaves the hover out
+  for (const ident::Segment& seg : ident::make_segments({log}, ident::SegmentCut{}))
+    EXPECT_TRUE(seg.t.back() < hovered || seg.t.front() >= resumed - 0.01) << seg.t.front() << " .. " << seg.t.back() << " s";
 }
 
 }  // namespace
