@@ -123,10 +123,9 @@ void TuneCommands::add(CLI::App& app) {
     p.controller = r.tuned;
     p.meta = new_meta(cmdline, {input});
     p.meta.figures = tuning::meta_figures(r, tgo);
-    static const char* axes[4] = {"x", "y", "z", "yaw"};
     for (std::size_t a = 0; a < 4; ++a) {
       if (r.tuned_axis[a]) continue;
-      const std::string kept = std::string(axes[a]) + ": no mission moves its reference or pushes along it, so its gains are kept (kp " +
+      const std::string kept = std::string(tuning::kGainAxisNames[a]) + ": no mission moves its reference or pushes along it, so its gains are kept (kp " +
                                fmt(r.tuned.kp(static_cast<int>(a)), 2) + ", kd " + fmt(r.tuned.kd(static_cast<int>(a)), 2) +
                                "); add a mission that does to tune them";
       std::cerr << "tune gains: warning: " << kept << "\n";

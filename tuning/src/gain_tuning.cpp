@@ -182,10 +182,12 @@ double tracking_cost(const Params& p, const GainTuningOptions& o) {
   return sum / static_cast<double>(c.size());
 }
 
-std::array<bool, 4> tuned_axes(const std::vector<std::string>& names, double duration_s) {
+namespace {
+
+// tuned_axes on missions already loaded.
+std::array<bool, 4> excited_axes(const std::vector<std::unique_ptr<missions::Mission>>& ms, double duration_s) {
   std::array<bool, 4> out{};
-  for (const auto& name : names) {
-    const auto m = missions::load(name);
+  for (const auto& m : ms) {
     Vec4 lo = m->at(0.0).x, hi = lo;
     for (double t = 0.0; t <= duration_s; t += 0.05) {
       lo = lo.cwiseMin(m->at(t).x);
@@ -198,13 +200,21 @@ std::array<bool, 4> tuned_axes(const std::vector<std::string>& names, double dur
   return out;
 }
 
+}  // namespace
+
+std::array<bool, 4> tuned_axes(const std::vector<std::string>& names, double duration_s) {
+  std::vector<std::unique_ptr<missions::Mission>> ms;
+  for (const auto& name : names) ms.push_back(missions::load(name));
+  return excited_axes(ms, duration_s);
+}
+
 GainTuningResult tune_gains(const Params& p, const GainTuningOptions& o, const std::function<void(const GainTuningProgress&)>& progress) {
   o.validate();
   const ControllerParams& start = require_section(p.controller, p, "controller", "tune gains");
   require_section(p.model, p, "model", "tune gains");
   const Flights flights = make_flights(p, o);
   GainTuningResult res;
-  res.tuned_axis = tuned_axes(o.missions, o.duration_s);
+  res.tuned_axis = excited_axes(flights.missions, o.duration_s);
   std::vector<int> axes;
   for (int a = 0; a < 4; ++a)
     if (res.tuned_axis[static_cast<std::size_t>(a)]) axes.push_back(a);
@@ -263,7 +273,6 @@ GainTuningResult tune_gains(const Params& p, const GainTuningOptions& o, const s
   }
   // Why a gain stayed on a bound: the cost 10 % inside it, the other gains as tuned. A point
   // inside that is better replaces the tuned one (eval keeps the best): the search stopped short.
-  static const char* kGainAxes[4] = {"x", "y", "z", "yaw"};
   for (std::size_t i = 0; i < 2 * n && !res.stopped; ++i) {
     const double width = hi[i] - lo[i];
     const bool at_lo = best_x[i] <= lo[i] + 0.002 * width, at_hi = best_x[i] >= hi[i] - 0.002 * width;
@@ -272,7 +281,7 @@ GainTuningResult tune_gains(const Params& p, const GainTuningOptions& o, const s
     std::vector<double> inside = best_x;
     inside[i] += at_lo ? std::log(1.1) : -std::log(1.1);
     const double change = 100.0 * (eval(inside) - at_bound) / std::max(1e-12, std::abs(at_bound));
-    std::string why = std::string(i < n ? "kp " : "kd ") + kGainAxes[axes[i % n]] + " = " + format_double(v) + " (its " +
+    std::string why = std::string(i < n ? "kp " : "kd ") + kGainAxisNames[axes[i % n]] + " = " + format_double(v) + " (its " +
                       (at_lo ? "lower" : "upper") + " bound): ";
     if (change < 0.0)
       why += "10 % inside it is " + format_fixed(-change, 2) + " % better, and is kept: the search had stopped short";
@@ -297,8 +306,7 @@ std::vector<std::pair<std::string, double>> meta_figures(const GainTuningResult&
   f.emplace_back("bound_kp_max", kKpMax);
   f.emplace_back("bound_kd_min", kKdMin);
   f.emplace_back("bound_kd_max", kKdMax);
-  static const char* axes[4] = {"x", "y", "z", "yaw"};
-  for (std::size_t a = 0; a < 4; ++a) f.emplace_back(std::string("tuned_axis_") + axes[a], r.tuned_axis[a] ? 1.0 : 0.0);
+  for (std::size_t a = 0; a < 4; ++a) f.emplace_back(std::string("tuned_axis_") + kGainAxisNames[a], r.tuned_axis[a] ? 1.0 : 0.0);
   return f;
 }
 

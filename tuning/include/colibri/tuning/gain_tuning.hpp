@@ -61,6 +61,9 @@ struct GainTuningResult {
 /// neither moves nor pushes gives the cost nothing to tell its gains by (the yaw of a circle).
 std::array<bool, 4> tuned_axes(const std::vector<std::string>& missions, double duration_s);
 
+/// The gains' axes as messages and `meta` name them.
+inline constexpr const char* kGainAxisNames[4] = {"x", "y", "z", "yaw"};
+
 /// Bounds of kp and kd, 1/s^2 and 1/s, every axis.
 inline constexpr double kKpMin = 0.2, kKpMax = 30.0, kKdMin = 0.2, kKdMax = 20.0;
 
