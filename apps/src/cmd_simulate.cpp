@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -58,6 +59,13 @@ struct ExciteArgs {
   std::vector<double> vision_off, box;
 };
 
+// --vision-off FROM,TO as the window of mission time the mark is hidden; none when not given.
+std::optional<flight::TimeWindow> hidden_window(const std::vector<double>& v) {
+  if (v.empty()) return std::nullopt;
+  if (!(v[1] > v[0])) throw InputError("--vision-off: TO must be after FROM");
+  return flight::TimeWindow{v[0], v[1]};
+}
+
 // `simulate excite --pilot runtime`: `fly excite` in the simulator, through the whole runtime.
 void run_runtime_excite(const ExciteArgs& a, bool amplitude_given) {
   Params p = load_params(a.params);
@@ -71,10 +79,7 @@ void run_runtime_excite(const ExciteArgs& a, bool amplitude_given) {
   eo.hold_gain = a.hold_gain;
   eo.seed = sim::derive_seed(a.seed, sim::Source::kExcitation);
   fo.excitation = eo;
-  if (!a.vision_off.empty()) {
-    if (!(a.vision_off[1] > a.vision_off[0])) throw InputError("--vision-off: TO must be after FROM");
-    fo.vision_off = flight::TimeWindow{a.vision_off[0], a.vision_off[1]};
-  }
+  fo.vision_off = hidden_window(a.vision_off);
   fo.safety.box = checked_box(a.box, *mission, fo.duration_s, "not flown");
   fo.validate();
   simflight::SimulateOptions so;
@@ -238,10 +243,7 @@ void SimulateCommands::add(CLI::App& app) {
     fly_opt.delay_compensation = flight::parse_delay_compensation(delay_comp);
     fly_opt.estimator.heading_bias = !no_heading;
     fly_sim.render = !geometric;
-    if (!vision_off.empty()) {
-      if (!(vision_off[1] > vision_off[0])) throw InputError("--vision-off: TO must be after FROM");
-      fly_opt.vision_off = flight::TimeWindow{vision_off[0], vision_off[1]};
-    }
+    fly_opt.vision_off = hidden_window(vision_off);
     fly_opt.safety.box = checked_box(box, *mission, fly_opt.duration_s, "not flown");
     ensure_parent_dir(fly_out);
     LogWriter w(fly_out, flight::flight_log_groups());

@@ -124,7 +124,7 @@ std::optional<flight::Box> checked_box(const std::vector<double>& v, const missi
 
 std::string excitation_text(const flight::FlightSummary& s) {
   std::ostringstream o;
-  o << "excited " << fmt(s.excited_s, 1) << " s at amplitude " << fmt(s.excitation_amplitude(0), 3) << "; sign changes";
+  o << "excited " << fmt(s.excited_s, 1) << " s at amplitude " << fmt(s.excitation_amplitude, 3) << "; sign changes";
   for (std::size_t a = 0; a < 4; ++a) o << " u_" << kAxisNames[a] << " " << s.sign_changes[a];
   o << "; levels dropped by the guards";
   for (std::size_t a = 0; a < 4; ++a) o << " u_" << kAxisNames[a] << " " << s.excitation_guarded[a];

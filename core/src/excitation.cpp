@@ -1,7 +1,15 @@
 // The excitation's levels and holds (excitation.hpp).
 #include "colibri/core/excitation.hpp"
 
+#include "colibri/core/error.hpp"
+#include "colibri/core/files.hpp"
+
 namespace colibri {
+
+void check_step_design(double amplitude, double hold_min_s, double hold_max_s) {
+  if (!(amplitude > 0.0) || amplitude > 1.0) throw InputError("--amplitude: must be in (0, 1], got " + format_fixed(amplitude, 3));
+  if (!(hold_min_s > 0.0) || !(hold_max_s >= hold_min_s)) throw InputError("excitation holds: need 0 < hold_min_s <= hold_max_s");
+}
 
 StepExcitation::StepExcitation(const Vec4& amplitude, double hold_min_s, double hold_max_s, std::uint64_t seed)
     : amplitude_(amplitude), hold_min_s_(hold_min_s), hold_max_s_(hold_max_s), eng_(seed) {

@@ -12,10 +12,7 @@ namespace colibri::sim {
 void ExciteOptions::validate() const {
   if (!(duration_s > 0.0) || duration_s > 24 * 3600.0)
     throw InputError("--duration: must be in (0, 86400] s, got " + std::to_string(duration_s));
-  if (!(amplitude > 0.0) || amplitude > 1.0)
-    throw InputError("--amplitude: must be in (0, 1], got " + std::to_string(amplitude));
-  if (!(hold_min_s > 0.0) || !(hold_max_s >= hold_min_s))
-    throw InputError("excitation holds: need 0 < hold_min_s <= hold_max_s");
+  check_step_design(amplitude, hold_min_s, hold_max_s);
   if (!((room_max_w - room_min_w).minCoeff() > 0.2)) throw InputError("room: must be larger than 0.2 m on each axis");
 }
 

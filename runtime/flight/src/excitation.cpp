@@ -12,11 +12,9 @@
 namespace colibri::flight {
 
 void ExcitationOptions::validate() const {
-  if (!(amplitude > 0.0) || amplitude > 1.0)
-    throw InputError("--amplitude: must be in (0, 1], got " + format_fixed(amplitude, 3));
+  check_step_design(amplitude, hold_min_s, hold_max_s);
   if (!(hold_gain > 0.0) || hold_gain > 2.0)
     throw InputError("--hold-gain: must be in (0, 2], got " + format_fixed(hold_gain, 3));
-  if (!(hold_min_s > 0.0) || !(hold_max_s >= hold_min_s)) throw InputError("excitation holds: need 0 < hold_min_s <= hold_max_s");
   if (!(settle_s >= 0.0) || !(tail_s >= 0.0)) throw InputError("excitation: settle_s and tail_s must be >= 0 s");
   if (!(pause_after_s > 0.0)) throw InputError("excitation: pause_after_s must be > 0 s");
   if (!(lookahead_s >= 0.0) || !(wander_m > 0.0) || !(wander_z_m > 0.0))

@@ -317,7 +317,7 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     const bool any = note_saturation(c, v.lost, was_saturated, ev);
     if (any) ++sum.saturated;
     for (std::size_t a = 0; a < 4; ++a)
-      if (sum.cycles > 0 && c.u(static_cast<int>(a)) * last_u(static_cast<int>(a)) < 0.0) ++sum.sign_changes[a];
+      if (c.u(static_cast<int>(a)) * last_u(static_cast<int>(a)) < 0.0) ++sum.sign_changes[a];
     last_u = c.u;
     link.send(nav.t, c.u, hover);
     est.sent(nav.t, c.u);

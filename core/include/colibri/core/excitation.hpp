@@ -10,6 +10,10 @@
 
 namespace colibri {
 
+/// Throws InputError unless amplitude is in (0, 1] (its flag, --amplitude, named) and
+/// 0 < hold_min_s <= hold_max_s: the design every pilot's options check.
+void check_step_design(double amplitude, double hold_min_s, double hold_max_s);
+
 /// Per channel, a level drawn from {-1, -0.5, 0.5, 1} x amplitude, held for a time drawn uniformly
 /// in [hold_min_s, hold_max_s]; channels switch independently. One generator for the four, drawn
 /// in channel order at each switch (level, then hold), so that a seed is one excitation.
@@ -27,7 +31,6 @@ class StepExcitation {
     level_[i] = 0.0;
     until_[i] = -1e300;
   }
-  const Vec4& amplitude() const { return amplitude_; }
   double level(std::size_t i) const { return level_[i]; }  ///< channel i's level in force
 
  private:

@@ -63,7 +63,7 @@ class Excitation {
   /// At mission time tm (s), with the estimate x (eq. (5) state, world frame) and the reference
   /// pose (world frame), the safety's hover and the time since the last accepted fix (s).
   Step at(double tm, const Vec8& x, const Vec4& ref, bool hover, double since_fix);
-  const Vec4& amplitude() const { return steps_.amplitude(); }  ///< per channel, as flown
+  double amplitude() const { return o_.amplitude; }  ///< every channel's, as flown
   double excited_s() const { return excited_s_; }                ///< s of mission time excited
   /// Per channel, the levels the guards turned back (steered or dropped).
   const std::array<std::uint64_t, 4>& guarded() const { return guarded_; }

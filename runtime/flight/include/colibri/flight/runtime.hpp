@@ -144,7 +144,7 @@ struct FlightSummary {
   std::optional<Vec2> last_position_w;  ///< m, world frame: the estimate's x, y at the last cycle
   std::array<std::uint64_t, 4> sign_changes{};  ///< per channel, sign changes of the command sent
   double excited_s = 0.0;            ///< s of mission time with the excitation on (FlightOptions::excitation)
-  Vec4 excitation_amplitude = Vec4::Zero();  ///< per channel, the excitation's amplitude flown
+  double excitation_amplitude = 0.0;  ///< the excitation's amplitude flown, every channel
   std::array<std::uint64_t, 4> excitation_guarded{};  ///< per channel, levels the guards dropped
   /// Why the flight ended before its mission did: empty, and kCompleted, when it flew it all.
   std::string end_reason;
