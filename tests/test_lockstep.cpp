@@ -1,6 +1,7 @@
 // The runtime over the AR.Drone protocol against the emulator in lockstep: the same flight on every
-// run, the mission's pushes on the mission's clock, the emulator's truth joined to the log, and the
-// refusals (link faults with lockstep, lockstep to a drone that is not on this machine). Lockstep
+// run (with packets lost, swapped and slowed too), the mission's pushes on the mission's clock, the
+// emulator's truth joined to the log, and the refusals (the link faults lockstep cannot wait
+// through, lockstep to a drone that is not on this machine). Lockstep
 // needs no wall clock, so these run under the sanitizers too.
 #include <gtest/gtest.h>
 
@@ -103,13 +104,14 @@ struct LockstepLink {
 
 // `colibri emulate --lockstep --truth` and `colibri fly --lockstep`, on this process's ports k.
 LockstepFlight fly_lockstep(int k, const missions::Mission& m, double duration_s, const colibri::testing::TempDir& dir,
-                            bool forged = false) {
+                            bool forged = false, const emulator::Faults& faults = {}) {
   LockstepFlight f;
   const std::string tag = "flight" + std::to_string(k);
   f.log = dir / (tag + ".csv");
   f.truth = dir / (tag + "_truth.csv");
   emulator::EmulatorOptions eo = lockstep_drone(k, m);
   eo.truth_log = f.truth.string();
+  eo.faults = faults;
   Drone drone(eo);
   LockstepLink up(eo);
   ArdroneLink& link = up.link;
@@ -196,6 +198,34 @@ TEST(Lockstep, TheSameFlightOnEveryRunWithPushesOnTheMissionsClock) {
   EXPECT_NEAR(t_push - joined.rows.front().t, 10.0, 0.011);
 }
 
+TEST(Lockstep, LostReorderedAndSlowedNavdataGiveTheSameFlightOnEveryRun) {
+  // GIVEN a lossy link: 2 % of the packets lost, 5 % swapped with the next, a 1 s slow-down to
+  // 20 Hz every 3 s and the video frozen for a second
+  colibri::testing::TempDir dir;
+  emulator::Faults f;
+  f.navdata_loss = 0.02;
+  f.navdata_reorder = 0.05;
+  f.burst_every_s = 3.0;
+  f.burst_s = 1.0;
+  f.burst_rate_hz = 20.0;
+  f.video_freeze_from_s = 4.0;
+  f.video_freeze_to_s = 5.0;
+  const auto m = missions::builtin("circle");
+  const LockstepFlight a = fly_lockstep(0, *m, 6.0, dir, false, f);
+  const LockstepFlight b = fly_lockstep(1, *m, 6.0, dir, false, f);
+  // THEN the faults happen (the link counts what the emulator dropped and swapped) ...
+  EXPECT_EQ(a.summary.end_reason, "");
+  EXPECT_GT(a.emulator.navdata_dropped, 10u);
+  EXPECT_EQ(a.link.lost, a.emulator.navdata_dropped);  // a swapped packet is counted late, not lost
+  EXPECT_GT(a.link.late, 10u);
+  EXPECT_LT(a.summary.cycles, 0.8 * 6.0 * 200.0);  // the slow-downs
+  // AND the flight and the truth are the same byte for byte, as without them
+  EXPECT_EQ(colibri::testing::read_text(a.log), colibri::testing::read_text(b.log));
+  EXPECT_EQ(colibri::testing::read_text(a.truth), colibri::testing::read_text(b.truth));
+  EXPECT_EQ(a.link.lost, b.link.lost);
+  EXPECT_EQ(a.link.late, b.link.late);
+}
+
 TEST(Lockstep, ADroneWithoutVideoFliesOnNavdataAlone) {
   // The link asks for video, the drone's state says it streams none: nothing to wait for.
   emulator::EmulatorOptions eo = lockstep_drone(2, *missions::builtin("hover"));
@@ -262,15 +292,20 @@ TEST(Lockstep, AMalformedSyncIsCountedAndTheEmulatorWaitsForAGoodOne) {
 TEST(Lockstep, RefusesLinkFaultsAndADroneElsewhere) {
   emulator::EmulatorOptions eo;
   eo.lockstep = true;
-  eo.faults.navdata_loss = 0.01;
+  eo.faults.navdata_latency_s = 0.01;  // a packet delivered steps later is not waited for
   try {
     eo.validate();
-    ADD_FAILURE() << "lockstep took a lossy link";
+    ADD_FAILURE() << "lockstep took a delaying link";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("--lockstep waits for the answer to every navdata packet"), std::string::npos) << e.what();
   }
-  eo.faults.navdata_loss = 0.0;
-  eo.faults.navdata_silent_from_s = 5.0;  // silence and freezes pass in emulator time: fine
+  eo.faults.navdata_latency_s = 0.0;
+  eo.faults.navdata_corrupt = 0.01;  // the client drops it unanswered
+  EXPECT_THROW(eo.validate(), InputError);
+  eo.faults.navdata_corrupt = 0.0;
+  eo.faults.navdata_loss = 0.01;  // loss, reordering, silence and freezes: fine
+  eo.faults.navdata_reorder = 0.01;
+  eo.faults.navdata_silent_from_s = 5.0;
   eo.faults.navdata_silent_to_s = 6.0;
   EXPECT_NO_THROW(eo.validate());
 

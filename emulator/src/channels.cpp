@@ -1,6 +1,7 @@
 // The emulated drone's navdata and video channels (channels.hpp).
 #include "channels.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <utility>
 
@@ -46,7 +47,7 @@ std::uint32_t NavdataChannel::deliver(double te, UdpSocket& sock, const Endpoint
     if (it->due <= te + 1e-9) {
       sock.send_to(client, it->bytes);
       ++st_.navdata_sent;
-      last = it->sequence;
+      last = std::max(last, it->sequence);
       it = out_.erase(it);
     } else {
       ++it;

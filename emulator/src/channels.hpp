@@ -27,7 +27,8 @@ class NavdataChannel {
   void restart_sequence() { sequence_ = 0; }
   /// A packet made at te: corrupted, lost, delayed or held back to swap with the next.
   void post(double te, std::vector<std::uint8_t> bytes, std::uint32_t sequence);
-  /// Sends every packet due at te to `client`; returns the sequence of the last sent (0: none).
+  /// Sends every packet due at te to `client`; returns the largest sequence sent (0: none): the
+  /// one a lockstep client answers last, a packet swapped behind it being late.
   std::uint32_t deliver(double te, ardrone::UdpSocket& sock, const ardrone::Endpoint& client);
 
  private:

@@ -46,11 +46,13 @@ void EmulatorOptions::validate() const {
   if (!(battery_drain_per_s >= 0.0)) throw InputError("emulate: --battery-drain must be >= 0 % per s");
   if (!(watchdog_hover_s > 0.0) || !(watchdog_land_s > 0.0)) throw InputError("emulate: watchdog times must be > 0 s");
   if (!(duration_s >= 0.0)) throw InputError("emulate: --duration must be >= 0 s");
-  if (lockstep && (faults.navdata_loss > 0.0 || faults.navdata_latency_s > 0.0 || faults.navdata_jitter_s > 0.0 ||
-                   faults.navdata_reorder > 0.0 || faults.navdata_corrupt > 0.0 || faults.sequence_jump_at_s >= 0.0 ||
-                   faults.sequence_restart_at_s >= 0.0))
-    throw InputError("emulate: --lockstep waits for the answer to every navdata packet: no --navdata-loss, -latency, -jitter, "
-                     "-reorder, -corrupt, -seq-jump or -seq-restart with it");
+  // Lockstep waits, each step, for the answer to the newest packet it delivered. A lost packet is
+  // never waited for, and one swapped with the next is answered through it; a packet the client
+  // drops unanswered (corrupt, renumbered) or one delivered steps later (latency) is not.
+  if (lockstep && (faults.navdata_latency_s > 0.0 || faults.navdata_jitter_s > 0.0 || faults.navdata_corrupt > 0.0 ||
+                   faults.sequence_jump_at_s >= 0.0 || faults.sequence_restart_at_s >= 0.0))
+    throw InputError("emulate: --lockstep waits for the answer to every navdata packet: no --navdata-latency, -jitter, "
+                     "-corrupt, -seq-jump or -seq-restart with it (loss and reordering are fine)");
   if (!(lockstep_timeout_s > 0.0)) throw InputError("emulate: the lockstep timeout must be > 0 s");
 }
 
@@ -253,7 +255,7 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
       }
       truth_log->write(r);
     }
-    const std::uint32_t awaited = client ? navdata.deliver(te, nav_sock, *client) : 0;  // the packet sent last this step
+    const std::uint32_t awaited = client ? navdata.deliver(te, nav_sock, *client) : 0;  // the newest packet sent this step
 
     // Lockstep: the client's answer to this step's packet, up to its sync, acts before the next
     // step. No sync for lockstep_timeout_s: the client has gone (the next wake-up brings one back).

@@ -51,8 +51,8 @@ struct EmulatorOptions {
   double duration_s = 0.0;              ///< s of emulator time, then stop; 0: until stopped
   /// Lockstep: no wall clock. The emulator steps only while a client is connected, and after each
   /// navdata packet waits for the client's AT*COLIBRI_SYNC naming it (the link's lockstep mode), so
-  /// a flight is the same on every run and goes as fast as both sides compute. Needs no link
-  /// faults but the silence and freeze windows (which then pass in emulator time).
+  /// a flight is the same on every run and goes as fast as both sides compute. Of the link's
+  /// faults it takes loss, reordering, bursts, silence and freezes (in emulator time).
   bool lockstep = false;
   double lockstep_timeout_s = 10.0;  ///< s of wall time without the client's sync: it has gone
   /// The emulator's own flight log (empty: none): per navdata sample the drone makes (sent, or not:
