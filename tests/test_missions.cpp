@@ -78,6 +78,36 @@ TEST(Missions, FilesOfEachKind) {
   EXPECT_NEAR(std::abs(m->at(1.0).x(3)), std::numbers::pi, 1e-9);
 }
 
+TEST(Missions, ASequenceFliesEachPartFromItsOwnStartAndRepeats) {
+  // GIVEN circle (60 s), eight cut to 30 s and a file's two waypoints (5 s), twice over
+  TempDir dir;
+  write_text(dir / "w.yaml", "waypoints:\n  - {x: 0, y: 0, z: 1, dwell: 2}\n  - {x: 1, y: 0, z: 1.5, dwell: 3}\n");
+  write_text(dir / "seq.yaml", "sequence: [circle, {mission: eight, duration: 30}, w.yaml, hover]\nrepeat: 2\n");
+  const auto m = load((dir / "seq.yaml").string());
+  const auto circle = builtin("circle"), eight = builtin("eight"), hover = builtin("hover");
+  EXPECT_EQ(m->name(), "seq");
+  EXPECT_DOUBLE_EQ(m->duration(), 2 * (60.0 + 30.0 + 5.0 + 40.0));
+  // THEN each part runs on its own clock, feed-forward and all
+  EXPECT_EQ(m->at(10.0).x, circle->at(10.0).x);
+  EXPECT_EQ(m->at(70.0).xd, eight->at(10.0).xd);
+  EXPECT_TRUE(m->at(89.9).x.isApprox(eight->at(29.9).x, 1e-12));
+  EXPECT_EQ(m->at(92.5).x, Vec4(1, 0, 1.5, 0));   // the file's second waypoint
+  EXPECT_EQ(m->at(135.0 + 10.0).x, circle->at(10.0).x);  // the second pass
+  // AND the hover's three pushes come at their times in both passes
+  const std::vector<Push> pushes = m->pushes();
+  ASSERT_EQ(pushes.size(), 6u);
+  EXPECT_DOUBLE_EQ(pushes[0].t, 95.0 + 10.0);
+  EXPECT_DOUBLE_EQ(pushes[5].t, 135.0 + 95.0 + 30.0);
+  EXPECT_EQ(pushes[1].dv_w, hover->pushes()[1].dv_w);
+  // AND the waypoints' corners too
+  const auto corners = m->corners();
+  ASSERT_EQ(corners.size(), 2u * 3u);  // the file's two and the hover's one, per pass
+  EXPECT_DOUBLE_EQ(corners[1].t_start, 92.0);
+  EXPECT_DOUBLE_EQ(corners[1].t_end, 95.0);
+  // AND after the end, the last part on its own clock
+  EXPECT_EQ(m->at(m->duration() + 1.0).x, hover->at(41.0).x);
+}
+
 void expect_error(const TempDir& dir, const std::string& text, const std::string& needle) {
   write_text(dir / "bad.yaml", text);
   try {
@@ -99,6 +129,11 @@ TEST(Missions, ErrorsNameTheLine) {
   write_text(dir / "q.csv", "t,x,y,z,yaw\n0,0,0,1,0\n1,0,0,1,0\n1,0,0,1,0\n");
   expect_error(dir, "setpoints: q.csv\n", "q.csv:4: t must increase");
   EXPECT_THROW(load("no-such-mission"), InputError);
+  expect_error(dir, "sequence: [circle, cirle]\n", "bad.yaml:1: sequence[1]: mission '");
+  expect_error(dir, "sequence: [circle]\nrepeat: 1.5\n", "bad.yaml:2: repeat: must be a whole number >= 1");
+  expect_error(dir, "sequence:\n  - {mission: circle, duration: -1}\n", "bad.yaml:2: sequence[0].duration: must be > 0 s");
+  expect_error(dir, "sequence:\n  - {mision: circle}\n", "sequence[0].mision: unknown key");
+  expect_error(dir, "sequence: [bad.yaml]\n", "nested more than 8 deep");
 }
 
 }  // namespace

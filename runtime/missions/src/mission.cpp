@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <numbers>
+#include <optional>
 #include <sstream>
 #include <utility>
 
@@ -102,6 +103,62 @@ Reference SetpointMission::at(double t) const {
   return r;
 }
 
+SequenceMission::SequenceMission(std::string name, std::vector<Part> parts, int repeat)
+    : name_(std::move(name)), parts_(std::move(parts)), repeat_(repeat) {
+  if (parts_.empty()) throw InputError("mission " + name_ + ": a sequence needs at least one mission");
+  if (repeat_ < 1) throw InputError("mission " + name_ + ": repeat must be >= 1");
+  for (const Part& p : parts_) {
+    if (!p.mission || !(p.duration_s > 0.0) || !std::isfinite(p.duration_s))
+      throw InputError("mission " + name_ + ": every part needs a duration > 0 s");
+    period_ += p.duration_s;
+  }
+}
+
+Reference SequenceMission::at(double t) const {
+  if (t < 0.0) return parts_.front().mission->at(t);
+  if (t >= duration()) {
+    const double before = duration() - parts_.back().duration_s;
+    return parts_.back().mission->at(t - before);
+  }
+  double local = std::fmod(t, period_);
+  for (const Part& p : parts_) {
+    if (local < p.duration_s) return p.mission->at(local);
+    local -= p.duration_s;
+  }
+  return parts_.back().mission->at(parts_.back().duration_s);  // fmod's rounding at a period's end
+}
+
+std::vector<Push> SequenceMission::pushes() const {
+  std::vector<Push> out;
+  double t0 = 0.0;
+  for (int r = 0; r < repeat_; ++r)
+    for (const Part& p : parts_) {
+      for (Push q : p.mission->pushes())
+        if (q.t >= 0.0 && q.t < p.duration_s) {
+          q.t += t0;
+          out.push_back(q);
+        }
+      t0 += p.duration_s;
+    }
+  return out;
+}
+
+std::vector<Mission::Corner> SequenceMission::corners() const {
+  std::vector<Corner> out;
+  double t0 = 0.0;
+  for (int r = 0; r < repeat_; ++r)
+    for (const Part& p : parts_) {
+      for (Corner c : p.mission->corners())
+        if (c.t_start < p.duration_s) {
+          c.t_start += t0;
+          c.t_end = std::min(c.t_end, p.duration_s) + t0;
+          out.push_back(c);
+        }
+      t0 += p.duration_s;
+    }
+  return out;
+}
+
 namespace {
 
 AxisSignal constant(double v) { return AxisSignal{v, {}}; }
@@ -188,9 +245,56 @@ std::unique_ptr<Mission> setpoints_from_csv(const std::string& name, const std::
   return std::make_unique<SetpointMission>(name, t, x);
 }
 
-}  // namespace
+// A sequence's parts may be sequences in files of their own: this deep and no deeper (a file
+// that names itself would otherwise never end).
+constexpr int kMaxNesting = 8;
 
-std::unique_ptr<Mission> load(const std::string& name_or_path) {
+std::unique_ptr<Mission> load_nested(const std::string& name_or_path, int depth);
+
+std::unique_ptr<Mission> sequence_from_yaml(const std::string& name, YamlMap& top, const std::filesystem::path& dir, int depth) {
+  const YAML::Node list = top.list("sequence", "mission names or {mission, duration}");
+  if (list.size() == 0) top.fail_at(list, "sequence", "expected a non-empty list");
+  std::vector<SequenceMission::Part> parts;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    const std::string where = "sequence[" + std::to_string(i) + "]";
+    std::string ref;
+    std::optional<double> duration;
+    if (list[i].IsScalar()) {
+      ref = list[i].as<std::string>();
+    } else {
+      YamlMap e = top.item(list, "sequence", i);
+      e.expect({"mission", "duration"});
+      ref = e.str("mission");
+      if (e.has("duration")) {
+        duration = e.num("duration");
+        if (!(*duration > 0)) e.fail_at(list[i]["duration"], e.join("duration"), "must be > 0 s");
+      }
+      e.done();
+    }
+    // A builtin by its name; a file relative to this one.
+    std::string path = ref;
+    if (!builtin(ref) && std::filesystem::path(ref).is_relative()) path = (dir / ref).string();
+    std::shared_ptr<const Mission> part;
+    try {
+      if (depth >= kMaxNesting) throw InputError("sequences nested more than " + std::to_string(kMaxNesting) + " deep (a file that names itself?)");
+      part = load_nested(path, depth + 1);
+    } catch (const InputError& e) {
+      top.fail_at(list[i], where, e.what());
+    }
+    parts.push_back({part, duration.value_or(part->duration())});
+  }
+  int repeat = 1;
+  if (top.has("repeat")) {
+    const YAML::Node n = top.node()["repeat"];
+    const double r = top.num("repeat");
+    if (!(r >= 1 && r <= 1e6 && r == std::floor(r))) top.fail_at(n, "repeat", "must be a whole number >= 1");
+    repeat = static_cast<int>(r);
+  }
+  top.done();
+  return std::make_unique<SequenceMission>(name, std::move(parts), repeat);
+}
+
+std::unique_ptr<Mission> load_nested(const std::string& name_or_path, int depth) {
   if (auto m = builtin(name_or_path)) return m;
   const std::filesystem::path path(name_or_path);
   if (!std::filesystem::exists(path)) {
@@ -207,8 +311,10 @@ std::unique_ptr<Mission> load(const std::string& name_or_path) {
   if (!root || !root.IsMap()) throw InputError(file + ":1: a mission file is a mapping (docs/missions.md)");
   YamlMap top(root, "", file);
   const std::string name = top.has("name") ? top.str("name") : path.stem().string();
-  const int kinds = (top.has("waypoints") ? 1 : 0) + (top.has("sinusoids") ? 1 : 0) + (top.has("setpoints") ? 1 : 0);
-  if (kinds != 1) top.fail("exactly one of waypoints, sinusoids, setpoints");
+  const int kinds = (top.has("waypoints") ? 1 : 0) + (top.has("sinusoids") ? 1 : 0) + (top.has("setpoints") ? 1 : 0) +
+                    (top.has("sequence") ? 1 : 0);
+  if (kinds != 1) top.fail("exactly one of waypoints, sinusoids, setpoints, sequence");
+  if (top.has("sequence")) return sequence_from_yaml(name, top, path.parent_path(), depth);
   if (top.has("waypoints")) {
     const YAML::Node w = top.list("waypoints", "{x, y, z, yaw, dwell}");
     if (w.size() == 0) top.fail_at(w, "waypoints", "expected a non-empty list");
@@ -261,5 +367,9 @@ std::unique_ptr<Mission> load(const std::string& name_or_path) {
   if (csv.is_relative()) csv = path.parent_path() / csv;
   return setpoints_from_csv(name, csv);
 }
+
+}  // namespace
+
+std::unique_ptr<Mission> load(const std::string& name_or_path) { return load_nested(name_or_path, 0); }
 
 }  // namespace colibri::missions

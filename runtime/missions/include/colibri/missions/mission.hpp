@@ -97,6 +97,30 @@ class SetpointMission : public Mission {
   std::vector<Vec4> x_;
 };
 
+/// Missions flown one after another, each from its own t = 0 for its duration, the whole `repeat`
+/// times. The reference steps from one part's end to the next part's start, as waypoints do; after
+/// the end it is the last part's, at its own time.
+class SequenceMission : public Mission {
+ public:
+  struct Part {
+    std::shared_ptr<const Mission> mission;
+    double duration_s = 0.0;  ///< s, > 0: flown for this long
+  };
+  SequenceMission(std::string name, std::vector<Part> parts, int repeat = 1);
+  Reference at(double t) const override;
+  double duration() const override { return period_ * repeat_; }
+  std::string name() const override { return name_; }
+  /// Each part's pushes and corners, at their time in the sequence, in every repeat.
+  std::vector<Push> pushes() const override;
+  std::vector<Corner> corners() const override;
+
+ private:
+  std::string name_;
+  std::vector<Part> parts_;
+  int repeat_;
+  double period_ = 0.0;  ///< s, one pass through the parts
+};
+
 /// The paper's experiments: "hover" (1: at (0, 0, 1.2, 0), three 0.5 m/s pushes), "waypoints" (2:
 /// the house-shaped polygon, a corner every 5 s), "circle" (3), "eight" (4), and "excite" (the
 /// identification flight's hold: experiment 1's point for 120 s, no pushes).
