@@ -48,6 +48,8 @@ void EmulateCommands::add(CLI::App& app) {
   emulate->add_option("--burst-rate", emu.faults.burst_rate_hz, "navdata rate during a slow-down, Hz")->capture_default_str();
   emulate->add_option("--navdata-silent", emu_silent, "no navdata from FROM to TO s")->expected(2)->delimiter(',');
   emulate->add_option("--video-freeze", emu_freeze, "no video frame from FROM to TO s")->expected(2)->delimiter(',');
+  emulate->add_option("--freeze-every", emu.faults.video_freeze_every_s, "s between video freezes (0: none)")->capture_default_str();
+  emulate->add_option("--freeze-length", emu.faults.video_freeze_s, "s each freeze lasts")->capture_default_str();
   emulate->add_option("--navdata-seq-jump", emu.faults.sequence_jump_at_s, "at S s, one packet numbered 295,700 ahead (a stray number)");
   emulate->add_option("--emergency", emu.faults.emergency_at_s, "at S s, the motors cut (a crash, the vendor app's emergency button)");
   emulate->add_option("--navdata-seq-restart", emu.faults.sequence_restart_at_s, "at S s, the numbering starts again from 1 (a reboot)");

@@ -65,7 +65,9 @@ void VideoChannel::accept() {
 }
 
 void VideoChannel::send(const sim::CameraFrame& frame, double t_drone_s, double te) {
-  const bool frozen = te >= o_.faults.video_freeze_from_s && te < o_.faults.video_freeze_to_s;
+  const Faults& f = o_.faults;
+  const bool frozen = (te >= f.video_freeze_from_s && te < f.video_freeze_to_s) ||
+                      (f.video_freeze_every_s > 0.0 && std::fmod(te, f.video_freeze_every_s) >= f.video_freeze_every_s - f.video_freeze_s);
   if (!stream_ || frozen) return;
   if (!encoder_) encoder_.emplace(cam_.width, cam_.height, 30);
   bool idr = false;

@@ -32,6 +32,8 @@ void Faults::validate() const {
   if (!(navdata_latency_s >= 0.0) || !(navdata_jitter_s >= 0.0)) throw InputError("emulate: latency and jitter must be >= 0 s");
   if (!(burst_every_s >= 0.0) || !(burst_s >= 0.0) || !(burst_rate_hz > 0.0))
     throw InputError("emulate: bursts need every >= 0 s, length >= 0 s and a rate > 0 Hz");
+  if (!(video_freeze_every_s >= 0.0) || !(video_freeze_s >= 0.0) || (video_freeze_every_s > 0.0 && !(video_freeze_s < video_freeze_every_s)))
+    throw InputError("emulate: periodic freezes need every >= 0 s and a length >= 0 s shorter than it");
   auto window = [](double from, double to, const char* name) {
     if (from >= 0.0 && !(to > from)) throw InputError(std::string("emulate: ") + name + ": TO must be after FROM");
   };

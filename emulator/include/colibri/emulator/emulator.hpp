@@ -26,6 +26,9 @@ struct Faults {
   double burst_every_s = 0.0, burst_s = 5.0, burst_rate_hz = 5.0;
   double navdata_silent_from_s = -1.0, navdata_silent_to_s = -1.0;  ///< s of emulator time, no navdata at all
   double video_freeze_from_s = -1.0, video_freeze_to_s = -1.0;      ///< s, no video frame sent
+  /// And no frame for `video_freeze_s` seconds at the end of every `video_freeze_every_s` (a
+  /// long flight's freezes). 0: none.
+  double video_freeze_every_s = 0.0, video_freeze_s = 2.0;
   /// s of emulator time: the one packet then numbered kSequenceJump ahead of the run (a stray or
   /// corrupted number); and the numbering starting again from 1 (a drone that rebooted). <0: never.
   double sequence_jump_at_s = -1.0, sequence_restart_at_s = -1.0;
