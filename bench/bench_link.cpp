@@ -22,15 +22,10 @@ namespace {
 
 using namespace colibri;
 
-double quantile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
-}
-
 void BM_NavdataToPcmdLatency(benchmark::State& state) {
   const Params p = read_params(std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml");
   const auto m = missions::builtin("hover");
-  std::vector<double> lat;
+  flight::LatencyHistogram lat;
   for (auto _ : state) {
     emulator::EmulatorOptions eo;
     eo.port_base = 30000 + static_cast<int>(::getpid() % 1000) * 3;
@@ -60,14 +55,14 @@ void BM_NavdataToPcmdLatency(benchmark::State& state) {
     stop = true;
     emu.join();
   }
-  if (lat.empty()) {
+  if (lat.count() == 0) {
     state.SkipWithError("no control cycle");
     return;
   }
-  state.counters["cycles"] = static_cast<double>(lat.size());
-  state.counters["p50_us"] = 1e6 * quantile(lat, 0.5);
-  state.counters["p99_us"] = 1e6 * quantile(lat, 0.99);
-  state.counters["max_us"] = 1e6 * quantile(lat, 1.0);
+  state.counters["cycles"] = static_cast<double>(lat.count());
+  state.counters["p50_us"] = 1e6 * lat.quantile(0.5);
+  state.counters["p99_us"] = 1e6 * lat.quantile(0.99);
+  state.counters["max_us"] = 1e6 * lat.quantile(1.0);
 }
 BENCHMARK(BM_NavdataToPcmdLatency)->ArgName("video")->Arg(1)->Arg(0)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 

@@ -73,12 +73,17 @@ colibri_test(test_kill test_kill.cpp LABELS no-sanitizer)
 target_link_libraries(test_kill PRIVATE colibri::emulator colibri::ardrone colibri::flight colibri::core)
 add_dependencies(test_kill colibri)
 
-# Two minutes of the soak (bench/soak.sh; an hour outside CI): memory and descriptors must not grow.
-# Its ports lie above every test's (tests/emulator_helpers.hpp, port_base).
-add_test(NAME Soak.TwoMinutesOfFlightWithLinkFaultsGrowNeitherMemoryNorDescriptors
+# Two minutes of the soak (bench/soak.sh; an hour outside CI), in lockstep and in real time: memory,
+# descriptors and queues must not grow. Its ports lie above every test's (tests/emulator_helpers.hpp,
+# port_base).
+add_test(NAME Soak.TwoMinutesInLockstepWithLinkFaultsGrowNoMemoryDescriptorsOrQueues
          COMMAND ${PROJECT_SOURCE_DIR}/bench/soak.sh 120 $<TARGET_FILE:colibri>)
-set_tests_properties(Soak.TwoMinutesOfFlightWithLinkFaultsGrowNeitherMemoryNorDescriptors PROPERTIES
-                     LABELS no-sanitizer TIMEOUT 400 ENVIRONMENT "SAMPLE=10;PORT_BASE=61554")
+set_tests_properties(Soak.TwoMinutesInLockstepWithLinkFaultsGrowNoMemoryDescriptorsOrQueues PROPERTIES
+                     LABELS no-sanitizer TIMEOUT 400 ENVIRONMENT "GAUGES_EVERY=10;PORT_BASE=61554")
+add_test(NAME Soak.TwoMinutesInRealTimeWithLinkFaultsGrowNoMemoryDescriptorsOrQueues
+         COMMAND ${PROJECT_SOURCE_DIR}/bench/soak.sh 120 $<TARGET_FILE:colibri>)
+set_tests_properties(Soak.TwoMinutesInRealTimeWithLinkFaultsGrowNoMemoryDescriptorsOrQueues PROPERTIES
+                     LABELS no-sanitizer TIMEOUT 400 ENVIRONMENT "REALTIME=1;GAUGES_EVERY=10;PORT_BASE=61574")
 # The main job as the README runs it (about 90 s): plain build only.
 colibri_test(test_demo test_demo.cpp LABELS no-sanitizer)
 add_dependencies(test_demo colibri)

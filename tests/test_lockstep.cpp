@@ -11,7 +11,9 @@
 #include <span>
 #include <optional>
 #include <chrono>
+#include <algorithm>
 #include <atomic>
+#include <vector>
 
 #include "colibri/ardrone/navdata.hpp"
 #include "colibri/ardrone/socket.hpp"
@@ -19,6 +21,7 @@
 #include "colibri/core/flight_log.hpp"
 #include "colibri/emulator/emulator.hpp"
 #include "colibri/flight/ardrone_link.hpp"
+#include "colibri/flight/gauges.hpp"
 #include "colibri/flight/runtime.hpp"
 #include "colibri/missions/mission.hpp"
 #include "emulator_helpers.hpp"
@@ -200,7 +203,7 @@ TEST(Lockstep, TheSameFlightOnEveryRunWithPushesOnTheMissionsClock) {
 
 TEST(Lockstep, LostReorderedAndSlowedNavdataGiveTheSameFlightOnEveryRun) {
   // GIVEN a lossy link: 2 % of the packets lost, 5 % swapped with the next, a 1 s slow-down to
-  // 20 Hz every 3 s and the video frozen for a second
+  // 20 Hz every 3 s, the video frozen for half a second every 2.5 s
   colibri::testing::TempDir dir;
   emulator::Faults f;
   f.navdata_loss = 0.02;
@@ -208,8 +211,8 @@ TEST(Lockstep, LostReorderedAndSlowedNavdataGiveTheSameFlightOnEveryRun) {
   f.burst_every_s = 3.0;
   f.burst_s = 1.0;
   f.burst_rate_hz = 20.0;
-  f.video_freeze_from_s = 4.0;
-  f.video_freeze_to_s = 5.0;
+  f.video_freeze_every_s = 2.5;
+  f.video_freeze_s = 0.5;
   const auto m = missions::builtin("circle");
   const LockstepFlight a = fly_lockstep(0, *m, 6.0, dir, false, f);
   const LockstepFlight b = fly_lockstep(1, *m, 6.0, dir, false, f);
@@ -219,11 +222,62 @@ TEST(Lockstep, LostReorderedAndSlowedNavdataGiveTheSameFlightOnEveryRun) {
   EXPECT_EQ(a.link.lost, a.emulator.navdata_dropped);  // a swapped packet is counted late, not lost
   EXPECT_GT(a.link.late, 10u);
   EXPECT_LT(a.summary.cycles, 0.8 * 6.0 * 200.0);  // the slow-downs
+  int freezes = 0;  // gaps of 0.4 s or more between fixes, where the camera runs at 15 Hz
+  std::optional<double> last_fix;
+  for (const LogRow& r : read_log(a.log).rows)
+    if (r.has_vis) {
+      if (last_fix && r.vis.t_capture - *last_fix > 0.4) ++freezes;
+      last_fix = r.vis.t_capture;
+    }
+  EXPECT_GE(freezes, 2);
   // AND the flight and the truth are the same byte for byte, as without them
   EXPECT_EQ(colibri::testing::read_text(a.log), colibri::testing::read_text(b.log));
   EXPECT_EQ(colibri::testing::read_text(a.truth), colibri::testing::read_text(b.truth));
   EXPECT_EQ(a.link.lost, b.link.lost);
   EXPECT_EQ(a.link.late, b.link.late);
+}
+
+TEST(Lockstep, TheGaugesReadTheQueuesEverySecondOfFlightIntoTheirFile) {
+  // GIVEN a 5.5 s circle with a gauge reading every second of flight, written as `fly --gauges` does
+  colibri::testing::TempDir dir;
+  const auto m = missions::builtin("circle");
+  emulator::EmulatorOptions eo = lockstep_drone(0, *m);
+  Drone drone(eo);
+  LockstepLink up(eo);
+  FlightOptions o;
+  o.duration_s = 5.5;
+  o.gauge_every_s = 1.0;
+  o.brake_max_s = 0.0;  // no brake: the loop ends with the mission
+  std::vector<LoopGauges> seen;
+  GaugeLog file(dir / "g.csv");
+  o.gauge = [&](const LoopGauges& g) {
+    seen.push_back(g);
+    file.write(g, up.link.take_queue_peaks(), 100);
+  };
+  const FlightSummary sum = colibri::testing::fly_logged(up.link, *m, o, dir / "f.csv");
+  up.link.land();
+  file.close();
+  // THEN one reading a second, on the mission's clock
+  ASSERT_EQ(seen.size(), 5u);
+  for (std::size_t i = 0; i < seen.size(); ++i) EXPECT_NEAR(seen[i].mission_s, 1.0 + static_cast<double>(i), 0.006);
+  // AND each window holds its time's worth of 200 Hz navdata, at its largest
+  const estimation::FilterOptions fo;
+  for (const LoopGauges& g : seen) {
+    EXPECT_NEAR(static_cast<double>(g.estimator.filter_history), fo.history_s * 200.0, 2.0);
+    EXPECT_NEAR(static_cast<double>(g.estimator.attitudes), 200.0, 2.0);
+    EXPECT_GT(g.estimator.commands, 10u);
+  }
+  EXPECT_GT(sum.cycles, 1000u);
+  // AND the file has a header and a row per reading, with this process's memory and descriptors
+  const std::string text = colibri::testing::read_text(dir / "g.csv");
+  EXPECT_FALSE(std::filesystem::exists(dir / "g.csv.partial"));
+  EXPECT_EQ(text.rfind(std::string(GaugeLog::kHeader) + "\n", 0), 0u);
+  EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), 6);
+  const ProcessGauges p = read_process_gauges();
+  EXPECT_GT(p.rss_kb, 10000u);
+  EXPECT_GE(p.fds, 3u);
+  const std::string last = text.substr(text.rfind('\n', text.size() - 2) + 1);
+  EXPECT_NE(last.find(",400,0,"), std::string::npos) << last;  // the navdata queue's bound, no overflow
 }
 
 TEST(Lockstep, ADroneWithoutVideoFliesOnNavdataAlone) {

@@ -11,6 +11,7 @@
 #include "colibri/core/error.hpp"
 #include "colibri/estimation/estimator.hpp"
 #include "colibri/flight/excitation.hpp"
+#include "colibri/flight/latency.hpp"
 #include "colibri/flight/safety.hpp"
 #include "colibri/flight/tracking.hpp"
 #include "colibri/missions/mission.hpp"
@@ -30,6 +31,24 @@ NavSample nav_at(double t, double yaw = 0.0) {
   n.yaw = yaw;
   n.z = 1.0;
   return n;
+}
+
+TEST(LatencyHistogram, QuantilesAreASortedRecordsToTheMicrosecondInFixedMemory) {
+  flight::LatencyHistogram h;
+  EXPECT_EQ(h.quantile(0.5), 0.0);  // empty
+  // 1000 cycles of 0.3, 1.3, ..., 999.3 us, in a scrambled order
+  for (int i = 0; i < 1000; ++i) h.add(1e-6 * ((i * 7919) % 1000 + 0.3));
+  EXPECT_EQ(h.count(), 1000u);
+  EXPECT_NEAR(h.quantile(0.5), 499.3e-6, 0.5e-6);   // rank 499 of 0..999, as a sorted record's
+  EXPECT_NEAR(h.quantile(0.99), 989.3e-6, 0.5e-6);
+  EXPECT_DOUBLE_EQ(h.quantile(1.0), 999.3e-6);      // the largest, exactly
+  // One cycle past the last bin: the largest stays exact, and the quantiles below it do not move
+  h.add(0.2);
+  EXPECT_DOUBLE_EQ(h.max(), 0.2);
+  EXPECT_DOUBLE_EQ(h.quantile(1.0), 0.2);
+  EXPECT_NEAR(h.quantile(0.5), 499.3e-6, 1.5e-6);
+  h.add(-1.0);  // a clock's step back counts as 0, not as an index below the first bin
+  EXPECT_EQ(h.count(), 1002u);
 }
 
 TEST(Safety, HoversOnALostEstimateResumesAndLandsWhenItLasts) {

@@ -14,6 +14,7 @@
 
 #include "colibri/core/error.hpp"
 #include "colibri/flight/ardrone_link.hpp"
+#include "colibri/flight/gauges.hpp"
 #include "colibri/flight/runtime.hpp"
 #include "colibri/missions/mission.hpp"
 
@@ -22,7 +23,7 @@ namespace {
 
 struct FlyCommands {
   std::string cmdline;
-  std::string real_mission, real_params, real_out;
+  std::string real_mission, real_params, real_out, real_gauges;
   flight::ArdroneLinkOptions real_link;
   flight::FlightOptions real_opt;
   std::vector<double> real_box;
@@ -43,6 +44,8 @@ void FlyCommands::add(CLI::App& app) {
   flyc->add_option("--out", real_out, "flight log to write")->required();
   flyc->add_option("--duration", real_opt.duration_s, "mission time flown, s (default: the mission's length)");
   add_box_option(flyc, real_box);
+  flyc->add_option("--gauges", real_gauges, "write the queues, memory and descriptors here as CSV, every --gauges-every s (a long flight's watch)");
+  flyc->add_option("--gauges-every", real_opt.gauge_every_s, "s of flight between two gauge rows")->capture_default_str();
   flyc->add_option("--amplitude", real_ex.amplitude, "excite: peak excitation per command channel, in (0, 1]")->capture_default_str();
   flyc->add_option("--hold-gain", real_ex.hold_gain, "excite: the hold's stiffness against the controller's, in (0, 2]")->capture_default_str();
   flyc->add_option("--seed", real_ex.seed, "excite: seed of the excitation (written in the log)")->capture_default_str();
@@ -79,8 +82,14 @@ void FlyCommands::run() {
   }
   real_opt.safety.box = checked_box(real_box, *mission, real_opt.duration_s, "not taking off");
   real_opt.vision_thread = !real_link.lockstep;  // lockstep: each image before the packet that announces it
+  if (flyc->count("--gauges-every") > 0 && real_gauges.empty()) throw InputError("--gauges-every: only with --gauges FILE");
   real_opt.validate();
   ensure_parent_dir(real_out);
+  std::optional<flight::GaugeLog> gauges;
+  if (!real_gauges.empty()) {
+    ensure_parent_dir(real_gauges);
+    gauges.emplace(real_gauges);
+  }
   static flight::ArdroneLink* active = nullptr;
   flight::ArdroneLink link(real_link);
   active = &link;
@@ -94,6 +103,7 @@ void FlyCommands::run() {
   groups.gt = false;   // a real drone has no ground truth
   groups.link = true;  // but a sequence number, an arrival time and a state per sample
   LogWriter w(real_out, groups);
+  if (gauges) real_opt.gauge = [&](const flight::LoopGauges& g) { gauges->write(g, link.take_queue_peaks(), w.buffered()); };
   // Taking off and landing: the navdata rows, with no command, estimate or reference.
   std::optional<flight::LandingWatch> watch;  // the box, through the landing
   const auto log_sample = [&](const flight::LinkSample& s) {
@@ -119,6 +129,7 @@ void FlyCommands::run() {
     if (end) w.write_event(link.now(), "end: " + end->reason);
     if (!end) {
       std::cerr << "fly: flying " << mission->name() << " for " << fmt(real_opt.duration_s, 1) << " s; Ctrl-C lands\n";
+      link.take_queue_peaks();  // the gauges read the flight's queues, not the take-off's
       sum = flight::fly(link, *mission, p, real_opt, &w);
       if (sum.end_cause != flight::EndCause::kCompleted) end = flight::FlightEnd{sum.end_cause, sum.end_reason};
     }
@@ -129,6 +140,7 @@ void FlyCommands::run() {
     ls = link.stats();
     w.write_event(link.now(), flight::navdata_counts(ls));  // what the summary says too
     w.close();
+    if (gauges) gauges->close();
   } catch (...) {
     link.land(3.0, log_sample);
     w.close();  // the rows so far, readable, in place of the partial file

@@ -217,7 +217,8 @@ void ArdroneLink::navdata_loop() {
     last_nav_ = n;
     have_nav_ = true;
     nav_q_.push_back(n);
-    while (nav_q_.size() > 400) nav_q_.pop_front();  // nobody reading: keep 2 s
+    for (; nav_q_.size() > kNavQueueBound; ++stats_.navdata_overflow) nav_q_.pop_front();  // nobody reading: keep 2 s
+    nav_peak_ = std::max(nav_peak_, nav_q_.size());
     cv_.notify_all();
   }
 }
@@ -256,8 +257,9 @@ void ArdroneLink::video_loop(std::optional<TcpStream> s) {
       image_q_.push_back({1e-3 * static_cast<double>(img->timestamp_ms) + clock_offset_, std::move(img->bgr)});
       // Late images are worth less than the newest; in lockstep each is handed on before the
       // packet that announces it, so none waits long.
-      if (!o_.lockstep)
-        while (image_q_.size() > 2) image_q_.pop_front();
+      const std::size_t bound = o_.lockstep ? kLockstepImageQueueBound : kImageQueueBound;
+      while (image_q_.size() > bound) image_q_.pop_front();
+      image_peak_ = std::max(image_peak_, image_q_.size());
     }
   }
 }
@@ -518,13 +520,22 @@ void ArdroneLink::send(double /*t*/, const Vec4& u, bool hover) {
   if (!stall_land_) send_pcmd_locked(*cycle_t_);
   if (arrival >= 0.0) {
     std::lock_guard l2(mutex_);
-    if (latencies_.size() < 100000) latencies_.push_back(now() - arrival);
+    latencies_.add(now() - arrival);
   }
 }
 
-std::vector<double> ArdroneLink::cycle_latencies() const {
+LatencyHistogram ArdroneLink::cycle_latencies() const {
   std::lock_guard lk(mutex_);
   return latencies_;
+}
+
+LinkQueues ArdroneLink::take_queue_peaks() {
+  std::lock_guard lk(mutex_);
+  LinkQueues q{nav_peak_, kNavQueueBound, image_peak_, o_.lockstep ? kLockstepImageQueueBound : kImageQueueBound, stats_.navdata_overflow,
+               latencies_.count()};
+  nav_peak_ = nav_q_.size();
+  image_peak_ = image_q_.size();
+  return q;
 }
 
 ArdroneLinkStats ArdroneLink::stats() const {

@@ -34,6 +34,7 @@ void FlightOptions::validate() const {
   if (vision_off && !(vision_off->from_s <= vision_off->to_s)) throw InputError("flight: the vision's hidden window ends before it begins");
   if (!(brake_max_s >= 0)) throw InputError("flight: brake_max_s must be >= 0 s (0: off)");
   if (!(brake_speed > 0)) throw InputError("flight: brake_speed must be > 0 m/s");
+  if (!(gauge_every_s > 0)) throw InputError("flight: gauge_every_s must be > 0 s");
   if (excitation) {
     excitation->validate();
     // Under 20 s, the default holds leave 12 s excited: too few levels for a fit.
@@ -158,6 +159,31 @@ Target control_target(const Vec8& x_est, double t, double t_mission, const contr
   return out;
 }
 
+// The gauges' stage: the estimator's queues at their largest, handed on every o.gauge_every_s.
+class Gauges {
+ public:
+  explicit Gauges(const FlightOptions& o) : o_(o) {}
+  void cycle(double t, double mission_s, const estimation::Estimator& est) {
+    if (!o_.gauge) return;
+    const estimation::EstimatorQueues q = est.queues();
+    g_.estimator.filter_history = std::max(g_.estimator.filter_history, q.filter_history);
+    g_.estimator.commands = std::max(g_.estimator.commands, q.commands);
+    g_.estimator.attitudes = std::max(g_.estimator.attitudes, q.attitudes);
+    if (!next_) next_ = t + o_.gauge_every_s;
+    if (t < *next_) return;
+    g_.t = t;
+    g_.mission_s = mission_s;
+    o_.gauge(g_);
+    g_ = LoopGauges{};
+    while (*next_ <= t) *next_ += o_.gauge_every_s;  // after a silence: the next period to come
+  }
+
+ private:
+  const FlightOptions& o_;
+  LoopGauges g_;
+  std::optional<double> next_;  // s, link time of the next reading
+};
+
 // Per axis, whether the command saturated (not while the estimate is lost: that cycle hovers); an
 // axis newly saturated is logged. Returns whether any is.
 bool note_saturation(const control::ControlOutput& c, bool lost, std::array<bool, 4>& was, std::string& ev) {
@@ -269,6 +295,7 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
   bool ended = false;  // by the link, not by the mission or the safety
   std::optional<Brake> brake;
   Vec4 last_u = Vec4::Zero();
+  Gauges gauges(o);
   for (;;) {
     if (!link.receive(in)) {
       ended = true;
@@ -322,6 +349,7 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     link.send(nav.t, c.u, hover);
     est.sent(nav.t, c.u);
     ++sum.cycles;
+    gauges.cycle(nav.t, tm, est);
     if (!brake) sum.flown_s = tm;
     sum.last_position_w = x.head<2>();
     const double speed = x.segment<2>(kXDot).norm();  // m/s, horizontal, estimated

@@ -33,6 +33,8 @@ class CommandHistory {
   void between(double t0, double t1, std::vector<Command>& out, std::size_t& cursor) const;
   /// Drops commands no longer needed for times after t - keep_s.
   void trim(double t, double keep_s);
+  /// Commands kept.
+  std::size_t size() const { return cmds_.size() - head_; }
 
   /// delayed() at times that never decrease (a predictor's steps), each lookup going on from the
   /// last instead of searching again. The history must not change while a reader is in use.
@@ -56,7 +58,6 @@ class CommandHistory {
   // search (a deque's blocks cost each probe an indirection).
   std::vector<Command> cmds_;
   std::size_t head_ = 0;
-  std::size_t size() const { return cmds_.size() - head_; }
   const Command& cmd(std::size_t i) const { return cmds_[head_ + i]; }
   // Index (among the live ones) of the first command not in force at t; size() if none.
   std::size_t after(double t) const;

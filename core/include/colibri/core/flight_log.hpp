@@ -139,6 +139,8 @@ class LogWriter {
   void close();
   /// Where rows go until close().
   const std::filesystem::path& partial_path() const { return partial_; }
+  /// Bytes written but not yet flushed (a flush every 0.1 s of rows).
+  std::size_t buffered() const { return buf_.size(); }
 
  private:
   std::filesystem::path path_;

@@ -21,6 +21,13 @@ struct EstimatorOptions {
   void validate() const { filter.validate(); }  ///< throws InputError naming the bad field
 };
 
+/// What the estimator keeps, each a window of time: its sizes bound its memory.
+struct EstimatorQueues {
+  std::size_t filter_history = 0;  ///< navdata cycles kept for late fixes (FilterOptions::history_s)
+  std::size_t commands = 0;        ///< commands kept for the delayed inputs
+  std::size_t attitudes = 0;       ///< navdata samples kept for the attitude at capture times (1 s)
+};
+
 /// The filter, the navdata yaw's heading offset, the commands sent (what the model-based
 /// prediction is driven by, each axis at its input delay), the attitude at each image's capture
 /// time, and the start-up from the first navdata sample.
@@ -57,6 +64,7 @@ class Estimator {
   const HeadingBias& heading() const { return heading_; }
   const CommandHistory& commands() const { return sent_; }
   const EstimatorOptions& options() const { return opt_; }
+  EstimatorQueues queues() const { return {filter_.history_size(), sent_.size(), recent_.size()}; }
 
  private:
   EstimatorOptions opt_;

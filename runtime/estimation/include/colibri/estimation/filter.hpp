@@ -130,6 +130,8 @@ class KalmanFilter {
 
   const FilterState& state() const { return s_; }
   const FilterStats& stats() const { return stats_; }
+  /// Navdata cycles kept for late fixes (FilterOptions::history_s of them).
+  std::size_t history_size() const { return history_.size(); }
   const FilterOptions& options() const { return opt_; }
   /// NIS of the last navdata (4 dof) and visual (2 dof) updates, and log det S of each.
   double last_navdata_nis() const { return nav_nis_; }

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "colibri/ardrone/socket.hpp"
+#include "colibri/flight/latency.hpp"
 #include "colibri/flight/runtime.hpp"
 #include "colibri/flight/scheduling.hpp"
 
@@ -60,6 +61,17 @@ struct ArdroneLinkStats {
   /// has no authentication; the source is all there is to go by).
   std::uint64_t foreign_navdata = 0;
   std::uint64_t stall_hovers = 0;  ///< hovers the keep-alive sent for a stalled control loop
+  /// Navdata packets dropped unread because the loop had let kNavQueueBound of them wait.
+  std::uint64_t navdata_overflow = 0;
+};
+
+/// What waits between the link's threads and the control loop: each queue at its largest since
+/// the last reading, and its bound (a long flight's watch, `colibri fly --gauges`).
+struct LinkQueues {
+  std::size_t navdata_peak = 0, navdata_bound = 0;  ///< packets received, not yet handed on
+  std::size_t images_peak = 0, images_bound = 0;    ///< decoded images, not yet handed on
+  std::uint64_t navdata_overflow = 0;               ///< ArdroneLinkStats::navdata_overflow
+  std::uint64_t latency_cycles = 0;                 ///< control cycles in the latency record
 };
 
 /// The navdata counts of a link's stats, as the summary prints them and the log's last event
@@ -123,9 +135,16 @@ class ArdroneLink : public Link {
   bool realtime() const { return realtime_; }
   /// s: the link's clock (seconds since construction).
   double now() const;
-  /// s, per control cycle: from the arrival of the navdata packet the cycle ran on to its AT*PCMD
-  /// leaving the socket (the latest 100,000).
-  std::vector<double> cycle_latencies() const;
+  /// Per control cycle: from the arrival of the navdata packet the cycle ran on to its AT*PCMD
+  /// leaving the socket, every cycle of the link's life.
+  LatencyHistogram cycle_latencies() const;
+  /// The queues' peaks since the last call (which starts them again).
+  LinkQueues take_queue_peaks();
+  /// Packets a loop that stopped reading lets wait (2 s at 200 Hz); older ones are dropped.
+  static constexpr std::size_t kNavQueueBound = 400;
+  /// Decoded images waiting: in real time the newest 2 (an older image is worth less than a newer
+  /// one); in lockstep each is handed on before the packet announcing it, so a few at most.
+  static constexpr std::size_t kImageQueueBound = 2, kLockstepImageQueueBound = 8;
   /// The local port the drone's navdata come to (a test's forger sends there).
   int navdata_port() const { return nav_sock_->port(); }
 
@@ -182,7 +201,8 @@ class ArdroneLink : public Link {
   std::string last_foreign_;        // where the last of them came from
   double event_floor_ = -1e300;  // link time of the last event handed on alone: later samples come after it
   double delivered_arrival_ = -1.0;  // arrival of the navdata receive() handed on last
-  std::vector<double> latencies_;
+  LatencyHistogram latencies_;
+  std::size_t nav_peak_ = 0, image_peak_ = 0;  // the queues' largest since take_queue_peaks()
   bool realtime_asked_ = false;
   double configuration_round_trip_s_ = 0.0;
   std::atomic<bool> realtime_{true};

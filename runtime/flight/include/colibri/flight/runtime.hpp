@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -99,6 +100,13 @@ struct TimeWindow {
   bool contains(double t) const { return t >= from_s && t < to_s; }
 };
 
+/// The loop's queues over a stretch of flight, for a long flight's watch: each at its largest.
+struct LoopGauges {
+  double t = 0.0;          ///< s, link time of the reading
+  double mission_s = 0.0;  ///< s of mission time
+  estimation::EstimatorQueues estimator;
+};
+
 struct FlightOptions {
   estimation::EstimatorOptions estimator;
   DelayCompensation delay_compensation;
@@ -121,6 +129,10 @@ struct FlightOptions {
   /// An identification flight (`fly excite`): the mission held with the hold's gains and the
   /// excitation added to the command.
   std::optional<ExcitationOptions> excitation;
+  /// Called every gauge_every_s (s of link time) with the loop's gauges since the last call, from
+  /// the loop's thread; nothing when empty.
+  std::function<void(const LoopGauges&)> gauge;
+  double gauge_every_s = 60.0;
   void validate() const;  ///< throws InputError naming the bad field
 };
 
