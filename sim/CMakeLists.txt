@@ -1,6 +1,7 @@
 # colibri::sim: the `linear` and `ardrone` plants, sensors, wind, the rendered camera, excitation flights.
 add_library(colibri_sim
   src/camera.cpp
+  src/chessboard.cpp
   src/excite.cpp
   src/plant.cpp
   src/random.cpp

@@ -49,6 +49,9 @@ target_link_libraries(test_fly_excite PRIVATE colibri::ident colibri::simflight 
 
 colibri_test(test_vision test_vision.cpp)
 target_link_libraries(test_vision PRIVATE colibri::vision colibri::sim colibri::core opencv_imgproc)
+colibri_test(test_camera_calibration test_camera_calibration.cpp)
+target_link_libraries(test_camera_calibration PRIVATE colibri::vision colibri::sim colibri::core opencv_imgcodecs)
+add_dependencies(test_camera_calibration colibri)
 
 # Tuning replays minutes of flight hundreds of times: plain build only.
 colibri_test(test_tuning test_tuning.cpp LABELS no-sanitizer)

@@ -12,6 +12,8 @@
 #include "colibri/apps/marker_svg.hpp"
 #include "colibri/core/error.hpp"
 #include "colibri/core/files.hpp"
+#include "colibri/core/params.hpp"
+#include "colibri/vision/calibration.hpp"
 #include "colibri/vision/marker.hpp"
 
 namespace colibri::apps {
@@ -27,7 +29,12 @@ struct VisionCommands {
   std::vector<double> locate_attitude{0.0, 0.0, 0.0};
   bool locate_json = false;
   CLI::App* locate = nullptr;
+  std::vector<std::string> cal_images;
+  std::string cal_board = "9x6", cal_params, cal_out;
+  vision::ChessboardOptions cal;
+  CLI::App* calibrate = nullptr;
   void add(CLI::App& app);
+  void add_calibrate();
 };
 
 void VisionCommands::add(CLI::App& app) {
@@ -96,6 +103,62 @@ void VisionCommands::add(CLI::App& app) {
         write_file_atomic(out, std::string(buf.begin(), buf.end()));
       }
     }
+  });
+  add_calibrate();
+}
+
+// "9x6": inner corners along a row and down a column.
+void parse_board(const std::string& s, vision::ChessboardOptions& o) {
+  const auto x = s.find('x');
+  std::size_t a = 0, b = 0;
+  try {
+    if (x != std::string::npos) {
+      o.corners_x = std::stoi(s.substr(0, x), &a);
+      o.corners_y = std::stoi(s.substr(x + 1), &b);
+    }
+  } catch (const std::exception&) {
+    a = 0;
+  }
+  if (x == std::string::npos || a != x || b != s.size() - x - 1)
+    throw InputError("--board: expected COLSxROWS of inner corners, like 9x6, got \"" + s + "\"");
+}
+
+void VisionCommands::add_calibrate() {
+  calibrate = vision->add_subcommand("calibrate-camera", "Calibrate the front camera from images of a printed chessboard (docs/marker.md)");
+  calibrate->add_option("IMAGE", cal_images, "chessboard images, 10-20 of them, the board across the whole image and tilted")->required();
+  calibrate->add_option("--board", cal_board, "inner corners along a row x down a column (OpenCV's and ROS's count)")->capture_default_str();
+  calibrate->add_option("--square", cal.square_m, "side of one square as printed, m (measure it)")->required();
+  calibrate->add_option("--params", cal_params, "parameter file to start from (default: colibri params defaults)");
+  calibrate->add_option("--out", cal_out, "parameter file to write (atomically): --params with its camera intrinsics replaced")->required();
+  calibrate->callback([&] {
+    parse_board(cal_board, cal);
+    cal.validate();
+    Params p = cal_params.empty() ? default_params() : read_params(cal_params);
+    std::vector<InputRecord> inputs;
+    if (!cal_params.empty()) inputs.push_back(hashed_input(cal_params));
+    std::vector<std::pair<std::string, cv::Mat>> images;
+    for (const auto& f : cal_images) {
+      if (!std::filesystem::is_regular_file(f)) throw InputError(f + ": no such image file");
+      cv::Mat m = cv::imread(f, cv::IMREAD_GRAYSCALE);
+      if (m.empty()) throw InputError(f + ": not an image OpenCV can read");
+      images.emplace_back(f, std::move(m));
+      inputs.push_back(hashed_input(f));
+    }
+    const vision::CameraCalibration c = vision::calibrate_chessboard(images, cal, p.camera ? *p.camera : *default_params().camera);
+    for (const std::string& f : c.failed) std::cerr << "vision calibrate-camera: " << f << ": no " << cal_board << " board found; left out\n";
+    if (c.coverage < 0.75)
+      std::cerr << "vision calibrate-camera: warning: the corners reached only " << fmt(16 * c.coverage, 0)
+                << " of the image's 16 cells; the distortion is a guess where they did not: move and tilt the board into the corners\n";
+    p.camera = c.camera;
+    p.meta = new_meta(cmdline, inputs);
+    ensure_parent_dir(cal_out);
+    write_params(cal_out, p);
+    const CameraParams& k = c.camera;
+    std::cout << "calibrated from " << c.used.size() << " of " << images.size() << " images: " << k.width << "x" << k.height << " px, fx "
+              << fmt(k.fx, 2) << ", fy " << fmt(k.fy, 2) << ", cx " << fmt(k.cx, 2) << ", cy " << fmt(k.cy, 2) << ", k1 " << fmt(k.distortion[0], 4)
+              << ", k2 " << fmt(k.distortion[1], 4) << ", p1 " << fmt(k.distortion[2], 5) << ", p2 " << fmt(k.distortion[3], 5)
+              << "; reprojection " << fmt(c.rms_px, 3) << " px RMS; corners in " << fmt(16 * c.coverage, 0)
+              << " of 16 cells; the camera's place on the body kept; wrote " << cal_out << "\n";
   });
 }
 
