@@ -318,6 +318,15 @@ TEST(CliRuntime, VisionLocatePrintsJsonLinesAndAnnotates) {
       << r.out;
   EXPECT_TRUE(std::filesystem::exists(dir / "ann_a.png"));
   EXPECT_TRUE(std::filesystem::exists(dir / "ann_b.png"));
+  // A yaw half a radian from the image's: refused with --attitude; no yaw given, nothing checked
+  const auto far = run("vision locate " + (dir / "a.png").string() + " --attitude 0.3,0.05,0.6 --json", dir);
+  EXPECT_NE(far.out.find("\"ok\": false, \"x\": null, \"y\": null, \"z\": null, \"yaw\": null, \"reason\": \"no upright assignment "
+                         "of 4 round orange blobs agrees with the navdata yaw within 0.22 rad"),
+            std::string::npos)
+      << far.out;
+  ASSERT_EQ(run("simulate render --pose 0,0,1.2,0,0,0.25 --out " + (dir / "c.png").string(), dir).status, 0);
+  const auto unknown = run("vision locate " + (dir / "c.png").string() + " --json", dir);  // level, yaw taken as 0
+  EXPECT_NE(unknown.out.find("\"ok\": true"), std::string::npos) << unknown.out;
   const auto bad = run("vision locate " + (dir / "none.png").string(), dir);
   EXPECT_EQ(bad.status, 2);
   EXPECT_EQ(lines(bad.err), 1) << bad.err;

@@ -2,14 +2,18 @@
 // emulator sends them, decoded the way the link receives them, then located by the marker vision.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "colibri/ardrone/pave.hpp"
 #include "colibri/ardrone/video_decoder.hpp"
+#include "colibri/core/files.hpp"
 #include "colibri/core/params.hpp"
 #include "colibri/missions/mission.hpp"
 #include "colibri/sim/camera.hpp"
 #include "colibri/vision/marker.hpp"
+#include "test_helpers.hpp"
 
 namespace colibri {
 namespace {
@@ -52,6 +56,55 @@ TEST(VideoVision, TheCodecMovesTheMarksFixesByLittle) {
   EXPECT_LT(rms(0), 0.009) << rms.transpose();
   EXPECT_LT(rms(1), 0.0025) << rms.transpose();
   EXPECT_LT(rms(2), 0.035) << rms.transpose();
+}
+
+// The 56 pictures of the real AR.Drone 2.0 capture of ../shared/fixtures (empty without it).
+std::vector<cv::Mat> real_frames() {
+  const auto dir = colibri::testing::fixtures_dir();
+  if (dir.empty()) return {};
+  const ardrone::PaveSplit s = ardrone::split_pave(read_file_bytes(dir / "video" / "python-ardrone_tcp5555.capture"));
+  ardrone::H264Decoder dec;
+  std::vector<cv::Mat> out;
+  for (std::size_t i = 0; i < s.frames.size(); ++i)
+    if (auto img = dec.decode(s.frames[i], 0.0)) out.push_back(img->bgr);
+  for (auto& img : dec.flush()) out.push_back(img.bgr);
+  return out;
+}
+
+TEST(VideoVision, TheMarkOnARealRoomsPicturesIsFoundAmongItsOrangeAndBrownThings) {
+  // GIVEN the mark drawn onto each of the 56 real pictures (a room with a brown wooden table
+  // inside the default orange range), seen from 1-3 m at a known attitude, and the raw pictures
+  const std::vector<cv::Mat> frames = real_frames();
+  if (frames.empty()) GTEST_SKIP() << "the real video capture is not in ../shared/fixtures: skipped";
+  ASSERT_EQ(frames.size(), 56u);
+  const Params p = read_params(std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml");
+  sim::MarkRenderer renderer(*p.camera, *p.marker, p.sim->camera, 12);
+  std::vector<double> err;
+  int raw_fixes = 0, several = 0;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const double range = 1.0 + 2.0 * static_cast<double>(i) / 55.0;  // m, to the mark at x = 2.5 m
+    TruthState s;
+    s.s(kX) = 2.5 - range, s.s(kY) = 0.25 * std::sin(0.7 * static_cast<double>(i)), s.s(kZ) = 1.2 + 0.1 * std::cos(static_cast<double>(i));
+    s.s(kPsi) = 0.1 * std::sin(1.3 * static_cast<double>(i));
+    s.roll = 0.05 * std::cos(0.9 * static_cast<double>(i));
+    s.pitch = -0.04;
+    renderer.set_wall(frames[i]);
+    const sim::RenderedFrame f = renderer.render(0.0, s);
+    ASSERT_EQ(f.visibility.count, 4) << "frame " << i;
+    const auto o = vision::locate_mark(f.bgr, s.roll, s.pitch, s.s(kPsi), *p.camera, *p.marker);
+    several += o.blobs.size() > 4 ? 1 : 0;
+    if (o.ok) err.push_back((o.p_w_b.head<2>() - s.s.head<2>()).norm());
+    raw_fixes += vision::locate_mark(frames[i], s.roll, s.pitch, s.s(kPsi), *p.camera, *p.marker).ok ? 1 : 0;
+  }
+  // THEN many pictures hold more orange blobs than the mark's, and still at least 95 % give a fix,
+  // within 5 mm at the median and 2 cm at the 95th percentile; the raw pictures give none
+  EXPECT_GE(several, 12);  // 16 of the 56
+  EXPECT_GE(err.size(), 54u);  // 95 % of 56, rounded up
+  std::sort(err.begin(), err.end());
+  ASSERT_FALSE(err.empty());
+  EXPECT_LT(err[err.size() / 2], 0.005);
+  EXPECT_LT(err[static_cast<std::size_t>(0.95 * static_cast<double>(err.size() - 1))], 0.02);
+  EXPECT_EQ(raw_fixes, 0);
 }
 
 }  // namespace

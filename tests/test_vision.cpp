@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
+#include <random>
 
 #include <opencv2/imgproc.hpp>
 
@@ -55,7 +57,7 @@ TEST(Vision, FixesAndMatchesAtRollsUpToThirtyDegreesAndAnyVisibleYaw) {
   EXPECT_GE(checked, 25);
 }
 
-TEST(Vision, NoMarkOrAFifthBlobIsABadObservation) {
+TEST(Vision, NoMarkIsABadObservationAndAFifthBlobIsNoise) {
   Scene sc;
   sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.p.sim->camera, 6);
   // facing away from the mark
@@ -67,9 +69,19 @@ TEST(Vision, NoMarkOrAFifthBlobIsABadObservation) {
   f = renderer.render(0.0, sc.at(Vec3(0, 0, 1.2), 0.0));
   cv::circle(f.bgr, {60, 300}, 9, cv::Scalar(0, 120, 255), cv::FILLED);
   o = locate_mark(f.bgr, 0, 0, 0, *sc.p.camera, *sc.p.marker);
-  EXPECT_FALSE(o.ok);
+  EXPECT_TRUE(o.ok) << o.reason;  // the mark's four are chosen; the paper refused the image
   EXPECT_EQ(o.blobs.size(), 5u);
-  EXPECT_NE(o.reason.find("need exactly 4"), std::string::npos);
+  EXPECT_NEAR(o.p_w_b(0), 0.0, 0.05);
+  EXPECT_NEAR(o.p_w_b(1), 0.0, 0.03);
+  for (int b : o.blob_of_point) EXPECT_NE(b, 4) << "the disc at (60, 300) taken for a sticker";
+  // three of the mark's blobs covered, the disc beside: two round blobs, too few
+  for (std::size_t i = 1; i < 4; ++i) {
+    const Vec2& c = f.visibility.centre_px[i];
+    cv::circle(f.bgr, {static_cast<int>(c(0)), static_cast<int>(c(1))}, 12, cv::Scalar(150, 150, 150), cv::FILLED);
+  }
+  o = locate_mark(f.bgr, 0, 0, 0, *sc.p.camera, *sc.p.marker);
+  EXPECT_FALSE(o.ok);
+  EXPECT_NE(o.reason.find("found 2 orange blobs of at least 15 px, 2 of them round (need 4)"), std::string::npos) << o.reason;
 }
 
 TEST(Vision, HueRangeMayWrapAroundRed) {
@@ -93,6 +105,91 @@ TEST(Vision, AWrongAttitudeIsRefused) {
   const MarkObservation o = locate_mark(f.bgr, 0.7, 0, 0, *sc.p.camera, *sc.p.marker);
   EXPECT_FALSE(o.ok);
   EXPECT_NE(o.reason.find("upright"), std::string::npos) << o.reason;
+}
+
+TEST(Vision, AHeadingThatDisagreesWithTheNavdataYawIsRefused) {
+  Scene sc;
+  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.p.sim->camera, 9);
+  const sim::RenderedFrame f = renderer.render(0.0, sc.at(Vec3(0, 0, 1.2), 0.0));
+  // The image of a drone facing the mark, claimed to be taken at 0.5 rad of yaw
+  MarkObservation o = locate_mark(f.bgr, 0, 0, 0.5, *sc.p.camera, *sc.p.marker);
+  EXPECT_FALSE(o.ok);
+  EXPECT_NE(o.reason.find("no upright assignment of 4 round orange blobs agrees with the navdata yaw within 0.22 rad (the nearest is 0.3"),
+            std::string::npos)
+      << o.reason;
+  // Without the check (no yaw known yet) the fix comes, at the claimed yaw's world transform
+  VisionOptions off;
+  off.max_heading_error_rad = 0.0;
+  o = locate_mark(f.bgr, 0, 0, 0.5, *sc.p.camera, *sc.p.marker, off);
+  EXPECT_TRUE(o.ok) << o.reason;
+  EXPECT_NEAR(o.yaw_from_mark, 0.0, 0.15);  // IPPE's heading on the 30 cm mark at 2.5 m: a tenth of a radian
+}
+
+TEST(Vision, AnOrangeDiscWhereAHiddenBlobShouldBeGivesNoWrongFix) {
+  // GIVEN the mark seen from 3 m, one blob covered by the background and an orange disc of its
+  // size 6-10 cm (in the mark's plane) from where the blob was, in 8 directions
+  Scene sc;
+  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.p.sim->camera, 10);
+  const Vec3 at(-0.5, 0.1, 1.2);  // the mark hangs at x = 2.5 m
+  const sim::RenderedFrame clean = renderer.render(0.0, sc.at(at, 0.0));
+  ASSERT_EQ(clean.visibility.count, 4);
+  const double range = 3.0, r_px = sc.p.camera->fx * sc.p.marker->blob_radius / range;
+  VisionOptions off;
+  off.max_heading_error_rad = 0.0;
+  int wrong_without = 0, wrong_with = 0, fixes_with = 0;
+  for (std::size_t hidden = 0; hidden < 4; ++hidden)
+    for (double d_m : {0.06, 0.08, 0.10})
+      for (int k = 0; k < 8; ++k) {
+        cv::Mat img = clean.bgr.clone();
+        const Vec2 c = clean.visibility.centre_px[hidden];
+        const cv::Point centre(static_cast<int>(std::lround(c(0))), static_cast<int>(std::lround(c(1))));
+        const cv::Vec3b orange = clean.bgr.at<cv::Vec3b>(centre);
+        const cv::Vec3b wall = clean.bgr.at<cv::Vec3b>(centre + cv::Point(0, static_cast<int>(3 * r_px) + 4));
+        cv::circle(img, centre, static_cast<int>(r_px) + 3, cv::Scalar(wall[0], wall[1], wall[2]), cv::FILLED);
+        const double a = k * std::numbers::pi / 4, off_px = sc.p.camera->fx * d_m / range;
+        const cv::Point disc(static_cast<int>(std::lround(c(0) + off_px * std::cos(a))), static_cast<int>(std::lround(c(1) + off_px * std::sin(a))));
+        cv::circle(img, disc, static_cast<int>(std::lround(r_px)), cv::Scalar(orange[0], orange[1], orange[2]), cv::FILLED, cv::LINE_AA);
+        const auto wrong = [&](const MarkObservation& o) { return o.ok && (o.p_w_b.head<2>() - at.head<2>()).norm() > 0.1; };
+        wrong_without += wrong(locate_mark(img, 0, 0, 0.0, *sc.p.camera, *sc.p.marker, off)) ? 1 : 0;
+        const MarkObservation o = locate_mark(img, 0, 0, 0.0, *sc.p.camera, *sc.p.marker);
+        wrong_with += wrong(o) ? 1 : 0;
+        fixes_with += o.ok ? 1 : 0;
+      }
+  // THEN without the heading check some of the 96 images give a fix 10 cm or more wrong; with it none
+  EXPECT_GT(wrong_without, 0);
+  EXPECT_EQ(wrong_with, 0) << fixes_with << " fixes with the check";
+}
+
+TEST(Vision, UpToSixOrangeDiscsAnywhereAreNoiseNotARefusalAndNeverAWrongFix) {
+  // GIVEN the mark from 1.5-3 m with 1 to 6 orange discs of a sticker's size (radius 2-8 px)
+  // anywhere else in the image, 60 images
+  Scene sc;
+  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.p.sim->camera, 11);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int fixes = 0, wrong = 0;
+  for (int i = 0; i < 60; ++i) {
+    const Vec3 at(-0.5 + 1.5 * u(rng), 0.4 * (u(rng) - 0.5), 1.0 + 0.4 * u(rng));
+    const double yaw = 0.2 * (u(rng) - 0.5);
+    sim::RenderedFrame f = renderer.render(0.0, sc.at(at, yaw));
+    ASSERT_EQ(f.visibility.count, 4);
+    const cv::Vec3b orange = f.bgr.at<cv::Vec3b>(cv::Point(static_cast<int>(f.visibility.centre_px[0](0)), static_cast<int>(f.visibility.centre_px[0](1))));
+    for (int k = 0, placed = 0; placed < 1 + i % 6 && k < 100; ++k) {
+      const Vec2 c(u(rng) * sc.p.camera->width, u(rng) * sc.p.camera->height);
+      bool near_mark = false;
+      for (const Vec2& b : f.visibility.centre_px) near_mark = near_mark || (c - b).norm() < 25.0;
+      if (near_mark) continue;
+      cv::circle(f.bgr, cv::Point(static_cast<int>(c(0)), static_cast<int>(c(1))), 2 + static_cast<int>(6 * u(rng)),
+                 cv::Scalar(orange[0], orange[1], orange[2]), cv::FILLED, cv::LINE_AA);
+      ++placed;
+    }
+    const MarkObservation o = locate_mark(f.bgr, 0, 0, yaw, *sc.p.camera, *sc.p.marker);
+    fixes += o.ok ? 1 : 0;
+    wrong += o.ok && (o.p_w_b.head<2>() - at.head<2>()).norm() > 0.1 ? 1 : 0;
+  }
+  // THEN the mark is found among them nearly always, and no fix is 0.1 m wrong
+  EXPECT_GE(fixes, 57);
+  EXPECT_EQ(wrong, 0);
 }
 
 }  // namespace

@@ -52,7 +52,7 @@ void VisionCommands::add(CLI::App& app) {
   locate = vision->add_subcommand("locate", "Find the mark in images and print each fix, or why there is none");
   locate->add_option("IMAGE", locate_images, "front-camera image(s), any format OpenCV reads")->required();
   locate->add_option("--params", locate_params, "parameter file (camera and marker sections; default: colibri params defaults)");
-  locate->add_option("--attitude", locate_attitude, "roll,pitch,yaw of the drone at capture, rad (navdata)")
+  locate->add_option("--attitude", locate_attitude, "roll,pitch,yaw of the drone at capture, rad (navdata); with it, a pose whose heading is more than 0.22 rad from the yaw is refused")
       ->expected(3)
       ->delimiter(',')
       ->capture_default_str();
@@ -73,8 +73,11 @@ void VisionCommands::add(CLI::App& app) {
       if (m.empty()) throw InputError(f + ": not an image OpenCV can read");
       images.push_back(m);
     }
+    // The heading check needs the drone's yaw: only with --attitude.
+    vision::VisionOptions vo;
+    if (locate->count("--attitude") == 0) vo.max_heading_error_rad = 0.0;
     for (std::size_t i = 0; i < images.size(); ++i) {
-      const auto obs = vision::locate_mark(images[i], locate_attitude[0], locate_attitude[1], locate_attitude[2], cam, mk);
+      const auto obs = vision::locate_mark(images[i], locate_attitude[0], locate_attitude[1], locate_attitude[2], cam, mk, vo);
       if (locate_json) {
         std::cout << "{\"image\": " << json_string(locate_images[i]) << ", \"ok\": " << (obs.ok ? "true" : "false");
         if (obs.ok)

@@ -11,6 +11,8 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "colibri/core/error.hpp"
+
 namespace colibri::sim {
 namespace {
 
@@ -131,6 +133,12 @@ MarkRenderer::MarkRenderer(const CameraParams& cam, const MarkerParams& mark, co
   cv::Mat pos = cv::max(n, 0.0), neg = cv::max(-n, 0.0);
   pos.convertTo(noise_pos_, CV_8UC3);
   neg.convertTo(noise_neg_, CV_8UC3);
+}
+
+void MarkRenderer::set_wall(const cv::Mat& bgr) {
+  if (bgr.type() != CV_8UC3 || bgr.cols != cam_.width || bgr.rows != cam_.height)
+    throw InputError("render: the wall must be a " + std::to_string(cam_.width) + "x" + std::to_string(cam_.height) + " BGR image");
+  bgr.copyTo(background_);
 }
 
 MarkVisibility MarkRenderer::render_into(const TruthState& truth, cv::Mat& out) {

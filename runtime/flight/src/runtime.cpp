@@ -61,8 +61,7 @@ class VisionWorker {
     NavSample att;
     vision::MarkObservation obs;
   };
-  VisionWorker(const CameraParams& cam, const MarkerParams& mark, const vision::VisionOptions& o)
-      : cam_(cam), mark_(mark), o_(o), thread_([this] { run(); }) {}
+  VisionWorker(const CameraParams& cam, const MarkerParams& mark) : cam_(cam), mark_(mark), thread_([this] { run(); }) {}
   ~VisionWorker() {
     {
       std::lock_guard lk(m_);
@@ -71,10 +70,10 @@ class VisionWorker {
     cv_.notify_all();
     thread_.join();
   }
-  void submit(double t_capture, cv::Mat bgr, const NavSample& att, double yaw) {
+  void submit(double t_capture, cv::Mat bgr, const NavSample& att, double yaw, const vision::VisionOptions& o) {
     {
       std::lock_guard lk(m_);
-      job_ = Job{t_capture, std::move(bgr), att, yaw};
+      job_ = Job{t_capture, std::move(bgr), att, yaw, o};
     }
     cv_.notify_all();
   }
@@ -91,6 +90,7 @@ class VisionWorker {
     cv::Mat bgr;
     NavSample att;
     double yaw;
+    vision::VisionOptions o;
   };
   void run() {
     lower_priority();
@@ -101,14 +101,13 @@ class VisionWorker {
       Job j = std::move(*job_);
       job_.reset();
       lk.unlock();
-      Done d{j.t_capture, j.att, vision::locate_mark(j.bgr, j.att.roll, j.att.pitch, j.yaw, cam_, mark_, o_)};
+      Done d{j.t_capture, j.att, vision::locate_mark(j.bgr, j.att.roll, j.att.pitch, j.yaw, cam_, mark_, j.o)};
       lk.lock();
       done_.push_back(std::move(d));
     }
   }
   const CameraParams& cam_;
   const MarkerParams& mark_;
-  vision::VisionOptions o_;
   std::mutex m_;
   std::condition_variable cv_;
   std::optional<Job> job_;
@@ -223,7 +222,7 @@ class Fixes {
  public:
   Fixes(const Params& p, const FlightOptions& o, estimation::Estimator& est, FlightSummary& sum)
       : p_(p), o_(o), est_(est), sum_(sum) {
-    if (o.vision_thread && p.camera && p.marker) worker_.emplace(*p.camera, *p.marker, o.vision);
+    if (o.vision_thread && p.camera && p.marker) worker_.emplace(*p.camera, *p.marker);
   }
   // What `in` brings, with the mission's start t0 (link time; none before the first navdata).
   void take(LinkInput& in, const std::optional<double>& t0) {
@@ -232,10 +231,13 @@ class Fixes {
       if (!p_.camera || !p_.marker) throw InputError(p_.source + ": images need the camera and marker sections");
       const NavSample att = est_.attitude_at(in.image->t_capture);
       const double yaw = est_.corrected_yaw(att.yaw);
-      if (worker_) worker_->submit(in.image->t_capture, std::move(in.image->bgr), att, yaw);
+      // The heading check needs a yaw to check against: the navdata yaw once its offset has
+      // started (before, the offset learns from the very headings the check would judge).
+      vision::VisionOptions vo = o_.vision;
+      if (!est_.heading().started()) vo.max_heading_error_rad = 0.0;
+      if (worker_) worker_->submit(in.image->t_capture, std::move(in.image->bgr), att, yaw, vo);
       else
-        observed({in.image->t_capture, att,
-                  vision::locate_mark(in.image->bgr, att.roll, att.pitch, yaw, *p_.camera, *p_.marker, o_.vision)});
+        observed({in.image->t_capture, att, vision::locate_mark(in.image->bgr, att.roll, att.pitch, yaw, *p_.camera, *p_.marker, vo)});
     }
     if (worker_)
       for (const VisionWorker::Done& d : worker_->collect()) observed(d);

@@ -5,6 +5,7 @@
 #include <array>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <string>
 
 #include <opencv2/calib3d.hpp>
@@ -13,6 +14,7 @@
 #include "colibri/core/angles.hpp"
 #include "colibri/core/camera_geometry.hpp"
 #include "colibri/core/error.hpp"
+#include "colibri/core/files.hpp"
 
 namespace colibri::vision {
 
@@ -21,9 +23,14 @@ void VisionOptions::validate() const {
     throw InputError("vision: morphology_px must be odd and >= 1, got " + std::to_string(morphology_px));
   if (!(max_reprojection_px > 0)) throw InputError("vision: max_reprojection_px must be > 0");
   if (!(attitude_tolerance_rad > 0)) throw InputError("vision: attitude_tolerance_rad must be > 0");
+  if (!(max_heading_error_rad >= 0)) throw InputError("vision: max_heading_error_rad must be >= 0 (0: not checked)");
 }
 
 namespace {
+
+// Blobs tried as stickers at most (the largest): C(8, 4) = 70 fours, 8 assignments each.
+constexpr int kMaxCandidates = 8;
+constexpr double kMaxAreaRatio = 3.0;
 
 Mat3 to_eigen(const cv::Mat& r) {
   Mat3 m;
@@ -57,9 +64,68 @@ std::vector<Blob> find_blobs(const cv::Mat& mask, double min_area) {
   for (int i = 1; i < n; ++i) {
     const double area = stats.at<int>(i, cv::CC_STAT_AREA);
     if (area < min_area) continue;
-    out.push_back({Vec2(centroids.at<double>(i, 0), centroids.at<double>(i, 1)), area});
+    const double w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
+    out.push_back({Vec2(centroids.at<double>(i, 0), centroids.at<double>(i, 1)), area, area / (w * h), std::max(w, h) / std::min(w, h)});
   }
   return out;
+}
+
+// Whether a blob can be a round sticker: a disc fills pi/4 of its box, and seen at up to 70 degrees
+// it is at most 3 times longer than wide. Shadows, edges and table legs are not.
+bool round_enough(const Blob& b) { return b.fill >= 0.5 && b.elongation <= 3.0; }
+
+// The order of four 2-D points around their centroid, or nothing when one lies inside the others'
+// triangle (not a convex quadrilateral).
+std::optional<std::array<int, 4>> convex_order(const std::array<Vec2, 4>& q) {
+  const Vec2 c = 0.25 * (q[0] + q[1] + q[2] + q[3]);
+  std::array<int, 4> o{0, 1, 2, 3};
+  std::sort(o.begin(), o.end(), [&](int a, int b) {
+    const Vec2 da = q[static_cast<std::size_t>(a)] - c, db = q[static_cast<std::size_t>(b)] - c;
+    return std::atan2(da(1), da(0)) < std::atan2(db(1), db(0));
+  });
+  int sign = 0;
+  for (int i = 0; i < 4; ++i) {
+    const Vec2 a = q[static_cast<std::size_t>(o[static_cast<std::size_t>((i + 1) % 4)])] - q[static_cast<std::size_t>(o[static_cast<std::size_t>(i)])];
+    const Vec2 b = q[static_cast<std::size_t>(o[static_cast<std::size_t>((i + 2) % 4)])] - q[static_cast<std::size_t>(o[static_cast<std::size_t>((i + 1) % 4)])];
+    const int s = a(0) * b(1) - a(1) * b(0) > 0 ? 1 : -1;
+    if (sign != 0 && s != sign) return std::nullopt;
+    sign = s;
+  }
+  return o;
+}
+
+// The assignments of four image blobs (indices into `blobs`) to the mark's points worth trying: a
+// convex mark projects to a convex quadrilateral in the same cyclic order (either way round, the
+// pose's checks tell which), so 8 of the 24; all 24 for a mark that is not convex, or blobs that
+// are not.
+std::vector<std::array<int, 4>> assignments(const std::array<int, 4>& idx, const std::vector<Blob>& blobs,
+                                            const std::optional<std::array<int, 4>>& mark_order) {
+  std::vector<std::array<int, 4>> out;
+  std::array<Vec2, 4> q;
+  for (std::size_t i = 0; i < 4; ++i) q[i] = blobs[static_cast<std::size_t>(idx[i])].centre_px;
+  const auto img = mark_order ? convex_order(q) : std::nullopt;
+  if (!img) {
+    std::array<int, 4> perm = idx;
+    std::sort(perm.begin(), perm.end());
+    do out.push_back(perm);
+    while (std::next_permutation(perm.begin(), perm.end()));
+    return out;
+  }
+  for (int dir : {1, -1})
+    for (int start = 0; start < 4; ++start) {
+      std::array<int, 4> a{};
+      for (int k = 0; k < 4; ++k)
+        a[static_cast<std::size_t>((*mark_order)[static_cast<std::size_t>(k)])] =
+            idx[static_cast<std::size_t>((*img)[static_cast<std::size_t>(((start + dir * k) % 4 + 4) % 4)])];
+      out.push_back(a);
+    }
+  return out;
+}
+
+// rad, world: the body's heading the pose alone gives, R_w_b = R_w_m R_m_c R_c_b.
+double heading_from_pose(const MarkerParams& mark, const Mat3& r_c_m, const Mat3& r_c_b) {
+  const Mat3 r_w_b = rotation_w_m(mark) * r_c_m.transpose() * r_c_b;
+  return std::atan2(r_w_b(1, 0), r_w_b(0, 0));
 }
 
 }  // namespace
@@ -72,26 +138,42 @@ MarkObservation locate_mark(const cv::Mat& bgr, double roll, double pitch, doubl
     return obs;
   }
   obs.blobs = find_blobs(orange_mask(bgr, mark, o.morphology_px), mark.min_blob_area);
-  if (obs.blobs.size() != 4) {
+  // Candidates: with more than four blobs, the round ones, the largest first, at most
+  // kMaxCandidates; four blobs are all candidates (a sticker cut by the image's edge is not round,
+  // and is still the mark's).
+  std::vector<int> cand;
+  for (std::size_t i = 0; i < obs.blobs.size(); ++i)
+    if (obs.blobs.size() == 4 || round_enough(obs.blobs[i])) cand.push_back(static_cast<int>(i));
+  std::stable_sort(cand.begin(), cand.end(), [&](int a, int b) {
+    return obs.blobs[static_cast<std::size_t>(a)].area_px > obs.blobs[static_cast<std::size_t>(b)].area_px;
+  });
+  if (cand.size() > static_cast<std::size_t>(kMaxCandidates)) cand.resize(static_cast<std::size_t>(kMaxCandidates));
+  if (cand.size() < 4) {
     obs.reason = "found " + std::to_string(obs.blobs.size()) + " orange blobs of at least " +
-                 std::to_string(static_cast<int>(mark.min_blob_area)) + " px (need exactly 4)";
+                 std::to_string(static_cast<int>(mark.min_blob_area)) + " px, " + std::to_string(cand.size()) + " of them round (need 4)";
     return obs;
   }
+  std::sort(cand.begin(), cand.end());  // the blobs' own order: four blobs are tried as before
   const cv::Matx33d k(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
   const cv::Mat dist(cam.distortion, true);
   std::vector<cv::Point3d> object(4);
   for (std::size_t i = 0; i < 4; ++i) object[i] = {mark.points_m[i](0), mark.points_m[i](1), mark.points_m[i](2)};
+  std::array<Vec2, 4> mark_2d;
+  for (std::size_t i = 0; i < 4; ++i) mark_2d[i] = mark.points_m[i].head<2>();
+  const auto mark_order = convex_order(mark_2d);
   // "Up" seen from the camera, from the navdata roll and pitch (yaw does not change it).
   const Mat3 r_c_b = rotation_b_c(cam).transpose();
   const Mat3 r_w_b = rotation_w_b(roll, pitch, yaw);
   const Vec3 up_c = r_c_b * r_w_b.transpose() * Vec3::UnitZ();
-  std::array<int, 4> perm{0, 1, 2, 3};
   double best = 1e300;
-  bool upright_seen = false;
+  bool upright_seen = false, sizes_seen = false;
+  double nearest_heading = 1e300;  // rad, the upright poses' least heading error
   Mat3 best_r = Mat3::Identity();
   Vec3 best_t = Vec3::Zero();
   std::array<int, 4> best_perm{};
-  do {
+  // One assignment of blobs to the mark's points: IPPE's two poses, each kept if in front of the
+  // camera, seen from its front, upright and heading the navdata's way.
+  const auto try_assignment = [&](const std::array<int, 4>& perm) {
     std::vector<cv::Point2d> image(4);
     for (std::size_t i = 0; i < 4; ++i) {
       const Vec2& c = obs.blobs[static_cast<std::size_t>(perm[i])].centre_px;
@@ -110,6 +192,11 @@ MarkObservation locate_mark(const cv::Mat& bgr, double roll, double pitch, doubl
       const double tilt = std::acos(std::clamp((r_c_m * Vec3::UnitY()).dot(up_c), -1.0, 1.0));  // y_m is up
       if (tilt > o.attitude_tolerance_rad) continue;
       upright_seen = true;
+      if (o.max_heading_error_rad > 0) {
+        const double e = std::abs(wrap_angle(heading_from_pose(mark, r_c_m, r_c_b) - yaw));
+        nearest_heading = std::min(nearest_heading, e);
+        if (e > o.max_heading_error_rad) continue;
+      }
       const double err = errors.at<double>(static_cast<int>(s));
       if (err < best) {
         best = err;
@@ -118,10 +205,34 @@ MarkObservation locate_mark(const cv::Mat& bgr, double roll, double pitch, doubl
         best_perm = perm;
       }
     }
-  } while (std::next_permutation(perm.begin(), perm.end()));
+  };
+  // Every four of the candidates whose areas are alike: four stickers of one size 30 cm apart,
+  // seen from 1 m or more, differ by far less than kMaxAreaRatio.
+  const std::size_t n = cand.size();
+  const auto area = [&](int i) { return obs.blobs[static_cast<std::size_t>(i)].area_px; };
+  for (std::size_t i0 = 0; i0 < n; ++i0)
+    for (std::size_t i1 = i0 + 1; i1 < n; ++i1)
+      for (std::size_t i2 = i1 + 1; i2 < n; ++i2)
+        for (std::size_t i3 = i2 + 1; i3 < n; ++i3) {
+          const std::array<int, 4> idx{cand[i0], cand[i1], cand[i2], cand[i3]};
+          const auto [lo, hi] = std::minmax({area(idx[0]), area(idx[1]), area(idx[2]), area(idx[3])});
+          if (n > 4 && hi > kMaxAreaRatio * lo) continue;  // four blobs: as they are, a cut sticker too
+          sizes_seen = true;
+          for (const std::array<int, 4>& perm : assignments(idx, obs.blobs, mark_order)) try_assignment(perm);
+        }
+  if (!sizes_seen) {
+    obs.reason = "no four of the " + std::to_string(n) + " round orange blobs are alike in size (areas within " +
+                 format_fixed(kMaxAreaRatio, 0) + "x)";
+    return obs;
+  }
   if (!upright_seen) {
-    obs.reason = "no assignment of the 4 blobs to the mark is upright within " +
+    obs.reason = "no assignment of " + std::to_string(n) + " round orange blobs to the mark is upright within " +
                  std::to_string(o.attitude_tolerance_rad) + " rad of the navdata attitude";
+    return obs;
+  }
+  if (best > 1e299) {
+    obs.reason = "no upright assignment of " + std::to_string(n) + " round orange blobs agrees with the navdata yaw within " + format_fixed(o.max_heading_error_rad, 2) +
+                 " rad (the nearest is " + format_fixed(nearest_heading, 2) + " rad off)";
     return obs;
   }
   obs.reprojection_rms_px = best;
@@ -146,9 +257,7 @@ MarkObservation locate_mark(const cv::Mat& bgr, double roll, double pitch, doubl
   // frame puts the body at p_w_m - R_w_b (R_b_c t_c_m + t_b_c).
   const Mat3 r_b_c = rotation_b_c(cam);
   obs.p_w_b = mark.position_w - r_w_b * (r_b_c * best_t + cam.t_b_c);
-  // The heading the pose alone gives: R_w_b = R_w_m R_m_c R_c_b.
-  const Mat3 r_w_b_mark = rotation_w_m(mark) * best_r.transpose() * r_c_b;
-  obs.yaw_from_mark = std::atan2(r_w_b_mark(1, 0), r_w_b_mark(0, 0));
+  obs.yaw_from_mark = heading_from_pose(mark, best_r, r_c_b);
   obs.ok = true;
   return obs;
 }

@@ -38,6 +38,9 @@ class MarkRenderer {
   RenderedFrame render(double t, const TruthState& truth);
   /// The same into a caller's image (no allocation once `out` has the right size).
   MarkVisibility render_into(const TruthState& truth, cv::Mat& out);
+  /// The wall behind the mark from now on: a real room's image (BGR, the camera's size), onto
+  /// which the mark is then drawn. Throws InputError on another size or type.
+  void set_wall(const cv::Mat& bgr);
 
  private:
   CameraParams cam_;

@@ -24,6 +24,8 @@ class HeadingBias {
   double offset_std() const;
   /// navdata yaw corrected by the offset, wrapped to (-pi, pi].
   double corrected(double nav_yaw) const;
+  /// Whether the offset has started (the first kInit headings have come).
+  bool started() const { return started_; }
   std::uint64_t fused() const { return fused_; }
   std::uint64_t rejected() const { return rejected_; }
 

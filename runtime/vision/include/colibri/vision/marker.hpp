@@ -20,12 +20,18 @@ struct VisionOptions {
   /// Largest angle between "up" from the pose (the mark is vertical) and from the navdata roll and
   /// pitch, rad: rejects assignments of blobs to points that fit the image only when tilted.
   double attitude_tolerance_rad = 0.26;
+  /// Largest difference between the heading the pose gives and the navdata yaw, rad: a pose off
+  /// by more matched a wrong blob or took the wrong one of IPPE's two poses. 0: not checked (a yaw
+  /// not known yet). docs/marker.md has the figures behind 0.22.
+  double max_heading_error_rad = 0.22;
   void validate() const;  ///< throws InputError naming the bad field
 };
 
 struct Blob {
   Vec2 centre_px = Vec2::Zero();  ///< area centroid, distorted image coordinates
   double area_px = 0.0;
+  double fill = 0.0;        ///< area over its bounding box's (a disc: pi/4)
+  double elongation = 1.0;  ///< the bounding box's long side over its short one
 };
 
 /// What one image says. When ok, p_w_b is the body's position (world frame, m): x_w, y_w feed the
@@ -43,11 +49,14 @@ struct MarkObservation {
 
 /// Finds the mark in a BGR image taken with attitude roll, pitch, yaw (rad, navdata at capture):
 /// HSV threshold (hue wrap-around when hsv_low H > hsv_high H), opening, connected components
-/// (CCL_BBDT), the area threshold, and the paper's rule: exactly four blobs, else no fix. The
-/// blobs are matched to the points by trying all 24 assignments with IPPE (two poses each) and
-/// keeping the one of least reprojection error among those in front of the camera, facing it, and
-/// upright within attitude_tolerance of the navdata roll and pitch: correct for any roll and yaw
-/// at which the mark is seen, with nothing assumed about the blobs' order in the image.
+/// (CCL_BBDT) and the area threshold. Four blobs are the candidates; of more, the 8 largest round
+/// ones, any four of them alike in size (an orange thing is noise, where the paper refused the
+/// image). Each four is matched to the points through the assignments that keep the mark's
+/// cyclic order (8 of 24; all 24 for a mark or blobs not convex) with IPPE (two poses each), and
+/// the pose of least reprojection error wins among those in front of the camera, facing it,
+/// upright within attitude_tolerance of the navdata roll and pitch, and heading within
+/// max_heading_error of the navdata yaw: correct for any roll and yaw at which the mark is seen,
+/// with nothing assumed about the blobs' order in the image (docs/runtime.md, "Vision").
 MarkObservation locate_mark(const cv::Mat& bgr, double roll, double pitch, double yaw, const CameraParams& cam,
                             const MarkerParams& mark, const VisionOptions& o = {});
 
