@@ -134,6 +134,7 @@ TEST(Missions, ErrorsNameTheLine) {
   expect_error(dir, "sequence:\n  - {mission: circle, duration: -1}\n", "bad.yaml:2: sequence[0].duration: must be > 0 s");
   expect_error(dir, "sequence:\n  - {mision: circle}\n", "sequence[0].mision: unknown key");
   expect_error(dir, "sequence: [bad.yaml]\n", "nested more than 8 deep");
+  expect_error(dir, "sequence: [/dev/zero]\n", "bad.yaml:1: sequence[0]: /dev/zero: not a regular file");
 }
 
 }  // namespace

@@ -302,6 +302,8 @@ std::unique_ptr<Mission> load_nested(const std::string& name_or_path, int depth)
     for (const auto& n : builtin_names()) names += (names.empty() ? "" : ", ") + n;
     throw InputError("mission '" + name_or_path + "': neither a builtin (" + names + ") nor a file");
   }
+  // A directory or a device (/dev/zero) is no mission file, and reading one may never end.
+  if (!std::filesystem::is_regular_file(path)) throw InputError(path.string() + ": not a regular file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string() + ": cannot read");
   std::ostringstream text;
