@@ -11,12 +11,22 @@ namespace colibri::emulator {
 
 using namespace colibri::ardrone;
 
+namespace {
+
+// Whether te (s) lies in the last length_s of a period of every_s (0: never): the navdata bursts'
+// and the periodic video freezes' schedule.
+bool at_end_of_period(double te, double every_s, double length_s) {
+  return every_s > 0.0 && std::fmod(te, every_s) >= every_s - length_s;
+}
+
+}  // namespace
+
 NavdataChannel::NavdataChannel(const Faults& f, std::uint64_t seed, EmulatorStats& st)
     : f_(f), st_(st), rng_(seed * 0x9E3779B97F4A7C15ull + 17) {}
 
 bool NavdataChannel::due(double te, bool demo_mode) {
   const bool silent = te >= f_.navdata_silent_from_s && te < f_.navdata_silent_to_s;
-  const bool in_burst = f_.burst_every_s > 0.0 && std::fmod(te, f_.burst_every_s) >= f_.burst_every_s - f_.burst_s;
+  const bool in_burst = at_end_of_period(te, f_.burst_every_s, f_.burst_s);
   const double period = demo_mode ? 1.0 / 15.0 : (in_burst ? 1.0 / f_.burst_rate_hz : 0.0);
   if (silent || te + 1e-9 < next_packet_t_) return false;
   next_packet_t_ = te + period;
@@ -66,8 +76,7 @@ void VideoChannel::accept() {
 
 void VideoChannel::send(const sim::CameraFrame& frame, double t_drone_s, double te) {
   const Faults& f = o_.faults;
-  const bool frozen = (te >= f.video_freeze_from_s && te < f.video_freeze_to_s) ||
-                      (f.video_freeze_every_s > 0.0 && std::fmod(te, f.video_freeze_every_s) >= f.video_freeze_every_s - f.video_freeze_s);
+  const bool frozen = (te >= f.video_freeze_from_s && te < f.video_freeze_to_s) || at_end_of_period(te, f.video_freeze_every_s, f.video_freeze_s);
   if (!stream_ || frozen) return;
   if (!encoder_) encoder_.emplace(cam_.width, cam_.height, 30);
   bool idr = false;

@@ -14,12 +14,6 @@
 #include "colibri/core/error.hpp"
 
 namespace colibri::sim {
-namespace {
-
-// Off-axis limit: tan(60 deg). Beyond it a plumb_bob polynomial fitted to a 90-degree lens folds back.
-constexpr double kMaxTanOffAxis = 1.7320508075688772;
-constexpr int kCirclePoints = 32;   // polygon vertices per rendered blob
-constexpr int kShift = 4;           // fillPoly sub-pixel bits: 1/16 px
 
 cv::Mat camera_matrix(const CameraParams& c) {
   return (cv::Mat_<double>(3, 3) << c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
@@ -28,6 +22,13 @@ cv::Mat dist_coeffs(const CameraParams& c) {
   return (cv::Mat_<double>(1, 5) << c.distortion[0], c.distortion[1], c.distortion[2], c.distortion[3],
           c.distortion[4]);
 }
+
+namespace {
+
+// Off-axis limit: tan(60 deg). Beyond it a plumb_bob polynomial fitted to a 90-degree lens folds back.
+constexpr double kMaxTanOffAxis = 1.7320508075688772;
+constexpr int kCirclePoints = 32;   // polygon vertices per rendered blob
+constexpr int kShift = 4;           // fillPoly sub-pixel bits: 1/16 px
 
 // A camera-frame point the lens model (OpenCV's plumb_bob) holds for: in front, and not farther
 // off axis than kMaxTanOffAxis, beyond which the polynomial distortion means nothing.

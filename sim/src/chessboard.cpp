@@ -5,6 +5,8 @@
 
 #include <opencv2/calib3d.hpp>
 
+#include "colibri/sim/camera.hpp"
+
 namespace colibri::sim {
 
 namespace {
@@ -18,10 +20,9 @@ ChessboardRenderer::ChessboardRenderer(const CameraParams& cam) : width_(cam.wid
     for (int u = 0; u < width_; ++u)
       for (int j = 0; j < kSide; ++j)
         for (int i = 0; i < kSide; ++i) px.emplace_back(u + (i + 0.5) / kSide - 0.5, v + (j + 0.5) / kSide - 0.5);
-  const cv::Matx33d k(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
   std::vector<cv::Point2d> n;
   // Iterated to 1e-12: the test is of the calibration, not of this inversion.
-  cv::undistortPoints(px, n, k, cv::Mat(cam.distortion, true), cv::noArray(), cv::noArray(),
+  cv::undistortPoints(px, n, camera_matrix(cam), dist_coeffs(cam), cv::noArray(), cv::noArray(),
                       cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
   rays_.reserve(n.size());
   for (const cv::Point2d& p : n) rays_.emplace_back(p.x, p.y, 1.0);

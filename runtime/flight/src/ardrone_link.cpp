@@ -257,8 +257,7 @@ void ArdroneLink::video_loop(std::optional<TcpStream> s) {
       image_q_.push_back({1e-3 * static_cast<double>(img->timestamp_ms) + clock_offset_, std::move(img->bgr)});
       // Late images are worth less than the newest; in lockstep each is handed on before the
       // packet that announces it, so none waits long.
-      const std::size_t bound = o_.lockstep ? kLockstepImageQueueBound : kImageQueueBound;
-      while (image_q_.size() > bound) image_q_.pop_front();
+      while (image_q_.size() > image_bound()) image_q_.pop_front();
       image_peak_ = std::max(image_peak_, image_q_.size());
     }
   }
@@ -531,8 +530,7 @@ LatencyHistogram ArdroneLink::cycle_latencies() const {
 
 LinkQueues ArdroneLink::take_queue_peaks() {
   std::lock_guard lk(mutex_);
-  LinkQueues q{nav_peak_, kNavQueueBound, image_peak_, o_.lockstep ? kLockstepImageQueueBound : kImageQueueBound, stats_.navdata_overflow,
-               latencies_.count()};
+  LinkQueues q{nav_peak_, kNavQueueBound, image_peak_, image_bound(), stats_.navdata_overflow, latencies_.count()};
   nav_peak_ = nav_q_.size();
   image_peak_ = image_q_.size();
   return q;

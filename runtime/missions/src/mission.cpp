@@ -130,32 +130,26 @@ Reference SequenceMission::at(double t) const {
 
 std::vector<Push> SequenceMission::pushes() const {
   std::vector<Push> out;
-  double t0 = 0.0;
-  for (int r = 0; r < repeat_; ++r)
-    for (const Part& p : parts_) {
-      for (Push q : p.mission->pushes())
-        if (q.t >= 0.0 && q.t < p.duration_s) {
-          q.t += t0;
-          out.push_back(q);
-        }
-      t0 += p.duration_s;
-    }
+  each_part([&](const Part& p, double t0) {
+    for (Push q : p.mission->pushes())
+      if (q.t >= 0.0 && q.t < p.duration_s) {
+        q.t += t0;
+        out.push_back(q);
+      }
+  });
   return out;
 }
 
 std::vector<Mission::Corner> SequenceMission::corners() const {
   std::vector<Corner> out;
-  double t0 = 0.0;
-  for (int r = 0; r < repeat_; ++r)
-    for (const Part& p : parts_) {
-      for (Corner c : p.mission->corners())
-        if (c.t_start < p.duration_s) {
-          c.t_start += t0;
-          c.t_end = std::min(c.t_end, p.duration_s) + t0;
-          out.push_back(c);
-        }
-      t0 += p.duration_s;
-    }
+  each_part([&](const Part& p, double t0) {
+    for (Corner c : p.mission->corners())
+      if (c.t_start < p.duration_s) {
+        c.t_start += t0;
+        c.t_end = std::min(c.t_end, p.duration_s) + t0;
+        out.push_back(c);
+      }
+  });
   return out;
 }
 

@@ -83,10 +83,10 @@ std::optional<std::array<int, 4>> convex_order(const std::array<Vec2, 4>& q) {
     const Vec2 da = q[static_cast<std::size_t>(a)] - c, db = q[static_cast<std::size_t>(b)] - c;
     return std::atan2(da(1), da(0)) < std::atan2(db(1), db(0));
   });
+  const auto corner = [&](int i) { return q[static_cast<std::size_t>(o[static_cast<std::size_t>(i % 4)])]; };  // i-th around
   int sign = 0;
   for (int i = 0; i < 4; ++i) {
-    const Vec2 a = q[static_cast<std::size_t>(o[static_cast<std::size_t>((i + 1) % 4)])] - q[static_cast<std::size_t>(o[static_cast<std::size_t>(i)])];
-    const Vec2 b = q[static_cast<std::size_t>(o[static_cast<std::size_t>((i + 2) % 4)])] - q[static_cast<std::size_t>(o[static_cast<std::size_t>((i + 1) % 4)])];
+    const Vec2 a = corner(i + 1) - corner(i), b = corner(i + 2) - corner(i + 1);
     const int s = a(0) * b(1) - a(1) * b(0) > 0 ? 1 : -1;
     if (sign != 0 && s != sign) return std::nullopt;
     sign = s;

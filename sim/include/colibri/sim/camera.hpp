@@ -14,6 +14,10 @@
 
 namespace colibri::sim {
 
+/// The camera's pinhole matrix K and its plumb_bob coefficients, as OpenCV takes them.
+cv::Mat camera_matrix(const CameraParams& c);
+cv::Mat dist_coeffs(const CameraParams& c);
+
 /// What the camera can see of the mark from a pose, without rendering.
 struct MarkVisibility {
   std::array<bool, 4> seen{};           ///< blob i is in the image, in front, in range, unoccluded

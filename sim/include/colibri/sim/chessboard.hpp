@@ -10,7 +10,8 @@
 
 namespace colibri::sim {
 
-/// Each pixel's ray, through the camera's distortion, cast onto the board; 2 x 2 samples a pixel.
+/// Each pixel's ray, through the camera's distortion, cast onto the board; 4 x 4 samples a pixel
+/// (with 2 x 2 the corners' own error, 0.15 px, is what a calibration then measures).
 class ChessboardRenderer {
  public:
   explicit ChessboardRenderer(const CameraParams& cam);
@@ -22,7 +23,7 @@ class ChessboardRenderer {
 
  private:
   int width_, height_;
-  std::vector<Vec3> rays_;  // camera frame, z = 1: 4 a pixel, row by row
+  std::vector<Vec3> rays_;  // camera frame, z = 1: 16 a pixel, row by row
 };
 
 }  // namespace colibri::sim

@@ -203,6 +203,7 @@ class ArdroneLink : public Link {
   double delivered_arrival_ = -1.0;  // arrival of the navdata receive() handed on last
   LatencyHistogram latencies_;
   std::size_t nav_peak_ = 0, image_peak_ = 0;  // the queues' largest since take_queue_peaks()
+  std::size_t image_bound() const { return o_.lockstep ? kLockstepImageQueueBound : kImageQueueBound; }
   bool realtime_asked_ = false;
   double configuration_round_trip_s_ = 0.0;
   std::atomic<bool> realtime_{true};

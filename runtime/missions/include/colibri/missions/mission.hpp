@@ -119,6 +119,16 @@ class SequenceMission : public Mission {
   std::vector<Part> parts_;
   int repeat_;
   double period_ = 0.0;  ///< s, one pass through the parts
+  /// f(part, t0) for every part of every repeat, t0 its start in the sequence (s).
+  template <class F>
+  void each_part(F f) const {
+    double t0 = 0.0;
+    for (int r = 0; r < repeat_; ++r)
+      for (const Part& p : parts_) {
+        f(p, t0);
+        t0 += p.duration_s;
+      }
+  }
 };
 
 /// The paper's experiments: "hover" (1: at (0, 0, 1.2, 0), three 0.5 m/s pushes), "waypoints" (2:
