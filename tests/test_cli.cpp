@@ -527,6 +527,10 @@ TEST(CliLink, BadEmulatorAndFlightArgumentsExitTwoAndWriteNothing) {
   for (const std::string& args : {std::string("emulate --navdata-loss 2 --duration 1"), std::string("emulate --port-base 0 --duration 1"),
                                  std::string("emulate --burst-rate 0 --duration 1"), std::string("emulate --navdata-silent 5,2 --duration 1"),
                                  std::string("emulate --video-freeze 3,3 --duration 1"),
+                                 std::string("emulate --freeze-every 2 --freeze-length 3 --duration 1"),
+                                 "fly hover --params " + std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml --gauges-every 10 --out " + out.string(),
+                                 "fly hover --params " + std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml --gauges " + out.string() +
+                                     ".g --gauges-every 0 --out " + out.string(),
                                  std::string("emulate --lockstep --navdata-jitter 0.01 --duration 1"),
                                  "fly hover --params " + std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml --lockstep --out " + out.string(),
                                  "fly hover --params " + (dir / "missing.yaml").string() + " --out " + out.string(),
