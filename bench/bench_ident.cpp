@@ -14,7 +14,7 @@ using namespace colibri;
 
 const FlightLog& ten_minutes() {
   static const FlightLog log = [] {
-    Params p = default_params();
+    Params p = sim::with_default_sim(default_params());
     p.model->delay_s = Vec4(0.10, 0.08, 0.05, 0.12);
     sim::SimOptions o;
     o.plant = sim::PlantKind::kLinear;

@@ -28,7 +28,7 @@ NavSample nav_at(int k) {
 }
 
 void BM_FilterNavdataCycle(benchmark::State& state) {
-  const Params p = default_params();
+  const Params p = sim::with_default_sim(default_params());
   estimation::FilterOptions o;
   o.model_prediction = state.range(0) != 0;
   estimation::KalmanFilter kf(*p.filter, o, *p.model);
@@ -42,7 +42,7 @@ void BM_FilterNavdataCycle(benchmark::State& state) {
 BENCHMARK(BM_FilterNavdataCycle)->Arg(0)->Arg(1)->ArgName("model");
 
 void BM_FilterLateFix100ms(benchmark::State& state) {
-  const Params p = default_params();
+  const Params p = sim::with_default_sim(default_params());
   estimation::KalmanFilter kf(*p.filter, estimation::FilterOptions{}, std::nullopt);
   kf.reset(0.0, Vec8::Zero(), Vec8::Constant(0.1));
   int k = 0;
@@ -72,8 +72,8 @@ void BM_ControllerWithDelayCompensation(benchmark::State& state) {
 BENCHMARK(BM_ControllerWithDelayCompensation);
 
 void BM_LocateMark(benchmark::State& state) {
-  const Params p = default_params();
-  sim::MarkRenderer r(*p.camera, *p.marker, p.sim->camera, 3);
+  const Params p = sim::with_default_sim(default_params());
+  sim::MarkRenderer r(*p.camera, *p.marker, sim::default_sim_params().camera, 3);
   TruthState s;
   s.s << 0.3, -0.2, 1.1, 0.1, 0, 0, 0, 0;
   s.roll = 0.1;

@@ -10,7 +10,7 @@ namespace {
 using namespace colibri;
 
 void plant_and_sensors(benchmark::State& state, sim::PlantKind kind) {
-  const Params p = default_params();
+  const Params p = sim::with_default_sim(default_params());
   sim::SimOptions o;
   o.plant = kind;
   o.seed = 1;
@@ -36,8 +36,8 @@ BENCHMARK(BM_ArdronePlantAndSensors);
 BENCHMARK(BM_LinearPlantAndSensors);
 
 void BM_RenderFrame(benchmark::State& state) {
-  const Params p = default_params();
-  sim::MarkRenderer r(*p.camera, *p.marker, p.sim->camera, 7);
+  const Params p = sim::with_default_sim(default_params());
+  sim::MarkRenderer r(*p.camera, *p.marker, sim::default_sim_params().camera, 7);
   TruthState t;
   t.s << 0.3, 0.1, 1.2, 0.05, 0, 0, 0, 0;
   t.roll = 0.03;

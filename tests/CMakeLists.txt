@@ -17,9 +17,14 @@ function(colibri_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900 LABELS "${T_LABELS}")
 endfunction()
 
-colibri_test(test_core test_model.cpp test_angles.cpp test_flight_log.cpp test_params.cpp test_ring.cpp)
+colibri_test(test_core test_model.cpp test_angles.cpp test_flight_log.cpp test_ring.cpp)
 target_link_libraries(test_core PRIVATE colibri::core yaml-cpp)
 add_dependencies(test_core colibri)
+
+# The parameter file whole: core's sections and the simulator's, which core carries as YAML.
+colibri_test(test_params test_params.cpp)
+target_link_libraries(test_params PRIVATE colibri::sim colibri::core yaml-cpp)
+add_dependencies(test_params colibri)
 
 colibri_test(test_sim test_plant.cpp test_sensors.cpp test_render.cpp test_excite.cpp)
 target_link_libraries(test_sim PRIVATE colibri::sim colibri::core opencv_imgproc opencv_calib3d)
@@ -111,4 +116,4 @@ target_link_libraries(test_real_data PRIVATE colibri::ident colibri::tuning coli
 add_dependencies(test_real_data colibri)
 
 colibri_test(test_calibration test_calibration.cpp)
-target_link_libraries(test_calibration PRIVATE colibri::calibration colibri::importers colibri::core)
+target_link_libraries(test_calibration PRIVATE colibri::calibration colibri::importers colibri::sim colibri::core)

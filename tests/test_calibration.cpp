@@ -10,6 +10,7 @@
 #include "colibri/calibration/statistics.hpp"
 #include "colibri/core/error.hpp"
 #include "colibri/importers/table.hpp"
+#include "colibri/sim/params.hpp"
 #include "test_helpers.hpp"
 
 namespace colibri::calibration {
@@ -148,7 +149,7 @@ TEST(Calibration, TheDefaultSimulatorLiesInsideTheRealBands) {
   std::vector<FlightLog> pulses;
   for (const auto& entry : std::filesystem::directory_iterator(fx / "pulses"))
     pulses.push_back(importers::to_log(importers::apply_map(importers::read_table(entry.path()), pulse_map)));
-  const Calibration c = calibrate(default_params(), hovers, pulses, CalibrationOptions{});
+  const Calibration c = calibrate(sim::with_default_sim(default_params()), hovers, pulses, CalibrationOptions{});
   std::size_t held = 0;
   for (const Statistic& s : c.rows) {
     if (!s.checked) continue;

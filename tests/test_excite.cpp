@@ -16,7 +16,7 @@ using colibri::testing::read_text;
 using colibri::testing::TempDir;
 
 ExciteSummary fly(PlantKind plant, std::uint64_t seed, double duration, const std::filesystem::path& out,
-                  const Params& p = default_params()) {
+                  const Params& p = with_default_sim(default_params())) {
   SimOptions o;
   o.plant = plant;
   o.seed = seed;
@@ -75,8 +75,10 @@ TEST(Excite, SameSeedSameBytesOtherSeedOtherLog) {
 TEST(Replay, AnExcitationFlightReplayedIsThatFlight) {
   TempDir dir;
   // The replay starts from the log's reported attitude: without its noise, the truth's.
-  Params p = default_params();
-  p.sim->navdata.attitude_noise = 0.0;
+  Params p = with_default_sim(default_params());
+  SimParams s = sim_params(p, "the test");
+  s.navdata.attitude_noise = 0.0;
+  set_sim_params(p, s);
   fly(PlantKind::kArdrone, 4, 15.0, dir / "excite.csv", p);
   const FlightLog original = read_log(dir / "excite.csv");
   std::vector<RecordedCommand> cmds;
@@ -100,7 +102,7 @@ TEST(Replay, AnExcitationFlightReplayedIsThatFlight) {
 }
 
 TEST(Simulator, VisualFixesArriveOneLatencyAfterCapture) {
-  const Params p = default_params();
+  const Params p = with_default_sim(default_params());
   SimOptions o;
   o.plant = PlantKind::kLinear;
   Simulator sim(p, o);
@@ -111,7 +113,7 @@ TEST(Simulator, VisualFixesArriveOneLatencyAfterCapture) {
   for (int i = 0; i < 600; ++i) {
     const auto out = sim.step(Vec4::Zero());
     if (out.fix) {
-      EXPECT_NEAR(out.t - out.fix->t_capture, p.sim->camera.latency, 0.0051);
+      EXPECT_NEAR(out.t - out.fix->t_capture, default_sim_params().camera.latency, 0.0051);
       ++fixes;
     }
   }
@@ -119,8 +121,10 @@ TEST(Simulator, VisualFixesArriveOneLatencyAfterCapture) {
 }
 
 TEST(Simulator, ScheduledPushesChangeTheVelocity) {
-  Params p = default_params();
-  p.sim->pushes = {Push{1.0, Vec3(0.5, 0.0, 0.0)}};
+  Params p = with_default_sim(default_params());
+  SimParams s = default_sim_params();
+  s.pushes = {Push{1.0, Vec3(0.5, 0.0, 0.0)}};
+  set_sim_params(p, s);
   SimOptions o;
   o.plant = PlantKind::kLinear;
   o.wind = false;

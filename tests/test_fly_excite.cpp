@@ -11,6 +11,7 @@
 #include "colibri/flight/runtime.hpp"
 #include "colibri/ident/identify.hpp"
 #include "colibri/missions/mission.hpp"
+#include "colibri/sim/params.hpp"
 #include "colibri/simflight/simulate.hpp"
 #include "emulator_helpers.hpp"
 #include "test_helpers.hpp"
@@ -28,7 +29,7 @@ struct Flown {
 // The excite mission in the simulator, the linear plant (model (3) exactly, the parameters' K and
 // delays), geometric fixes.
 Flown fly_excite(const TempDir& dir, double duration_s, std::optional<TimeWindow> vision_off = {}) {
-  const Params p = default_params();
+  const Params p = sim::with_default_sim(default_params());
   FlightOptions o;
   o.duration_s = duration_s;
   o.vision_off = vision_off;

@@ -10,6 +10,7 @@
 #include "colibri/core/error.hpp"
 #include "colibri/ident/identify.hpp"
 #include "colibri/sim/excite.hpp"
+#include "colibri/sim/params.hpp"
 #include "colibri/sim/replay.hpp"
 #include "test_helpers.hpp"
 
@@ -32,9 +33,11 @@ FlightLog fly(const Params& p, sim::PlantKind plant, std::uint64_t seed, const s
 }
 
 FlightLog excitation_flight(const ModelParams& truth, std::uint64_t seed, double outlier_probability, const TempDir& dir) {
-  Params p = default_params();
+  Params p = sim::with_default_sim(default_params());
   p.model = truth;
-  p.sim->navdata.altitude_outlier_probability = outlier_probability;
+  sim::SimParams s = sim::default_sim_params();
+  s.navdata.altitude_outlier_probability = outlier_probability;
+  sim::set_sim_params(p, s);
   return fly(p, sim::PlantKind::kLinear, seed, sim::ExciteOptions{}, dir);
 }
 
@@ -100,9 +103,9 @@ TEST(Ident, ArdronePlantPredictsAHeldOutFlight) {
   TempDir dir;
   sim::ExciteOptions eo;
   eo.amplitude = 0.8;
-  const FlightLog train = fly(default_params(), sim::PlantKind::kArdrone, 5, eo, dir);
+  const FlightLog train = fly(sim::with_default_sim(default_params()), sim::PlantKind::kArdrone, 5, eo, dir);
   eo.duration_s = 120.0;
-  const FlightLog held_out = fly(default_params(), sim::PlantKind::kArdrone, 6, eo, dir);
+  const FlightLog held_out = fly(sim::with_default_sim(default_params()), sim::PlantKind::kArdrone, 6, eo, dir);
   // WHEN the model is identified on one and run freely on the other
   const auto r = ident::identify({train}, ident::IdentOptions{});
   const auto f = ident::evaluate(ident::make_segments({held_out}, ident::figures_cut(ident::IdentOptions{})), r.model);
@@ -114,7 +117,7 @@ TEST(Ident, ArdronePlantPredictsAHeldOutFlight) {
   EXPECT_GE(f[3].fit_10s_pct, 85.0);
   // and the tilt limits show in the gains, g tan(pitch max) = 5.4 and g tan(roll max) = 7.6 m/s^2
   // per unit, a little under them at these commands (tan is steeper than the line through it)
-  const ArdronePlantParams a = default_params().sim->ardrone;
+  const sim::ArdronePlantParams a = sim::default_sim_params().ardrone;
   EXPECT_NEAR(r.model.K(0), 9.81 * std::tan(a.euler_angle_max), 0.4);
   EXPECT_NEAR(r.model.K(2), 9.81 * std::tan(a.euler_angle_max * a.lateral_tilt_ratio), 0.4);
 }
@@ -168,7 +171,7 @@ TEST(Ident, AnAxisNotExcitedIsSkippedWithAWarningAndRefusedWhenAskedFor) {
 // 0.6 to 1.6 periods of 33 ms, on the simulator's 5 ms step so that a row's command is the one
 // sent at its time).
 FlightLog pulse_run(const ModelParams& truth, int axis, std::uint64_t seed) {
-  Params p = default_params();
+  Params p = sim::with_default_sim(default_params());
   p.model = truth;
   sim::SimOptions o;
   o.plant = sim::PlantKind::kLinear;

@@ -12,6 +12,7 @@
 #include "colibri/core/error.hpp"
 #include "colibri/core/files.hpp"
 #include "colibri/core/params.hpp"
+#include "colibri/sim/params.hpp"
 #include "test_helpers.hpp"
 
 namespace colibri {
@@ -20,6 +21,16 @@ namespace {
 using colibri::testing::read_text;
 using colibri::testing::TempDir;
 using colibri::testing::write_text;
+
+// The whole default file, the simulator's section included.
+Params defaults() { return sim::with_default_sim(default_params()); }
+
+// A file read as every command reads one: the simulator's section read too.
+Params read_whole(const std::filesystem::path& path) {
+  Params p = read_params(path);
+  if (p.sim) (void)sim::sim_params(p, "the test");
+  return p;
+}
 
 // A ROS camera_info file as camera_calibration writes one.
 std::string camera_info(const std::string& model = "plumb_bob", const std::string& k = "[600.5, 0, 320.25, 0, 601.75, 180.125, 0, 0, 1]",
@@ -102,25 +113,29 @@ TEST(CameraInfo, AnotherModelASkewAWrongSizeOrAMisspeltKeyNameThePlace) {
 }
 
 TEST(Params, DefaultsRoundTripExactly) {
-  Params p = default_params();
+  Params p = defaults();
   p.meta.created = "2026-01-01T00:00:00Z";
   p.meta.inputs.push_back({"flight.csv", std::string(64, 'a')});
   p.meta.figures.emplace_back("fit_vx", 97.25);
   p.meta.warnings = {"written with --force: the z fit on the training logs is -196 %", "a: b"};
-  p.sim->pushes.push_back(Push{12.5, Vec3(0.5, 0, 0)});
-  p.sim->camera.occluder_w = {Vec3(1, -0.2, 0.8), Vec3(1, 0.2, 0.8), Vec3(1, 0.2, 1.4), Vec3(1, -0.2, 1.4)};
+  sim::SimParams s = sim::default_sim_params();
+  s.pushes.push_back(Push{12.5, Vec3(0.5, 0, 0)});
+  s.camera.occluder_w = {Vec3(1, -0.2, 0.8), Vec3(1, 0.2, 0.8), Vec3(1, 0.2, 1.4), Vec3(1, -0.2, 1.4)};
+  sim::set_sim_params(p, s);
   const std::string text = emit_params(p);
   const Params q = parse_params(text, "mem.yaml");
   EXPECT_EQ(emit_params(q), text);
   EXPECT_EQ(q.model->K, p.model->K);
   EXPECT_EQ(q.marker->yaw_w, p.marker->yaw_w);  // pi survives the text exactly
-  EXPECT_EQ(q.sim->ardrone.euler_angle_max, p.sim->ardrone.euler_angle_max);
+  const sim::SimParams qs = sim::sim_params(q, "the test");
+  EXPECT_EQ(qs.ardrone.euler_angle_max, s.ardrone.euler_angle_max);
   ASSERT_EQ(q.meta.figures.size(), 1u);
   EXPECT_EQ(q.meta.figures[0].second, 97.25);
   EXPECT_EQ(q.meta.warnings, p.meta.warnings);
   EXPECT_EQ(emit_params(default_params()).find("warnings"), std::string::npos);  // none, no key
-  ASSERT_EQ(q.sim->pushes.size(), 1u);
-  EXPECT_EQ(q.sim->pushes[0].dv_w(0), 0.5);
+  ASSERT_EQ(qs.pushes.size(), 1u);
+  EXPECT_EQ(qs.pushes[0].dv_w(0), 0.5);
+  EXPECT_EQ(qs.camera.occluder_w[2], Vec3(1, 0.2, 1.4));
 }
 
 TEST(Params, ThePaperModelIsThePaperGroupsConstants) {
@@ -139,36 +154,75 @@ TEST(Params, TheDefaultModelIsTheShippedIdentifiedOne) {
   ASSERT_TRUE(d.sigma_K && shipped.model->sigma_K);
   EXPECT_EQ(*d.sigma_K, *shipped.model->sigma_K);
   // Every other section is the defaults' too: a flight without --params is the flight with the file.
-  Params a = default_params(), b = shipped;
+  Params a = defaults(), b = shipped;
   a.meta = MetaParams{};
   b.meta = MetaParams{};
   EXPECT_EQ(emit_params(a), emit_params(b));
   // Each constant within 15 % of the paper's group's (the paper preset's purpose).
   for (int i = 0; i < 8; ++i) EXPECT_NEAR(d.K(i) / paper_model().K(i), 1.0, 0.15) << "K" << i + 1;
-  EXPECT_EQ(default_params().sim->ardrone.preset, "paper");
+  EXPECT_EQ(sim::default_sim_params().ardrone.preset, "paper");
 }
 
 TEST(Params, APresetFileHoldsWhatDiffersFromThePreset) {
-  Params p = default_params();
+  Params p = defaults();
   std::string text = emit_params(p);
   EXPECT_NE(text.find("  ardrone:\n    preset: paper"), std::string::npos);
   EXPECT_EQ(text.find("euler_angle_max"), std::string::npos);
-  p.sim->ardrone.euler_angle_max = 0.4;
+  sim::SimParams s = sim::default_sim_params();
+  s.ardrone.euler_angle_max = 0.4;
+  sim::set_sim_params(p, s);
   text = emit_params(p);
   EXPECT_NE(text.find("    euler_angle_max: 0.4"), std::string::npos) << text;
-  const Params q = parse_params(text, "mem.yaml");
-  EXPECT_EQ(q.sim->ardrone.euler_angle_max, 0.4);
-  EXPECT_EQ(q.sim->ardrone.control_vz_max, ardrone_preset("paper")->control_vz_max);
+  const sim::SimParams q = sim::sim_params(parse_params(text, "mem.yaml"), "the test");
+  EXPECT_EQ(q.ardrone.euler_angle_max, 0.4);
+  EXPECT_EQ(q.ardrone.control_vz_max, sim::ardrone_preset("paper")->control_vz_max);
   // Another preset, and no preset (every key).
   const auto at = text.find("preset: paper");
   text.replace(at, 13, "preset: indoor");
-  const Params indoor = parse_params(text, "mem.yaml");
-  EXPECT_NEAR(indoor.sim->ardrone.control_vz_max, 0.7, 1e-12);
-  EXPECT_EQ(indoor.sim->ardrone.euler_angle_max, 0.4);
-  p.sim->ardrone.preset.clear();
+  const sim::SimParams indoor = sim::sim_params(parse_params(text, "mem.yaml"), "the test");
+  EXPECT_NEAR(indoor.ardrone.control_vz_max, 0.7, 1e-12);
+  EXPECT_EQ(indoor.ardrone.euler_angle_max, 0.4);
+  s.ardrone.preset.clear();
+  sim::set_sim_params(p, s);
   const std::string full = emit_params(p);
   EXPECT_NE(full.find("    control_vz_max: 0.92  # m/s"), std::string::npos) << full;
-  EXPECT_EQ(parse_params(full, "mem.yaml").sim->ardrone.lateral_tilt_ratio, p.sim->ardrone.lateral_tilt_ratio);
+  EXPECT_EQ(sim::sim_params(parse_params(full, "mem.yaml"), "the test").ardrone.lateral_tilt_ratio, s.ardrone.lateral_tilt_ratio);
+}
+
+// Core carries the simulator's section without reading it: as written, comments and all, and the
+// simulator reads it with the lines of the file it came from.
+TEST(Params, TheSimulatorsSectionIsCarriedAsWrittenAndReadWithItsLines) {
+  std::string text = emit_params(defaults());
+  const auto at = text.find("    rate: 200");
+  ASSERT_NE(at, std::string::npos);
+  text.insert(at, "    # the bench supply's navdata\n");
+  const std::string hand = text + "# a comment at the end\n\n";
+  const Params p = parse_params(hand, "hand.yaml");
+  ASSERT_TRUE(p.sim.has_value());
+  EXPECT_EQ(emit_params(p), text);  // the comment kept; the blank and column-0 lines at the end not
+  EXPECT_EQ(p.sim->first_line, static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(text.find("\nsim:")) + 1, '\n')) + 1);
+  // A bad value in it: the core reader lets it by, the simulator names its line in hand.yaml.
+  std::string bad = text;
+  bad.replace(bad.find("    rate: 200"), 13, "    rate: -5");
+  const int line = static_cast<int>(std::count(bad.begin(), bad.begin() + static_cast<std::ptrdiff_t>(bad.find("    rate: -5")), '\n')) + 1;
+  const Params q = parse_params(bad, "hand.yaml");
+  try {
+    (void)sim::sim_params(q, "the test");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "hand.yaml:" + std::to_string(line) + ": sim.navdata.rate: must be in (0, 2000] Hz, got -5");
+  }
+  // Missing: named with who needs it.
+  Params none = q;
+  none.sim.reset();
+  try {
+    (void)sim::sim_params(none, "simulate");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_STREQ(e.what(), "hand.yaml: section 'sim' is missing (needed by simulate)");
+  }
+  // A file in flow style cannot be carried line by line: refused, not mangled.
+  EXPECT_THROW(parse_params("{meta: {schema: colibri-params/1}, sim: {step: 0.005}}", "flow.yaml"), InputError);
 }
 
 TEST(Params, SectionsAreOptionalButCommandsNameTheMissingOne) {
@@ -211,7 +265,7 @@ class MalformedParams : public ::testing::TestWithParam<BadParams> {};
 
 TEST_P(MalformedParams, GivesAnErrorNamingTheKeyPath) {
   TempDir dir;
-  Params d = default_params();
+  Params d = defaults();
   d.meta.created = "2026-01-01T00:00:00Z";
   std::string text = emit_params(d);
   const auto& c = GetParam();
@@ -224,7 +278,7 @@ TEST_P(MalformedParams, GivesAnErrorNamingTheKeyPath) {
   text.replace(at, len, c.edit_to);
   write_text(dir / "bad.yaml", text);
   try {
-    read_params(dir / "bad.yaml");
+    read_whole(dir / "bad.yaml");
     FAIL() << "no error for " << c.name;
   } catch (const InputError& e) {
     const std::string msg = e.what();

@@ -24,7 +24,7 @@ TEST(LinearPlant, DelayedStepMatchesClosedFormForAnyDelay) {
   ModelParams m = *default_params().model;
   m.delay_s = Vec4(0.0123, 0.05, 0.0, 0.2871);
   const double dt = 0.005;
-  auto plant = make_linear_plant(m, dt, default_params().sim->ardrone);
+  auto plant = make_linear_plant(m, dt, default_sim_params().ardrone);
   plant->reset(TruthState{});
   const Vec4 u(0.5, -0.3, 0.4, 0.6);
   // WHEN a step command is issued at t = 0 and held for 4 s (yaw turns, so compare z and yaw,
@@ -44,7 +44,7 @@ TEST(LinearPlant, DelayedStepMatchesClosedFormForAnyDelay) {
 TEST(LinearPlant, NothingMovesBeforeTheDelay) {
   ModelParams m = *default_params().model;
   m.delay_s = Vec4::Constant(0.1);
-  auto plant = make_linear_plant(m, 0.005, default_params().sim->ardrone);
+  auto plant = make_linear_plant(m, 0.005, default_sim_params().ardrone);
   plant->reset(TruthState{});
   for (int i = 0; i < 20; ++i) plant->step(Vec4::Ones(), Hover{}, Vec2::Zero());
   EXPECT_EQ(plant->truth().s.norm(), 0.0);
@@ -55,7 +55,7 @@ TEST(LinearPlant, NothingMovesBeforeTheDelay) {
 TEST(LinearPlant, HorizontalStepAtZeroYawMatchesClosedForm) {
   ModelParams m = *default_params().model;
   m.delay_s = Vec4(0.0377, 0.0011, 0.0, 0.0);
-  auto plant = make_linear_plant(m, 0.005, default_params().sim->ardrone);
+  auto plant = make_linear_plant(m, 0.005, default_sim_params().ardrone);
   plant->reset(TruthState{});
   const Vec4 u(0.7, -0.2, 0.0, 0.0);
   for (int i = 0; i < 2000; ++i) plant->step(u, Hover{}, Vec2::Zero());
@@ -68,8 +68,7 @@ TEST(LinearPlant, HorizontalStepAtZeroYawMatchesClosedForm) {
 }
 
 TEST(ArdronePlant, FullForwardCommandTiltsToTheLimitAfterTheTransportDelay) {
-  const auto p = default_params();
-  const auto& a = p.sim->ardrone;
+  const ArdronePlantParams a = default_sim_params().ardrone;
   auto plant = make_ardrone_plant(a, 0.005);
   TruthState s0;
   s0.s(kZ) = 1.0;
@@ -89,8 +88,7 @@ TEST(ArdronePlant, FullForwardCommandTiltsToTheLimitAfterTheTransportDelay) {
 }
 
 TEST(ArdronePlant, ClimbAndYawRatesReachTheFirmwareLimits) {
-  const auto p = default_params();
-  const auto& a = p.sim->ardrone;
+  const ArdronePlantParams a = default_sim_params().ardrone;
   auto plant = make_ardrone_plant(a, 0.005);
   TruthState s0;
   s0.s(kZ) = 0.5;
@@ -107,13 +105,13 @@ TEST(ArdronePlant, ClimbAndYawRatesReachTheFirmwareLimits) {
 }
 
 TEST(ArdronePlant, StopsClimbingAtTheAltitudeLimitAndStaysAboveTheGround) {
-  const auto p = default_params();
-  auto plant = make_ardrone_plant(p.sim->ardrone, 0.005);
+  const SimParams s = default_sim_params();
+  auto plant = make_ardrone_plant(s.ardrone, 0.005);
   TruthState s0;
   s0.s(kZ) = 2.5;
   plant->reset(s0);
   for (int i = 0; i < 4000; ++i) plant->step(Vec4(0, 0, 1, 0), Hover{}, Vec2::Zero());
-  EXPECT_LT(plant->truth().s(kZ), p.sim->ardrone.altitude_max + 0.3);
+  EXPECT_LT(plant->truth().s(kZ), s.ardrone.altitude_max + 0.3);
   for (int i = 0; i < 4000; ++i) plant->step(Vec4(0, 0, -1, 0), Hover{}, Vec2::Zero());
   EXPECT_GE(plant->truth().s(kZ), 0.0);
   EXPECT_NEAR(plant->truth().s(kZ), 0.0, 1e-12);
@@ -145,7 +143,7 @@ Brake brake_from(Plant& plant, double v0, const Vec2& bias_b) {
 
 // The default ardrone plant at s0, lifted to z (m).
 std::unique_ptr<Plant> default_ardrone_at(TruthState s0, double z) {
-  auto plant = make_ardrone_plant(default_params().sim->ardrone, 0.005);
+  auto plant = make_ardrone_plant(default_sim_params().ardrone, 0.005);
   s0.s(kZ) = z;
   plant->reset(s0);
   return plant;
@@ -155,8 +153,8 @@ TEST(ArdronePlant, HoverBrakesAsTheRealDroneDid) {
   // A real AR.Drone 2.0 carried at 1.19 m/s in its firmware hover (flights/expData10_29_25,
   // OptiTrack, 3.8-4.5 s after take-off) stopped 0.52 m on, 0.7 s later, and came 0.05 m back.
   // At the indoor 12 deg limit the brake saturates and stops 0.1-0.15 s later.
-  const auto p = default_params();
-  auto plant = make_ardrone_plant(p.sim->ardrone, 0.005);
+  const SimParams s = default_sim_params();
+  auto plant = make_ardrone_plant(s.ardrone, 0.005);
   const Brake b = brake_from(*plant, 1.19, Vec2::Zero());
   EXPECT_NEAR(b.stop_m, 0.52, 0.1);
   EXPECT_NEAR(b.stop_s, 0.75, 0.1);
@@ -182,7 +180,7 @@ TEST(ArdronePlant, HoverDriftsByTheNavdataBias) {
 }
 
 TEST(ArdronePlant, HoverFlagTakesTheTransportDelay) {
-  const auto p = default_params();
+  const SimParams s = default_sim_params();
   TruthState s0;
   s0.s(kXDot) = 0.8;
   auto plant = default_ardrone_at(s0, 2.0);
@@ -193,7 +191,7 @@ TEST(ArdronePlant, HoverFlagTakesTheTransportDelay) {
   EXPECT_LT(plant->truth().pitch, 0.0);  // nose up: braking
   // The climb command still flies in a hover: the firmware's landing descends while it holds.
   for (int i = 0; i < 600; ++i) plant->step(Vec4(0.0, 0.0, -0.6, 0.0), Hover{true, Vec2::Zero()}, Vec2::Zero());
-  EXPECT_NEAR(plant->truth().s(kZDot), -0.6 * p.sim->ardrone.control_vz_max, 1e-3);
+  EXPECT_NEAR(plant->truth().s(kZDot), -0.6 * s.ardrone.control_vz_max, 1e-3);
   EXPECT_NEAR(plant->truth().s(kXDot), 0.0, 0.01);
 }
 
@@ -218,7 +216,7 @@ TEST(LinearPlant, HoverBrakesThroughTheModelsGains) {
   const auto p = default_params();
   ModelParams m = *p.model;
   m.delay_s = Vec4::Constant(0.05);
-  auto plant = make_linear_plant(m, 0.005, default_params().sim->ardrone);
+  auto plant = make_linear_plant(m, 0.005, default_sim_params().ardrone);
   const Brake b = brake_from(*plant, 0.8, Vec2::Zero());
   EXPECT_LT(b.stop_m, 0.5);
   EXPECT_GT(b.stop_m, 0.8 * 0.05);  // it coasts over the delay first

@@ -16,8 +16,9 @@ namespace {
 
 struct Fixture {
   Params p = default_params();
+  SimParams sim = default_sim_params();
   CameraSimParams quiet() const {
-    CameraSimParams s = p.sim->camera;
+    CameraSimParams s = sim.camera;
     s.pixel_noise = 0.0;
     s.illumination_std = 0.0;
     return s;
@@ -114,7 +115,7 @@ TEST(Render, AnOccluderHidesTheBlobsBehindIt) {
 
 TEST(Render, FramesAreDeterministicAndNoisy) {
   Fixture f;
-  MarkRenderer a(*f.p.camera, *f.p.marker, f.p.sim->camera, 11), b(*f.p.camera, *f.p.marker, f.p.sim->camera, 11);
+  MarkRenderer a(*f.p.camera, *f.p.marker, f.sim.camera, 11), b(*f.p.camera, *f.p.marker, f.sim.camera, 11);
   const auto t = pose(0.5, 0.1, 1.1, 0.05, 0.0, 0.1);
   const auto fa = a.render(0.0, t), fb = b.render(0.0, t);
   EXPECT_EQ(cv::norm(fa.bgr, fb.bgr, cv::NORM_INF), 0.0);
@@ -143,7 +144,7 @@ TEST(Visibility, BlobCentresAreOpenCvsProjectionToTheLastBit) {
       const TruthState t = pose(-0.5 + 0.004 * i, 0.9 * std::sin(0.37 * i), 0.6 + 0.002 * i, 0.1 * std::sin(0.11 * i),
                                 0.1 * std::cos(0.13 * i), 0.6 * std::sin(0.07 * i));
       const CameraPose cp = camera_pose(cam, t.s.head<3>(), t.roll, t.pitch, t.s(kPsi));
-      const MarkVisibility v = mark_visibility(cam, *f.p.marker, f.p.sim->camera, cp);
+      const MarkVisibility v = mark_visibility(cam, *f.p.marker, f.sim.camera, cp);
       for (std::size_t b = 0; b < 4; ++b) {
         if (!v.seen[b]) continue;
         const Vec3 p_c = cp.R_c_w * pts_w[b] + cp.t_c_w;
@@ -160,7 +161,7 @@ TEST(Visibility, BlobCentresAreOpenCvsProjectionToTheLastBit) {
 
 TEST(GeometricFix, NoisyAroundTheTruthWhenTheMarkIsInView) {
   Fixture f;
-  GeometricFixModel g(*f.p.camera, *f.p.marker, f.p.sim->camera, Rng(4));
+  GeometricFixModel g(*f.p.camera, *f.p.marker, f.sim.camera, Rng(4));
   double se = 0;
   int n = 0;
   for (int i = 0; i < 2000; ++i) {
@@ -169,7 +170,7 @@ TEST(GeometricFix, NoisyAroundTheTruthWhenTheMarkIsInView) {
     se += (fix->x_w - 0.3) * (fix->x_w - 0.3);
     ++n;
   }
-  EXPECT_NEAR(std::sqrt(se / n), f.p.sim->camera.fix_noise, 0.1 * f.p.sim->camera.fix_noise);
+  EXPECT_NEAR(std::sqrt(se / n), f.sim.camera.fix_noise, 0.1 * f.sim.camera.fix_noise);
 }
 
 }  // namespace

@@ -29,7 +29,7 @@ TruthState hover() {
 }
 
 TEST(Navdata, WhiteNoiseHasTheConfiguredStandardDeviation) {
-  NavdataSimParams p = default_params().sim->navdata;
+  NavdataSimParams p = default_sim_params().navdata;
   // Isolate the white noise: no outliers, no bias, no drift, no sonar offset, no loss.
   p.altitude_outlier_probability = 0.0;
   p.altitude_offset = 0.0;
@@ -62,7 +62,7 @@ TEST(Navdata, WhiteNoiseHasTheConfiguredStandardDeviation) {
 // The sonar's offset wanders slowly (Gauss-Markov, started stationary) and its noise grows with
 // the tilt: at 0.3 rad, by 0.03 m/rad x 0.3 rad.
 TEST(Navdata, TheSonarsOffsetWandersAndItsNoiseGrowsWithTheTilt) {
-  NavdataSimParams p = default_params().sim->navdata;
+  NavdataSimParams p = default_sim_params().navdata;
   p.altitude_outlier_probability = 0.0;
   p.loss_probability = 0.0;
   std::vector<double> offsets;
@@ -98,7 +98,7 @@ double mean_drift_after(double seconds, const NavdataSimParams& p, int seeds) {
 }
 
 TEST(Navdata, VelocityBiasMakesDeadReckoningDriftTensOfCentimetresAMinute) {
-  NavdataSimParams p = default_params().sim->navdata;
+  NavdataSimParams p = default_sim_params().navdata;
   const double with_bias = mean_drift_after(60.0, p, 20);
   p.velocity_bias = 0.0;
   const double white_only = mean_drift_after(60.0, p, 20);
@@ -109,7 +109,7 @@ TEST(Navdata, VelocityBiasMakesDeadReckoningDriftTensOfCentimetresAMinute) {
 }
 
 TEST(Navdata, AltitudeOutliersComeAtTheConfiguredRate) {
-  NavdataSimParams p = default_params().sim->navdata;
+  NavdataSimParams p = default_sim_params().navdata;
   p.altitude_outlier_probability = 0.01;
   p.loss_probability = 0.0;
   NavdataSensor s(p, Rng(5), Rng(6));
@@ -122,7 +122,7 @@ TEST(Navdata, AltitudeOutliersComeAtTheConfiguredRate) {
 }
 
 TEST(Navdata, IndependentLossDropsTheConfiguredShare) {
-  NavdataSimParams p = default_params().sim->navdata;
+  NavdataSimParams p = default_sim_params().navdata;
   p.loss_probability = 0.1;
   NavdataSensor s(p, Rng(1), Rng(2));
   for (int i = 0; i < 20000; ++i) s.sample(i * 0.005, hover());
@@ -131,7 +131,7 @@ TEST(Navdata, IndependentLossDropsTheConfiguredShare) {
 }
 
 TEST(Navdata, BurstsDropTheRateToAFewHertz) {
-  NavdataSimParams p = default_params().sim->navdata;
+  NavdataSimParams p = default_sim_params().navdata;
   p.loss_probability = 0.0;
   p.burst_rate = 0.05;  // one burst every 20 s on average
   NavdataSensor s(p, Rng(1), Rng(3));
@@ -147,7 +147,7 @@ TEST(Navdata, BurstsDropTheRateToAFewHertz) {
 }
 
 TEST(Navdata, DemoModeRateIsRespected) {
-  NavdataSimParams p = default_params().sim->navdata;
+  NavdataSimParams p = default_sim_params().navdata;
   p.rate = 15.0;
   p.loss_probability = 0.0;
   NavdataSensor s(p, Rng(1), Rng(2));
@@ -158,7 +158,7 @@ TEST(Navdata, DemoModeRateIsRespected) {
 }
 
 TEST(Wind, GustsHaveTheConfiguredSpreadAndCanBeTurnedOff) {
-  WindParams p = default_params().sim->wind;
+  WindParams p = default_sim_params().wind;
   Wind w(p, Rng(9), true);
   std::vector<double> x;
   for (int i = 0; i < 200 * 2000; ++i) x.push_back(w.advance(0.005)(0));

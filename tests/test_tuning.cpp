@@ -11,6 +11,7 @@
 
 #include "colibri/core/error.hpp"
 #include "colibri/flight/runtime.hpp"
+#include "colibri/sim/params.hpp"
 #include "colibri/simflight/simulate.hpp"
 #include "colibri/missions/mission.hpp"
 #include "colibri/tuning/filter_tuning.hpp"
@@ -41,7 +42,7 @@ TEST(FilterTuning, TruthObjectiveRecoversFromStandardDeviationsTenTimesOff) {
   TempDir dir;
   const std::vector<FlightLog> logs{circle_log(dir)};
   Params truth_noise = identified();
-  const auto& s = *truth_noise.sim;
+  const sim::SimParams s = sim::sim_params(truth_noise, "the test");
   truth_noise.filter->meas_z = s.navdata.altitude_noise;
   truth_noise.filter->meas_yaw = s.navdata.yaw_noise;
   truth_noise.filter->meas_vx = truth_noise.filter->meas_vy = s.navdata.velocity_noise;
@@ -105,7 +106,7 @@ TEST(FilterTuning, LikelihoodFindsTheNavdataNoiseWithoutTruth) {
   // THEN the navdata standard deviations come out within a factor of 1.5 of the simulator's; the
   // sonar's is its white noise (at the circle's tilt of about 0.05 rad) and its slow offset together
   const Params p = identified();
-  const auto& n = p.sim->navdata;
+  const sim::NavdataSimParams n = sim::sim_params(p, "the test").navdata;
   const double sonar = std::hypot(n.altitude_noise + 0.05 * n.altitude_noise_tilt, n.altitude_offset);
   const std::pair<double, double> pairs[] = {{r.tuned.meas_z, sonar},
                                              {r.tuned.meas_yaw, n.yaw_noise},

@@ -20,7 +20,7 @@ namespace {
 
 TEST(VideoVision, TheCodecMovesTheMarksFixesByLittle) {
   const Params p = read_params(std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml");
-  sim::MarkRenderer renderer(*p.camera, *p.marker, p.sim->camera, 7);
+  sim::MarkRenderer renderer(*p.camera, *p.marker, sim::sim_params(p, "the test").camera, 7);
   const auto eight = missions::builtin("eight");
   ardrone::H264Encoder encoder(p.camera->width, p.camera->height, 30);
   ardrone::H264Decoder decoder;
@@ -78,7 +78,7 @@ TEST(VideoVision, TheMarkOnARealRoomsPicturesIsFoundAmongItsOrangeAndBrownThings
   if (frames.empty()) GTEST_SKIP() << "the real video capture is not in ../shared/fixtures: skipped";
   ASSERT_EQ(frames.size(), 56u);
   const Params p = read_params(std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml");
-  sim::MarkRenderer renderer(*p.camera, *p.marker, p.sim->camera, 12);
+  sim::MarkRenderer renderer(*p.camera, *p.marker, sim::sim_params(p, "the test").camera, 12);
   std::vector<double> err;
   int raw_fixes = 0, several = 0;
   for (std::size_t i = 0; i < frames.size(); ++i) {

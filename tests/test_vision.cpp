@@ -16,6 +16,7 @@ namespace {
 
 struct Scene {
   Params p = default_params();
+  sim::SimParams sim = sim::default_sim_params();
   TruthState at(const Vec3& p_w, double yaw, double roll = 0.0, double pitch = 0.0) const {
     TruthState s;
     s.s.head<3>() = p_w;
@@ -28,7 +29,7 @@ struct Scene {
 
 TEST(Vision, FixesAndMatchesAtRollsUpToThirtyDegreesAndAnyVisibleYaw) {
   Scene sc;
-  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.p.sim->camera, 5);
+  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.sim.camera, 5);
   int checked = 0;
   for (const Vec3& pos : {Vec3(0, 0, 1.2), Vec3(0.6, 0.5, 1.0), Vec3(-0.8, -0.6, 1.5), Vec3(1.2, 0.2, 1.3)}) {
     for (double yaw : {0.0, 0.25, -0.3}) {
@@ -59,7 +60,7 @@ TEST(Vision, FixesAndMatchesAtRollsUpToThirtyDegreesAndAnyVisibleYaw) {
 
 TEST(Vision, NoMarkIsABadObservationAndAFifthBlobIsNoise) {
   Scene sc;
-  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.p.sim->camera, 6);
+  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.sim.camera, 6);
   // facing away from the mark
   sim::RenderedFrame f = renderer.render(0.0, sc.at(Vec3(0, 0, 1.2), 3.0));
   MarkObservation o = locate_mark(f.bgr, 0, 0, 3.0, *sc.p.camera, *sc.p.marker);
@@ -86,7 +87,7 @@ TEST(Vision, NoMarkIsABadObservationAndAFifthBlobIsNoise) {
 
 TEST(Vision, HueRangeMayWrapAroundRed) {
   Scene sc;
-  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.p.sim->camera, 7);
+  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.sim.camera, 7);
   const sim::RenderedFrame f = renderer.render(0.0, sc.at(Vec3(0, 0, 1.2), 0.0));
   MarkerParams wrap = *sc.p.marker;
   wrap.hsv_low(0) = 170;  // 170..180 and 0..25
@@ -100,7 +101,7 @@ TEST(Vision, HueRangeMayWrapAroundRed) {
 TEST(Vision, AWrongAttitudeIsRefused) {
   // The image of a level drone, claimed to be taken at 40 degrees of roll: no upright assignment.
   Scene sc;
-  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.p.sim->camera, 8);
+  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.sim.camera, 8);
   const sim::RenderedFrame f = renderer.render(0.0, sc.at(Vec3(0, 0, 1.2), 0.0));
   const MarkObservation o = locate_mark(f.bgr, 0.7, 0, 0, *sc.p.camera, *sc.p.marker);
   EXPECT_FALSE(o.ok);
@@ -109,7 +110,7 @@ TEST(Vision, AWrongAttitudeIsRefused) {
 
 TEST(Vision, AHeadingThatDisagreesWithTheNavdataYawIsRefused) {
   Scene sc;
-  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.p.sim->camera, 9);
+  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.sim.camera, 9);
   const sim::RenderedFrame f = renderer.render(0.0, sc.at(Vec3(0, 0, 1.2), 0.0));
   // The image of a drone facing the mark, claimed to be taken at 0.5 rad of yaw
   MarkObservation o = locate_mark(f.bgr, 0, 0, 0.5, *sc.p.camera, *sc.p.marker);
@@ -129,7 +130,7 @@ TEST(Vision, AnOrangeDiscWhereAHiddenBlobShouldBeGivesNoWrongFix) {
   // GIVEN the mark seen from 3 m, one blob covered by the background and an orange disc of its
   // size 6-10 cm (in the mark's plane) from where the blob was, in 8 directions
   Scene sc;
-  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.p.sim->camera, 10);
+  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.sim.camera, 10);
   const Vec3 at(-0.5, 0.1, 1.2);  // the mark hangs at x = 2.5 m
   const sim::RenderedFrame clean = renderer.render(0.0, sc.at(at, 0.0));
   ASSERT_EQ(clean.visibility.count, 4);
@@ -164,7 +165,7 @@ TEST(Vision, UpToSixOrangeDiscsAnywhereAreNoiseNotARefusalAndNeverAWrongFix) {
   // GIVEN the mark from 1.5-3 m with 1 to 6 orange discs of a sticker's size (radius 2-8 px)
   // anywhere else in the image, 60 images
   Scene sc;
-  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.p.sim->camera, 11);
+  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.sim.camera, 11);
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   int fixes = 0, wrong = 0;

@@ -89,7 +89,7 @@ void run_demo(const std::string& dir_s, std::uint64_t seed, bool in_process, con
               << " --truth " << eo.truth_log << " (on a thread)\n";
     std::atomic<bool> stop{false};
     std::exception_ptr drone_failed, fly_failed;
-    const Params ep = read_params(params);
+    const Params ep = read_all_params(params);
     std::thread drone([&] {
       try {
         emulator::run_emulator(ep, eo, stop);

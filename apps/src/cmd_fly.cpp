@@ -67,7 +67,7 @@ void warn_if_loaded_without_realtime(const flight::ArdroneLink& link) {
 }
 
 void FlyCommands::run() {
-  const Params p = read_params(real_params);
+  const Params p = read_all_params(real_params);
   const auto mission = missions::load(real_mission);
   if (flyc->count("--duration") == 0) real_opt.duration_s = mission->duration();
   const bool excite = real_mission == "excite";

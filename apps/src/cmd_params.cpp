@@ -37,7 +37,7 @@ void ParamsCommands::add(CLI::App& app) {
                        "group's constants, zero delays)")
       ->capture_default_str();
   defaults->callback([&] {
-    Params p = default_params();
+    Params p = default_file();
     if (defaults_model == "paper") p.model = paper_model();
     else if (defaults_model != "identified")
       throw InputError("--model: unknown model \"" + defaults_model + "\" (expected identified or paper)");
@@ -51,7 +51,7 @@ void ParamsCommands::add(CLI::App& app) {
   pcamera->add_option("--params", camera_params, "parameter file to start from (default: colibri params defaults)");
   pcamera->add_option("--out", camera_out, "parameter file to write (atomically): --params with its camera intrinsics replaced")->required();
   pcamera->callback([&] {
-    Params p = camera_params.empty() ? default_params() : read_params(camera_params);
+    Params p = camera_params.empty() ? default_file() : read_all_params(camera_params);
     std::vector<InputRecord> inputs;
     if (!camera_params.empty()) inputs.push_back(hashed_input(camera_params));
     const CameraParams base = p.camera ? *p.camera : *default_params().camera;
@@ -68,7 +68,7 @@ void ParamsCommands::add(CLI::App& app) {
   pcheck = params->add_subcommand("check", "Validate a parameter file and list its sections");
   pcheck->add_option("FILE", check_file, "parameter file")->required();
   pcheck->callback([&] {
-    const Params p = read_params(check_file);
+    const Params p = read_all_params(check_file);
     std::cout << check_file << ": valid " << p.meta.schema << "; sections:";
     if (p.model) std::cout << " model";
     if (p.filter) std::cout << " filter";

@@ -66,11 +66,18 @@ std::optional<flight::TimeWindow> hidden_window(const std::vector<double>& v) {
   return flight::TimeWindow{v[0], v[1]};
 }
 
+// --navdata-rate HZ (when given) into p's simulator; the sim section is required either way.
+void set_navdata_rate(Params& p, double hz) {
+  sim::SimParams s = sim::sim_params(p, "simulate excite");
+  if (hz <= 0.0) return;
+  s.navdata.rate = hz;
+  sim::set_sim_params(p, s);
+}
+
 // `simulate excite --pilot runtime`: `fly excite` in the simulator, through the whole runtime.
 void run_runtime_excite(const ExciteArgs& a, bool amplitude_given) {
   Params p = load_params(a.params);
-  require_section(p.sim, p, "sim", "simulate excite");
-  if (a.navdata_rate > 0.0) p.sim->navdata.rate = a.navdata_rate;
+  set_navdata_rate(p, a.navdata_rate);
   const auto mission = missions::builtin("excite");
   flight::FlightOptions fo;
   fo.duration_s = a.duration;
@@ -105,8 +112,7 @@ void run_runtime_excite(const ExciteArgs& a, bool amplitude_given) {
 sim::ExciteSummary run_excite(const ExciteArgs& a) {
   const sim::PlantKind kind = sim::parse_plant(a.plant);
   Params p = load_params(a.params);
-  require_section(p.sim, p, "sim", "simulate excite");
-  if (a.navdata_rate > 0.0) p.sim->navdata.rate = a.navdata_rate;
+  set_navdata_rate(p, a.navdata_rate);
   sim::ExciteOptions eo;
   eo.duration_s = a.duration;
   eo.amplitude = a.amplitude;
@@ -343,7 +349,7 @@ void SimulateCommands::add(CLI::App& app) {
     Params p = load_params(render_params);
     const auto& cam = require_section(p.camera, p, "camera", "simulate render");
     const auto& mark = require_section(p.marker, p, "marker", "simulate render");
-    const auto& s = require_section(p.sim, p, "sim", "simulate render");
+    const sim::SimParams s = sim::sim_params(p, "simulate render");
     TruthState t;
     t.s << pose[0], pose[1], pose[2], pose[5], 0, 0, 0, 0;
     t.roll = pose[3];

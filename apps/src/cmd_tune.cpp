@@ -47,7 +47,7 @@ void TuneCommands::add(CLI::App& app) {
   tfilter->callback([&] {
     tfo.objective = tuning::parse_objective(tune_objective);
     tfo.validate();
-    Params p = read_params(tune_params);
+    Params p = read_all_params(tune_params);
     std::vector<InputRecord> inputs{hashed_input(tune_params)};
     const std::vector<FlightLog> logs = read_hashed_logs(tune_logs, inputs);
     const std::vector<FlightLog> held_out = read_hashed_logs(validate_logs, inputs);
@@ -108,7 +108,7 @@ void TuneCommands::add(CLI::App& app) {
       if (!m.empty()) tgo.missions.push_back(m);
     tgo.seeds = parse_seeds(gains_seeds);
     tgo.validate();
-    Params p = read_params(gains_params);
+    Params p = read_all_params(gains_params);
     const InputRecord input = hashed_input(gains_params);  // hashed as read, before the minutes of tuning
     ensure_parent_dir(gains_out);
     static std::atomic<bool> stop{false};

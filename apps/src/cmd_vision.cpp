@@ -136,7 +136,7 @@ void VisionCommands::add_calibrate() {
   calibrate->callback([&] {
     parse_board(cal_board, cal);
     cal.validate();
-    Params p = cal_params.empty() ? default_params() : read_params(cal_params);
+    Params p = cal_params.empty() ? default_file() : read_all_params(cal_params);
     std::vector<InputRecord> inputs;
     if (!cal_params.empty()) inputs.push_back(hashed_input(cal_params));
     std::vector<std::pair<std::string, cv::Mat>> images;

@@ -22,7 +22,12 @@ namespace colibri::apps {
 
 /// "colibri ARG..." as typed, for `meta` and the reports.
 std::string command_line(int argc, char** argv);
-/// The parameter file at path, or the defaults when path is empty.
+/// The parameter file at path, every section read strictly, the simulator's too (a bad key in
+/// `sim` is reported by whichever command reads the file).
+Params read_all_params(const std::string& path);
+/// The whole default file: the runtime's sections and the simulator's.
+Params default_file();
+/// The parameter file at path (read_all_params), or the defaults when path is empty.
 Params load_params(const std::string& path);
 /// Throws InputError when the directory out is to go in does not exist.
 void ensure_parent_dir(const std::filesystem::path& out);

@@ -8,6 +8,7 @@
 
 #include "colibri/core/error.hpp"
 #include "colibri/core/files.hpp"
+#include "colibri/sim/params.hpp"
 
 namespace colibri::apps {
 
@@ -20,7 +21,15 @@ std::string command_line(int argc, char** argv) {
   return s;
 }
 
-Params load_params(const std::string& path) { return path.empty() ? default_params() : read_params(path); }
+Params read_all_params(const std::string& path) {
+  Params p = read_params(path);
+  if (p.sim) (void)sim::sim_params(p, "the check of the file");
+  return p;
+}
+
+Params default_file() { return sim::with_default_sim(default_params()); }
+
+Params load_params(const std::string& path) { return path.empty() ? default_file() : read_all_params(path); }
 
 void ensure_parent_dir(const std::filesystem::path& out) {
   if (out.has_parent_path() && !std::filesystem::exists(out.parent_path()))

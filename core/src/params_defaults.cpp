@@ -6,45 +6,6 @@
 
 namespace colibri {
 
-std::optional<ArdronePlantParams> ardrone_preset(const std::string& name) {
-  ArdronePlantParams a;
-  a.preset = name;
-  // The firmware's hover (docs/simulator.md) and the ceiling are the same in both.
-  a.altitude_max = 3.0;
-  a.hover_velocity_gain = 2.5;
-  a.hover_position_gain = 1.5;
-  a.hover_fix_speed = 0.05;
-  a.attitude_frequency = 7.0;
-  a.attitude_damping = 0.7;
-  a.command_delay = 0.06;
-  if (name == "paper") {
-    // The drone the paper's group flew (docs/simulator.md, "Presets"): its K1..K8 within 15 %.
-    a.euler_angle_max = 0.50;
-    a.lateral_tilt_ratio = 1.32;
-    a.drag_linear = 0.12;
-    a.drag_quadratic = 0.08;
-    a.lateral_drag_ratio = 1.9;
-    a.control_vz_max = 0.92;
-    a.vz_time_constant = 0.25;
-    a.vertical_delay = 0.12;
-    a.control_yaw = 1.45;
-    a.yaw_rate_time_constant = 0.52;
-    return a;
-  }
-  if (name == "indoor") {
-    // The firmware's indoor limits (12 deg, 0.7 m/s, 100 deg/s) on a symmetric drone.
-    a.euler_angle_max = 12.0 * std::numbers::pi / 180.0;
-    a.control_vz_max = 0.7;
-    a.control_yaw = 100.0 * std::numbers::pi / 180.0;
-    a.drag_linear = 0.25;
-    a.drag_quadratic = 0.12;
-    a.vz_time_constant = 0.35;
-    a.yaw_rate_time_constant = 0.5;
-    return a;
-  }
-  return std::nullopt;
-}
-
 ModelParams paper_model() {
   ModelParams m;
   m.K << 4.72, 0.28, 6.23, 0.53, 2.65, 2.58, 2.38, 1.52;
@@ -117,48 +78,6 @@ Params default_params() {
   mk.position_w = Vec3(2.5, 0.0, 1.2);
   mk.yaw_w = std::numbers::pi;  // faces -x_w, towards the origin
   p.marker = mk;
-
-  SimParams s;
-  s.step = 0.005;
-  s.ardrone = *ardrone_preset("paper");
-  auto& n = s.navdata;
-  n.rate = 200.0;
-  n.altitude_noise = 0.006;
-  n.altitude_noise_tilt = 0.03;
-  n.altitude_offset = 0.004;
-  n.altitude_offset_time = 10.0;
-  n.altitude_outlier_probability = 0.002;
-  n.altitude_outlier_size = 0.3;
-  n.velocity_noise = 0.05;
-  n.velocity_bias = 0.009;
-  n.velocity_bias_time = 60.0;
-  n.yaw_noise = 0.003;
-  n.yaw_drift = 6e-4;
-  n.yaw_drift_time = 120.0;
-  n.attitude_noise = 0.003;
-  n.loss_probability = 0.005;
-  n.burst_rate = 0.0;
-  n.burst_duration = 5.0;
-  n.burst_packet_rate = 5.0;
-  s.wind.mean_w.setZero();
-  s.wind.gust_std = 0.2;
-  s.wind.gust_time = 2.0;
-  auto& d = s.disturbance;
-  d.height_slow = 0.02;
-  d.height_slow_time = 4.0;
-  d.height_fast = 0.04;
-  d.height_fast_time = 0.3;
-  d.heading = 0.075;
-  d.heading_time = 0.6;
-  auto& cs = s.camera;
-  cs.rate = 30.0;
-  cs.latency = 0.1;
-  cs.max_range = 3.5;
-  cs.fix_noise = 0.01;
-  cs.blur_sigma = 0.8;
-  cs.pixel_noise = 3.0;
-  cs.illumination_std = 0.1;
-  p.sim = s;
 
   p.meta.schema = kParamsSchema;
   p.meta.command = "colibri params defaults";

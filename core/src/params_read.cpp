@@ -1,46 +1,19 @@
 // The parameter file's reader: types and structure here, values judged by each section's
 // validate() (params_validate.cpp), every error naming the file, the line and the key path.
 #include <fstream>
+#include <limits>
+#include <vector>
 #include <sstream>
 
 #include "colibri/core/error.hpp"
 #include "colibri/core/yaml_reader.hpp"
-#include "params_rules.hpp"
+#include "colibri/core/param_tables.hpp"
 
 namespace colibri {
 
 using namespace params_rules;
 
 namespace {
-
-// The node at a key path below `n` ("measurement.z", "pushes[2].t"); the deepest one found.
-YAML::Node node_at(YAML::Node n, const std::string& key_path) {
-  std::stringstream ss(key_path);
-  for (std::string part; std::getline(ss, part, '.');) {
-    const auto br = part.find('[');
-    const std::string key = part.substr(0, br);
-    if (!n.IsMap() || !n[key]) return n;
-    n = n[key];
-    if (br != std::string::npos) {
-      const std::size_t i = std::stoul(part.substr(br + 1));
-      if (!n.IsSequence() || i >= n.size()) return n;
-      n = n[i];
-    }
-  }
-  return n;
-}
-
-// A section read whole: its values judged, the issue reported at the key's line.
-template <class S>
-S judged(const YamlMap& m, S s) {
-  if (const auto issue = s.validate()) m.fail_at(node_at(m.node(), issue->key), m.join(issue->key), issue->why);
-  return s;
-}
-
-template <class S, std::size_t N>
-void read_scalars(YamlMap& m, S& out, const Scalar<S> (&keys)[N]) {
-  for (const auto& k : keys) out.*k.member = m.num(k.key);
-}
 
 ModelParams read_model(YamlMap m) {
   m.expect({"K1", "K2", "K3", "K4", "K5", "K6", "K7", "K8", "delay_vx", "delay_vy", "delay_z", "delay_yaw", "sigma"});
@@ -114,52 +87,50 @@ MarkerParams read_marker(YamlMap m) {
   return judged(m, k);
 }
 
-SimParams read_sim(YamlMap m) {
-  m.expect({"step", "ardrone", "navdata", "wind", "disturbance", "camera", "pushes"});
-  SimParams s;
-  s.step = m.num("step");
-  YamlMap a = m.sub("ardrone");
-  if (a.has("preset")) {
-    // A preset, and the keys that differ from it.
-    const std::string name = a.str("preset");
-    const auto preset = ardrone_preset(name);
-    if (!preset) a.fail_at(a.node()["preset"], a.join("preset"), "unknown preset \"" + name + "\" (expected paper or indoor)");
-    s.ardrone = *preset;
-    for (const auto& k : kArdroneKeys)
-      if (a.has(k.key)) s.ardrone.*k.member = a.num(k.key);
-  } else {
-    read_scalars(a, s.ardrone, kArdroneKeys);
+// Lines [first, last) of text, 0-based; the last line's newline kept.
+std::string lines_of(std::string_view text, int first, int last) {
+  std::size_t a = 0, line = 0;
+  for (; line < static_cast<std::size_t>(first) && a < text.size(); ++line) {
+    const std::size_t nl = text.find('\n', a);
+    a = nl == std::string_view::npos ? text.size() : nl + 1;
   }
-  a.done();
-  YamlMap n = m.sub("navdata");
-  read_scalars(n, s.navdata, kNavdataKeys);
-  n.done();
-  YamlMap w = m.sub("wind");
-  s.wind.mean_w = w.vec<2>("mean_w");
-  s.wind.gust_std = w.num("gust_std");
-  s.wind.gust_time = w.num("gust_time");
-  w.done();
-  YamlMap d = m.sub("disturbance");
-  read_scalars(d, s.disturbance, kDisturbanceKeys);
-  d.done();
-  YamlMap c = m.sub("camera");
-  read_scalars(c, s.camera, kCameraSimKeys);
-  const YAML::Node occ = c.list("occluder", "corners [x, y, z]");
-  if (occ.size() != 0 && occ.size() != 4) c.fail_at(occ, c.join("occluder"), "expected [] or a list of 4 corners [x, y, z]");
-  for (std::size_t i = 0; i < occ.size(); ++i)
-    s.camera.occluder_w.push_back(c.seq<3>(occ[i], c.join("occluder") + "[" + std::to_string(i) + "]"));
-  c.done();
-  const YAML::Node pushes = m.list("pushes", "{t, dv_w}");
-  for (std::size_t i = 0; i < pushes.size(); ++i) {
-    YamlMap pm = m.item(pushes, "pushes", i);
-    Push p;
-    p.t = pm.num("t");
-    p.dv_w = pm.vec<3>("dv_w");
-    pm.done();
-    s.pushes.push_back(p);
+  std::size_t b = a;
+  for (; line < static_cast<std::size_t>(last) && b < text.size(); ++line) {
+    const std::size_t nl = text.find('\n', b);
+    b = nl == std::string_view::npos ? text.size() : nl + 1;
   }
-  m.done();
-  return judged(m, s);
+  return std::string(text.substr(a, b - a));
+}
+
+// Whether a line is blank or a comment at column 0 (which belongs to what follows).
+bool loose_line(std::string_view line) {
+  return line.find_first_not_of(" \t\r") == std::string_view::npos || line.front() == '#';
+}
+
+// A section owned above core, kept as its text: from its key's line to the next top-level key's,
+// less the blank lines and column-0 comments at its end.
+YamlSection keep_section(YamlMap& top, const YAML::Node& root, std::string_view text, const char* key) {
+  const YAML::Node value = top.get(key);
+  int first = -1, next = std::numeric_limits<int>::max();
+  bool at_margin = true;
+  for (auto it = root.begin(); it != root.end(); ++it)
+    if (it->first.Scalar() == key) {
+      first = it->first.Mark().line;
+      at_margin = it->first.Mark().column == 0;
+    }
+  for (auto it = root.begin(); it != root.end(); ++it) {
+    const int line = it->first.Mark().line;
+    if (it->first.Scalar() != key && line >= first && line < next) next = line;
+  }
+  if (root.Style() == YAML::EmitterStyle::Flow || first < 0 || next == first || !at_margin)
+    top.fail_at(value, key, "write the file in block style, each top-level key at the start of its own line");
+  std::vector<std::string> lines;
+  std::stringstream ss(lines_of(text, first, next));
+  for (std::string l; std::getline(ss, l);) lines.push_back(l);
+  while (lines.size() > 1 && loose_line(lines.back())) lines.pop_back();
+  YamlSection out{"", top.file(), first + 1};
+  for (const auto& l : lines) out.text += l + "\n";
+  return out;
 }
 
 MetaParams read_meta(YamlMap m) {
@@ -214,7 +185,7 @@ Params parse_params(std::string_view text, const std::string& name) {
   if (top.has("controller")) p.controller = read_controller(top.sub("controller"));
   if (top.has("camera")) p.camera = read_camera(top.sub("camera"));
   if (top.has("marker")) p.marker = read_marker(top.sub("marker"));
-  if (top.has("sim")) p.sim = read_sim(top.sub("sim"));
+  if (top.has("sim")) p.sim = keep_section(top, root, text, "sim");
   top.done();
   return p;
 }

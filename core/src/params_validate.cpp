@@ -1,8 +1,8 @@
-// Each parameter section's validate() (params.hpp), from the one table of ranges (params_rules.hpp).
+// Each parameter section's validate() (params.hpp), from the one table of ranges (param_tables.hpp).
 #include <string>
 
 #include "colibri/core/error.hpp"
-#include "params_rules.hpp"
+#include "colibri/core/param_tables.hpp"
 
 namespace colibri {
 
@@ -74,28 +74,6 @@ std::optional<ParamIssue> MarkerParams::validate() const {
   if (auto e = check_list<3>(hsv_high, "hsv_high", kHsv)) return e;
   if (hsv_low(0) > 180 || hsv_high(0) > 180) return ParamIssue{"hsv_low", "hue must be in [0, 180] (OpenCV's scale)"};
   if (auto why = kNonNeg.check(min_blob_area)) return ParamIssue{"min_blob_area", *why};
-  return std::nullopt;
-}
-
-std::optional<ParamIssue> SimParams::validate() const {
-  if (auto why = kStep.check(step)) return ParamIssue{"step", *why};
-  if (auto e = check_scalars(ardrone, kArdroneKeys, "ardrone.")) return e;
-  if (auto e = check_scalars(navdata, kNavdataKeys, "navdata.")) return e;
-  if (auto e = check_scalars(disturbance, kDisturbanceKeys, "disturbance.")) return e;
-  if (!ardrone.preset.empty() && !ardrone_preset(ardrone.preset))
-    return ParamIssue{"ardrone.preset", "unknown preset \"" + ardrone.preset + "\" (expected paper or indoor)"};
-  if (auto why = kNonNeg.check(wind.gust_std)) return ParamIssue{"wind.gust_std", *why};
-  if (auto why = kPositive.check(wind.gust_time)) return ParamIssue{"wind.gust_time", *why};
-  if (auto e = check_scalars(camera, kCameraSimKeys, "camera.")) return e;
-  if (!camera.occluder_w.empty() && camera.occluder_w.size() != 4)
-    return ParamIssue{"camera.occluder", "expected [] or a list of 4 corners [x, y, z]"};
-  double last = -1.0;
-  for (std::size_t i = 0; i < pushes.size(); ++i) {
-    const std::string key = "pushes[" + std::to_string(i) + "].t";
-    if (auto why = kNonNeg.check(pushes[i].t)) return ParamIssue{key, *why};
-    if (pushes[i].t <= last) return ParamIssue{key, "pushes must come in increasing time"};
-    last = pushes[i].t;
-  }
   return std::nullopt;
 }
 

@@ -4,7 +4,7 @@
 #include <stdexcept>
 
 #include "colibri/core/files.hpp"
-#include "params_rules.hpp"
+#include "colibri/core/param_tables.hpp"
 
 namespace colibri {
 
@@ -12,29 +12,9 @@ using namespace params_rules;
 
 namespace {
 
-std::string num(double v) { return format_double(v); }
-
-void kv(YAML::Emitter& e, const char* key, double v, const char* unit = nullptr) {
-  e << YAML::Key << key << YAML::Value << num(v);
-  if (unit) e << YAML::Comment(unit);
-}
-
-template <int N>
-void list(YAML::Emitter& e, const char* key, const Eigen::Matrix<double, N, 1>& v, const char* unit = nullptr) {
-  e << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
-  for (int i = 0; i < N; ++i) e << num(v(i));
-  e << YAML::EndSeq;
-  if (unit) e << YAML::Comment(unit);
-}
-
-template <class S, std::size_t N>
-void emit_scalars(YAML::Emitter& e, const S& in, const Scalar<S> (&keys)[N]) {
-  for (const auto& k : keys) kv(e, k.key, in.*k.member, k.unit);
-}
-
 void axes(YAML::Emitter& e, const char* key, const Vec4& v, const char* const names[4], const char* unit) {
   e << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginMap;
-  for (int i = 0; i < 4; ++i) e << YAML::Key << names[i] << YAML::Value << num(v(i));
+  for (int i = 0; i < 4; ++i) e << YAML::Key << names[i] << YAML::Value << format_double(v(i));
   e << YAML::EndMap;
   if (unit) e << YAML::Comment(unit);
 }
@@ -49,7 +29,7 @@ void emit_meta(YAML::Emitter& e, const MetaParams& meta) {
       << YAML::Value << in.sha256 << YAML::EndMap;
   e << YAML::EndSeq;
   e << YAML::Key << "figures" << YAML::Value << YAML::BeginMap;
-  for (const auto& [k, v] : meta.figures) e << YAML::Key << k << YAML::Value << num(v);
+  for (const auto& [k, v] : meta.figures) e << YAML::Key << k << YAML::Value << format_double(v);
   e << YAML::EndMap;
   if (!meta.warnings.empty()) {
     e << YAML::Key << "warnings" << YAML::Value << YAML::BeginSeq;
@@ -63,14 +43,14 @@ void emit_model(YAML::Emitter& e, const ModelParams& m) {
   e << YAML::Key << "model" << YAML::Value << YAML::BeginMap;
   const char* units[8] = {"m/s^2 per unit u_vx", "1/s", "m/s^2 per unit u_vy", "1/s",
                           "m/s^2 per unit u_z",  "1/s", "rad/s^2 per unit u_yaw", "1/s"};
-  for (int i = 0; i < 8; ++i) kv(e, k_name(i).c_str(), m.K(i), units[i]);
-  kv(e, "delay_vx", m.delay_s(0), "s");
-  kv(e, "delay_vy", m.delay_s(1), "s");
-  kv(e, "delay_z", m.delay_s(2), "s");
-  kv(e, "delay_yaw", m.delay_s(3), "s");
+  for (int i = 0; i < 8; ++i) emit_number(e, k_name(i).c_str(), m.K(i), units[i]);
+  emit_number(e, "delay_vx", m.delay_s(0), "s");
+  emit_number(e, "delay_vy", m.delay_s(1), "s");
+  emit_number(e, "delay_z", m.delay_s(2), "s");
+  emit_number(e, "delay_yaw", m.delay_s(3), "s");
   if (m.sigma_K) {
     e << YAML::Key << "sigma" << YAML::Value << YAML::Flow << YAML::BeginMap;
-    for (int i = 0; i < 8; ++i) e << YAML::Key << k_name(i) << YAML::Value << num((*m.sigma_K)(i));
+    for (int i = 0; i < 8; ++i) e << YAML::Key << k_name(i) << YAML::Value << format_double((*m.sigma_K)(i));
     e << YAML::EndMap << YAML::Comment("one-sigma uncertainty of each K, from identification");
   }
   e << YAML::EndMap;
@@ -95,17 +75,17 @@ void emit_controller(YAML::Emitter& e, const ControllerParams& c) {
 
 void emit_camera(YAML::Emitter& e, const CameraParams& c) {
   e << YAML::Key << "camera" << YAML::Value << YAML::BeginMap;
-  kv(e, "width", c.width, "px");
-  kv(e, "height", c.height, "px");
-  kv(e, "fx", c.fx, "px");
-  kv(e, "fy", c.fy, "px");
-  kv(e, "cx", c.cx, "px");
-  kv(e, "cy", c.cy, "px");
+  emit_number(e, "width", c.width, "px");
+  emit_number(e, "height", c.height, "px");
+  emit_number(e, "fx", c.fx, "px");
+  emit_number(e, "fy", c.fy, "px");
+  emit_number(e, "cx", c.cx, "px");
+  emit_number(e, "cy", c.cy, "px");
   Eigen::Matrix<double, 5, 1> d;
   for (int i = 0; i < 5; ++i) d(i) = c.distortion[static_cast<std::size_t>(i)];
-  list<5>(e, "distortion", d, "plumb_bob k1, k2, p1, p2, k3");
-  list<3>(e, "t_b_c", c.t_b_c, "m, camera centre in the body frame");
-  list<3>(e, "mount_rpy", c.mount_rpy, "rad, relative to looking along x_b");
+  emit_list<5>(e, "distortion", d, "plumb_bob k1, k2, p1, p2, k3");
+  emit_list<3>(e, "t_b_c", c.t_b_c, "m, camera centre in the body frame");
+  emit_list<3>(e, "mount_rpy", c.mount_rpy, "rad, relative to looking along x_b");
   e << YAML::EndMap;
 }
 
@@ -114,60 +94,16 @@ void emit_marker(YAML::Emitter& e, const MarkerParams& k) {
   e << YAML::Key << "points" << YAML::Value << YAML::BeginSeq;
   for (const auto& pt : k.points_m) {
     e << YAML::Flow << YAML::BeginSeq;
-    for (int i = 0; i < 3; ++i) e << num(pt(i));
+    for (int i = 0; i < 3; ++i) e << format_double(pt(i));
     e << YAML::EndSeq;
   }
   e << YAML::EndSeq << YAML::Comment("m, blob centres in the mark's frame");
-  kv(e, "blob_radius", k.blob_radius, "m");
-  list<3>(e, "hsv_low", k.hsv_low, "OpenCV H 0..180, S, V 0..255");
-  list<3>(e, "hsv_high", k.hsv_high);
-  kv(e, "min_blob_area", k.min_blob_area, "px");
-  list<3>(e, "position_w", k.position_w, "m, origin of the mark's frame in the world");
-  kv(e, "yaw_w", k.yaw_w, "rad, direction the mark faces");
-  e << YAML::EndMap;
-}
-
-void emit_sim(YAML::Emitter& e, const SimParams& s) {
-  e << YAML::Key << "sim" << YAML::Value << YAML::BeginMap;
-  kv(e, "step", s.step, "s, physics step");
-  e << YAML::Key << "ardrone" << YAML::Value << YAML::BeginMap;
-  if (const auto preset = ardrone_preset(s.ardrone.preset)) {
-    e << YAML::Key << "preset" << YAML::Value << s.ardrone.preset << YAML::Comment("docs/simulator.md; the keys below differ from it");
-    for (const auto& k : kArdroneKeys)
-      if (s.ardrone.*k.member != (*preset).*k.member) kv(e, k.key, s.ardrone.*k.member, k.unit);
-  } else {
-    emit_scalars(e, s.ardrone, kArdroneKeys);
-  }
-  e << YAML::EndMap;
-  e << YAML::Key << "navdata" << YAML::Value << YAML::BeginMap;
-  emit_scalars(e, s.navdata, kNavdataKeys);
-  e << YAML::EndMap;
-  e << YAML::Key << "wind" << YAML::Value << YAML::BeginMap;
-  list<2>(e, "mean_w", s.wind.mean_w, "m/s, world frame");
-  kv(e, "gust_std", s.wind.gust_std, "m/s");
-  kv(e, "gust_time", s.wind.gust_time, "s");
-  e << YAML::EndMap;
-  e << YAML::Key << "disturbance" << YAML::Value << YAML::BeginMap;
-  emit_scalars(e, s.disturbance, kDisturbanceKeys);
-  e << YAML::EndMap;
-  const auto& c = s.camera;
-  e << YAML::Key << "camera" << YAML::Value << YAML::BeginMap;
-  emit_scalars(e, c, kCameraSimKeys);
-  e << YAML::Key << "occluder" << YAML::Value << YAML::BeginSeq;
-  for (const auto& pt : c.occluder_w) {
-    e << YAML::Flow << YAML::BeginSeq;
-    for (int i = 0; i < 3; ++i) e << num(pt(i));
-    e << YAML::EndSeq;
-  }
-  e << YAML::EndSeq;
-  e << YAML::EndMap;
-  e << YAML::Key << "pushes" << YAML::Value << YAML::BeginSeq;
-  for (const auto& pu : s.pushes) {
-    e << YAML::Flow << YAML::BeginMap << YAML::Key << "t" << YAML::Value << num(pu.t);
-    e << YAML::Key << "dv_w" << YAML::Value << YAML::Flow << YAML::BeginSeq << num(pu.dv_w(0))
-      << num(pu.dv_w(1)) << num(pu.dv_w(2)) << YAML::EndSeq << YAML::EndMap;
-  }
-  e << YAML::EndSeq;
+  emit_number(e, "blob_radius", k.blob_radius, "m");
+  emit_list<3>(e, "hsv_low", k.hsv_low, "OpenCV H 0..180, S, V 0..255");
+  emit_list<3>(e, "hsv_high", k.hsv_high);
+  emit_number(e, "min_blob_area", k.min_blob_area, "px");
+  emit_list<3>(e, "position_w", k.position_w, "m, origin of the mark's frame in the world");
+  emit_number(e, "yaw_w", k.yaw_w, "rad, direction the mark faces");
   e << YAML::EndMap;
 }
 
@@ -183,10 +119,10 @@ std::string emit_params(const Params& p) {
   if (p.controller) emit_controller(e, *p.controller);
   if (p.camera) emit_camera(e, *p.camera);
   if (p.marker) emit_marker(e, *p.marker);
-  if (p.sim) emit_sim(e, *p.sim);
   e << YAML::EndMap;
   if (!e.good()) throw std::runtime_error("YAML emitter: " + e.GetLastError());
-  return std::string(e.c_str()) + "\n";
+  // The section owned above core follows as it was read or emitted by its owner.
+  return std::string(e.c_str()) + "\n" + (p.sim ? p.sim->text : "");
 }
 
 void write_params(const std::filesystem::path& path, const Params& p) { write_file_atomic(path, emit_params(p)); }

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <vector>
 
 #include "colibri/core/error.hpp"
@@ -18,6 +19,22 @@ YAML::Node parse_yaml(std::string_view text, const std::string& name) {
 }
 
 int yaml_line(const YAML::Node& n) { return n.Mark().line >= 0 ? n.Mark().line + 1 : 0; }
+
+YAML::Node yaml_node_at(YAML::Node n, const std::string& key_path) {
+  std::stringstream ss(key_path);
+  for (std::string part; std::getline(ss, part, '.');) {
+    const auto br = part.find('[');
+    const std::string key = part.substr(0, br);
+    if (!n.IsMap() || !n[key]) return n;
+    n = n[key];
+    if (br != std::string::npos) {
+      const std::size_t i = std::stoul(part.substr(br + 1));
+      if (!n.IsSequence() || i >= n.size()) return n;
+      n = n[i];
+    }
+  }
+  return n;
+}
 
 YamlMap::YamlMap(const YAML::Node& node, std::string path, const std::string& file)
     : node_(node), path_(std::move(path)), file_(file) {

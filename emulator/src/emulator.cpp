@@ -107,7 +107,8 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
   so.wind = o.wind;
   so.geometric_fixes = false;
   so.render = o.video;
-  sim::Simulator sim(p, so);
+  const sim::SimParams sp = sim::sim_params(p, "emulate");
+  sim::Simulator sim(p, sp, so);
   EmulatorStats st;
   UdpSocket nav_sock(o.host, o.port_base);
   UdpSocket at_sock(o.host, o.port_base + 2);
@@ -116,8 +117,8 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
   // The real drone streams its camera while it stands too (what `link check` looks for). Not in
   // lockstep, whose flights must not change: a renderer of its own, the simulator's untouched.
   std::optional<sim::MarkRenderer> ground_camera;
-  if (o.video && !o.lockstep && p.marker && p.sim)
-    ground_camera.emplace(cam, *p.marker, p.sim->camera, sim::derive_seed(o.seed, sim::Source::kGroundCamera));
+  if (o.video && !o.lockstep && p.marker)
+    ground_camera.emplace(cam, *p.marker, sp.camera, sim::derive_seed(o.seed, sim::Source::kGroundCamera));
   double next_ground_frame = 0.0;  // s, emulator clock
   if (listening) listening();
   std::optional<LogWriter> truth_log;
@@ -198,7 +199,7 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
     if (!fw.airborne()) {
       truth = fw.grounded();
       if (ground_camera && te >= next_ground_frame) {
-        next_ground_frame = te + 1.0 / p.sim->camera.rate;
+        next_ground_frame = te + 1.0 / sp.camera.rate;
         sim::RenderedFrame f = ground_camera->render(te, truth);
         frame = sim::CameraFrame{f.t_capture - fw.sim_t0(), std::move(f.bgr)};
       }

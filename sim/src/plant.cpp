@@ -271,8 +271,8 @@ std::unique_ptr<Plant> make_ardrone_plant(const ArdronePlantParams& a, double dt
   return std::make_unique<ArdronePlant>(a, dt);
 }
 
-std::unique_ptr<Plant> make_plant(PlantKind kind, const Params& p, double dt) {
-  const ArdronePlantParams& a = require_section(p.sim, p, "sim", "the simulator's plants").ardrone;
+std::unique_ptr<Plant> make_plant(PlantKind kind, const Params& p, const SimParams& s, double dt) {
+  const ArdronePlantParams& a = s.ardrone;
   if (kind == PlantKind::kLinear)
     return make_linear_plant(require_section(p.model, p, "model", "the linear plant"), dt, a);
   return make_ardrone_plant(a, dt);

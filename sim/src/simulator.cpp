@@ -8,8 +8,6 @@
 
 namespace colibri::sim {
 namespace {
-const SimParams& sim_section(const Params& p) { return require_section(p.sim, p, "sim", "the simulator"); }
-
 // The options, checked: a replay needs a complete recording of the same seed. A recording is
 // stamped with the seed it is made with.
 const SimOptions& checked(const SimOptions& o) {
@@ -29,22 +27,24 @@ Rng Simulator::rng(Source source) const {
   return Rng(seed);
 }
 
-Simulator::Simulator(const Params& p, const SimOptions& o)
-    : params_(p),
+Simulator::Simulator(const Params& p, const SimOptions& o) : Simulator(p, sim_params(p, "the simulator"), o) {}
+
+Simulator::Simulator(const Params& p, const SimParams& s, const SimOptions& o)
+    : sim_(s),
       opt_(checked(o)),
-      dt_(sim_section(p).step),
-      plant_(make_plant(o.plant, p, dt_)),
-      nav_(p.sim->navdata, rng(Source::kNavdataNoise), rng(Source::kNavdataLoss)),
-      wind_(p.sim->wind, rng(Source::kWind), o.wind),
-      loop_(p.sim->disturbance, dt_, rng(Source::kAir), o.wind && o.plant == PlantKind::kArdrone),
+      dt_(s.step),
+      plant_(make_plant(o.plant, p, s, dt_)),
+      nav_(s.navdata, rng(Source::kNavdataNoise), rng(Source::kNavdataLoss)),
+      wind_(s.wind, rng(Source::kWind), o.wind),
+      loop_(s.disturbance, dt_, rng(Source::kAir), o.wind && o.plant == PlantKind::kArdrone),
       fix_model_(require_section(p.camera, p, "camera", "the simulator"),
-                 require_section(p.marker, p, "marker", "the simulator"), p.sim->camera,
+                 require_section(p.marker, p, "marker", "the simulator"), s.camera,
                  rng(Source::kCameraFix)) {
-  if (1.0 / p.sim->camera.rate < dt_)
+  if (1.0 / s.camera.rate < dt_)
     throw InputError(p.source + ": sim.camera.rate: the camera cannot be faster than the physics step");
-  if (1.0 / p.sim->navdata.rate < dt_ * (1.0 - 1e-9))
+  if (1.0 / s.navdata.rate < dt_ * (1.0 - 1e-9))
     throw InputError(p.source + ": sim.navdata.rate: navdata cannot be faster than the physics step");
-  if (o.render) renderer_.emplace(*p.camera, *p.marker, p.sim->camera, derive_seed(o.seed, Source::kCameraImage));
+  if (o.render) renderer_.emplace(*p.camera, *p.marker, s.camera, derive_seed(o.seed, Source::kCameraImage));
 }
 
 SimOutput Simulator::reset(const TruthState& s0) {
@@ -63,7 +63,7 @@ SimOutput Simulator::step(const Vec4& u, bool hover) {
   ++k_;
   wind_now_ = wind_.advance(dt_);
   loop_.advance();
-  const auto& pushes = params_.sim->pushes;
+  const auto& pushes = sim_.pushes;
   pushed_ = false;
   while (next_push_ < pushes.size() && pushes[next_push_].t <= time() + 1e-9) {
     plant_->push(pushes[next_push_].dv_w);
@@ -79,9 +79,9 @@ SimOutput Simulator::sense() {
   out.pushed = pushed_;
   const TruthState truth = plant_->truth();
   out.nav = nav_.sample(out.t, truth);
-  const double latency = params_.sim->camera.latency;
+  const double latency = sim_.camera.latency;
   if (out.t + 1e-6 >= next_capture_) {
-    next_capture_ += 1.0 / params_.sim->camera.rate;
+    next_capture_ += 1.0 / sim_.camera.rate;
     ++captures_;
     if (opt_.geometric_fixes) {
       if (auto fix = fix_model_.capture(out.t, truth)) {

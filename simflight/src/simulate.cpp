@@ -56,9 +56,8 @@ bool SimLink::land(double timeout_s, const std::function<void(const NavSample&, 
 flight::FlightSummary simulate_mission(const Params& p, const missions::Mission& m, const SimulateOptions& so,
                                        const flight::FlightOptions& o, LogWriter* log, SimLanding* landing) {
   o.validate();
-  Params q = p;
-  require_section(q.sim, q, "sim", "simulate");
-  q.sim->pushes = missions::push_schedule(m, q.sim->pushes);
+  sim::SimParams sp = sim::sim_params(p, "simulate");
+  sp.pushes = missions::push_schedule(m, sp.pushes);
   sim::SimOptions opt;
   opt.plant = sim::parse_plant(so.plant);
   opt.seed = so.seed;
@@ -67,14 +66,14 @@ flight::FlightSummary simulate_mission(const Params& p, const missions::Mission&
   opt.geometric_fixes = !so.render;
   opt.record_noise = so.record_noise;
   opt.replay_noise = so.replay_noise;
-  sim::Simulator simulator(q, opt);
+  sim::Simulator simulator(p, sp, opt);
   TruthState s0;
   s0.s.head<4>() = m.at(0.0).x;
   simulator.reset(s0);
   // A little past the mission's end and its brake: the loop stops itself before.
   SimLink link(simulator, o.duration_s + o.brake_max_s + 1.0);
   if (o.safety.box) link.watch(*o.safety.box);
-  const flight::FlightSummary sum = flight::fly(link, m, q, o, log);
+  const flight::FlightSummary sum = flight::fly(link, m, p, o, log);
   if (!landing || sum.end_cause == flight::EndCause::kLinkEnded) return sum;
   *landing = SimLanding{};
   landing->start_w = simulator.truth().s.head<2>();

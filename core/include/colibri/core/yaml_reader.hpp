@@ -21,6 +21,8 @@ namespace colibri {
 YAML::Node parse_yaml(std::string_view text, const std::string& name);
 /// 1-based line of a node (0 when yaml-cpp has none).
 int yaml_line(const YAML::Node& n);
+/// The node at a key path below `n` ("measurement.z", "pushes[2].t"), or the deepest one found.
+YAML::Node yaml_node_at(YAML::Node n, const std::string& key_path);
 
 /// A mapping being read.
 class YamlMap {

@@ -10,6 +10,7 @@
 
 #include "colibri/core/camera_geometry.hpp"
 #include "colibri/core/params.hpp"
+#include "colibri/sim/params.hpp"
 #include "colibri/sim/random.hpp"
 
 namespace colibri::sim {

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "colibri/core/params.hpp"
+#include "colibri/sim/params.hpp"
 #include "colibri/core/types.hpp"
 
 namespace colibri::sim {
@@ -119,6 +120,7 @@ class Plant {
 std::unique_ptr<Plant> make_linear_plant(const ModelParams& m, double dt, const ArdronePlantParams& hover);
 /// The AR.Drone with its firmware loops (docs/simulator.md).
 std::unique_ptr<Plant> make_ardrone_plant(const ArdronePlantParams& a, double dt);
-std::unique_ptr<Plant> make_plant(PlantKind kind, const Params& p, double dt);
+/// The plant of `kind`: the linear one needs p's `model`; both take their hover from s.ardrone.
+std::unique_ptr<Plant> make_plant(PlantKind kind, const Params& p, const SimParams& s, double dt);
 
 }  // namespace colibri::sim

@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "colibri/core/params.hpp"
+#include "colibri/sim/params.hpp"
 #include "colibri/core/types.hpp"
 #include "colibri/sim/random.hpp"
 

@@ -11,6 +11,7 @@
 #include "colibri/core/params.hpp"
 #include "colibri/core/types.hpp"
 #include "colibri/sim/camera.hpp"
+#include "colibri/sim/params.hpp"
 #include "colibri/sim/plant.hpp"
 #include "colibri/sim/sensors.hpp"
 
@@ -50,6 +51,8 @@ class Simulator {
   /// Needs the `sim`, `camera` and `marker` sections (and `model` for the linear plant); throws
   /// InputError naming the missing one.
   Simulator(const Params& p, const SimOptions& o);
+  /// The same with the `sim` section given as read (sim_params), not read again from p.
+  Simulator(const Params& p, const SimParams& s, const SimOptions& o);
 
   /// Puts the vehicle at `s0` at time 0 and returns what the sensors give there.
   SimOutput reset(const TruthState& s0);
@@ -76,7 +79,7 @@ class Simulator {
   // The generator of `source` for opt_'s seed, recording or replaying as opt_ says.
   Rng rng(Source source) const;
 
-  Params params_;
+  SimParams sim_;
   SimOptions opt_;
   double dt_;
   std::unique_ptr<Plant> plant_;
