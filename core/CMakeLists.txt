@@ -5,6 +5,7 @@ add_library(colibri_core
   src/excitation.cpp
   src/files.cpp
   src/flight_log.cpp
+  src/flight_log_write.cpp
   src/log_trim.cpp
   src/odometry.cpp
   src/params_defaults.cpp

@@ -1,4 +1,4 @@
-// Flight log version 1: streaming CSV reader and writer (docs/formats.md).
+// Flight log version 1: the streaming CSV reader (docs/formats.md); the writer is in flight_log_write.cpp.
 #include "colibri/core/flight_log.hpp"
 
 #include <algorithm>
@@ -199,7 +199,7 @@ double LogReader::number(std::size_t field, bool allow_empty, bool* empty) const
   return v;
 }
 
-bool LogReader::next(LogRow& row) {
+bool LogReader::read_line() {
   for (;;) {
     if (!std::getline(in_, line_)) {
       if (in_.bad()) throw InputError(name_ + ": read error after line " + std::to_string(line_no_));
@@ -221,6 +221,29 @@ bool LogReader::next(LogRow& row) {
     if (rows_ == 0) throw InputError(name_ + ":" + std::to_string(blank) + ": header but no data rows");
     return false;
   }
+  return true;
+}
+
+// An optional group's cells in one row are all empty (nothing this row) or all filled.
+bool LogReader::group(int first, int n, double* out) const {
+  int empties = 0;
+  for (int k = 0; k < n; ++k) {
+    bool e = false;
+    out[k] = number(static_cast<std::size_t>(col_[first + k]), true, &e);
+    empties += e ? 1 : 0;
+  }
+  if (empties != 0 && empties != n) {
+    for (int k = 0; k < n; ++k)
+      if (trim(fields_[static_cast<std::size_t>(col_[first + k])]).empty())
+        fail(static_cast<std::size_t>(col_[first + k]),
+             "column '" + std::string(kFields[static_cast<std::size_t>(first + k)].name) +
+                 "': empty while other columns of its group are filled");
+  }
+  return empties == 0;
+}
+
+bool LogReader::next(LogRow& row) {
+  if (!read_line()) return false;
   split(line_);
   if (fields_.size() != header_.size())
     fail(std::min(fields_.size(), header_.size()) - 1,
@@ -269,23 +292,6 @@ bool LogReader::next(LogRow& row) {
     row.nav.yaw = req(kNav + 5);
   }
 
-  // An optional group's cells in one row are all empty (nothing this row) or all filled.
-  auto group = [&](int first, int n, double* out) -> bool {
-    int empties = 0;
-    for (int k = 0; k < n; ++k) {
-      bool e = false;
-      out[k] = number(static_cast<std::size_t>(col_[first + k]), true, &e);
-      empties += e ? 1 : 0;
-    }
-    if (empties != 0 && empties != n) {
-      for (int k = 0; k < n; ++k)
-        if (trim(fields_[static_cast<std::size_t>(col_[first + k])]).empty())
-          fail(static_cast<std::size_t>(col_[first + k]),
-               "column '" + std::string(kFields[static_cast<std::size_t>(first + k)].name) +
-                   "': empty while other columns of its group are filled");
-    }
-    return empties == 0;
-  };
   row.has_vis = false;
   if (groups_.vis) {
     double v[3];
@@ -369,152 +375,6 @@ FlightLog with_truth(const FlightLog& flight, const FlightLog& truth, double tol
     r.gt = truth.rows[j].gt;
   }
   return out;
-}
-
-// ---------------------------------------------------------------------------------------------
-// Writer
-
-LogWriter::LogWriter(const std::filesystem::path& path, const LogGroups& groups, LogWriterOptions opt)
-    : path_(path), partial_(path.string() + ".partial"), groups_(groups), opt_(opt) {
-  f_ = std::fopen(partial_.c_str(), "wb");
-  if (!f_) throw InputError(path.string() + ": cannot open " + partial_.string() + " for writing");
-  const auto cols = log_columns(groups);
-  for (std::size_t i = 0; i < cols.size(); ++i) {
-    if (i) buf_.push_back(',');
-    buf_ += cols[i];
-  }
-  buf_.push_back('\n');
-}
-
-LogWriter::~LogWriter() {
-  if (f_) {
-    std::fwrite(buf_.data(), 1, buf_.size(), f_);
-    std::fclose(f_);
-  }
-}
-
-namespace {
-void put_exact(std::string& b, double v) {
-  char tmp[32];
-  const auto r = std::to_chars(tmp, tmp + sizeof tmp, v);
-  b.append(tmp, r.ptr);
-}
-void put(std::string& b, double v, int precision) {
-  char tmp[48];
-  const auto r = std::to_chars(tmp, tmp + sizeof tmp, v, std::chars_format::general, precision);
-  b.append(tmp, r.ptr);
-}
-void put_event(std::string& b, const std::string& e) {
-  if (e.find_first_of(",\"\n\r") == std::string::npos) {
-    b += e;
-    return;
-  }
-  b.push_back('"');
-  for (char c : e) {
-    if (c == '\n' || c == '\r') c = ' ';
-    if (c == '"') b.push_back('"');
-    b.push_back(c);
-  }
-  b.push_back('"');
-}
-}  // namespace
-
-void LogWriter::write_event(double t, const std::string& event) {
-  if (event.empty()) return;
-  if (!groups_.event) throw std::logic_error("LogWriter::write_event: the log has no event column");
-  // On microseconds, the drone clock's resolution, as the rows of a drone's link are.
-  auto us = [](double s) { return std::round(s * 1e6) / 1e6; };
-  LogRow r;
-  r.t = last_t_ ? std::max(us(t), us(*last_t_ + 1e-6)) : us(t);
-  if (last_t_ && !(r.t > *last_t_)) r.t = *last_t_ + 1e-6;  // rows off the microsecond grid (a simulation's)
-  r.has_u = r.has_nav = false;
-  r.event = event;
-  write(r);
-}
-
-void LogWriter::write(const LogRow& r) {
-  if (last_t_ && !(r.t > *last_t_))
-    throw std::logic_error("LogWriter::write: time " + format_double(r.t) + " s does not increase (last " + format_double(*last_t_) + " s)");
-  last_t_ = r.t;
-  const int p = opt_.precision;
-  std::string& b = buf_;
-  put_exact(b, r.t);
-  for (int a = 0; a < 4; ++a) {
-    b.push_back(',');
-    if (r.has_u) put(b, r.u(a), p);
-  }
-  for (double v : {r.nav.vx_b, r.nav.vy_b, r.nav.z, r.nav.roll, r.nav.pitch, r.nav.yaw}) {
-    b.push_back(',');
-    if (r.has_nav) put(b, v, p);
-  }
-  if (groups_.vis) {
-    if (r.has_vis) {
-      b.push_back(',');
-      put_exact(b, r.vis.t_capture);
-      b.push_back(',');
-      put(b, r.vis.x_w, p);
-      b.push_back(',');
-      put(b, r.vis.y_w, p);
-    } else {
-      b += ",,,";
-    }
-  }
-  auto vec = [&](bool on, bool has, const double* d, int n) {
-    if (!on) return;
-    for (int k = 0; k < n; ++k) {
-      b.push_back(',');
-      if (has) put(b, d[k], p);
-    }
-  };
-  vec(groups_.est, r.has_est, r.est.data(), 8);
-  vec(groups_.ref, r.has_ref, r.ref.data(), 4);
-  vec(groups_.gt, r.has_gt, r.gt.data(), 8);
-  if (groups_.link) {
-    if (r.has_link) {
-      b.push_back(',');
-      b += std::to_string(r.seq);
-      b.push_back(',');
-      put_exact(b, r.t_rx);
-      b.push_back(',');
-      put_event(b, r.state);
-    } else {
-      b += ",,,";
-    }
-  }
-  if (groups_.event) {
-    b.push_back(',');
-    put_event(b, r.event);
-  }
-  b.push_back('\n');
-  if (r.t - last_flush_t_ >= opt_.flush_interval_s || b.size() > (1u << 20)) {
-    if (std::fwrite(b.data(), 1, b.size(), f_) != b.size() || std::fflush(f_) != 0)
-      throw InputError(path_.string() + ": write error");
-    b.clear();
-    last_flush_t_ = r.t;
-  }
-}
-
-void LogWriter::close() {
-  if (!f_) return;
-  const bool ok = std::fwrite(buf_.data(), 1, buf_.size(), f_) == buf_.size();
-  buf_.clear();
-  const bool closed = std::fclose(f_) == 0;
-  f_ = nullptr;
-  if (!ok || !closed) throw InputError(partial_.string() + ": write error");
-  std::error_code ec;
-  std::filesystem::rename(partial_, path_, ec);
-  if (ec) throw InputError(path_.string() + ": cannot move the finished log into place: " + ec.message());
-}
-
-void write_log(const std::filesystem::path& path, const FlightLog& log) {
-  LogWriter w(path, log.groups);
-  std::size_t e = 0;  // events interleaved by time; an event at a row's time goes after it
-  for (const LogRow& r : log.rows) {
-    while (e < log.events.size() && log.events[e].t < r.t) w.write_event(log.events[e].t, log.events[e].text), ++e;
-    w.write(r);
-  }
-  for (; e < log.events.size(); ++e) w.write_event(log.events[e].t, log.events[e].text);
-  w.close();
 }
 
 }  // namespace colibri

@@ -89,6 +89,10 @@ class LogReader {
   [[noreturn]] void fail(std::size_t field, const std::string& msg) const;
   double number(std::size_t field, bool allow_empty, bool* empty) const;
   void split(const std::string& line);
+  // The next data line into line_; false at the end (blank lines only there).
+  bool read_line();
+  // n cells of a group from column index `first` into out: all filled (true) or all empty.
+  bool group(int first, int n, double* out) const;
 
   std::string name_;
   std::ifstream in_;
