@@ -270,6 +270,39 @@ class Fixes {
   std::optional<VisionWorker> worker_;
 };
 
+// The excitation on top of the controller's command, within its limits (a limit reached counts as
+// saturated, as the controller's own does).
+void add_excitation(control::ControlOutput& c, const Vec4& e_u, const Vec4& u_max) {
+  for (int a = 0; a < 4; ++a) {
+    const double u = c.u(a) + e_u(a);
+    c.saturated[static_cast<std::size_t>(a)] = c.saturated[static_cast<std::size_t>(a)] || std::abs(u) > u_max(a);
+    c.u(a) = std::clamp(u, -u_max(a), u_max(a));
+  }
+}
+
+// Each channel's sign changes from the last command sent to this one.
+void count_sign_changes(const Vec4& u, const Vec4& last_u, std::array<std::uint64_t, 4>& counts) {
+  for (std::size_t a = 0; a < 4; ++a)
+    if (u(static_cast<int>(a)) * last_u(static_cast<int>(a)) < 0.0) ++counts[a];
+}
+
+// The stages' figures at the end of the flight.
+void summarize(FlightSummary& sum, const Safety& safety, const TrackingScore& score, const estimation::Estimator& est,
+               const Excitation* excite) {
+  sum.safety_hovers = safety.hovers();
+  sum.tracking_rmse = score.rmse();
+  sum.tracking_max = score.max();
+  sum.scored_cycles = score.cycles();
+  sum.scored_saturated = score.saturated();
+  sum.filter = est.filter().stats();
+  sum.heading_offset = est.heading().offset();
+  if (excite) {
+    sum.excited_s = excite->excited_s();
+    sum.excitation_amplitude = excite->amplitude();
+    sum.excitation_guarded = excite->guarded();
+  }
+}
+
 }  // namespace
 
 FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const FlightOptions& o, LogWriter* log) {
@@ -337,16 +370,11 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     if (excite && !brake) {
       const Excitation::Step e = excite->at(tm, x, ref.x, hover, since_fix);
       add_event(ev, e.event);
-      for (int a = 0; a < 4; ++a) {
-        const double u = c.u(a) + e.u(a);
-        c.saturated[static_cast<std::size_t>(a)] = c.saturated[static_cast<std::size_t>(a)] || std::abs(u) > cp.u_max(a);
-        c.u(a) = std::clamp(u, -cp.u_max(a), cp.u_max(a));
-      }
+      add_excitation(c, e.u, cp.u_max);
     }
     const bool any = note_saturation(c, v.lost, was_saturated, ev);
     if (any) ++sum.saturated;
-    for (std::size_t a = 0; a < 4; ++a)
-      if (c.u(static_cast<int>(a)) * last_u(static_cast<int>(a)) < 0.0) ++sum.sign_changes[a];
+    count_sign_changes(c.u, last_u, sum.sign_changes);
     last_u = c.u;
     link.send(nav.t, c.u, hover);
     est.sent(nav.t, c.u);
@@ -387,18 +415,7 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     add_event(events, "end: " + e.reason);
     if (log && log->last_t()) log->write_event(in.t, events);
   }
-  sum.safety_hovers = safety.hovers();
-  sum.tracking_rmse = score.rmse();
-  sum.tracking_max = score.max();
-  sum.scored_cycles = score.cycles();
-  sum.scored_saturated = score.saturated();
-  sum.filter = est.filter().stats();
-  sum.heading_offset = est.heading().offset();
-  if (excite) {
-    sum.excited_s = excite->excited_s();
-    sum.excitation_amplitude = excite->amplitude();
-    sum.excitation_guarded = excite->guarded();
-  }
+  summarize(sum, safety, score, est, excite ? &*excite : nullptr);
   return sum;
 }
 

@@ -27,6 +27,9 @@ class AtEncoder;
 
 namespace colibri::flight {
 
+/// s: the drone wants a command at least this often (the keep-alive and the take-off repeat at it).
+inline constexpr double kCommandPeriod = 0.03;
+
 struct ArdroneLinkOptions {
   std::string host = "192.168.1.1";
   int port_base = 5554;            ///< navdata on it, video on +1, AT commands on +2
