@@ -211,9 +211,23 @@ struct SimulateCommands {
   std::uint64_t render_seed = 1;
   CLI::App* render = nullptr;
   void add(CLI::App& app);
+  void add_fly(CLI::App& app);
+  void add_excite();
+  void add_replay();
+  void add_calibrate();
+  void add_render();
 };
 
 void SimulateCommands::add(CLI::App& app) {
+  add_fly(app);
+  add_excite();
+  add_replay();
+  add_calibrate();
+  add_render();
+}
+
+// `simulate MISSION`: the whole runtime against the simulator.
+void SimulateCommands::add_fly(CLI::App& app) {
   simulate = app.add_subcommand("simulate", "Fly the bundled simulator (docs/simulator.md)");
   simulate->require_subcommand(0, 1);
   simulate->add_option("MISSION", mission_name,
@@ -273,6 +287,9 @@ void SimulateCommands::add(CLI::App& app) {
     // An early end says so, with the status `fly` would give.
     if (sum.end_cause != flight::EndCause::kCompleted) throw CommandExit{exit_status(sum.end_cause), "ended early: " + sum.end_reason};
   });
+}
+
+void SimulateCommands::add_excite() {
   excite = simulate->add_subcommand("excite", "Identification flight: a pilot holds the room, excitation on all four commands");
   add_excite_flags(excite, ex, true);
   excite->callback([&] {
@@ -283,7 +300,9 @@ void SimulateCommands::add(CLI::App& app) {
     const auto sum = run_excite(ex);
     std::cout << excite_summary_text(sum, ex.out, ex.plant.c_str());
   });
+}
 
+void SimulateCommands::add_replay() {
   replay = simulate->add_subcommand("replay", "Fly a log's commands at their times from its first state: the simulator against a real flight");
   replay->add_option("LOG", rp.log, "flight log with commands (u_*)")->required();
   replay->add_option("--out", rp.out, "flight log to write, with the simulator's truth (gt_*)")->required();
@@ -308,7 +327,9 @@ void SimulateCommands::add(CLI::App& app) {
     if (c.tail_left_out) std::cout << ", " << c.tail_left_out << " rows without a command at the end left out";
     std::cout << "; plant " << rp.plant << ", seed " << rp.seed << ": " << sum.rows << " navdata rows; wrote " << rp.out << "\n";
   });
+}
 
+void SimulateCommands::add_calibrate() {
   calibrate = simulate->add_subcommand(
       "calibrate", "Hold the simulator against real flights: each statistic on the real logs and on simulated ones");
   calibrate->add_option("--hover", cal_hovers, "real hover flights with ground truth (flight logs, gt_*)");
@@ -336,7 +357,9 @@ void SimulateCommands::add(CLI::App& app) {
       write_file_atomic(cal_markdown, table);
     }
   });
+}
 
+void SimulateCommands::add_render() {
   render = simulate->add_subcommand("render", "Render one front-camera image of the mark from a pose");
   render->add_option("--pose", pose, "x,y,z,roll,pitch,yaw of the drone (m, rad, world frame)")
       ->required()

@@ -96,71 +96,167 @@ NavdataContent packet(const Firmware& fw, const NavSample& nav, std::uint32_t se
   return c;
 }
 
-}  // namespace
+// Who the emulator serves: the wake-up's sender (navdata go there) and the first AT source after
+// it (the commands flown). Datagrams from elsewhere are counted, and said once a second at most.
+class Clients {
+ public:
+  Clients(bool lockstep, EmulatorStats& st, const std::function<void(const std::string&)>& say)
+      : lockstep_(lockstep), st_(st), say_(say) {}
 
-EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std::atomic<bool>& stop,
-                           const std::function<void()>& listening, const std::function<void(const std::string&)>& say) {
-  o.validate();
+  // Whether a datagram from `from` at te (s, emulator clock) is the client's (a wake-up: `wake`).
+  bool accept(const Endpoint& from, bool wake, double te) {
+    std::optional<Endpoint>& who = wake ? client : at_client;
+    if (!who || gone(te)) {
+      if (wake) at_client.reset();  // a new client: its commands come from its own socket
+      who = from;
+    }
+    if (from == *who) {
+      heard_ = te;
+      return true;
+    }
+    ++(wake ? st_.wakeups_foreign : st_.at_foreign);
+    if (say_ && te - told_ >= 1.0) {
+      say_(std::string(wake ? "a navdata wake-up" : "AT commands") + " from " + from.str() + " ignored: the client is " +
+           who->str() + " (" + std::to_string(st_.at_foreign + st_.wakeups_foreign) + " datagrams from elsewhere so far)");
+      told_ = te;
+    }
+    return false;
+  }
+  void drop() {
+    client.reset();
+    at_client.reset();
+  }
+
+  std::optional<Endpoint> client;     // the wake-up's sender
+  std::optional<Endpoint> at_client;  // the first AT source after it
+
+ private:
+  // Silent longer than the com watchdog's 2 s, and a margin: a new client may wake the drone.
+  bool gone(double te) const { return !lockstep_ && te - heard_ > 2.5; }
+
+  bool lockstep_;
+  EmulatorStats& st_;
+  const std::function<void(const std::string&)>& say_;
+  double heard_ = 0.0;    // s, emulator clock: the client was last heard
+  double told_ = -1e300;  // s, emulator clock: the last word about another source
+};
+
+// A navdata packet sent this step: its number and the drone's state in it.
+struct Sent {
+  std::uint32_t seq = 0;
+  std::string state;
+};
+
+// The injected sequence faults, each once: a restart of the numbering, a stray jump ahead.
+class SequenceFaults {
+ public:
+  explicit SequenceFaults(const Faults& f) : f_(f) {}
+  std::uint32_t next(NavdataChannel& navdata, double te) {
+    if (f_.sequence_restart_at_s >= 0.0 && te >= f_.sequence_restart_at_s && !restarted_) {
+      navdata.restart_sequence();
+      restarted_ = true;
+    }
+    std::uint32_t seq = navdata.next_sequence();
+    if (f_.sequence_jump_at_s >= 0.0 && te >= f_.sequence_jump_at_s && !jumped_) {
+      seq += Faults::kSequenceJump;
+      jumped_ = true;
+    }
+    return seq;
+  }
+
+ private:
+  const Faults& f_;
+  bool jumped_ = false, restarted_ = false;
+};
+
+// The simulator behind the protocol: its images rendered (the client runs the vision), no fixes.
+sim::SimOptions simulator_options(const EmulatorOptions& o) {
   sim::SimOptions so;
   so.plant = sim::parse_plant(o.plant);
   so.seed = o.seed;
   so.wind = o.wind;
   so.geometric_fixes = false;
   so.render = o.video;
+  return so;
+}
+
+// The truth log's columns: the ground truth, and the link group for the sequence number of the
+// packet a sample went out in (where a client's log meets this one).
+LogGroups truth_log_groups() {
+  LogGroups g;
+  g.gt = true;
+  g.link = true;
+  return g;
+}
+
+// The real drone streams its camera while it stands too (what `link check` looks for): a
+// renderer of its own, so that the simulator's draws are untouched.
+class GroundCamera {
+ public:
+  GroundCamera(const CameraParams& cam, const MarkerParams& mark, const sim::CameraSimParams& s, std::uint64_t seed)
+      : renderer_(cam, mark, s, sim::derive_seed(seed, sim::Source::kGroundCamera)), period_s_(1.0 / s.rate) {}
+  // A frame when one is due at te (s, emulator clock), stamped on the simulator's clock.
+  std::optional<sim::CameraFrame> frame(double te, const TruthState& truth, double sim_t0) {
+    if (te < next_) return std::nullopt;
+    next_ = te + period_s_;
+    sim::RenderedFrame f = renderer_.render(te, truth);
+    return sim::CameraFrame{f.t_capture - sim_t0, std::move(f.bgr)};
+  }
+
+ private:
+  sim::MarkRenderer renderer_;
+  double period_s_;
+  double next_ = 0.0;  // s, emulator clock
+};
+
+// The truth at a sample the drone makes, sent or not (a silent link still flies).
+void log_truth(LogWriter& log, const Firmware& fw, const NavSample& nav, const Vec4& u_applied, const TruthState& truth,
+               const std::optional<Sent>& sent, double te) {
+  LogRow r;
+  r.t = fw.sim_t0() + nav.t;  // the drone's time, as its packets carry it
+  r.u = u_applied;
+  r.nav = nav;
+  r.nav.t = r.t;
+  r.has_gt = true;
+  r.gt = truth.s;
+  if (sent) {
+    r.has_link = true;
+    r.seq = sent->seq;
+    r.t_rx = te;  // sent, emulator clock
+    r.state = sent->state;
+  }
+  log.write(r);
+}
+
+}  // namespace
+
+EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std::atomic<bool>& stop,
+                           const std::function<void()>& listening, const std::function<void(const std::string&)>& say) {
+  o.validate();
   const sim::SimParams sp = sim::sim_params(p, "emulate");
-  sim::Simulator sim(p, sp, so);
+  sim::Simulator sim(p, sp, simulator_options(o));
   EmulatorStats st;
   UdpSocket nav_sock(o.host, o.port_base);
   UdpSocket at_sock(o.host, o.port_base + 2);
   const CameraParams& cam = require_section(p.camera, p, "camera", "emulate");
   VideoChannel video(o, cam, st);
-  // The real drone streams its camera while it stands too (what `link check` looks for). Not in
-  // lockstep, whose flights must not change: a renderer of its own, the simulator's untouched.
-  std::optional<sim::MarkRenderer> ground_camera;
-  if (o.video && !o.lockstep && p.marker)
-    ground_camera.emplace(cam, *p.marker, sp.camera, sim::derive_seed(o.seed, sim::Source::kGroundCamera));
-  double next_ground_frame = 0.0;  // s, emulator clock
+  // Not in lockstep, whose flights must not change.
+  std::optional<GroundCamera> ground_camera;
+  if (o.video && !o.lockstep && p.marker) ground_camera.emplace(cam, *p.marker, sp.camera, o.seed);
   if (listening) listening();
   std::optional<LogWriter> truth_log;
-  if (!o.truth_log.empty()) {
-    LogGroups g;
-    g.gt = true;
-    g.link = true;  // the sequence number of the packet a sample went out in: where a client's log meets this one
-    truth_log.emplace(o.truth_log, g);
-  }
+  if (!o.truth_log.empty()) truth_log.emplace(o.truth_log, truth_log_groups());
   NavdataChannel navdata(o.faults, o.seed, st);
   Firmware fw(o, sim, st);
   double te = 0.0;  // s, emulator (drone) clock of the current step
-  std::optional<Endpoint> client;     // the wake-up's sender: navdata go there
-  std::optional<Endpoint> at_client;  // the first AT source after it: the commands flown
-  double heard = 0.0;                 // s, emulator clock: the client was last heard
-  double told = -1e300;               // s, emulator clock: the last word about another source
-  // The client is gone when silent longer than the com watchdog's 2 s, and a margin: a new one may wake it.
-  const auto gone = [&] { return !o.lockstep && te - heard > 2.5; };
-  // Whether a datagram from `from` is the client's (a wake-up: `wake`); another source is counted.
-  const auto from_client = [&](const Endpoint& from, bool wake) {
-    std::optional<Endpoint>& who = wake ? client : at_client;
-    if (!who || gone()) {
-      if (wake) at_client.reset();  // a new client: its commands come from its own socket
-      who = from;
-    }
-    if (from == *who) {
-      heard = te;
-      return true;
-    }
-    ++(wake ? st.wakeups_foreign : st.at_foreign);
-    if (say && te - told >= 1.0) {
-      say(std::string(wake ? "a navdata wake-up" : "AT commands") + " from " + from.str() + " ignored: the client is " +
-          who->str() + " (" + std::to_string(st.at_foreign + st.wakeups_foreign) + " datagrams from elsewhere so far)");
-      told = te;
-    }
-    return false;
-  };
+  Clients clients(o.lockstep, st, say);
+  const auto from_client = [&](const Endpoint& from, bool wake) { return clients.accept(from, wake, te); };
   AtSequence sequence;
   const std::vector<Push> pushes = missions::sorted_pushes(o.pushes);
   std::size_t next_push = 0;
 
-  bool jumped = false, restarted = false, cut = false;  // the sequence faults and the emergency, once each
+  SequenceFaults sequence_faults(o.faults);
+  bool cut = false;  // the emergency, once
   auto handle_datagram = [&](const std::vector<std::uint8_t>& d) { return apply_datagram(d, sequence, fw, st, te); };
 
   const double dt = sim.dt();
@@ -172,7 +268,7 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
       std::this_thread::sleep_until(t_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(te)));
     } else {
       // No client, no time: wait for a wake-up packet.
-      for (Endpoint from; !client && !stop.load();)
+      for (Endpoint from; !clients.client && !stop.load();)
         if (nav_sock.receive(0.05, &from)) from_client(from, true);
       if (stop.load()) break;
     }
@@ -198,11 +294,7 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
     TruthState truth;
     if (!fw.airborne()) {
       truth = fw.grounded();
-      if (ground_camera && te >= next_ground_frame) {
-        next_ground_frame = te + 1.0 / sp.camera.rate;
-        sim::RenderedFrame f = ground_camera->render(te, truth);
-        frame = sim::CameraFrame{f.t_capture - fw.sim_t0(), std::move(f.bgr)};
-      }
+      if (ground_camera) frame = ground_camera->frame(te, truth, fw.sim_t0());
       NavSample n;
       n.t = te + dt - fw.sim_t0();  // a step's packet has the time at its end, flying or not
       n.yaw = truth.s(kPsi);
@@ -222,43 +314,16 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
     if (frame) video.send(*frame, fw.sim_t0() + frame->t_capture, te);
 
     // Navdata (after the step's video frame, whose number it carries), through the injected faults.
-    std::optional<std::uint32_t> sent_seq;
-    std::string sent_state;
-    if (nav && client && navdata.due(te, fw.demo_mode())) {
-      if (o.faults.sequence_restart_at_s >= 0.0 && te >= o.faults.sequence_restart_at_s && !restarted) {
-        navdata.restart_sequence();
-        restarted = true;
-      }
-      std::uint32_t seq = navdata.next_sequence();
-      if (o.faults.sequence_jump_at_s >= 0.0 && te >= o.faults.sequence_jump_at_s && !jumped) {
-        seq += Faults::kSequenceJump;
-        jumped = true;
-      }
-      const NavdataContent c = packet(fw, *nav, seq, video.frames(), o.video);
+    std::optional<Sent> sent;
+    if (nav && clients.client && navdata.due(te, fw.demo_mode())) {
+      const NavdataContent c = packet(fw, *nav, sequence_faults.next(navdata, te), video.frames(), o.video);
       fw.packet_made(c.drone_time_s);
-      std::vector<std::uint8_t> b = encode_navdata(c);
-      navdata.post(te, std::move(b), c.sequence);
-      sent_seq = c.sequence;
-      sent_state = drone_state_name(c.state, c.demo.control_state);
+      navdata.post(te, encode_navdata(c), c.sequence);
+      sent = Sent{c.sequence, drone_state_name(c.state, c.demo.control_state)};
     }
-    // The truth at every sample the drone makes, sent or not (a silent link still flies).
-    if (truth_log && nav && client) {
-      LogRow r;
-      r.t = fw.sim_t0() + nav->t;  // the drone's time, as its packets carry it
-      r.u = u_applied;
-      r.nav = *nav;
-      r.nav.t = r.t;
-      r.has_gt = true;
-      r.gt = truth.s;
-      if (sent_seq) {
-        r.has_link = true;
-        r.seq = *sent_seq;
-        r.t_rx = te;  // sent, emulator clock
-        r.state = sent_state;
-      }
-      truth_log->write(r);
-    }
-    const std::uint32_t awaited = client ? navdata.deliver(te, nav_sock, *client) : 0;  // the newest packet sent this step
+    if (truth_log && nav && clients.client) log_truth(*truth_log, fw, *nav, u_applied, truth, sent, te);
+    // The newest packet sent this step.
+    const std::uint32_t awaited = clients.client ? navdata.deliver(te, nav_sock, *clients.client) : 0;
 
     // Lockstep: the client's answer to this step's packet, up to its sync, acts before the next
     // step. No sync for lockstep_timeout_s: the client has gone (the next wake-up brings one back).
@@ -270,8 +335,7 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
         if (auto d = at_sock.receive(0.05, &from)) {
           if (from_client(from, false)) synced = std::max(synced, handle_datagram(*d));
         } else if (std::chrono::steady_clock::now() > give_up) {
-          client.reset();
-          at_client.reset();
+          clients.drop();
           video.drop();
           break;
         }

@@ -128,55 +128,40 @@ double heading_from_pose(const MarkerParams& mark, const Mat3& r_c_m, const Mat3
   return std::atan2(r_w_b(1, 0), r_w_b(0, 0));
 }
 
-}  // namespace
-
-MarkObservation locate_mark(const cv::Mat& bgr, double roll, double pitch, double yaw, const CameraParams& cam,
-                            const MarkerParams& mark, const VisionOptions& o) {
-  MarkObservation obs;
-  if (bgr.empty() || bgr.type() != CV_8UC3) {
-    obs.reason = "not a BGR image";
-    return obs;
-  }
-  obs.blobs = find_blobs(orange_mask(bgr, mark, o.morphology_px), mark.min_blob_area);
-  // Candidates: with more than four blobs, the round ones, the largest first, at most
-  // kMaxCandidates; four blobs are all candidates (a sticker cut by the image's edge is not round,
-  // and is still the mark's).
+// Candidates: with more than four blobs, the round ones, the largest first, at most
+// kMaxCandidates; four blobs are all candidates (a sticker cut by the image's edge is not round,
+// and is still the mark's). Returned in the blobs' own order, so that four blobs are tried as ever.
+std::vector<int> candidates(const std::vector<Blob>& blobs) {
   std::vector<int> cand;
-  for (std::size_t i = 0; i < obs.blobs.size(); ++i)
-    if (obs.blobs.size() == 4 || round_enough(obs.blobs[i])) cand.push_back(static_cast<int>(i));
+  for (std::size_t i = 0; i < blobs.size(); ++i)
+    if (blobs.size() == 4 || round_enough(blobs[i])) cand.push_back(static_cast<int>(i));
   std::stable_sort(cand.begin(), cand.end(), [&](int a, int b) {
-    return obs.blobs[static_cast<std::size_t>(a)].area_px > obs.blobs[static_cast<std::size_t>(b)].area_px;
+    return blobs[static_cast<std::size_t>(a)].area_px > blobs[static_cast<std::size_t>(b)].area_px;
   });
   if (cand.size() > static_cast<std::size_t>(kMaxCandidates)) cand.resize(static_cast<std::size_t>(kMaxCandidates));
-  if (cand.size() < 4) {
-    obs.reason = "found " + std::to_string(obs.blobs.size()) + " orange blobs of at least " +
-                 std::to_string(static_cast<int>(mark.min_blob_area)) + " px, " + std::to_string(cand.size()) + " of them round (need 4)";
-    return obs;
+  std::sort(cand.begin(), cand.end());
+  return cand;
+}
+
+// The search for the pose among assignments of blobs to the mark's points, the best one kept.
+struct PoseSearch {
+  PoseSearch(const CameraParams& cam, const MarkerParams& m, const VisionOptions& opt, double roll, double pitch, double yaw_rad)
+      : mark(m), o(opt), yaw(yaw_rad), k(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1), dist(cam.distortion, true), object(4),
+        r_c_b(rotation_b_c(cam).transpose()), r_w_b(rotation_w_b(roll, pitch, yaw_rad)) {
+    for (std::size_t i = 0; i < 4; ++i) object[i] = {mark.points_m[i](0), mark.points_m[i](1), mark.points_m[i](2)};
+    std::array<Vec2, 4> mark_2d;
+    for (std::size_t i = 0; i < 4; ++i) mark_2d[i] = mark.points_m[i].head<2>();
+    mark_order = convex_order(mark_2d);
+    // "Up" seen from the camera, from the navdata roll and pitch (yaw does not change it).
+    up_c = r_c_b * r_w_b.transpose() * Vec3::UnitZ();
   }
-  std::sort(cand.begin(), cand.end());  // the blobs' own order: four blobs are tried as before
-  const cv::Matx33d k(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
-  const cv::Mat dist(cam.distortion, true);
-  std::vector<cv::Point3d> object(4);
-  for (std::size_t i = 0; i < 4; ++i) object[i] = {mark.points_m[i](0), mark.points_m[i](1), mark.points_m[i](2)};
-  std::array<Vec2, 4> mark_2d;
-  for (std::size_t i = 0; i < 4; ++i) mark_2d[i] = mark.points_m[i].head<2>();
-  const auto mark_order = convex_order(mark_2d);
-  // "Up" seen from the camera, from the navdata roll and pitch (yaw does not change it).
-  const Mat3 r_c_b = rotation_b_c(cam).transpose();
-  const Mat3 r_w_b = rotation_w_b(roll, pitch, yaw);
-  const Vec3 up_c = r_c_b * r_w_b.transpose() * Vec3::UnitZ();
-  double best = 1e300;
-  bool upright_seen = false, sizes_seen = false;
-  double nearest_heading = 1e300;  // rad, the upright poses' least heading error
-  Mat3 best_r = Mat3::Identity();
-  Vec3 best_t = Vec3::Zero();
-  std::array<int, 4> best_perm{};
+
   // One assignment of blobs to the mark's points: IPPE's two poses, each kept if in front of the
   // camera, seen from its front, upright and heading the navdata's way.
-  const auto try_assignment = [&](const std::array<int, 4>& perm) {
+  void try_assignment(const std::array<int, 4>& perm, const std::vector<Blob>& blobs) {
     std::vector<cv::Point2d> image(4);
     for (std::size_t i = 0; i < 4; ++i) {
-      const Vec2& c = obs.blobs[static_cast<std::size_t>(perm[i])].centre_px;
+      const Vec2& c = blobs[static_cast<std::size_t>(perm[i])].centre_px;
       image[i] = {c(0), c(1)};
     }
     std::vector<cv::Mat> rvecs, tvecs;
@@ -205,39 +190,10 @@ MarkObservation locate_mark(const cv::Mat& bgr, double roll, double pitch, doubl
         best_perm = perm;
       }
     }
-  };
-  // Every four of the candidates whose areas are alike: four stickers of one size 30 cm apart,
-  // seen from 1 m or more, differ by far less than kMaxAreaRatio.
-  const std::size_t n = cand.size();
-  const auto area = [&](int i) { return obs.blobs[static_cast<std::size_t>(i)].area_px; };
-  for (std::size_t i0 = 0; i0 < n; ++i0)
-    for (std::size_t i1 = i0 + 1; i1 < n; ++i1)
-      for (std::size_t i2 = i1 + 1; i2 < n; ++i2)
-        for (std::size_t i3 = i2 + 1; i3 < n; ++i3) {
-          const std::array<int, 4> idx{cand[i0], cand[i1], cand[i2], cand[i3]};
-          const auto [lo, hi] = std::minmax({area(idx[0]), area(idx[1]), area(idx[2]), area(idx[3])});
-          if (n > 4 && hi > kMaxAreaRatio * lo) continue;  // four blobs: as they are, a cut sticker too
-          sizes_seen = true;
-          for (const std::array<int, 4>& perm : assignments(idx, obs.blobs, mark_order)) try_assignment(perm);
-        }
-  if (!sizes_seen) {
-    obs.reason = "no four of the " + std::to_string(n) + " round orange blobs are alike in size (areas within " +
-                 format_fixed(kMaxAreaRatio, 0) + "x)";
-    return obs;
   }
-  if (!upright_seen) {
-    obs.reason = "no assignment of " + std::to_string(n) + " round orange blobs to the mark is upright within " +
-                 std::to_string(o.attitude_tolerance_rad) + " rad of the navdata attitude";
-    return obs;
-  }
-  if (best > 1e299) {
-    obs.reason = "no upright assignment of " + std::to_string(n) + " round orange blobs agrees with the navdata yaw within " + format_fixed(o.max_heading_error_rad, 2) +
-                 " rad (the nearest is " + format_fixed(nearest_heading, 2) + " rad off)";
-    return obs;
-  }
-  obs.reprojection_rms_px = best;
-  obs.blob_of_point = best_perm;
-  {
+
+  // px: the mark's points under the best pose.
+  std::array<Vec2, 4> reprojected() const {
     cv::Mat rvec;
     cv::Mat r(3, 3, CV_64F);
     for (int i = 0; i < 3; ++i)
@@ -246,18 +202,88 @@ MarkObservation locate_mark(const cv::Mat& bgr, double roll, double pitch, doubl
     const cv::Mat tvec = (cv::Mat_<double>(3, 1) << best_t(0), best_t(1), best_t(2));
     std::vector<cv::Point2d> proj;
     cv::projectPoints(object, rvec, tvec, k, dist, proj);
-    for (std::size_t i = 0; i < 4; ++i) obs.reprojected_px[i] = Vec2(proj[i].x, proj[i].y);
+    std::array<Vec2, 4> out;
+    for (std::size_t i = 0; i < 4; ++i) out[i] = Vec2(proj[i].x, proj[i].y);
+    return out;
   }
-  if (best > o.max_reprojection_px) {
-    obs.reason = "best pose reprojects with " + std::to_string(best) + " px RMS (limit " +
+
+  const MarkerParams& mark;
+  const VisionOptions& o;
+  double yaw;  // rad, navdata
+  cv::Matx33d k;
+  cv::Mat dist;
+  std::vector<cv::Point3d> object;
+  std::optional<std::array<int, 4>> mark_order;  // the mark's points around their hull
+  Mat3 r_c_b, r_w_b;
+  Vec3 up_c = Vec3::Zero();
+  double best = 1e300;             // px RMS, the best pose's reprojection
+  bool upright_seen = false;
+  double nearest_heading = 1e300;  // rad, the upright poses' least heading error
+  Mat3 best_r = Mat3::Identity();
+  Vec3 best_t = Vec3::Zero();
+  std::array<int, 4> best_perm{};
+};
+
+}  // namespace
+
+MarkObservation locate_mark(const cv::Mat& bgr, double roll, double pitch, double yaw, const CameraParams& cam,
+                            const MarkerParams& mark, const VisionOptions& o) {
+  MarkObservation obs;
+  if (bgr.empty() || bgr.type() != CV_8UC3) {
+    obs.reason = "not a BGR image";
+    return obs;
+  }
+  obs.blobs = find_blobs(orange_mask(bgr, mark, o.morphology_px), mark.min_blob_area);
+  const std::vector<int> cand = candidates(obs.blobs);
+  if (cand.size() < 4) {
+    obs.reason = "found " + std::to_string(obs.blobs.size()) + " orange blobs of at least " +
+                 std::to_string(static_cast<int>(mark.min_blob_area)) + " px, " + std::to_string(cand.size()) + " of them round (need 4)";
+    return obs;
+  }
+  PoseSearch search(cam, mark, o, roll, pitch, yaw);
+  // Every four of the candidates whose areas are alike: four stickers of one size 30 cm apart,
+  // seen from 1 m or more, differ by far less than kMaxAreaRatio.
+  const std::size_t n = cand.size();
+  const auto area = [&](int i) { return obs.blobs[static_cast<std::size_t>(i)].area_px; };
+  bool sizes_seen = false;
+  for (std::size_t i0 = 0; i0 < n; ++i0)
+    for (std::size_t i1 = i0 + 1; i1 < n; ++i1)
+      for (std::size_t i2 = i1 + 1; i2 < n; ++i2)
+        for (std::size_t i3 = i2 + 1; i3 < n; ++i3) {
+          const std::array<int, 4> idx{cand[i0], cand[i1], cand[i2], cand[i3]};
+          const auto [lo, hi] = std::minmax({area(idx[0]), area(idx[1]), area(idx[2]), area(idx[3])});
+          if (n > 4 && hi > kMaxAreaRatio * lo) continue;  // four blobs: as they are, a cut sticker too
+          sizes_seen = true;
+          for (const std::array<int, 4>& perm : assignments(idx, obs.blobs, search.mark_order)) search.try_assignment(perm, obs.blobs);
+        }
+  if (!sizes_seen) {
+    obs.reason = "no four of the " + std::to_string(n) + " round orange blobs are alike in size (areas within " +
+                 format_fixed(kMaxAreaRatio, 0) + "x)";
+    return obs;
+  }
+  if (!search.upright_seen) {
+    obs.reason = "no assignment of " + std::to_string(n) + " round orange blobs to the mark is upright within " +
+                 std::to_string(o.attitude_tolerance_rad) + " rad of the navdata attitude";
+    return obs;
+  }
+  if (search.best > 1e299) {
+    obs.reason = "no upright assignment of " + std::to_string(n) + " round orange blobs agrees with the navdata yaw within " +
+                 format_fixed(o.max_heading_error_rad, 2) + " rad (the nearest is " + format_fixed(search.nearest_heading, 2) + " rad off)";
+    return obs;
+  }
+  obs.reprojection_rms_px = search.best;
+  obs.blob_of_point = search.best_perm;
+  obs.reprojected_px = search.reprojected();
+  if (search.best > o.max_reprojection_px) {
+    obs.reason = "best pose reprojects with " + std::to_string(search.best) + " px RMS (limit " +
                  std::to_string(o.max_reprojection_px) + ")";
     return obs;
   }
   // Camera to body (the fixed mount) to world (navdata attitude): the mark at t_c_m in the camera
   // frame puts the body at p_w_m - R_w_b (R_b_c t_c_m + t_b_c).
   const Mat3 r_b_c = rotation_b_c(cam);
-  obs.p_w_b = mark.position_w - r_w_b * (r_b_c * best_t + cam.t_b_c);
-  obs.yaw_from_mark = heading_from_pose(mark, best_r, r_c_b);
+  obs.p_w_b = mark.position_w - search.r_w_b * (r_b_c * search.best_t + cam.t_b_c);
+  obs.yaw_from_mark = heading_from_pose(mark, search.best_r, search.r_c_b);
   obs.ok = true;
   return obs;
 }
