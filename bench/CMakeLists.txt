@@ -15,7 +15,7 @@ colibri_bench(bench_ident bench_ident.cpp)
 target_link_libraries(bench_ident PRIVATE colibri::ident colibri::sim colibri::core)
 
 colibri_bench(bench_runtime bench_runtime.cpp)
-target_link_libraries(bench_runtime PRIVATE colibri::simflight colibri::flight colibri::vision colibri::sim colibri::core)
+target_link_libraries(bench_runtime PRIVATE colibri::simflight colibri::flight colibri::vision colibri::sim colibri::core opencv_imgproc opencv_calib3d)
 target_compile_definitions(bench_runtime PRIVATE COLIBRI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 colibri_bench(bench_tuning bench_tuning.cpp)

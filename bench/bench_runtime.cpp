@@ -4,6 +4,11 @@
 #include <benchmark/benchmark.h>
 
 #include <memory>
+#include <optional>
+#include <vector>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "colibri/control/controller.hpp"
 #include "colibri/estimation/filter.hpp"
@@ -71,20 +76,62 @@ void BM_ControllerWithDelayCompensation(benchmark::State& state) {
 }
 BENCHMARK(BM_ControllerWithDelayCompensation);
 
+// One rendered 640x360 image of the mark, from 1.2 m off its axis at 2.2 m, rolled 0.1 rad.
+struct MarkFrame {
+  Params p = sim::with_default_sim(default_params());
+  cv::Mat img;
+  MarkFrame() {
+    sim::MarkRenderer r(*p.camera, *p.marker, sim::default_sim_params().camera, 3);
+    TruthState s;
+    s.s << 0.3, -0.2, 1.1, 0.1, 0, 0, 0, 0;
+    s.roll = 0.1;
+    img = r.render(0.0, s).bgr;
+  }
+};
+
+// The marker vision, state.range(0): 0 the whole image, 1 tracking (the window predict_window
+// gives from the true pose, as the runtime's estimate would).
 void BM_LocateMark(benchmark::State& state) {
-  const Params p = sim::with_default_sim(default_params());
-  sim::MarkRenderer r(*p.camera, *p.marker, sim::default_sim_params().camera, 3);
-  TruthState s;
-  s.s << 0.3, -0.2, 1.1, 0.1, 0, 0, 0, 0;
-  s.roll = 0.1;
-  const cv::Mat img = r.render(0.0, s).bgr;
+  const MarkFrame f;
+  std::optional<cv::Rect> window;
+  if (state.range(0)) window = vision::predict_window(*f.p.camera, *f.p.marker, Vec3(0.3, -0.2, 1.1), 0.1, 0.0, 0.1);
+  (void)vision::locate_mark(f.img, 0.1, 0.0, 0.1, *f.p.camera, *f.p.marker);  // the colour table, built once
   for (auto _ : state) {
-    const auto o = vision::locate_mark(img, 0.1, 0.0, 0.1, *p.camera, *p.marker);
-    if (!o.ok) state.SkipWithError(o.reason.c_str());
+    const auto o = vision::locate_mark(f.img, 0.1, 0.0, 0.1, *f.p.camera, *f.p.marker, {}, window);
+    if (!o.ok || o.window.has_value() != window.has_value()) state.SkipWithError(o.ok ? "not in the window" : o.reason.c_str());
     benchmark::DoNotOptimize(o.p_w_b.data());
   }
 }
-BENCHMARK(BM_LocateMark)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LocateMark)->ArgName("tracking")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// OpenCV's bare pipeline on the same image, the yardstick: HSV conversion, inRange, BBDT
+// connected components and one IPPE solvePnP of the four blobs in the right order.
+void BM_BareOpenCVPipeline(benchmark::State& state) {
+  const MarkFrame f;
+  const auto& mk = *f.p.marker;
+  const auto& c = *f.p.camera;
+  const auto first = vision::locate_mark(f.img, 0.1, 0.0, 0.1, c, mk);
+  if (!first.ok) {
+    state.SkipWithError(first.reason.c_str());
+    return;
+  }
+  std::vector<cv::Point3d> object;
+  for (const Vec3& q : mk.points_m) object.emplace_back(q(0), q(1), q(2));
+  const cv::Matx33d k(c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1);
+  const cv::Mat dist(c.distortion, true);
+  cv::Mat hsv, mask, labels, stats, centroids, rvec, tvec;
+  for (auto _ : state) {
+    cv::cvtColor(f.img, hsv, cv::COLOR_BGR2HSV);
+    cv::inRange(hsv, cv::Scalar(mk.hsv_low(0), mk.hsv_low(1), mk.hsv_low(2)), cv::Scalar(mk.hsv_high(0), mk.hsv_high(1), mk.hsv_high(2)), mask);
+    const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S, cv::CCL_BBDT);
+    std::vector<cv::Point2d> image;
+    for (const int b : first.blob_of_point) image.emplace_back(first.blobs[static_cast<std::size_t>(b)].centre_px(0), first.blobs[static_cast<std::size_t>(b)].centre_px(1));
+    cv::solvePnP(object, image, k, dist, rvec, tvec, false, cv::SOLVEPNP_IPPE);
+    benchmark::DoNotOptimize(n);
+    benchmark::DoNotOptimize(tvec.data);
+  }
+}
+BENCHMARK(BM_BareOpenCVPipeline)->Unit(benchmark::kMillisecond);
 
 // A 60 s geometric-fix circle through the whole loop, per simulated step; with `replay`, the
 // simulator's draws come from a recording of the same seed, as gain tuning's candidates fly them

@@ -312,6 +312,31 @@ std::string contents(const std::filesystem::path& path) {
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
+TEST(Flight, TrackingReadsTheWindowAndFliesTheFlightTheWholeImageFlies) {
+  // GIVEN a rendered circle flown with the tracking window and without
+  TempDir dir;
+  const Params p = identified();
+  const auto m = missions::builtin("circle");
+  SimulateOptions so;
+  so.seed = 4;
+  so.render = true;
+  FlightSummary sums[2];
+  for (int track = 0; track < 2; ++track) {
+    FlightOptions o;
+    o.duration_s = 15.0;
+    o.vision.track = track == 1;
+    LogWriter w(dir / ("track" + std::to_string(track) + ".csv"), flight_log_groups());
+    sums[track] = simulate_mission(p, *m, so, o, &w);
+    w.close();
+  }
+  // THEN nearly every fix comes from the window, and the flight is the same to the last digit
+  EXPECT_EQ(sums[0].windowed, 0u);
+  EXPECT_GT(sums[1].fixes_logged, 400u);
+  EXPECT_GE(static_cast<double>(sums[1].windowed), 0.95 * static_cast<double>(sums[1].fixes_logged));
+  EXPECT_EQ(sums[1].fixes_logged, sums[0].fixes_logged);
+  EXPECT_EQ(colibri::testing::read_text(dir / "track0.csv"), colibri::testing::read_text(dir / "track1.csv"));
+}
+
 TEST(Flight, AFlightReplayingAnotherFlightsNoiseIsTheFlightThatDrawsItsOwn) {
   // Gain tuning's candidates replay the draws of the first candidate's flight of the same seed.
   // The recording flight has other gains, so the vehicle goes elsewhere; the draws must not care.

@@ -12,6 +12,7 @@
 #include "colibri/core/params.hpp"
 #include "colibri/missions/mission.hpp"
 #include "colibri/sim/camera.hpp"
+#include "colibri/vision/colour_table.hpp"
 #include "colibri/vision/marker.hpp"
 #include "test_helpers.hpp"
 
@@ -105,6 +106,28 @@ TEST(VideoVision, TheMarkOnARealRoomsPicturesIsFoundAmongItsOrangeAndBrownThings
   EXPECT_LT(err[err.size() / 2], 0.005);
   EXPECT_LT(err[static_cast<std::size_t>(0.95 * static_cast<double>(err.size() - 1))], 0.02);
   EXPECT_EQ(raw_fixes, 0);
+}
+
+}  // namespace
+}  // namespace colibri
+
+namespace colibri {
+namespace {
+
+TEST(VideoVision, TheColourTableGivesOpenCVsMaskOnEveryRealPicture) {
+  const std::vector<cv::Mat> frames = real_frames();
+  if (frames.empty()) GTEST_SKIP() << "the real video capture is not in ../shared/fixtures: skipped";
+  const Params p = default_params();
+  const auto table = vision::colour_table(*p.marker);
+  std::size_t orange = 0;
+  for (const cv::Mat& f : frames) {
+    cv::Mat want, got;
+    vision::hsv_range_mask(f, *p.marker, want);
+    table->mask(f, cv::Rect(0, 0, f.cols, f.rows), got);
+    ASSERT_EQ(cv::countNonZero(want != got), 0);
+    orange += static_cast<std::size_t>(cv::countNonZero(want));
+  }
+  EXPECT_GT(orange, 1000u);  // the room's table is inside the default range: the test compares something
 }
 
 }  // namespace

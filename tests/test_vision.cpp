@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "colibri/sim/camera.hpp"
+#include "colibri/vision/colour_table.hpp"
 #include "colibri/vision/marker.hpp"
 
 namespace colibri::vision {
@@ -191,6 +192,98 @@ TEST(Vision, UpToSixOrangeDiscsAnywhereAreNoiseNotARefusalAndNeverAWrongFix) {
   // THEN the mark is found among them nearly always, and no fix is 0.1 m wrong
   EXPECT_GE(fixes, 57);
   EXPECT_EQ(wrong, 0);
+}
+
+}  // namespace
+}  // namespace colibri::vision
+
+namespace colibri::vision {
+namespace {
+
+// Images the colour table is held to: rendered marks, and noise over every hue, saturation and value.
+std::vector<cv::Mat> colour_images() {
+  Scene sc;
+  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.sim.camera, 21);
+  std::vector<cv::Mat> out;
+  for (const Vec3& pos : {Vec3(0, 0, 1.2), Vec3(1.2, 0.3, 1.0), Vec3(-0.5, -0.4, 1.5)}) out.push_back(renderer.render(0.0, sc.at(pos, 0.1)).bgr);
+  cv::Mat noise(360, 640, CV_8UC3);
+  cv::randu(noise, cv::Scalar::all(0), cv::Scalar::all(256));
+  out.push_back(noise);
+  return out;
+}
+
+TEST(ColourTable, GivesOpenCVsHsvRangeMaskExactlyWithAndWithoutTheHueWrap) {
+  Scene sc;
+  MarkerParams wrap = *sc.p.marker;
+  wrap.hsv_low = Vec3(170, 60, 40);  // a red mark: H 170..180 and 0..12
+  wrap.hsv_high = Vec3(12, 255, 230);
+  for (const MarkerParams& mark : {*sc.p.marker, wrap}) {
+    const auto table = colour_table(mark);
+    EXPECT_EQ(colour_table(mark), table);  // built once, kept
+    for (const cv::Mat& img : colour_images()) {
+      cv::Mat want, got;
+      hsv_range_mask(img, mark, want);
+      table->mask(img, cv::Rect(0, 0, img.cols, img.rows), got);
+      EXPECT_EQ(cv::countNonZero(want != got), 0) << "low H " << mark.hsv_low(0);
+      EXPECT_GT(cv::countNonZero(want), 0);
+      // A window's mask is the whole mask's window.
+      const cv::Rect roi(101, 37, 211, 150);
+      table->mask(img, roi, got);
+      EXPECT_EQ(cv::countNonZero(want(roi) != got), 0);
+    }
+  }
+}
+
+TEST(Vision, TheTrackingWindowGivesTheWholeImagesFixToTheLastBit) {
+  Scene sc;
+  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.sim.camera, 22);
+  int windowed = 0, seen = 0;
+  for (const Vec3& pos : {Vec3(0, 0, 1.2), Vec3(0.6, 0.5, 1.0), Vec3(-0.8, -0.6, 1.5), Vec3(1.2, 0.2, 1.3), Vec3(1.6, -0.1, 1.1)}) {
+    for (double roll : {0.0, 0.3}) {
+      const TruthState truth = sc.at(pos, 0.1, roll, 0.02);
+      const sim::RenderedFrame f = renderer.render(0.0, truth);
+      if (f.visibility.count != 4) continue;
+      ++seen;
+      const auto window = predict_window(*sc.p.camera, *sc.p.marker, pos, roll, 0.02, 0.1);
+      ASSERT_TRUE(window.has_value());
+      EXPECT_LT(window->area(), 640 * 360 / 2) << "a window, not the image";
+      for (const Vec2& c : f.visibility.centre_px) EXPECT_TRUE(window->contains(cv::Point(static_cast<int>(c(0)), static_cast<int>(c(1)))));
+      const MarkObservation whole = locate_mark(f.bgr, roll, 0.02, 0.1, *sc.p.camera, *sc.p.marker);
+      const MarkObservation tracked = locate_mark(f.bgr, roll, 0.02, 0.1, *sc.p.camera, *sc.p.marker, {}, window);
+      ASSERT_TRUE(whole.ok && tracked.ok) << whole.reason << tracked.reason;
+      ASSERT_TRUE(tracked.window.has_value());
+      EXPECT_FALSE(whole.window.has_value());
+      EXPECT_EQ(tracked.p_w_b, whole.p_w_b);  // bit for bit
+      EXPECT_EQ(tracked.yaw_from_mark, whole.yaw_from_mark);
+      EXPECT_EQ(tracked.reprojection_rms_px, whole.reprojection_rms_px);
+      ++windowed;
+    }
+  }
+  EXPECT_GE(seen, 6);
+  EXPECT_EQ(windowed, seen);
+}
+
+TEST(Vision, AWindowThatMissesOrCutsTheMarkFallsBackToTheWholeImage) {
+  Scene sc;
+  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.sim.camera, 23);
+  const sim::RenderedFrame f = renderer.render(0.0, sc.at(Vec3(0.2, 0.1, 1.2), 0.0));
+  ASSERT_EQ(f.visibility.count, 4);
+  const MarkObservation whole = locate_mark(f.bgr, 0.0, 0.0, 0.0, *sc.p.camera, *sc.p.marker);
+  ASSERT_TRUE(whole.ok) << whole.reason;
+  // A window in the image's corner, away from the mark; and one through the middle of a sticker.
+  const Vec2 c0 = f.visibility.centre_px[0];
+  const cv::Rect corner(0, 0, 80, 60);
+  const cv::Rect cut(static_cast<int>(c0(0)), 0, 640 - static_cast<int>(c0(0)), 360);
+  for (const cv::Rect& w : {corner, cut}) {
+    const MarkObservation o = locate_mark(f.bgr, 0.0, 0.0, 0.0, *sc.p.camera, *sc.p.marker, {}, w);
+    ASSERT_TRUE(o.ok) << o.reason;
+    EXPECT_FALSE(o.window.has_value());
+    EXPECT_TRUE(o.window_missed);
+    EXPECT_EQ(o.p_w_b, whole.p_w_b);
+  }
+  // A mark behind the camera, or out of the image, gives no window.
+  EXPECT_FALSE(predict_window(*sc.p.camera, *sc.p.marker, Vec3(0, 0, 1.2), 0.0, 0.0, std::numbers::pi).has_value());
+  EXPECT_FALSE(predict_window(*sc.p.camera, *sc.p.marker, Vec3(0, 0, 1.2), 0.0, 0.0, 1.3).has_value());
 }
 
 }  // namespace

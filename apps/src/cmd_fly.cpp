@@ -153,7 +153,7 @@ void FlyCommands::run() {
     std::cerr << "fly: note: no real-time scheduling for the control loop (needs CAP_SYS_NICE, or root); cycles may "
                  "have waited for the video threads\n";
   std::cout << "flew " << mission->name() << ": " << sum.cycles << " cycles, " << sum.fixes_logged << " visual fixes from "
-            << sum.images << " images (" << ls.images << " received), " << sum.safety_hovers << " cycles of safety hover, "
+            << sum.images << " images (" << ls.images << " received, " << sum.windowed << " fixes in the tracking window), " << sum.safety_hovers << " cycles of safety hover, "
             << ls.silence_hovers << " hovers on navdata silence; " << flight::navdata_counts(ls) << "; wrote " << real_out << "\n";
   if (excite) std::cout << excitation_text(sum) << "\n";
   const std::string landing = landed ? "landed" : "landing not confirmed (no navdata)";

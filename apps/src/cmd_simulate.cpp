@@ -273,7 +273,9 @@ void SimulateCommands::add_fly(CLI::App& app) {
     std::cout << "flew " << mission->name() << " for " << fmt(sum.cycles ? sum.flown_s : 0.0, 1) << " s: " << sum.cycles << " cycles, "
               << sum.filter.fixes << " visual fixes (" << sum.filter.fixes_rejected << " gated out), " << sum.saturated
               << " cycles saturated, " << sum.safety_hovers << " safety hovers";
-    if (fly_sim.render) std::cout << "; " << sum.images << " images, " << sum.bad_observations << " without a fix";
+    if (fly_sim.render)
+      std::cout << "; " << sum.images << " images, " << sum.bad_observations << " without a fix, " << sum.windowed
+                << " fixed in the tracking window";
     std::cout << "; wrote " << fly_out << "\n";
     if (sum.end_cause != flight::EndCause::kLinkEnded) {
       std::cout << (landing.landed ? "landed " : "not landed within ") << fmt(landing.duration_s, 1) << " s after the land command, "

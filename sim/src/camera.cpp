@@ -151,7 +151,7 @@ MarkVisibility MarkRenderer::render_into(const TruthState& truth, cv::Mat& out) 
   background_.convertTo(out, CV_8UC3, gain, 0.0);
 
   MarkVisibility vis = mark_visibility(cam_, mark_, sim_, pose);
-  const cv::Scalar orange(0.0 * gain, 110.0 * gain, 255.0 * gain);
+  const cv::Scalar orange = sticker_bgr_ * gain;
   std::vector<cv::Point3d> circle_c(kCirclePoints);
   std::vector<cv::Point2d> px;
   std::vector<cv::Point> poly(kCirclePoints);

@@ -70,10 +70,11 @@ class VisionWorker {
     cv_.notify_all();
     thread_.join();
   }
-  void submit(double t_capture, cv::Mat bgr, const NavSample& att, double yaw, const vision::VisionOptions& o) {
+  void submit(double t_capture, cv::Mat bgr, const NavSample& att, double yaw, const vision::VisionOptions& o,
+              const std::optional<cv::Rect>& window) {
     {
       std::lock_guard lk(m_);
-      job_ = Job{t_capture, std::move(bgr), att, yaw, o};
+      job_ = Job{t_capture, std::move(bgr), att, yaw, o, window};
     }
     cv_.notify_all();
   }
@@ -91,6 +92,7 @@ class VisionWorker {
     NavSample att;
     double yaw;
     vision::VisionOptions o;
+    std::optional<cv::Rect> window;
   };
   void run() {
     lower_priority();
@@ -101,7 +103,7 @@ class VisionWorker {
       Job j = std::move(*job_);
       job_.reset();
       lk.unlock();
-      Done d{j.t_capture, j.att, vision::locate_mark(j.bgr, j.att.roll, j.att.pitch, j.yaw, cam_, mark_, j.o)};
+      Done d{j.t_capture, j.att, vision::locate_mark(j.bgr, j.att.roll, j.att.pitch, j.yaw, cam_, mark_, j.o, j.window)};
       lk.lock();
       done_.push_back(std::move(d));
     }
@@ -235,9 +237,10 @@ class Fixes {
       // started (before, the offset learns from the very headings the check would judge).
       vision::VisionOptions vo = o_.vision;
       if (!est_.heading().started()) vo.max_heading_error_rad = 0.0;
-      if (worker_) worker_->submit(in.image->t_capture, std::move(in.image->bgr), att, yaw, vo);
+      const std::optional<cv::Rect> window = tracking_window(in.image->t_capture, att, yaw);
+      if (worker_) worker_->submit(in.image->t_capture, std::move(in.image->bgr), att, yaw, vo, window);
       else
-        observed({in.image->t_capture, att, vision::locate_mark(in.image->bgr, att.roll, att.pitch, yaw, *p_.camera, *p_.marker, vo)});
+        observed({in.image->t_capture, att, vision::locate_mark(in.image->bgr, att.roll, att.pitch, yaw, *p_.camera, *p_.marker, vo, window)});
     }
     if (worker_)
       for (const VisionWorker::Done& d : worker_->collect()) observed(d);
@@ -246,6 +249,16 @@ class Fixes {
   std::optional<VisualFix> logged;  // a fix logged with the next navdata row
 
  private:
+  // While fixes come (the last within kTrackingFixAge_s of the capture), where the estimate puts
+  // the mark in the image: its position taken back to the capture time at its velocity.
+  std::optional<cv::Rect> tracking_window(double t_capture, const NavSample& att, double yaw) const {
+    constexpr double kTrackingFixAge_s = 0.5;
+    const auto last = est_.filter().last_fix_time();
+    if (!o_.vision.track || !last || t_capture - *last > kTrackingFixAge_s) return std::nullopt;
+    const estimation::FilterState& s = est_.state();
+    const Vec3 p_w_b = s.x.head<3>() - s.x.segment<3>(kXDot) * (s.t - t_capture);
+    return vision::predict_window(*p_.camera, *p_.marker, p_w_b, att.roll, att.pitch, yaw);
+  }
   // Fixes whose images were taken while the mark is to be hidden (mission time) never reach the filter.
   bool hidden(double t_capture) const { return o_.vision_off && o_.vision_off->contains(t_capture - *t0_); }
   void fuse(const VisualFix& fix) {
@@ -255,6 +268,7 @@ class Fixes {
   // An observation of the mark, from the loop or from the vision thread: a fix and a heading.
   void observed(const VisionWorker::Done& d) {
     ++sum_.images;
+    if (d.obs.window) ++sum_.windowed;
     if (d.obs.ok && !hidden(d.t_capture)) {
       est_.add_mark_heading(d.t_capture, d.att.yaw, d.obs.yaw_from_mark);
       fuse({d.t_capture, d.obs.p_w_b(0), d.obs.p_w_b(1)});

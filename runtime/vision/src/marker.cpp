@@ -15,6 +15,7 @@
 #include "colibri/core/camera_geometry.hpp"
 #include "colibri/core/error.hpp"
 #include "colibri/core/files.hpp"
+#include "colibri/vision/colour_table.hpp"
 
 namespace colibri::vision {
 
@@ -28,7 +29,7 @@ void VisionOptions::validate() const {
 
 namespace {
 
-// Blobs tried as stickers at most (the largest): C(8, 4) = 70 fours, 8 assignments each.
+// Blobs tried as stickers at most (the largest): C(8, 4) = 70 fours, 4 assignments each.
 constexpr int kMaxCandidates = 8;
 constexpr double kMaxAreaRatio = 3.0;
 
@@ -39,33 +40,40 @@ Mat3 to_eigen(const cv::Mat& r) {
   return m;
 }
 
-cv::Mat orange_mask(const cv::Mat& bgr, const MarkerParams& mark, int morph) {
-  cv::Mat hsv, mask;
-  cv::cvtColor(bgr, hsv, cv::COLOR_BGR2HSV);
-  const Vec3& lo = mark.hsv_low;
-  const Vec3& hi = mark.hsv_high;
-  if (lo(0) <= hi(0)) {
-    cv::inRange(hsv, cv::Scalar(lo(0), lo(1), lo(2)), cv::Scalar(hi(0), hi(1), hi(2)), mask);
-  } else {
-    // Hue wraps (red-orange straddles H = 0): [lo, 180) or [0, hi].
-    cv::Mat a, b;
-    cv::inRange(hsv, cv::Scalar(lo(0), lo(1), lo(2)), cv::Scalar(180, hi(1), hi(2)), a);
-    cv::inRange(hsv, cv::Scalar(0, lo(1), lo(2)), cv::Scalar(hi(0), hi(1), hi(2)), b);
-    cv::bitwise_or(a, b, mask);
-  }
+// The mark's colour in `roi` of the image (the colour table: OpenCV's HSV range, exactly), less
+// the speckle an opening of morph x morph px removes.
+cv::Mat orange_mask(const cv::Mat& bgr, const cv::Rect& roi, const MarkerParams& mark, int morph) {
+  cv::Mat mask;
+  colour_table(mark)->mask(bgr, roi, mask);
   if (morph > 1) cv::morphologyEx(mask, mask, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, {morph, morph}));
   return mask;
 }
 
-std::vector<Blob> find_blobs(const cv::Mat& mask, double min_area) {
+// The blobs of a mask of `roi`, in image coordinates. In a window (roi smaller than the image),
+// a blob within 2 px of a side that is not the image's is dropped: it may go on outside, and the
+// opening there saw a border, not the image.
+std::vector<Blob> find_blobs(const cv::Mat& mask, const cv::Rect& roi, const cv::Size& image, double min_area) {
   cv::Mat labels, stats, centroids;
   const int n = cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S, cv::CCL_BBDT);
+  constexpr int kEdge = 2;  // px
+  const bool cut_left = roi.x > 0, cut_top = roi.y > 0, cut_right = roi.x + roi.width < image.width,
+             cut_bottom = roi.y + roi.height < image.height;
   std::vector<Blob> out;
   for (int i = 1; i < n; ++i) {
     const double area = stats.at<int>(i, cv::CC_STAT_AREA);
     if (area < min_area) continue;
-    const double w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
-    out.push_back({Vec2(centroids.at<double>(i, 0), centroids.at<double>(i, 1)), area, area / (w * h), std::max(w, h) / std::min(w, h)});
+    const int x0 = stats.at<int>(i, cv::CC_STAT_LEFT), y0 = stats.at<int>(i, cv::CC_STAT_TOP);
+    const int wi = stats.at<int>(i, cv::CC_STAT_WIDTH), hi = stats.at<int>(i, cv::CC_STAT_HEIGHT);
+    if ((cut_left && x0 < kEdge) || (cut_top && y0 < kEdge) || (cut_right && x0 + wi > roi.width - kEdge) ||
+        (cut_bottom && y0 + hi > roi.height - kEdge))
+      continue;
+    const double w = wi, h = hi;
+    // The centroid the whole image gives, to the last bit: OpenCV divides whole sums of the
+    // pixels' coordinates by the area, and area x centroid rounds back to the window's sum.
+    const auto centre = [&](int axis, int offset) {
+      return (std::round(centroids.at<double>(i, axis) * area) + area * offset) / area;
+    };
+    out.push_back({Vec2(centre(0, roi.x), centre(1, roi.y)), area, area / (w * h), std::max(w, h) / std::min(w, h)});
   }
   return out;
 }
@@ -95,9 +103,10 @@ std::optional<std::array<int, 4>> convex_order(const std::array<Vec2, 4>& q) {
 }
 
 // The assignments of four image blobs (indices into `blobs`) to the mark's points worth trying: a
-// convex mark projects to a convex quadrilateral in the same cyclic order (either way round, the
-// pose's checks tell which), so 8 of the 24; all 24 for a mark that is not convex, or blobs that
-// are not.
+// convex mark seen from its front projects to a convex quadrilateral in the reverse cyclic order
+// (the mark's y is up, the image's down, and no pose seen from the front mirrors the plane; roll
+// only turns it), so 4 of the 24, one per starting point; all 24 for a mark that is not convex,
+// or blobs that are not.
 std::vector<std::array<int, 4>> assignments(const std::array<int, 4>& idx, const std::vector<Blob>& blobs,
                                             const std::optional<std::array<int, 4>>& mark_order) {
   std::vector<std::array<int, 4>> out;
@@ -111,14 +120,13 @@ std::vector<std::array<int, 4>> assignments(const std::array<int, 4>& idx, const
     while (std::next_permutation(perm.begin(), perm.end()));
     return out;
   }
-  for (int dir : {1, -1})
-    for (int start = 0; start < 4; ++start) {
-      std::array<int, 4> a{};
-      for (int k = 0; k < 4; ++k)
-        a[static_cast<std::size_t>((*mark_order)[static_cast<std::size_t>(k)])] =
-            idx[static_cast<std::size_t>((*img)[static_cast<std::size_t>(((start + dir * k) % 4 + 4) % 4)])];
-      out.push_back(a);
-    }
+  for (int start = 0; start < 4; ++start) {
+    std::array<int, 4> a{};
+    for (int k = 0; k < 4; ++k)
+      a[static_cast<std::size_t>((*mark_order)[static_cast<std::size_t>(k)])] =
+          idx[static_cast<std::size_t>((*img)[static_cast<std::size_t>(((start - k) % 4 + 4) % 4)])];
+    out.push_back(a);
+  }
   return out;
 }
 
@@ -226,14 +234,14 @@ struct PoseSearch {
 
 }  // namespace
 
-MarkObservation locate_mark(const cv::Mat& bgr, double roll, double pitch, double yaw, const CameraParams& cam,
-                            const MarkerParams& mark, const VisionOptions& o) {
+namespace {
+
+// The search in the mask of `roi` of an image of size `image` (the whole of it, or a window), the
+// opening done.
+MarkObservation locate_in(const cv::Mat& mask, const cv::Rect& roi, const cv::Size& image, double roll, double pitch, double yaw,
+                          const CameraParams& cam, const MarkerParams& mark, const VisionOptions& o) {
   MarkObservation obs;
-  if (bgr.empty() || bgr.type() != CV_8UC3) {
-    obs.reason = "not a BGR image";
-    return obs;
-  }
-  obs.blobs = find_blobs(orange_mask(bgr, mark, o.morphology_px), mark.min_blob_area);
+  obs.blobs = find_blobs(mask, roi, image, mark.min_blob_area);
   const std::vector<int> cand = candidates(obs.blobs);
   if (cand.size() < 4) {
     obs.reason = "found " + std::to_string(obs.blobs.size()) + " orange blobs of at least " +
@@ -286,6 +294,72 @@ MarkObservation locate_mark(const cv::Mat& bgr, double roll, double pitch, doubl
   obs.yaw_from_mark = heading_from_pose(mark, search.best_r, search.r_c_b);
   obs.ok = true;
   return obs;
+}
+
+}  // namespace
+
+MarkObservation locate_mark(const cv::Mat& bgr, double roll, double pitch, double yaw, const CameraParams& cam,
+                            const MarkerParams& mark, const VisionOptions& o, const std::optional<cv::Rect>& window) {
+  if (bgr.empty() || bgr.type() != CV_8UC3) {
+    MarkObservation obs;
+    obs.reason = "not a BGR image";
+    return obs;
+  }
+  const cv::Rect whole(0, 0, bgr.cols, bgr.rows);
+  if (window) {
+    const cv::Rect w = *window & whole;
+    if (w.area() > 0 && w != whole) {
+      MarkObservation obs = locate_in(orange_mask(bgr, w, mark, o.morphology_px), w, bgr.size(), roll, pitch, yaw, cam, mark, o);
+      if (obs.ok) {
+        obs.window = w;
+        return obs;
+      }
+    }
+  }
+  MarkObservation obs = locate_in(orange_mask(bgr, whole, mark, o.morphology_px), whole, bgr.size(), roll, pitch, yaw, cam, mark, o);
+  obs.window_missed = window.has_value();
+  return obs;
+}
+
+MarkObservation locate_mark_in_mask(const cv::Mat& mask, double roll, double pitch, double yaw, const CameraParams& cam,
+                                    const MarkerParams& mark, const VisionOptions& o) {
+  CV_Assert(mask.type() == CV_8U);
+  cv::Mat opened = mask;
+  const int m = o.morphology_px;
+  if (m > 1) cv::morphologyEx(mask, opened, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, {m, m}));
+  const cv::Rect whole(0, 0, mask.cols, mask.rows);
+  return locate_in(opened, whole, mask.size(), roll, pitch, yaw, cam, mark, o);
+}
+
+std::optional<cv::Rect> predict_window(const CameraParams& cam, const MarkerParams& mark, const Vec3& p_w_b, double roll, double pitch,
+                                       double yaw, double margin_px) {
+  const CameraPose pose = camera_pose(cam, p_w_b, roll, pitch, yaw);
+  std::vector<cv::Point3d> pts;
+  for (const Vec3& p_w : marker_points_w(mark)) {
+    const Vec3 p_c = pose.R_c_w * p_w + pose.t_c_w;
+    if (p_c(2) <= 0.05) return std::nullopt;  // m: behind the camera, or in its lens
+    // Far outside the field the distortion polynomial folds back into the image: no window.
+    if (std::abs(p_c(0) / p_c(2)) > cam.width / cam.fx || std::abs(p_c(1) / p_c(2)) > cam.height / cam.fy) return std::nullopt;
+    pts.emplace_back(p_c(0), p_c(1), p_c(2));
+  }
+  const cv::Matx33d k(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
+  std::vector<cv::Point2d> px;
+  cv::projectPoints(pts, cv::Vec3d(0, 0, 0), cv::Vec3d(0, 0, 0), k, cv::Mat(cam.distortion, true), px);
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  for (const cv::Point2d& q : px) {
+    x0 = std::min(x0, q.x);
+    y0 = std::min(y0, q.y);
+    x1 = std::max(x1, q.x);
+    y1 = std::max(y1, q.y);
+  }
+  // Grown by half the mark's own size on each side (the stickers' radius, the estimate's error
+  // growing with the range's inverse as the mark does) and by margin_px.
+  const double gx = 0.5 * (x1 - x0) + margin_px, gy = 0.5 * (y1 - y0) + margin_px;
+  const cv::Rect box(cv::Point(static_cast<int>(std::floor(x0 - gx)), static_cast<int>(std::floor(y0 - gy))),
+                     cv::Point(static_cast<int>(std::ceil(x1 + gx)), static_cast<int>(std::ceil(y1 + gy))));
+  const cv::Rect w = box & cv::Rect(0, 0, cam.width, cam.height);
+  if (w.area() == 0) return std::nullopt;
+  return w;
 }
 
 void annotate(cv::Mat& bgr, const MarkObservation& obs) {

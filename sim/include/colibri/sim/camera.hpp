@@ -46,6 +46,8 @@ class MarkRenderer {
   /// The wall behind the mark from now on: a real room's image (BGR, the camera's size), onto
   /// which the mark is then drawn. Throws InputError on another size or type.
   void set_wall(const cv::Mat& bgr);
+  /// The stickers' colour (BGR, at a gain of 1) from now on: another user's stickers, another light.
+  void set_sticker_colour(const cv::Scalar& bgr) { sticker_bgr_ = bgr; }
 
  private:
   CameraParams cam_;
@@ -53,6 +55,7 @@ class MarkRenderer {
   CameraSimParams sim_;
   Rng rng_;
   cv::Mat background_;               // the wall: a smooth, non-uniform texture
+  cv::Scalar sticker_bgr_{0.0, 110.0, 255.0};  // orange
   cv::Mat noise_pos_, noise_neg_;    // a bank of sensor noise, 2W x 2H, cut at random offsets
   std::array<Vec3, 4> points_w_;
   Mat3 r_w_m_;

@@ -143,6 +143,7 @@ struct FlightSummary {
   std::uint64_t safety_hovers = 0;   ///< cycles commanded to hover by the safety
   std::uint64_t images = 0;          ///< images the vision looked at
   std::uint64_t bad_observations = 0;  ///< images without a fix (not four blobs, no upright pose, ...)
+  std::uint64_t windowed = 0;          ///< fixes found in the tracking window, the whole image unread
   estimation::FilterStats filter;
   double heading_offset = 0.0;       ///< rad, the navdata yaw's offset estimated at the end
   /// Reference minus truth after FlightOptions::score_after_s (backends that know the truth):

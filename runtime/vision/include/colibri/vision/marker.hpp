@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,9 @@ struct VisionOptions {
   /// by more matched a wrong blob or took the wrong one of IPPE's two poses. 0: not checked (a yaw
   /// not known yet). docs/marker.md has the figures behind 0.22.
   double max_heading_error_rad = 0.22;
+  /// Whether the runtime, while it has fixes, looks first in a window around where its estimate
+  /// puts the mark (locate_mark's `window`; docs/runtime.md, "Vision").
+  bool track = true;
   void validate() const;  ///< throws InputError naming the bad field
 };
 
@@ -45,20 +49,40 @@ struct MarkObservation {
   double reprojection_rms_px = 0.0;
   Vec3 p_w_b = Vec3::Zero();                ///< m, world frame
   double yaw_from_mark = 0.0;               ///< rad, the body's heading from the pose alone
+  std::optional<cv::Rect> window;           ///< px: the window the mark was found in (tracking)
+  bool window_missed = false;               ///< a window was given, the mark not found in it: the whole frame searched
 };
 
 /// Finds the mark in a BGR image taken with attitude roll, pitch, yaw (rad, navdata at capture):
-/// HSV threshold (hue wrap-around when hsv_low H > hsv_high H), opening, connected components
+/// HSV threshold (hue wrap-around when hsv_low H > hsv_high H; colour_table.hpp), opening, connected components
 /// (CCL_BBDT) and the area threshold. Four blobs are the candidates; of more, the 8 largest round
 /// ones, any four of them alike in size (an orange thing is noise, where the paper refused the
 /// image). Each four is matched to the points through the assignments that keep the mark's
-/// cyclic order (8 of 24; all 24 for a mark or blobs not convex) with IPPE (two poses each), and
+/// cyclic order as a view from the front does (4 of 24; all 24 for a mark or blobs not convex)
+/// with IPPE (two poses each), and
 /// the pose of least reprojection error wins among those in front of the camera, facing it,
 /// upright within attitude_tolerance of the navdata roll and pitch, and heading within
 /// max_heading_error of the navdata yaw: correct for any roll and yaw at which the mark is seen,
 /// with nothing assumed about the blobs' order in the image (docs/runtime.md, "Vision").
+///
+/// With a `window` (px; predict_window), the search reads only that part of the image, and blobs
+/// cut by its sides are dropped; when it gives no fix there, the whole image is searched.
 MarkObservation locate_mark(const cv::Mat& bgr, double roll, double pitch, double yaw, const CameraParams& cam,
-                            const MarkerParams& mark, const VisionOptions& o = {});
+                            const MarkerParams& mark, const VisionOptions& o = {},
+                            const std::optional<cv::Rect>& window = std::nullopt);
+
+/// locate_mark on a mask of the whole image made by the caller (CV_8U, 255 where the colour is the
+/// mark's), the opening and all that follows as locate_mark does them: for a search over
+/// thresholds (the colour calibration).
+MarkObservation locate_mark_in_mask(const cv::Mat& mask, double roll, double pitch, double yaw, const CameraParams& cam,
+                                    const MarkerParams& mark, const VisionOptions& o = {});
+
+/// px: where the mark should be seen from the body at p_w_b (m, world frame) with attitude roll,
+/// pitch, yaw (rad): the box of its projected points grown on each side by half its size and by
+/// margin_px, within the image; nothing when a point is behind the camera or the box misses the
+/// image.
+std::optional<cv::Rect> predict_window(const CameraParams& cam, const MarkerParams& mark, const Vec3& p_w_b, double roll, double pitch,
+                                       double yaw, double margin_px = 24.0);
 
 /// Draws the blobs, each matched point's id, and the reprojected points (crosses) onto `bgr`.
 void annotate(cv::Mat& bgr, const MarkObservation& obs);
