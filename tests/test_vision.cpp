@@ -83,7 +83,7 @@ TEST(Vision, NoMarkIsABadObservationAndAFifthBlobIsNoise) {
   }
   o = locate_mark(f.bgr, 0, 0, 0, *sc.p.camera, *sc.p.marker);
   EXPECT_FALSE(o.ok);
-  EXPECT_NE(o.reason.find("found 2 orange blobs of at least 15 px, 2 of them round (need 4)"), std::string::npos) << o.reason;
+  EXPECT_NE(o.reason.find("found 2 orange blobs of at least 15 px, 2 of them round and no larger than a sticker at 0.4 m (need 4)"), std::string::npos) << o.reason;
 }
 
 TEST(Vision, HueRangeMayWrapAroundRed) {
@@ -286,5 +286,58 @@ TEST(Vision, AWindowThatMissesOrCutsTheMarkFallsBackToTheWholeImage) {
   EXPECT_FALSE(predict_window(*sc.p.camera, *sc.p.marker, Vec3(0, 0, 1.2), 0.0, 0.0, 1.3).has_value());
 }
 
+}  // namespace
+}  // namespace colibri::vision
+
+namespace colibri::vision {
+namespace {
+TEST(Vision, OrangeThingsLargerThanAStickerDoNotCrowdTheStickersOut) {
+  // GIVEN the mark from 3 m (stickers of about 75 px) and five round orange things of 12,000 px
+  // each, larger than a sticker seen from 0.4 m
+  Scene sc;
+  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.sim.camera, 24);
+  const Vec3 at(-0.5, 0.0, 1.2);
+  const sim::RenderedFrame f = renderer.render(0.0, sc.at(at, 0.0));
+  ASSERT_EQ(f.visibility.count, 4);
+  cv::Mat img = f.bgr.clone();
+  const Vec2 c = f.visibility.centre_px[0];
+  const cv::Vec3b orange = f.bgr.at<cv::Vec3b>(cv::Point(static_cast<int>(std::lround(c(0))), static_cast<int>(std::lround(c(1)))));
+  for (const cv::Point q : {cv::Point(75, 75), cv::Point(75, 285), cv::Point(565, 75), cv::Point(565, 285), cv::Point(320, 295)})
+    cv::circle(img, q, 62, cv::Scalar(orange[0], orange[1], orange[2]), cv::FILLED, cv::LINE_AA);
+  // THEN the stickers are still the candidates, and the fix is right
+  const MarkObservation o = locate_mark(img, 0.0, 0.0, 0.0, *sc.p.camera, *sc.p.marker);
+  ASSERT_TRUE(o.ok) << o.reason;
+  EXPECT_EQ(o.blobs.size(), 9u);
+  EXPECT_LT((o.p_w_b.head<2>() - at.head<2>()).norm(), 0.05);
+}
+
+TEST(Vision, TheBlobSizesOfACleanMarkAgreeWithItsRangeWithinTheBound) {
+  // GIVEN clean renders from 0.7 to 3.5 m, rolled up to 30 degrees, turned up to 0.3 rad
+  Scene sc;
+  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.sim.camera, 5);
+  VisionOptions unchecked;
+  unchecked.max_size_ratio = 0.0;
+  double worst = 0.0;
+  int fixes = 0, refused = 0;
+  for (double x : {-1.0, -0.5, 0.0, 0.5, 1.0, 1.5, 1.8})
+    for (const Vec3& off : {Vec3(0, 0, 1.2), Vec3(0, 0.5, 1.0), Vec3(0, -0.6, 1.5)})
+      for (double yaw : {0.0, 0.25, -0.3})
+        for (double roll : {0.0, 0.52, -0.52}) {
+          const TruthState truth = sc.at(Vec3(x, off(1), off(2)), yaw, roll, 0.05);
+          const sim::RenderedFrame f = renderer.render(0.0, truth);
+          if (f.visibility.count != 4) continue;
+          const MarkObservation m = locate_mark(f.bgr, roll, 0.05, yaw, *sc.p.camera, *sc.p.marker, unchecked);
+          if (!m.ok) continue;
+          ++fixes;
+          worst = std::max(worst, m.size_ratio);
+          refused += locate_mark(f.bgr, roll, 0.05, yaw, *sc.p.camera, *sc.p.marker).ok ? 0 : 1;
+        }
+  // THEN every blob's area is within 1.8x of its sticker's from the pose (1.68 at worst), under
+  // the bound of 2, and the check refuses none of them
+  EXPECT_GE(fixes, 100);
+  EXPECT_GT(worst, 1.0);
+  EXPECT_LT(worst, 1.8);
+  EXPECT_EQ(refused, 0);
+}
 }  // namespace
 }  // namespace colibri::vision

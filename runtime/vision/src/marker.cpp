@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <numbers>
 #include <numeric>
 #include <optional>
 #include <string>
@@ -25,6 +26,7 @@ void VisionOptions::validate() const {
   if (!(max_reprojection_px > 0)) throw InputError("vision: max_reprojection_px must be > 0");
   if (!(attitude_tolerance_rad > 0)) throw InputError("vision: attitude_tolerance_rad must be > 0");
   if (!(max_heading_error_rad >= 0)) throw InputError("vision: max_heading_error_rad must be >= 0 (0: not checked)");
+  if (!(max_size_ratio == 0 || max_size_ratio > 1)) throw InputError("vision: max_size_ratio must be > 1 (0: not checked)");
 }
 
 namespace {
@@ -32,6 +34,7 @@ namespace {
 // Blobs tried as stickers at most (the largest): C(8, 4) = 70 fours, 4 assignments each.
 constexpr int kMaxCandidates = 8;
 constexpr double kMaxAreaRatio = 3.0;
+constexpr double kNearest_m = 0.4;  // m: no sticker is seen from closer (the paper flies 0.5-3.5 m)
 
 Mat3 to_eigen(const cv::Mat& r) {
   Mat3 m;
@@ -68,12 +71,13 @@ std::vector<Blob> find_blobs(const cv::Mat& mask, const cv::Rect& roi, const cv:
         (cut_bottom && y0 + hi > roi.height - kEdge))
       continue;
     const double w = wi, h = hi;
+    const bool at_edge = roi.x + x0 == 0 || roi.y + y0 == 0 || roi.x + x0 + wi == image.width || roi.y + y0 + hi == image.height;
     // The centroid the whole image gives, to the last bit: OpenCV divides whole sums of the
     // pixels' coordinates by the area, and area x centroid rounds back to the window's sum.
     const auto centre = [&](int axis, int offset) {
       return (std::round(centroids.at<double>(i, axis) * area) + area * offset) / area;
     };
-    out.push_back({Vec2(centre(0, roi.x), centre(1, roi.y)), area, area / (w * h), std::max(w, h) / std::min(w, h)});
+    out.push_back({Vec2(centre(0, roi.x), centre(1, roi.y)), area, area / (w * h), std::max(w, h) / std::min(w, h), at_edge});
   }
   return out;
 }
@@ -136,13 +140,14 @@ double heading_from_pose(const MarkerParams& mark, const Mat3& r_c_m, const Mat3
   return std::atan2(r_w_b(1, 0), r_w_b(0, 0));
 }
 
-// Candidates: with more than four blobs, the round ones, the largest first, at most
-// kMaxCandidates; four blobs are all candidates (a sticker cut by the image's edge is not round,
-// and is still the mark's). Returned in the blobs' own order, so that four blobs are tried as ever.
-std::vector<int> candidates(const std::vector<Blob>& blobs) {
+// Candidates: with more than four blobs, the round ones no larger than a sticker can be (max_area,
+// px), the largest first, at most kMaxCandidates; four blobs are all candidates (a sticker cut by
+// the image's edge is not round, and is still the mark's). Returned in the blobs' own order, so
+// that four blobs are tried as ever.
+std::vector<int> candidates(const std::vector<Blob>& blobs, double max_area) {
   std::vector<int> cand;
   for (std::size_t i = 0; i < blobs.size(); ++i)
-    if (blobs.size() == 4 || round_enough(blobs[i])) cand.push_back(static_cast<int>(i));
+    if (blobs.size() == 4 || (round_enough(blobs[i]) && blobs[i].area_px <= max_area)) cand.push_back(static_cast<int>(i));
   std::stable_sort(cand.begin(), cand.end(), [&](int a, int b) {
     return blobs[static_cast<std::size_t>(a)].area_px > blobs[static_cast<std::size_t>(b)].area_px;
   });
@@ -190,14 +195,37 @@ struct PoseSearch {
         nearest_heading = std::min(nearest_heading, e);
         if (e > o.max_heading_error_rad) continue;
       }
+      heading_seen = true;
+      const double f = size_mismatch(r_c_m, t_c_m, perm, blobs);
+      nearest_size = std::min(nearest_size, f);
+      if (o.max_size_ratio > 0 && f > o.max_size_ratio) continue;
       const double err = errors.at<double>(static_cast<int>(s));
       if (err < best) {
         best = err;
+        best_size = f;
         best_r = r_c_m;
         best_t = t_c_m;
         best_perm = perm;
       }
     }
+  }
+
+  // The largest factor between a blob's area and the area its sticker (a disc of blob_radius)
+  // projects to under the pose r_c_m, t_c_m; a blob at the image's edge may be cut, so only its
+  // being too large counts.
+  double size_mismatch(const Mat3& r_c_m, const Vec3& t_c_m, const std::array<int, 4>& perm, const std::vector<Blob>& blobs) const {
+    const Vec3 n_c = r_c_m * Vec3::UnitZ();
+    double worst = 1.0;
+    for (std::size_t i = 0; i < 4; ++i) {
+      const Vec3 p_c = r_c_m * mark.points_m[i] + t_c_m;
+      const double cos_view = std::abs(n_c.dot(p_c)) / p_c.norm();
+      const double r = mark.blob_radius / p_c(2);
+      const double predicted = std::numbers::pi * (k(0, 0) * r) * (k(1, 1) * r) * cos_view;  // px
+      const Blob& b = blobs[static_cast<std::size_t>(perm[i])];
+      const double f = b.at_edge ? b.area_px / predicted : std::max(b.area_px / predicted, predicted / b.area_px);
+      worst = std::max(worst, f);
+    }
+    return worst;
   }
 
   // px: the mark's points under the best pose.
@@ -226,7 +254,10 @@ struct PoseSearch {
   Vec3 up_c = Vec3::Zero();
   double best = 1e300;             // px RMS, the best pose's reprojection
   bool upright_seen = false;
+  bool heading_seen = false;       // an upright pose heading the navdata's way
   double nearest_heading = 1e300;  // rad, the upright poses' least heading error
+  double nearest_size = 1e300;     // the heading poses' least size mismatch
+  double best_size = 0.0;          // the best pose's
   Mat3 best_r = Mat3::Identity();
   Vec3 best_t = Vec3::Zero();
   std::array<int, 4> best_perm{};
@@ -242,10 +273,14 @@ MarkObservation locate_in(const cv::Mat& mask, const cv::Rect& roi, const cv::Si
                           const CameraParams& cam, const MarkerParams& mark, const VisionOptions& o) {
   MarkObservation obs;
   obs.blobs = find_blobs(mask, roi, image, mark.min_blob_area);
-  const std::vector<int> cand = candidates(obs.blobs);
+  // px: a sticker seen from kNearest_m, twice over (the size check's bound); anything larger is not one.
+  const double r_px = cam.fx * mark.blob_radius / kNearest_m;
+  const double max_area = 2.0 * std::numbers::pi * r_px * r_px;
+  const std::vector<int> cand = candidates(obs.blobs, max_area);
   if (cand.size() < 4) {
     obs.reason = "found " + std::to_string(obs.blobs.size()) + " orange blobs of at least " +
-                 std::to_string(static_cast<int>(mark.min_blob_area)) + " px, " + std::to_string(cand.size()) + " of them round (need 4)";
+                 std::to_string(static_cast<int>(mark.min_blob_area)) + " px, " + std::to_string(cand.size()) +
+                 " of them round and no larger than a sticker at " + format_fixed(kNearest_m, 1) + " m (need 4)";
     return obs;
   }
   PoseSearch search(cam, mark, o, roll, pitch, yaw);
@@ -274,12 +309,18 @@ MarkObservation locate_in(const cv::Mat& mask, const cv::Rect& roi, const cv::Si
                  std::to_string(o.attitude_tolerance_rad) + " rad of the navdata attitude";
     return obs;
   }
-  if (search.best > 1e299) {
+  if (!search.heading_seen) {
     obs.reason = "no upright assignment of " + std::to_string(n) + " round orange blobs agrees with the navdata yaw within " +
                  format_fixed(o.max_heading_error_rad, 2) + " rad (the nearest is " + format_fixed(search.nearest_heading, 2) + " rad off)";
     return obs;
   }
+  if (search.best > 1e299) {
+    obs.reason = "no upright assignment of " + std::to_string(n) + " round orange blobs has the blob sizes its range gives (within " +
+                 format_fixed(o.max_size_ratio, 1) + "x; the nearest is " + format_fixed(search.nearest_size, 1) + "x off)";
+    return obs;
+  }
   obs.reprojection_rms_px = search.best;
+  obs.size_ratio = search.best_size;
   obs.blob_of_point = search.best_perm;
   obs.reprojected_px = search.reprojected();
   if (search.best > o.max_reprojection_px) {

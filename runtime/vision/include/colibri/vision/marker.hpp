@@ -28,6 +28,10 @@ struct VisionOptions {
   /// Whether the runtime, while it has fixes, looks first in a window around where its estimate
   /// puts the mark (locate_mark's `window`; docs/runtime.md, "Vision").
   bool track = true;
+  /// Largest factor between a blob's area and the area its sticker projects to from the pose: a
+  /// pose made of the wrong four puts them at a range their sizes deny. 0: not checked.
+  /// docs/runtime.md has the figures behind 2.
+  double max_size_ratio = 2.0;
   void validate() const;  ///< throws InputError naming the bad field
 };
 
@@ -36,6 +40,7 @@ struct Blob {
   double area_px = 0.0;
   double fill = 0.0;        ///< area over its bounding box's (a disc: pi/4)
   double elongation = 1.0;  ///< the bounding box's long side over its short one
+  bool at_edge = false;     ///< touches the image's border (it may be cut)
 };
 
 /// What one image says. When ok, p_w_b is the body's position (world frame, m): x_w, y_w feed the
@@ -47,6 +52,7 @@ struct MarkObservation {
   std::array<int, 4> blob_of_point{-1, -1, -1, -1};  ///< blob index matched to each mark point
   std::array<Vec2, 4> reprojected_px{};     ///< the mark's points projected from the pose
   double reprojection_rms_px = 0.0;
+  double size_ratio = 0.0;                  ///< the largest factor between a blob's area and its sticker's from the pose
   Vec3 p_w_b = Vec3::Zero();                ///< m, world frame
   double yaw_from_mark = 0.0;               ///< rad, the body's heading from the pose alone
   std::optional<cv::Rect> window;           ///< px: the window the mark was found in (tracking)
