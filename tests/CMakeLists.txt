@@ -73,7 +73,7 @@ target_link_libraries(test_capture PRIVATE colibri::capture colibri::ardrone col
 
 # Real-time flights over loopback sockets: too slow for the sanitizers' instrumentation to keep up.
 colibri_test(test_emulator test_emulator.cpp LABELS no-sanitizer)
-target_link_libraries(test_emulator PRIVATE colibri::emulator colibri::ardrone colibri::flight colibri::missions colibri::core)
+target_link_libraries(test_emulator PRIVATE colibri::emulator colibri::ardrone colibri::flight colibri::missions colibri::core opencv_imgcodecs)
 add_dependencies(test_emulator colibri)
 
 # A colibri fly killed with SIGKILL against colibri emulate: real time, two processes.
@@ -100,7 +100,8 @@ add_dependencies(test_demo colibri)
 colibri_test(test_lockstep test_lockstep.cpp)
 target_link_libraries(test_lockstep PRIVATE colibri::emulator colibri::ardrone colibri::flight colibri::missions colibri::core)
 colibri_test(test_video_vision test_video_vision.cpp)
-target_link_libraries(test_video_vision PRIVATE colibri::ardrone colibri::sim colibri::vision colibri::missions colibri::core)
+target_link_libraries(test_video_vision PRIVATE colibri::ardrone colibri::sim colibri::vision colibri::missions colibri::core opencv_imgproc opencv_imgcodecs)
+add_dependencies(test_video_vision colibri)
 
 colibri_test(test_importers test_importers.cpp)
 pkg_check_modules(TEST_MATIO REQUIRED IMPORTED_TARGET matio)

@@ -3,6 +3,8 @@
 // the box, a lost estimate, a stop request, an emergency).
 #include <gtest/gtest.h>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include <algorithm>
 
 #include <unistd.h>
@@ -562,6 +564,36 @@ TEST(Emulator, LinkCheckReportsTheDroneAndSendsNoMotionCommand) {
       EXPECT_EQ(colibri::testing::read_text(dir / "status.txt"), "1\n") << out;
       EXPECT_NE(out.find("\nnot ready to fly: battery 12 %, below what a flight needs\n"), std::string::npos) << out;
     }
+  }
+}
+
+TEST(Emulator, LinkCheckSavesTheCamerasImagesForTheCalibrations) {
+  colibri::testing::TempDir dir;
+  std::filesystem::create_directory(dir / "frames");
+  const std::string bin = COLIBRI_BINARY, params_file = std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml";
+  const std::string d = dir.path().string(), base = std::to_string(port_base(6));
+  const std::string script = bin + " emulate --params " + params_file + " --duration 6 --port-base " + base + " >" + d +
+                             "/emu.txt 2>&1 & e=$!; sleep 0.3; " + bin + " link check --drone 127.0.0.1 --port-base " + base +
+                             " --seconds 2 --save-frames " + d + "/frames --frame-every 0.5 >" + d + "/check.txt 2>&1; echo $? >" + d +
+                             "/status.txt; kill -INT $e; wait $e";
+  ASSERT_EQ(std::system(("bash -c '" + script + "'").c_str()), 0);
+  const std::string out = colibri::testing::read_text(dir / "check.txt");
+  EXPECT_EQ(colibri::testing::read_text(dir / "status.txt"), "0\n") << out;
+  // 2 s of video at 30 Hz, one image each 0.5 s of capture time: 3 or 4 (the first comes late)
+  int saved = 0;
+  for (; std::filesystem::exists(dir / "frames" / (std::string("frame_00") + std::to_string(saved) + ".png")); ++saved) {
+    const cv::Mat img = cv::imread((dir / "frames" / (std::string("frame_00") + std::to_string(saved) + ".png")).string());
+    EXPECT_EQ(img.cols, 640);
+    EXPECT_EQ(img.rows, 360);
+  }
+  EXPECT_GE(saved, 3);
+  EXPECT_LE(saved, 5);
+  EXPECT_NE(out.find("  saved " + std::to_string(saved) + " images into "), std::string::npos) << out;
+  // No directory, or no video: exit 2 before anything is sent.
+  for (const std::string& bad : {std::string(" --save-frames ") + d + "/none", std::string(" --save-frames ") + d + "/frames --no-video"}) {
+    const auto r = colibri::testing::run_colibri("link check --drone 127.0.0.1 --port-base " + base + " --seconds 1" + bad, dir.path());
+    EXPECT_EQ(r.status, 2) << bad << ": " << r.err;
+    EXPECT_NE(r.err.find("--save-frames"), std::string::npos) << r.err;
   }
 }
 

@@ -14,6 +14,7 @@
 #include "colibri/core/files.hpp"
 #include "colibri/core/params.hpp"
 #include "colibri/vision/calibration.hpp"
+#include "colibri/vision/colour_calibration.hpp"
 #include "colibri/vision/marker.hpp"
 
 namespace colibri::apps {
@@ -33,8 +34,12 @@ struct VisionCommands {
   std::string cal_board = "9x6", cal_params, cal_out;
   vision::ChessboardOptions cal;
   CLI::App* calibrate = nullptr;
+  std::vector<std::string> colour_images;
+  std::string colour_params, colour_out;
+  CLI::App* colour = nullptr;
   void add(CLI::App& app);
   void add_calibrate();
+  void add_calibrate_colour();
 };
 
 void VisionCommands::add(CLI::App& app) {
@@ -108,6 +113,7 @@ void VisionCommands::add(CLI::App& app) {
     }
   });
   add_calibrate();
+  add_calibrate_colour();
 }
 
 // "9x6": inner corners along a row and down a column.
@@ -126,6 +132,19 @@ void parse_board(const std::string& s, vision::ChessboardOptions& o) {
     throw InputError("--board: expected COLSxROWS of inner corners, like 9x6, got \"" + s + "\"");
 }
 
+// Each file as an image (cv::imread `flags`), named by its path, and hashed into `inputs`.
+std::vector<std::pair<std::string, cv::Mat>> read_images(const std::vector<std::string>& files, int flags, std::vector<InputRecord>& inputs) {
+  std::vector<std::pair<std::string, cv::Mat>> images;
+  for (const auto& f : files) {
+    if (!std::filesystem::is_regular_file(f)) throw InputError(f + ": no such image file");
+    cv::Mat m = cv::imread(f, flags);
+    if (m.empty()) throw InputError(f + ": not an image OpenCV can read");
+    images.emplace_back(f, std::move(m));
+    inputs.push_back(hashed_input(f));
+  }
+  return images;
+}
+
 void VisionCommands::add_calibrate() {
   calibrate = vision->add_subcommand("calibrate-camera", "Calibrate the front camera from images of a printed chessboard (docs/marker.md)");
   calibrate->add_option("IMAGE", cal_images, "chessboard images, 10-20 of them, the board across the whole image and tilted")->required();
@@ -139,14 +158,7 @@ void VisionCommands::add_calibrate() {
     Params p = cal_params.empty() ? default_file() : read_all_params(cal_params);
     std::vector<InputRecord> inputs;
     if (!cal_params.empty()) inputs.push_back(hashed_input(cal_params));
-    std::vector<std::pair<std::string, cv::Mat>> images;
-    for (const auto& f : cal_images) {
-      if (!std::filesystem::is_regular_file(f)) throw InputError(f + ": no such image file");
-      cv::Mat m = cv::imread(f, cv::IMREAD_GRAYSCALE);
-      if (m.empty()) throw InputError(f + ": not an image OpenCV can read");
-      images.emplace_back(f, std::move(m));
-      inputs.push_back(hashed_input(f));
-    }
+    const auto images = read_images(cal_images, cv::IMREAD_GRAYSCALE, inputs);
     const vision::CameraCalibration c = vision::calibrate_chessboard(images, cal, p.camera ? *p.camera : *default_params().camera);
     for (const std::string& f : c.failed) std::cerr << "vision calibrate-camera: " << f << ": no " << cal_board << " board found; left out\n";
     if (c.coverage < 0.75)
@@ -162,6 +174,45 @@ void VisionCommands::add_calibrate() {
               << ", k2 " << fmt(k.distortion[1], 4) << ", p1 " << fmt(k.distortion[2], 5) << ", p2 " << fmt(k.distortion[3], 5)
               << "; reprojection " << fmt(c.rms_px, 3) << " px RMS; corners in " << fmt(16 * c.coverage, 0)
               << " of 16 cells; the camera's place on the body kept; wrote " << cal_out << "\n";
+  });
+}
+
+void VisionCommands::add_calibrate_colour() {
+  colour = vision->add_subcommand("calibrate-colour",
+                                  "Set the mark's colour thresholds from images of it in your room, with your light (docs/marker.md)");
+  colour->add_option("IMAGE", colour_images, "front-camera images with the whole mark in view, from the places you will fly")->required();
+  colour->add_option("--params", colour_params, "parameter file to start from (default: colibri params defaults)");
+  colour->add_option("--out", colour_out, "parameter file to write (atomically): --params with marker.hsv_low and hsv_high replaced")
+      ->required();
+  colour->callback([&] {
+    Params p = colour_params.empty() ? default_file() : read_all_params(colour_params);
+    const CameraParams& cam = require_section(p.camera, p, "camera", "vision calibrate-colour");
+    if (!p.marker) throw_missing_section(p, "marker", "vision calibrate-colour");
+    MarkerParams& mark = *p.marker;
+    std::vector<InputRecord> inputs;
+    if (!colour_params.empty()) inputs.push_back(hashed_input(colour_params));
+    const auto images = read_images(colour_images, cv::IMREAD_COLOR, inputs);
+    const vision::ColourCalibration c = vision::calibrate_colour(images, cam, mark);
+    std::size_t found = 0;
+    for (const vision::ColourImage& im : c.images) {
+      if (!im.found) {
+        std::cerr << "vision calibrate-colour: " << im.name << ": " << im.reason << "; left out\n";
+        continue;
+      }
+      ++found;
+      std::cout << im.name << ": the mark's " << im.mark_px << " inner pixels " << fmt(100 * im.mark_in_range, 1) << " % in range; the rest "
+                << fmt(100 * im.background_in_range, 3) << " % in range, in " << im.background_blobs << " blobs of "
+                << static_cast<int>(mark.min_blob_area) << " px or more\n";
+    }
+    const auto v = [](const Vec3& x) { return "[" + fmt(x(0), 0) + ", " + fmt(x(1), 0) + ", " + fmt(x(2), 0) + "]"; };
+    mark.hsv_low = c.hsv_low;
+    mark.hsv_high = c.hsv_high;
+    p.meta = new_meta(cmdline, inputs);
+    ensure_parent_dir(colour_out);
+    write_params(colour_out, p);
+    std::cout << "hsv_low " << v(c.hsv_low) << ", hsv_high " << v(c.hsv_high) << (c.hsv_low(0) > c.hsv_high(0) ? " (the hue wraps at red)" : "")
+              << " from " << found << " of " << images.size() << " images: the mark " << fmt(100 * c.mark_in_range, 1)
+              << " % in range, the background " << fmt(100 * c.background_in_range, 3) << " %; wrote " << colour_out << "\n";
   });
 }
 

@@ -174,12 +174,20 @@ bool ArdroneLink::wait_nav(double timeout_s, std::vector<Nav>* out) {
   return true;
 }
 
-LinkCheck ArdroneLink::check(double seconds) {
+LinkCheck ArdroneLink::check(double seconds, const std::function<void(const LinkInput::Image&)>& on_image) {
   LinkCheck c;
   std::vector<Nav> got, all;
   const double start = now();
-  while (now() - start < seconds)
+  while (now() - start < seconds) {
     if (wait_nav(std::max(0.0, seconds - (now() - start)), &got)) all.insert(all.end(), got.begin(), got.end());
+    if (!on_image) continue;
+    std::deque<LinkInput::Image> images;
+    {
+      std::lock_guard lk(mutex_);
+      images.swap(image_q_);
+    }
+    for (const LinkInput::Image& im : images) on_image(im);
+  }
   c.seconds = now() - start;
   const ArdroneLinkStats st = stats();
   c.packets = all.size();

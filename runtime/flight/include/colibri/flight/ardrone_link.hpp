@@ -120,8 +120,9 @@ class ArdroneLink : public Link {
   /// std::runtime_error, sending nothing, when the drone is in its emergency state, reports a low
   /// battery or has less than low_battery_percent before take-off.
   std::optional<FlightEnd> take_off(double timeout_s = 15.0, const SampleSink& sink = {});
-  /// Listens for `seconds` and reports; sends nothing that moves the drone.
-  LinkCheck check(double seconds);
+  /// Listens for `seconds` and reports; sends nothing that moves the drone. Each decoded image is
+  /// handed to on_image (when given) as it is taken from the queue, on the caller's thread.
+  LinkCheck check(double seconds, const std::function<void(const LinkInput::Image&)>& on_image = {});
   /// Lands: sends land until the drone reports landed (true) or timeout_s passes (false: the
   /// landing is not confirmed). Not interrupted by stop(). Every packet goes to `sink`.
   bool land(double timeout_s = 10.0, const SampleSink& sink = {});
