@@ -223,6 +223,13 @@ TEST(Params, TheSimulatorsSectionIsCarriedAsWrittenAndReadWithItsLines) {
   }
   // A file in flow style cannot be carried line by line: refused, not mangled.
   EXPECT_THROW(parse_params("{meta: {schema: colibri-params/1}, sim: {step: 0.005}}", "flow.yaml"), InputError);
+  // Nor a section that is an alias of another's anchor: alone, its text means nothing.
+  try {
+    parse_params("meta: {schema: colibri-params/1, command: &c x}\nsim: *c\n", "alias.yaml");
+    FAIL() << "an alias carried as text";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "alias.yaml:2: sim: write the file in block style, each top-level key at the start of its own line");
+  }
 }
 
 TEST(Params, SectionsAreOptionalButCommandsNameTheMissingOne) {

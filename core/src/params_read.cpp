@@ -113,23 +113,34 @@ YamlSection keep_section(YamlMap& top, const YAML::Node& root, std::string_view 
   const YAML::Node value = top.get(key);
   int first = -1, next = std::numeric_limits<int>::max();
   bool at_margin = true;
+  YAML::Node at = value;  // where errors point: the key (an alias's value has its anchor's line)
   for (auto it = root.begin(); it != root.end(); ++it)
     if (it->first.Scalar() == key) {
       first = it->first.Mark().line;
       at_margin = it->first.Mark().column == 0;
+      at = it->first;
     }
   for (auto it = root.begin(); it != root.end(); ++it) {
     const int line = it->first.Mark().line;
     if (it->first.Scalar() != key && line >= first && line < next) next = line;
   }
   if (root.Style() == YAML::EmitterStyle::Flow || first < 0 || next == first || !at_margin)
-    top.fail_at(value, key, "write the file in block style, each top-level key at the start of its own line");
+    top.fail_at(at, key, "write the file in block style, each top-level key at the start of its own line");
   std::vector<std::string> lines;
   std::stringstream ss(lines_of(text, first, next));
   for (std::string l; std::getline(ss, l);) lines.push_back(l);
   while (lines.size() > 1 && loose_line(lines.back())) lines.pop_back();
   YamlSection out{"", top.file(), first + 1};
   for (const auto& l : lines) out.text += l + "\n";
+  // Read alone, the text must be that one entry: what core writes back is read the same way.
+  bool one_entry = false;
+  try {
+    const YAML::Node alone = parse_yaml(out.text, top.file());
+    one_entry = alone.IsMap() && alone.size() == 1 && alone[key];
+  } catch (const InputError&) {
+    // an alias of an anchor elsewhere in the file, or a key's syntax spread over lines
+  }
+  if (!one_entry) top.fail_at(at, key, "write the file in block style, each top-level key at the start of its own line");
   return out;
 }
 
