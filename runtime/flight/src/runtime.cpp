@@ -9,6 +9,7 @@
 #include "colibri/core/error.hpp"
 #include "colibri/core/files.hpp"
 #include "colibri/flight/tracking.hpp"
+#include "colibri/vision/colour_table.hpp"
 #include "colibri/flight/scheduling.hpp"
 
 namespace colibri::flight {
@@ -96,6 +97,8 @@ class VisionWorker {
   };
   void run() {
     lower_priority();
+    // The colour table (0.2 s to build) here, off the control path, before the first image.
+    (void)vision::colour_table(mark_);
     std::unique_lock lk(m_);
     for (;;) {
       cv_.wait(lk, [&] { return quit_ || job_; });
