@@ -341,3 +341,22 @@ TEST(Vision, TheBlobSizesOfACleanMarkAgreeWithItsRangeWithinTheBound) {
 }
 }  // namespace
 }  // namespace colibri::vision
+
+namespace colibri::vision {
+namespace {
+
+TEST(Vision, AMarkFartherThanTheRangeLimitGivesNoFixAndSaysSo) {
+  Scene sc;
+  sim::MarkRenderer renderer(*sc.p.camera, *sc.p.marker, sc.sim.camera, 25);
+  const sim::RenderedFrame f = renderer.render(0.0, sc.at(Vec3(-0.5, 0.0, 1.2), 0.0));  // the camera 2.9 m from the mark
+  ASSERT_EQ(f.visibility.count, 4);
+  EXPECT_TRUE(locate_mark(f.bgr, 0.0, 0.0, 0.0, *sc.p.camera, *sc.p.marker).ok);
+  VisionOptions near;
+  near.max_range_m = 2.5;
+  const MarkObservation o = locate_mark(f.bgr, 0.0, 0.0, 0.0, *sc.p.camera, *sc.p.marker, near);
+  EXPECT_FALSE(o.ok);
+  EXPECT_NE(o.reason.find("the mark is 2.9 m away, farther than the 2.5 m its fixes are good to"), std::string::npos) << o.reason;
+}
+
+}  // namespace
+}  // namespace colibri::vision

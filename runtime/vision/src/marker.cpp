@@ -27,6 +27,7 @@ void VisionOptions::validate() const {
   if (!(attitude_tolerance_rad > 0)) throw InputError("vision: attitude_tolerance_rad must be > 0");
   if (!(max_heading_error_rad >= 0)) throw InputError("vision: max_heading_error_rad must be >= 0 (0: not checked)");
   if (!(max_size_ratio == 0 || max_size_ratio > 1)) throw InputError("vision: max_size_ratio must be > 1 (0: not checked)");
+  if (!(max_range_m >= 0)) throw InputError("vision: max_range_m must be >= 0 (0: not checked)");
 }
 
 namespace {
@@ -326,6 +327,11 @@ MarkObservation locate_in(const cv::Mat& mask, const cv::Rect& roi, const cv::Si
   if (search.best > o.max_reprojection_px) {
     obs.reason = "best pose reprojects with " + std::to_string(search.best) + " px RMS (limit " +
                  std::to_string(o.max_reprojection_px) + ")";
+    return obs;
+  }
+  if (o.max_range_m > 0 && search.best_t.norm() > o.max_range_m) {
+    obs.reason = "the mark is " + format_fixed(search.best_t.norm(), 1) + " m away, farther than the " + format_fixed(o.max_range_m, 1) +
+                 " m its fixes are good to";
     return obs;
   }
   // Camera to body (the fixed mount) to world (navdata attitude): the mark at t_c_m in the camera

@@ -32,6 +32,9 @@ struct VisionOptions {
   /// pose made of the wrong four puts them at a range their sizes deny. 0: not checked.
   /// docs/runtime.md has the figures behind 2.
   double max_size_ratio = 2.0;
+  /// m: a mark farther away gives no fix. Its stickers cover a few pixels there, and IPPE's pose
+  /// is poor (the paper flies 0.5-3.5 m). 0: not checked.
+  double max_range_m = 4.0;
   void validate() const;  ///< throws InputError naming the bad field
 };
 
