@@ -233,6 +233,7 @@ TEST(VideoVision, BlobSizesThatDenyThePosesRangeKeepTheRoomsOwnFoursOut) {
   with.attitude_tolerance_rad = without.attitude_tolerance_rad = 0.35;
   with.max_heading_error_rad = without.max_heading_error_rad = 0.0;
   without.max_size_ratio = 0.0;
+  with.max_range_m = without.max_range_m = 0.0;  // the size check alone
   int found_with = 0, found_without = 0;
   for (const cv::Mat& f : frames) {
     cv::Mat hsv, mask;
