@@ -55,8 +55,8 @@ std::pair<Vec3, Vec3> window(int c) {
 
 // The four stickers' pixels in `mask`: the components under the matched blobs' centres.
 cv::Mat stickers(const cv::Mat& mask, const MarkObservation& obs, int morph) {
-  cv::Mat opened, labels;
-  cv::morphologyEx(mask, opened, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, {morph, morph}));
+  cv::Mat opened = mask.clone(), labels;
+  remove_speckle(opened, morph);
   cv::connectedComponents(opened, labels, 8, CV_32S);
   cv::Mat out = cv::Mat::zeros(mask.size(), CV_8U);
   for (const int b : obs.blob_of_point) {
@@ -98,27 +98,36 @@ ColourCalibration calibrate_colour(const std::vector<std::pair<std::string, cv::
     cv::cvtColor(bgr, x.hsv, cv::COLOR_BGR2HSV);
     im.push_back(std::move(x));
   }
-  // The hue window that finds the mark in the most images (the least summed error breaks ties).
+  // The hue window that finds the mark in the most images (the least summed error breaks ties),
+  // and what it found in each: its mask and the mark's blobs.
+  struct Found {
+    cv::Mat mask;
+    MarkObservation obs;
+  };
   int best_c = -1, best_n = 0;
   double best_rms = 1e300;
+  std::vector<std::optional<Found>> best_found(im.size());
   for (int c = 0; c < 180; c += kHueStep) {
     const auto [lo, hi] = window(c);
     const MarkerParams m = with_range(mark, lo, hi);
     int n = 0;
     double rms = 0.0;
-    for (const Image& x : im) {
+    std::vector<std::optional<Found>> found(im.size());
+    for (std::size_t i = 0; i < im.size(); ++i) {
       cv::Mat mask;
-      hsv_in_range(x.hsv, lo, hi, mask);
-      const MarkObservation obs = locate_mark_in_mask(mask, 0.0, 0.0, 0.0, cam, m, o);
+      hsv_in_range(im[i].hsv, lo, hi, mask);
+      MarkObservation obs = locate_mark_in_mask(mask, 0.0, 0.0, 0.0, cam, m, o);
       if (obs.ok && obs.reprojection_rms_px < kMaxSearchRms) {
         ++n;
         rms += obs.reprojection_rms_px;
+        found[i] = Found{std::move(mask), std::move(obs)};
       }
     }
     if (n > best_n || (n == best_n && n > 0 && rms < best_rms)) {
       best_c = c;
       best_n = n;
       best_rms = rms;
+      best_found = std::move(found);
     }
   }
   if (best_n == 0) {
@@ -131,15 +140,12 @@ ColourCalibration calibrate_colour(const std::vector<std::pair<std::string, cv::
     throw InputError("the mark's four blobs were found in only " + std::to_string(best_n) + " of the " + std::to_string(im.size()) +
                      " images, at hue " + std::to_string(best_c) + ": give images with the whole mark in view");
   // The stickers' pixels in the best window, and the background away from them.
-  const auto [wlo, whi] = window(best_c);
-  const MarkerParams wm = with_range(mark, wlo, whi);
   std::vector<double> dh, s, v;
-  for (Image& x : im) {
-    cv::Mat mask;
-    hsv_in_range(x.hsv, wlo, whi, mask);
-    MarkObservation obs = locate_mark_in_mask(mask, 0.0, 0.0, 0.0, cam, wm, o);
-    if (!obs.ok || obs.reprojection_rms_px >= kMaxSearchRms) continue;
-    const cv::Mat st = stickers(mask, obs, std::max(o.morphology_px, 1));
+  for (std::size_t i = 0; i < im.size(); ++i) {
+    if (!best_found[i]) continue;
+    Image& x = im[i];
+    auto& [mask, obs] = *best_found[i];
+    const cv::Mat st = stickers(mask, obs, o.morphology_px);
     cv::erode(st, x.inner, cv::getStructuringElement(cv::MORPH_RECT, {3, 3}));
     cv::Mat near;
     cv::dilate(st, near, cv::getStructuringElement(cv::MORPH_RECT, {15, 15}));
@@ -204,7 +210,7 @@ ColourCalibration calibrate_colour(const std::vector<std::pair<std::string, cv::
     cv::Mat bg;
     r.background_in_range = fraction_in(x.hsv, x.background, out.hsv_low, out.hsv_high, &bg);
     cv::Mat stats, centroids, labels;
-    cv::morphologyEx(bg, bg, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, {3, 3}));
+    remove_speckle(bg, o.morphology_px);
     const int n = cv::connectedComponentsWithStats(bg, labels, stats, centroids, 8, CV_32S);
     for (int l = 1; l < n; ++l) r.background_blobs += stats.at<int>(l, cv::CC_STAT_AREA) >= mark.min_blob_area ? 1 : 0;
     mark_in += r.mark_in_range * static_cast<double>(r.mark_px);

@@ -30,6 +30,10 @@ void VisionOptions::validate() const {
   if (!(max_range_m >= 0)) throw InputError("vision: max_range_m must be >= 0 (0: not checked)");
 }
 
+void remove_speckle(cv::Mat& mask, int morph_px) {
+  if (morph_px > 1) cv::morphologyEx(mask, mask, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, {morph_px, morph_px}));
+}
+
 namespace {
 
 // Blobs tried as stickers at most (the largest): C(8, 4) = 70 fours, 4 assignments each.
@@ -49,7 +53,7 @@ Mat3 to_eigen(const cv::Mat& r) {
 cv::Mat orange_mask(const cv::Mat& bgr, const cv::Rect& roi, const MarkerParams& mark, int morph) {
   cv::Mat mask;
   colour_table(mark)->mask(bgr, roi, mask);
-  if (morph > 1) cv::morphologyEx(mask, mask, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, {morph, morph}));
+  remove_speckle(mask, morph);
   return mask;
 }
 
@@ -264,10 +268,6 @@ struct PoseSearch {
   std::array<int, 4> best_perm{};
 };
 
-}  // namespace
-
-namespace {
-
 // The search in the mask of `roi` of an image of size `image` (the whole of it, or a window), the
 // opening done.
 MarkObservation locate_in(const cv::Mat& mask, const cv::Rect& roi, const cv::Size& image, double roll, double pitch, double yaw,
@@ -371,9 +371,8 @@ MarkObservation locate_mark(const cv::Mat& bgr, double roll, double pitch, doubl
 MarkObservation locate_mark_in_mask(const cv::Mat& mask, double roll, double pitch, double yaw, const CameraParams& cam,
                                     const MarkerParams& mark, const VisionOptions& o) {
   CV_Assert(mask.type() == CV_8U);
-  cv::Mat opened = mask;
-  const int m = o.morphology_px;
-  if (m > 1) cv::morphologyEx(mask, opened, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_RECT, {m, m}));
+  cv::Mat opened = mask.clone();
+  remove_speckle(opened, o.morphology_px);
   const cv::Rect whole(0, 0, mask.cols, mask.rows);
   return locate_in(opened, whole, mask.size(), roll, pitch, yaw, cam, mark, o);
 }

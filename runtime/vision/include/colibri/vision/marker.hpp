@@ -80,6 +80,10 @@ MarkObservation locate_mark(const cv::Mat& bgr, double roll, double pitch, doubl
                             const MarkerParams& mark, const VisionOptions& o = {},
                             const std::optional<cv::Rect>& window = std::nullopt);
 
+/// Opens a mask in place with a morph_px x morph_px square (1: unchanged): the speckle removal of
+/// every mask of the mark's colour, before its blobs are counted.
+void remove_speckle(cv::Mat& mask, int morph_px);
+
 /// locate_mark on a mask of the whole image made by the caller (CV_8U, 255 where the colour is the
 /// mark's), the opening and all that follows as locate_mark does them: for a search over
 /// thresholds (the colour calibration).
