@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -78,6 +79,28 @@ struct Airborne {
   flight::ArdroneLink link;
   explicit Airborne(const emulator::EmulatorOptions& eo) : drone(eo), link(link_to(eo.port_base)) {
     if (const auto end = link.take_off()) throw std::runtime_error("take-off: " + end->reason);
+  }
+};
+
+// `colibri emulate --lockstep` for mission m on this process's ports k (until stopped).
+inline emulator::EmulatorOptions lockstep_drone(int k, const missions::Mission& m) {
+  emulator::EmulatorOptions eo = emulator_at(port_base(k), m);
+  eo.duration_s = 0.0;
+  eo.lockstep = true;
+  return eo;
+}
+
+// `colibri fly --lockstep` to that drone, airborne.
+struct LockstepLink {
+  flight::ArdroneLink link;
+  std::optional<flight::FlightEnd> take_off_end;  // why the take-off did not reach steady flight
+  explicit LockstepLink(const emulator::EmulatorOptions& eo, double low_battery_percent = 15.0) : link([&] {
+    flight::ArdroneLinkOptions lo = link_to(eo.port_base);
+    lo.lockstep = true;
+    lo.low_battery_percent = low_battery_percent;
+    return lo;
+  }()) {
+    take_off_end = link.take_off();
   }
 };
 

@@ -34,6 +34,8 @@ using colibri::testing::Drone;
 using colibri::testing::emulator_at;
 using colibri::testing::link_to;
 using colibri::testing::port_base;
+using colibri::testing::lockstep_drone;
+using colibri::testing::LockstepLink;
 
 struct LockstepFlight {
   FlightSummary summary;
@@ -81,28 +83,6 @@ class Forger {
   ardrone::Endpoint link_, drone_nav_, drone_at_;
   std::atomic<bool> quit_{false};
   std::thread thread_;
-};
-
-// `colibri emulate --lockstep` for mission m on this process's ports k (until stopped).
-emulator::EmulatorOptions lockstep_drone(int k, const missions::Mission& m) {
-  emulator::EmulatorOptions eo = emulator_at(port_base(k), m);
-  eo.duration_s = 0.0;
-  eo.lockstep = true;
-  return eo;
-}
-
-// `colibri fly --lockstep` to that drone, airborne.
-struct LockstepLink {
-  ArdroneLink link;
-  std::optional<FlightEnd> take_off_end;  // why the take-off did not reach steady flight
-  explicit LockstepLink(const emulator::EmulatorOptions& eo, double low_battery_percent = 15.0) : link([&] {
-    ArdroneLinkOptions lo = link_to(eo.port_base);
-    lo.lockstep = true;
-    lo.low_battery_percent = low_battery_percent;
-    return lo;
-  }()) {
-    take_off_end = link.take_off();
-  }
 };
 
 // `colibri emulate --lockstep --truth` and `colibri fly --lockstep`, on this process's ports k.

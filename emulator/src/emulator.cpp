@@ -210,8 +210,8 @@ class GroundCamera {
 };
 
 // The truth at a sample the drone makes, sent or not (a silent link still flies).
-void log_truth(LogWriter& log, const Firmware& fw, const NavSample& nav, const Vec4& u_applied, const TruthState& truth,
-               const std::optional<Sent>& sent, double te) {
+LogRow truth_row(const Firmware& fw, const NavSample& nav, const Vec4& u_applied, const TruthState& truth,
+                 const std::optional<Sent>& sent, double te) {
   LogRow r;
   r.t = fw.sim_t0() + nav.t;  // the drone's time, as its packets carry it
   r.u = u_applied;
@@ -225,7 +225,7 @@ void log_truth(LogWriter& log, const Firmware& fw, const NavSample& nav, const V
     r.t_rx = te;  // sent, emulator clock
     r.state = sent->state;
   }
-  log.write(r);
+  return r;
 }
 
 }  // namespace
@@ -312,6 +312,7 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
     }
 
     if (frame) video.send(*frame, fw.sim_t0() + frame->t_capture, te);
+    if (frame && o.image_watch) o.image_watch->image(fw.sim_t0() + frame->t_capture, frame->bgr, nullptr);
 
     // Navdata (after the step's video frame, whose number it carries), through the injected faults.
     std::optional<Sent> sent;
@@ -321,7 +322,11 @@ EmulatorStats run_emulator(const Params& p, const EmulatorOptions& o, const std:
       navdata.post(te, encode_navdata(c), c.sequence);
       sent = Sent{c.sequence, drone_state_name(c.state, c.demo.control_state)};
     }
-    if (truth_log && nav && clients.client) log_truth(*truth_log, fw, *nav, u_applied, truth, sent, te);
+    if (nav && ((truth_log && clients.client) || o.watch)) {
+      const LogRow r = truth_row(fw, *nav, u_applied, truth, sent, te);
+      if (truth_log && clients.client) truth_log->write(r);
+      if (o.watch) o.watch->row(r);
+    }
     // The newest packet sent this step.
     const std::uint32_t awaited = clients.client ? navdata.deliver(te, nav_sock, *clients.client) : 0;
 

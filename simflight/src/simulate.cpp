@@ -2,11 +2,12 @@
 #include "colibri/simflight/simulate.hpp"
 
 #include <algorithm>
+#include <thread>
 #include <utility>
 
 namespace colibri::simflight {
 
-SimLink::SimLink(sim::Simulator& sim, double end_s) : sim_(sim), end_s_(end_s) {}
+SimLink::SimLink(sim::Simulator& sim, double end_s, bool realtime) : sim_(sim), end_s_(end_s), realtime_(realtime) {}
 
 sim::SimOutput SimLink::step(const Vec4& u, bool hover) {
   sim::SimOutput o = sim_.step(u, hover);
@@ -29,11 +30,19 @@ bool SimLink::receive(flight::LinkInput& in) {
     in.fix = o.fix;
     if (o.frame) in.image = flight::LinkInput::Image{o.frame->t_capture, std::move(o.frame->bgr)};
     in.truth = sim_.truth();
+    pace(o.t);
     return true;
   }
   in = flight::LinkInput{};
   in.t = sim_.time();
   return false;
+}
+
+void SimLink::pace(double t) {
+  if (!realtime_) return;
+  const auto at = [](double s) { return std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(s)); };
+  if (!wall0_) wall0_ = std::chrono::steady_clock::now() - at(t);
+  std::this_thread::sleep_until(*wall0_ + at(t));
 }
 
 void SimLink::send(double /*t*/, const Vec4& u, bool hover) {
@@ -46,6 +55,7 @@ bool SimLink::land(double timeout_s, const std::function<void(const NavSample&, 
   landing_ = true;
   while (sim_.time() < until - 1e-9) {
     const sim::SimOutput o = step(Vec4(0.0, 0.0, sim::kLandingDescent, 0.0), true);
+    if (o.nav) pace(o.t);
     const TruthState truth = sim_.truth();
     if (o.nav && sample) sample(*o.nav, truth);
     if (truth.s(kZ) <= sim::kTouchdownHeight) return true;
@@ -71,7 +81,7 @@ flight::FlightSummary simulate_mission(const Params& p, const missions::Mission&
   s0.s.head<4>() = m.at(0.0).x;
   simulator.reset(s0);
   // A little past the mission's end and its brake: the loop stops itself before.
-  SimLink link(simulator, o.duration_s + o.brake_max_s + 1.0);
+  SimLink link(simulator, o.duration_s + o.brake_max_s + 1.0, so.realtime);
   if (o.safety.box) link.watch(*o.safety.box);
   const flight::FlightSummary sum = flight::fly(link, m, p, o, log);
   if (!landing || sum.end_cause == flight::EndCause::kLinkEnded) return sum;
@@ -80,7 +90,7 @@ flight::FlightSummary simulate_mission(const Params& p, const missions::Mission&
   const double t_land = simulator.time();
   bool first = true;
   landing->landed = link.land(10.0, [&](const NavSample& nav, const TruthState& truth) {
-    if (!log) return;
+    if (!log && !o.watch) return;
     LogRow r;
     r.t = nav.t;
     r.nav = nav;
@@ -89,7 +99,8 @@ flight::FlightSummary simulate_mission(const Params& p, const missions::Mission&
     r.gt = truth.s;
     r.event = truth.s(kZ) <= sim::kTouchdownHeight ? "landed" : first ? "landing" : "";
     first = false;
-    if (!log->last_t() || r.t > *log->last_t()) log->write(r);
+    if (log && (!log->last_t() || r.t > *log->last_t())) log->write(r);
+    if (o.watch) o.watch->row(r);
   });
   landing->duration_s = simulator.time() - t_land;
   landing->touchdown_w = simulator.truth().s.head<2>();

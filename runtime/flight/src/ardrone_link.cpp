@@ -253,7 +253,9 @@ std::optional<FlightEnd> ArdroneLink::take_off(double timeout_s, const SampleSin
     return ok || why.has_value();
   };
   const auto abort = [&] {
-    if (stop_) why = FlightEnd{EndCause::kStopped, "stopped (interrupt or terminate signal) during take-off"};
+    if (emergency_) why = FlightEnd{EndCause::kEmergency, "emergency from the live view during take-off: motors cut"};
+    else if (stop_)
+      why = FlightEnd{EndCause::kStopped, land_asked_ ? "land asked from the live view during take-off" : "stopped (interrupt or terminate signal) during take-off"};
     else if (!o_.lockstep && now() - last_arrival > o_.navdata_land_s)
       why = FlightEnd{EndCause::kLinkLost, "navdata silent for " + format_double(o_.navdata_land_s) + " s during take-off"};
     return why.has_value();
@@ -266,6 +268,15 @@ std::optional<FlightEnd> ArdroneLink::take_off(double timeout_s, const SampleSin
     image_q_.clear();
   }
   return why;
+}
+
+void ArdroneLink::emergency() {
+  if (emergency_.exchange(true)) return;  // the bit toggles the state: sent twice, it would undo itself
+  {
+    std::lock_guard lk(at_mutex_);
+    if (o_.motion) send_commands(at_->ref(false, true));
+  }
+  cv_.notify_all();
 }
 
 bool ArdroneLink::land(double timeout_s, const SampleSink& sink) {
@@ -314,9 +325,10 @@ bool ArdroneLink::receive(LinkInput& in) {
   sync();
   std::unique_lock lk(mutex_);
   for (;;) {
-    if (stop_) return end_with(in, EndCause::kStopped, "stopped (interrupt or terminate signal)");
+    if (emergency_) return end_with(in, EndCause::kEmergency, "emergency from the live view: motors cut");
+    if (stop_) return end_with(in, EndCause::kStopped, land_asked_ ? "land asked from the live view" : "stopped (interrupt or terminate signal)");
     if (stall_land_) return end_with(in, EndCause::kStalled, "control loop stalled for " + format_double(o_.stall_land_s) + " s: land");
-    cv_.wait_for(lk, std::chrono::milliseconds(20), [&] { return !nav_q_.empty() || !image_q_.empty() || stop_.load(); });
+    cv_.wait_for(lk, std::chrono::milliseconds(20), [&] { return !nav_q_.empty() || !image_q_.empty() || stop_.load() || emergency_.load(); });
     const double t = now();
     // Lockstep: a packet goes after the frames it announces (a frame still on its way holds it).
     if (o_.lockstep && image_q_.empty() && !nav_q_.empty() && video_ && nav_q_.front().frames > video_frame_) {
@@ -343,7 +355,7 @@ bool ArdroneLink::receive(LinkInput& in) {
       }
       in.t = n.t;
       in.nav = n.s;
-      in.link = NavLinkInfo{n.sequence, n.arrival, n.state_name};
+      in.link = NavLinkInfo{n.sequence, n.arrival, n.state_name, static_cast<int>(n.battery)};
       delivered_arrival_ = n.arrival;
       in.event = std::move(pending_event_);
       pending_event_.clear();

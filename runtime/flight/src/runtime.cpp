@@ -62,7 +62,8 @@ class VisionWorker {
     NavSample att;
     vision::MarkObservation obs;
   };
-  VisionWorker(const CameraParams& cam, const MarkerParams& mark) : cam_(cam), mark_(mark), thread_([this] { run(); }) {}
+  VisionWorker(const CameraParams& cam, const MarkerParams& mark, vision::ImageWatcher* watch)
+      : cam_(cam), mark_(mark), watch_(watch), thread_([this] { run(); }) {}
   ~VisionWorker() {
     {
       std::lock_guard lk(m_);
@@ -107,12 +108,14 @@ class VisionWorker {
       job_.reset();
       lk.unlock();
       Done d{j.t_capture, j.att, vision::locate_mark(j.bgr, j.att.roll, j.att.pitch, j.yaw, cam_, mark_, j.o, j.window)};
+      if (watch_) watch_->image(j.t_capture, j.bgr, &d.obs);
       lk.lock();
       done_.push_back(std::move(d));
     }
   }
   const CameraParams& cam_;
   const MarkerParams& mark_;
+  vision::ImageWatcher* watch_;
   std::mutex m_;
   std::condition_variable cv_;
   std::optional<Job> job_;
@@ -227,7 +230,7 @@ class Fixes {
  public:
   Fixes(const Params& p, const FlightOptions& o, estimation::Estimator& est, FlightSummary& sum)
       : p_(p), o_(o), est_(est), sum_(sum) {
-    if (o.vision_thread && p.camera && p.marker) worker_.emplace(*p.camera, *p.marker);
+    if (o.vision_thread && p.camera && p.marker) worker_.emplace(*p.camera, *p.marker, o.image_watch);
   }
   // What `in` brings, with the mission's start t0 (link time; none before the first navdata).
   void take(LinkInput& in, const std::optional<double>& t0) {
@@ -242,8 +245,10 @@ class Fixes {
       if (!est_.heading().started()) vo.max_heading_error_rad = 0.0;
       const std::optional<cv::Rect> window = tracking_window(in.image->t_capture, att, yaw);
       if (worker_) worker_->submit(in.image->t_capture, std::move(in.image->bgr), att, yaw, vo, window);
-      else
+      else {
         observed({in.image->t_capture, att, vision::locate_mark(in.image->bgr, att.roll, att.pitch, yaw, *p_.camera, *p_.marker, vo, window)});
+        if (o_.image_watch) o_.image_watch->image(in.image->t_capture, in.image->bgr, &last_obs_);
+      }
     }
     if (worker_)
       for (const VisionWorker::Done& d : worker_->collect()) observed(d);
@@ -270,6 +275,7 @@ class Fixes {
   }
   // An observation of the mark, from the loop or from the vision thread: a fix and a heading.
   void observed(const VisionWorker::Done& d) {
+    if (o_.image_watch && !worker_) last_obs_ = d.obs;
     ++sum_.images;
     if (d.obs.window) ++sum_.windowed;
     if (d.obs.ok && !hidden(d.t_capture)) {
@@ -285,6 +291,7 @@ class Fixes {
   FlightSummary& sum_;
   std::optional<double> t0_;
   std::optional<VisionWorker> worker_;
+  vision::MarkObservation last_obs_;  // the in-loop vision's last, for the image watcher
 };
 
 // The excitation on top of the controller's command, within its limits (a limit reached counts as
@@ -355,8 +362,9 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     }
     add_event(events, in.event);
     // An event without navdata (the link gone silent): logged now, not with a row that may never come.
-    if (!in.nav && !in.event.empty() && log) {
-      log->write_event(in.t, events);
+    if (!in.nav && !in.event.empty() && (log || o.watch)) {
+      if (log) log->write_event(in.t, events);
+      if (o.watch) o.watch->event(in.t, events);
       events.clear();
     }
     fixes.take(in, t0);
@@ -404,7 +412,13 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     if (brake) sum.brake_s = brake->since(nav.t);
     add_event(ev, braked);
     // Brake rows carry no reference: the mission's figures are the mission's (report::mission_rows).
-    if (log) log->write(log_row({nav, c.u, x, brake ? nullptr : &ref.x, fixes.logged, in.truth, ev, in.link}));
+    if (o.watch)
+      o.watch->status({nav.t, tm, est.filter().position_std(), since_fix, hover, in.link ? in.link->battery_percent : -1});
+    if (log || o.watch) {
+      const LogRow row = log_row({nav, c.u, x, brake ? nullptr : &ref.x, fixes.logged, in.truth, ev, in.link});
+      if (log) log->write(row);
+      if (o.watch) o.watch->row(row);
+    }
     if (fixes.logged) ++sum.fixes_logged;
     fixes.logged.reset();
     if (brake) {
@@ -431,6 +445,7 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     add_event(events, in.event);
     add_event(events, "end: " + e.reason);
     if (log && log->last_t()) log->write_event(in.t, events);
+    if (o.watch) o.watch->event(in.t, events);
   }
   summarize(sum, safety, score, est, excite ? &*excite : nullptr);
   return sum;

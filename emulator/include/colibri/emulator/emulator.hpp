@@ -11,7 +11,9 @@
 
 #include "colibri/core/params.hpp"
 #include "colibri/core/types.hpp"
+#include "colibri/core/watch.hpp"
 #include "colibri/missions/mission.hpp"
+#include "colibri/vision/watch.hpp"
 
 namespace colibri::emulator {
 
@@ -63,6 +65,10 @@ struct EmulatorOptions {
   /// rounding), the command applied and the ground truth; for a sample sent, the link group: its
   /// packet's sequence number (what a client's log has too), the emulator's time and the state.
   std::string truth_log;
+  /// The live view (docs/view.md): the same rows as the truth log, every one made, and every
+  /// image sent; none when null.
+  FlightWatcher* watch = nullptr;
+  vision::ImageWatcher* image_watch = nullptr;
   Faults faults;
   /// Pushes (the mission's, docs/missions.md), t in s from the start of the mission: the first
   /// command that is not a hover after take-off.

@@ -2,6 +2,7 @@
 // simulate_mission flies a mission on it (docs/simulator.md).
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -23,7 +24,7 @@ namespace colibri::simflight {
 class SimLink : public flight::Link {
  public:
   /// `sim` must outlive the link; `end_s`: receive() returns false past this time.
-  SimLink(sim::Simulator& sim, double end_s);
+  SimLink(sim::Simulator& sim, double end_s, bool realtime = false);
   bool receive(flight::LinkInput& in) override;
   void send(double t, const Vec4& u, bool hover) override;
   /// The firmware's landing: its descent within its hover, each navdata sample to `sample` (with
@@ -37,12 +38,16 @@ class SimLink : public flight::Link {
  private:
   sim::Simulator& sim_;
   double end_s_;
+  // Real time (a flight watched live): receive() waits until the wall clock catches up.
+  bool realtime_;
+  std::optional<std::chrono::steady_clock::time_point> wall0_;
   Vec4 u_ = Vec4::Zero();
   bool hover_ = false;
   std::optional<flight::Box> box_;
   double outside_m_ = 0.0;
   bool landing_ = false;
   sim::SimOutput step(const Vec4& u, bool hover);
+  void pace(double t);  // s of simulated time: waits for the wall clock (realtime)
 };
 
 /// A mission flown in the bundled simulator: the vehicle placed at rest at X_d(0), the mission's
@@ -58,6 +63,8 @@ struct SimulateOptions {
   /// NoiseRecording; geometric fixes only): what gain tuning's candidates share.
   std::shared_ptr<sim::NoiseRecording> record_noise;
   std::shared_ptr<const sim::NoiseRecording> replay_noise;
+  /// Fly in real time (for the live view) instead of as fast as it computes; the same flight.
+  bool realtime = false;
 };
 /// The landing that follows a simulated flight (truth, world frame).
 struct SimLanding {

@@ -132,6 +132,14 @@ class ArdroneLink : public Link {
 
   /// Ends the flight at the next receive() (safe from a signal handler).
   void stop() { stop_ = true; }
+  /// Cuts the motors at once (AT*REF's emergency bit: the drone falls) and ends the flight at the
+  /// next receive(), or the take-off, with kEmergency. From any thread; once a link.
+  void emergency();
+  /// The live view's Land: stop(), the reason saying who asked.
+  void request_land() {
+    land_asked_ = true;
+    stop_ = true;
+  }
   /// Why receive() returned false (kCompleted and empty while flying).
   FlightEnd end() const override { return end_; }
   ArdroneLinkStats stats() const;
@@ -163,7 +171,7 @@ class ArdroneLink : public Link {
     std::uint32_t frames;  // the last video frame sent before it (lockstep)
     std::string state_name;  // kDroneStates
   };
-  LinkSample sample(const Nav& n, std::string event) const { return {n.s, {n.sequence, n.arrival, n.state_name}, std::move(event)}; }
+  LinkSample sample(const Nav& n, std::string event) const { return {n.s, {n.sequence, n.arrival, n.state_name, static_cast<int>(n.battery)}, std::move(event)}; }
   /// The drone's own reasons to end a flight in packet n (low battery, emergency), `when` appended
   /// to the event ("" in flight, " during take-off"); nothing when it may fly on.
   std::optional<FlightEnd> drone_failsafe(const Nav& n, const std::string& when) const;
@@ -188,7 +196,7 @@ class ArdroneLink : public Link {
   bool video_ = false;             // the video stream is read (set by connect())
   bool video_connected_ = false;   // its connection succeeded
   ArdroneLinkStats stats_;
-  std::atomic<bool> stop_{false}, quit_{false};
+  std::atomic<bool> stop_{false}, quit_{false}, emergency_{false}, land_asked_{false};
   std::atomic<bool> hover_only_{false};
   Vec4 u_ = Vec4::Zero();
   bool hover_ = true;

@@ -16,11 +16,13 @@
 #include "colibri/core/flight_log.hpp"
 #include "colibri/core/params.hpp"
 #include "colibri/core/types.hpp"
+#include "colibri/core/watch.hpp"
 #include "colibri/estimation/estimator.hpp"
 #include "colibri/flight/excitation.hpp"
 #include "colibri/flight/safety.hpp"
 #include "colibri/missions/mission.hpp"
 #include "colibri/vision/marker.hpp"
+#include "colibri/vision/watch.hpp"
 
 namespace colibri::flight {
 
@@ -29,6 +31,7 @@ struct NavLinkInfo {
   std::uint32_t seq = 0;  ///< the packet's sequence number
   double t_rx = 0.0;      ///< s, its arrival, link clock
   std::string state;      ///< the drone's state (kDroneStates)
+  int battery_percent = -1;  ///< the drone's battery; -1: not known
 };
 
 /// Why a flight ended. The command line gives each its own exit status (README).
@@ -133,6 +136,10 @@ struct FlightOptions {
   /// the loop's thread; nothing when empty.
   std::function<void(const LoopGauges&)> gauge;
   double gauge_every_s = 60.0;
+  /// The live view (docs/view.md): every row, event and cycle's margins as they are logged, and
+  /// every image the vision looked at (from the vision's thread when it has one); none when null.
+  FlightWatcher* watch = nullptr;
+  vision::ImageWatcher* image_watch = nullptr;
   void validate() const;  ///< throws InputError naming the bad field
 };
 
