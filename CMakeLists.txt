@@ -37,6 +37,7 @@ add_subdirectory(importers)
 add_subdirectory(rosbags)
 add_subdirectory(calibration)
 add_subdirectory(emulator)
+add_subdirectory(view)
 add_subdirectory(apps)
 
 # What `colibri fly` needs to fly a real drone links neither the simulator, nor the reports (gnuplot),

@@ -12,7 +12,8 @@ PACKAGES=(build-essential cmake ninja-build pkg-config
           libeigen3-dev libceres-dev libnlopt-cxx-dev libopencv-dev libgtest-dev libgmock-dev
           libyaml-cpp-dev libcli11-dev libbenchmark-dev libssl-dev gnuplot-nox
           libavcodec-dev libavutil-dev libswscale-dev libpcap-dev libmatio-dev
-          librosbag-storage-dev python3-rosbag clang libclang-rt-14-dev)
+          librosbag-storage-dev python3-rosbag clang libclang-rt-14-dev
+          libcpp-httplib-dev nlohmann-json3-dev nodejs chromium)
 JOBS=$(nproc)
 
 log() { printf '[run.sh] %s\n' "$*" >&2; }
@@ -28,6 +29,21 @@ install_packages() {
     [ "$(id -u)" -eq 0 ] || sudo="sudo"
     $sudo apt-get update -qq
     DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  fi
+}
+
+# The live view's page dependencies from npm (view/web/package-lock.json): uPlot, which colibri
+# serves from the build tree, and playwright-core, which drives Debian's Chromium in its test.
+install_web() {
+  if ! command -v npm >/dev/null; then
+    local sudo=""
+    [ "$(id -u)" -eq 0 ] || sudo="sudo"
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends npm >/dev/null
+  fi
+  local stamp=view/web/node_modules/.package-lock.json
+  if [ ! -f "$stamp" ] || [ view/web/package-lock.json -nt "$stamp" ]; then
+    log "installing the live view's npm packages (view/web)"
+    npm ci --prefix view/web --no-audit --no-fund >/dev/null
   fi
 }
 
@@ -48,11 +64,13 @@ case "${1:-}" in
   demo)
     shift
     install_packages
+    install_web
     build_release
     exec build/release/apps/colibri demo "$@"
     ;;
   test)
     install_packages
+    install_web
     build_release
     log "running the test suite (Release, warnings as errors)"
     ctest --test-dir build/release --output-on-failure -j "$JOBS"

@@ -23,7 +23,10 @@ target_link_libraries(bench_tuning PRIVATE colibri::tuning colibri::core)
 target_compile_definitions(bench_tuning PRIVATE COLIBRI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 colibri_bench(bench_link bench_link.cpp)
-target_link_libraries(bench_link PRIVATE colibri::flight colibri::emulator colibri::ardrone colibri::missions colibri::core)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(BENCH_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+target_link_libraries(bench_link PRIVATE colibri::flight colibri::view colibri::emulator colibri::ardrone colibri::missions colibri::core
+                      PkgConfig::BENCH_HTTPLIB)
 target_compile_definitions(bench_link PRIVATE COLIBRI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 colibri_bench(bench_import bench_import.cpp)

@@ -1,5 +1,6 @@
 // The AR.Drone link's costs: navdata arrival to AT*PCMD sent through the whole runtime (emulator on
-// loopback, vision on its own thread), and H.264 decoding of the drone's 640x360 stream.
+// loopback, vision on its own thread; with the live view and a page reading it, or without), and
+// H.264 decoding of the drone's 640x360 stream.
 #include <benchmark/benchmark.h>
 
 #include <unistd.h>
@@ -8,8 +9,10 @@
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 #include <thread>
+#include <vector>
 
 #include "colibri/ardrone/pave.hpp"
 #include "colibri/ardrone/video_decoder.hpp"
@@ -17,6 +20,11 @@
 #include "colibri/emulator/emulator.hpp"
 #include "colibri/flight/ardrone_link.hpp"
 #include "colibri/missions/mission.hpp"
+#include "colibri/view/feed.hpp"
+#include "colibri/view/server.hpp"
+
+// After Eigen: <resolv.h>, which cpp-httplib includes, defines _res, a name Eigen uses.
+#include <httplib.h>
 
 namespace {
 
@@ -48,7 +56,26 @@ void BM_NavdataToPcmdLatency(benchmark::State& state) {
       flight::FlightOptions fo;
       fo.duration_s = 20.0;
       fo.vision_thread = true;
+      // view:1: the live view on, and a page reading its updates and its camera all along.
+      view::Feed feed;
+      std::optional<view::ViewServer> server;
+      std::atomic<bool> done{false};
+      std::vector<std::thread> page;
+      if (state.range(1) != 0) {
+        view::ViewOptions vo;
+        vo.port = 0;
+        server.emplace(vo, view::ViewInfo{}, feed);
+        fo.watch = &feed;
+        fo.image_watch = &feed;
+        for (const char* path : {"/events", "/camera.mjpg"})
+          page.emplace_back([&, path] {
+            httplib::Client c("127.0.0.1", server->port());
+            c.Get(path, [&](const char*, std::size_t) { return !done.load(); });
+          });
+      }
       flight::fly(link, *m, p, fo, nullptr);
+      done = true;
+      for (auto& t : page) t.join();
       link.land();
       lat = link.cycle_latencies();
     }
@@ -64,7 +91,14 @@ void BM_NavdataToPcmdLatency(benchmark::State& state) {
   state.counters["p99_us"] = 1e6 * lat.quantile(0.99);
   state.counters["max_us"] = 1e6 * lat.quantile(1.0);
 }
-BENCHMARK(BM_NavdataToPcmdLatency)->ArgName("video")->Arg(1)->Arg(0)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_NavdataToPcmdLatency)
+    ->ArgNames({"video", "view"})
+    ->Args({1, 0})
+    ->Args({0, 0})
+    ->Args({1, 1})
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1)
+    ->UseRealTime();
 
 void BM_DecodeH264Frame640x360(benchmark::State& state) {
   const std::filesystem::path f = std::filesystem::path(COLIBRI_SOURCE_DIR) / "../shared/fixtures/ardrone/video/python-ardrone_tcp5555.capture";

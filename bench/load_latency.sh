@@ -18,7 +18,7 @@ run() {  # run LABEL [command prefix...]: one latency run under load, its counte
   nice -n 19 stress-ng --cpu "$cores" --vm 1 --vm-bytes 256M --timeout 60s --quiet &
   local load=$!
   sleep 2
-  "$@" "$bench" --benchmark_filter='BM_NavdataToPcmdLatency/video:1' --benchmark_format=console 2>/dev/null |
+  "$@" "$bench" --benchmark_filter='BM_NavdataToPcmdLatency/video:1/view:0' --benchmark_format=console 2>/dev/null |
     awk -v l="$label" '/BM_NavdataToPcmdLatency/ { printf "%-28s %s\n", l, $0 }'
   kill "$load" 2>/dev/null || true
   wait "$load" 2>/dev/null || true

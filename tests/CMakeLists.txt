@@ -118,3 +118,21 @@ add_dependencies(test_real_data colibri)
 
 colibri_test(test_calibration test_calibration.cpp)
 target_link_libraries(test_calibration PRIVATE colibri::calibration colibri::importers colibri::sim colibri::core)
+
+# The live view: its server, a page that stops reading, a lockstep flight watched.
+colibri_test(test_view test_view.cpp)
+pkg_check_modules(TEST_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(test_view PRIVATE colibri::view colibri::emulator colibri::ardrone colibri::flight colibri::missions colibri::core
+                      PkgConfig::TEST_HTTPLIB nlohmann_json::nlohmann_json)
+add_dependencies(test_view colibri)
+
+# The live view in Debian's Chromium, headless, driven by playwright-core (tests/browser/view_test.mjs):
+# a rendered circle seen at 10 s, and the Land button landing a lockstep flight over the protocol.
+# Real time, about 30 s; its screenshots stay in test-artifacts/ of the build tree.
+find_program(COLIBRI_NODE node REQUIRED)
+add_test(NAME View.InHeadlessChromiumTheCircleIsSeenAsFlownAndLandLandsAFlight
+         COMMAND ${COLIBRI_NODE} ${PROJECT_SOURCE_DIR}/tests/browser/view_test.mjs $<TARGET_FILE:colibri>
+                 ${CMAKE_BINARY_DIR}/test-artifacts 62554)
+set_tests_properties(View.InHeadlessChromiumTheCircleIsSeenAsFlownAndLandLandsAFlight PROPERTIES
+                     LABELS no-sanitizer TIMEOUT 300 ENVIRONMENT "COLIBRI_NPM_MODULES=${COLIBRI_NPM_MODULES}")

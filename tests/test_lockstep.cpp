@@ -14,6 +14,8 @@
 #include <algorithm>
 #include <atomic>
 #include <vector>
+#include <functional>
+#include <string_view>
 
 #include "colibri/ardrone/navdata.hpp"
 #include "colibri/ardrone/socket.hpp"
@@ -292,6 +294,49 @@ TEST(Lockstep, AFlightEndedByTheDronesStateStillLands) {
   EXPECT_EQ(up.take_off_end->reason, "low battery during take-off: 49 %, under the 50 % a flight lands at");  // 50.1 % less the drain
   EXPECT_TRUE(up.link.land(5.0));
   EXPECT_EQ(drone.finish().landings, 1u);
+}
+
+// What the live view's buttons call, from a watcher of the flight at 2 s of mission time.
+class AtTwoSeconds final : public FlightWatcher {
+ public:
+  explicit AtTwoSeconds(std::function<void()> act) : act_(std::move(act)) {}
+  void row(const LogRow&) override {}
+  void event(double, std::string_view) override {}
+  void status(const CycleStatus& s) override {
+    if (s.mission_s >= 2.0 && calls_++ < 2) act_();  // twice: the second must change nothing
+  }
+
+ private:
+  std::function<void()> act_;
+  int calls_ = 0;
+};
+
+TEST(Lockstep, TheLiveViewsEmergencyCutsTheMotorsOnceAndItsLandLands) {
+  const auto m = missions::builtin("hover");
+  for (const bool emergency : {true, false}) {
+    // GIVEN a lockstep hover whose Emergency (or Land) button is pressed twice at 2 s
+    emulator::EmulatorOptions eo = lockstep_drone(emergency ? 4 : 5, *m);
+    eo.video = false;
+    Drone drone(eo);
+    LockstepLink up(eo);
+    ASSERT_FALSE(up.take_off_end);
+    colibri::testing::TempDir dir;
+    FlightOptions o;
+    o.duration_s = 10.0;
+    AtTwoSeconds press([&] { emergency ? up.link.emergency() : up.link.request_land(); });
+    o.watch = &press;
+    const FlightSummary s = colibri::testing::fly_logged(up.link, *m, o, dir / "f.csv", true);
+    // THEN the flight ends there, for that reason
+    EXPECT_NEAR(s.flown_s, 2.0, 0.05);
+    EXPECT_EQ(s.end_cause, emergency ? EndCause::kEmergency : EndCause::kStopped);
+    EXPECT_EQ(s.end_reason, emergency ? "emergency from the live view: motors cut" : "land asked from the live view");
+    // AND the drone is down: fallen with its motors cut (and still so: the bit went once, a second
+    // would have toggled the emergency off), or landed by its firmware
+    EXPECT_TRUE(up.link.land(5.0));
+    const std::string state = up.link.check(0.2).state;
+    EXPECT_EQ(state, emergency ? "emergency" : "landed");
+    EXPECT_EQ(drone.finish().landings, emergency ? 0u : 1u);
+  }
 }
 
 TEST(Lockstep, AMalformedSyncIsCountedAndTheEmulatorWaitsForAGoodOne) {

@@ -17,7 +17,7 @@ int run(int argc, char** argv) {
   std::vector<std::shared_ptr<void>> groups;  // the options' storage, alive until the callbacks have run
   for (Group g : {add_params_commands, add_log_commands, add_simulate_commands, add_ident_commands, add_tune_commands,
                   add_report_commands, add_emulate_commands, add_fly_commands, add_link_commands, add_import_commands, add_navdata_commands,
-                  add_vision_commands, add_demo_commands})
+                  add_vision_commands, add_demo_commands, add_view_commands})
     groups.push_back(g(app, cmdline));
   try {
     app.parse(argc, argv);

@@ -12,6 +12,7 @@
 #include "colibri/core/error.hpp"
 #include "colibri/emulator/emulator.hpp"
 #include "colibri/missions/mission.hpp"
+#include "view_session.hpp"
 
 namespace colibri::apps {
 namespace {
@@ -20,6 +21,7 @@ struct EmulateCommands {
   std::string cmdline;
   emulator::EmulatorOptions emu;
   std::string emu_params, emu_mission;
+  ViewFlags view;
   bool emu_no_wind = false, emu_no_video = false;
   std::vector<double> emu_silent, emu_freeze;
   CLI::App* emulate = nullptr;
@@ -55,6 +57,7 @@ void EmulateCommands::add(CLI::App& app) {
   emulate->add_option("--navdata-seq-restart", emu.faults.sequence_restart_at_s, "at S s, the numbering starts again from 1 (a reboot)");
   emulate->add_flag("--lockstep", emu.lockstep,
                     "no wall clock: step only when `colibri fly --lockstep` has answered each navdata packet (the same flight on every run)");
+  add_view_options(emulate, view);
   emulate->add_option("--truth", emu.truth_log, "write the emulator's own flight log here: navdata as measured, command applied, ground truth");
   emulate->callback([&] {
     Params p = load_params(emu_params);
@@ -64,6 +67,13 @@ void EmulateCommands::add(CLI::App& app) {
     if (!emu_silent.empty()) emu.faults.navdata_silent_from_s = emu_silent[0], emu.faults.navdata_silent_to_s = emu_silent[1];
     if (!emu_freeze.empty()) emu.faults.video_freeze_from_s = emu_freeze[0], emu.faults.video_freeze_to_s = emu_freeze[1];
     emu.validate();
+    // The drone's side: the truth and the camera it sends; the mission's path when one is named.
+    const auto shown = missions::load(emu_mission.empty() ? "hover" : emu_mission);
+    view::ViewInfo info = mission_view_info("emulate" + (emu_mission.empty() ? std::string() : " " + emu_mission), "emulate", p, *shown,
+                                            emu_mission.empty() ? 0.0 : shown->duration(), std::nullopt, true, emu.video);
+    ViewSession vs(view, std::move(info));
+    emu.watch = vs.feed();
+    emu.image_watch = vs.feed();
     static std::atomic<bool> stop{false};
     std::signal(SIGINT, [](int) { stop = true; });
     std::signal(SIGTERM, [](int) { stop = true; });

@@ -2,6 +2,7 @@
 #include "commands.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -17,6 +18,7 @@
 #include "colibri/flight/gauges.hpp"
 #include "colibri/flight/runtime.hpp"
 #include "colibri/missions/mission.hpp"
+#include "view_session.hpp"
 
 namespace colibri::apps {
 namespace {
@@ -28,6 +30,7 @@ struct FlyCommands {
   flight::FlightOptions real_opt;
   std::vector<double> real_box;
   flight::ExcitationOptions real_ex;
+  ViewFlags view;
   CLI::App* flyc = nullptr;
   void add(CLI::App& app);
   void run();
@@ -50,6 +53,7 @@ void FlyCommands::add(CLI::App& app) {
   flyc->add_option("--hold-gain", real_ex.hold_gain, "excite: the hold's stiffness against the controller's, in (0, 2]")->capture_default_str();
   flyc->add_option("--seed", real_ex.seed, "excite: seed of the excitation (written in the log)")->capture_default_str();
   flyc->add_flag("--lockstep", real_link.lockstep, "against `colibri emulate --lockstep` on 127.0.0.1: the same flight on every run, as fast as it computes");
+  add_view_options(flyc, view);
   flyc->callback([&] { run(); });
 }
 
@@ -90,8 +94,22 @@ void FlyCommands::run() {
     ensure_parent_dir(real_gauges);
     gauges.emplace(real_gauges);
   }
+  // The page first: a port in use is refused before the drone is touched.
+  std::atomic<flight::ArdroneLink*> live{nullptr};  // what the page's buttons act on, once connected
+  view::ViewInfo info = mission_view_info("fly " + mission->name(), "fly", p, *mission, real_opt.duration_s, real_opt.safety.box, false, true);
+  info.link_silence_s = real_link.navdata_land_s;
+  ViewSession vs(view, std::move(info),
+                 view::ViewControls{[&] { if (auto* l = live.load()) l->request_land(); }, [&] { if (auto* l = live.load()) l->emergency(); }});
+  real_opt.watch = vs.feed();
+  real_opt.image_watch = vs.feed();
   static flight::ArdroneLink* active = nullptr;
   flight::ArdroneLink link(real_link);
+  live = &link;
+  // Before the link goes: the buttons then have nothing to act on.
+  struct Unlive {
+    std::atomic<flight::ArdroneLink*>& l;
+    ~Unlive() { l = nullptr; }
+  } unlive{live};
   active = &link;
   warn_if_loaded_without_realtime(link);
   auto on_signal = [](int) {
@@ -118,6 +136,11 @@ void FlyCommands::run() {
     if (watch) flight::add_event(r.event, watch->add(s.nav));
     r.has_u = false;  // the firmware's own climb and descent, not a command
     if (!w.last_t() || r.t > *w.last_t()) w.write(r);
+    if (real_opt.watch) real_opt.watch->row(r);
+  };
+  const auto log_event = [&](double t, const std::string& text) {
+    w.write_event(t, text);
+    if (real_opt.watch) real_opt.watch->event(t, text);
   };
   std::cerr << "fly: taking off; Ctrl-C lands\n";
   std::optional<flight::FlightEnd> end;
@@ -126,7 +149,7 @@ void FlyCommands::run() {
   flight::ArdroneLinkStats ls;  // one reading, for the log and the summary
   try {
     end = link.take_off(15.0, log_sample);
-    if (end) w.write_event(link.now(), "end: " + end->reason);
+    if (end) log_event(link.now(), "end: " + end->reason);
     if (!end) {
       std::cerr << "fly: flying " << mission->name() << " for " << fmt(real_opt.duration_s, 1) << " s; Ctrl-C lands\n";
       link.take_queue_peaks();  // the gauges read the flight's queues, not the take-off's
@@ -136,9 +159,9 @@ void FlyCommands::run() {
     if (real_opt.safety.box && sum.last_position_w) watch.emplace(*real_opt.safety.box, *sum.last_position_w);
     // Navdata silent: the landing cannot be seen, and the drone's own watchdog lands it.
     landed = link.land(end && end->cause == flight::EndCause::kLinkLost ? 3.0 : 10.0, log_sample);
-    if (!landed) w.write_event(link.now(), "landing not confirmed: the drone did not report landed");
+    if (!landed) log_event(link.now(), "landing not confirmed: the drone did not report landed");
     ls = link.stats();
-    w.write_event(link.now(), flight::navdata_counts(ls));  // what the summary says too
+    log_event(link.now(), flight::navdata_counts(ls));  // what the summary says too
     w.close();
     if (gauges) gauges->close();
   } catch (...) {
@@ -157,6 +180,8 @@ void FlyCommands::run() {
             << ls.silence_hovers << " hovers on navdata silence; " << flight::navdata_counts(ls) << "; wrote " << real_out << "\n";
   if (excite) std::cout << excitation_text(sum) << "\n";
   const std::string landing = landed ? "landed" : "landing not confirmed (no navdata)";
+  std::cout.flush();
+  vs.linger();
   if (end) throw CommandExit{exit_status(end->cause), "ended early: " + end->reason + "; " + landing};
   if (!landed) throw CommandExit{kExitNotLanded, "mission flown; " + landing};
   std::cout << "mission flown to its end; landed\n";

@@ -21,6 +21,7 @@
 #include "colibri/sim/replay.hpp"
 #include "colibri/sim/simulator.hpp"
 #include "colibri/simflight/simulate.hpp"
+#include "view_session.hpp"
 
 namespace colibri::apps {
 namespace {
@@ -199,6 +200,7 @@ struct SimulateCommands {
   bool fly_no_wind = false, no_gate = false, no_late = false, no_model = false, no_heading = false, geometric = false;
   std::string delay_comp = "vertical";
   std::vector<double> vision_off, box;
+  ViewFlags view;
   ExciteArgs ex;
   CLI::App* excite = nullptr;
   ReplayArgs rp;
@@ -249,6 +251,7 @@ void SimulateCommands::add_fly(CLI::App& app) {
   simulate->add_flag("--geometric", geometric, "no rendering: the simulator's geometric fixes instead of the marker vision (fast)");
   simulate->add_option("--vision-off", vision_off, "hide the mark from FROM to TO s of mission time")->expected(2)->delimiter(',');
   add_box_option(simulate, box);
+  add_view_options(simulate, view);
   simulate->callback([&] {
     if (!simulate->get_subcommands().empty()) return;
     if (mission_name.empty()) throw InputError("simulate: name a MISSION (hover, waypoints, circle, eight or a file) or a subcommand");
@@ -266,6 +269,11 @@ void SimulateCommands::add_fly(CLI::App& app) {
     fly_opt.vision_off = hidden_window(vision_off);
     fly_opt.safety.box = checked_box(box, *mission, fly_opt.duration_s, "not flown");
     ensure_parent_dir(fly_out);
+    ViewSession vs(view, mission_view_info("simulate " + mission->name(), "simulate", p, *mission, fly_opt.duration_s,
+                                           fly_opt.safety.box, true, fly_sim.render));
+    fly_sim.realtime = vs.on();  // a flight watched is flown as a drone flies it
+    fly_opt.watch = vs.feed();
+    fly_opt.image_watch = vs.feed();
     LogWriter w(fly_out, flight::flight_log_groups());
     simflight::SimLanding landing;
     const auto sum = simflight::simulate_mission(p, *mission, fly_sim, fly_opt, &w, &landing);
@@ -286,6 +294,8 @@ void SimulateCommands::add_fly(CLI::App& app) {
                   << " the box";
       std::cout << "\n";
     }
+    std::cout.flush();
+    vs.linger();
     // An early end says so, with the status `fly` would give.
     if (sum.end_cause != flight::EndCause::kCompleted) throw CommandExit{exit_status(sum.end_cause), "ended early: " + sum.end_reason};
   });

@@ -89,5 +89,6 @@ std::shared_ptr<void> add_import_commands(CLI::App& app, const std::string& cmdl
 std::shared_ptr<void> add_navdata_commands(CLI::App& app, const std::string& cmdline);
 std::shared_ptr<void> add_vision_commands(CLI::App& app, const std::string& cmdline);
 std::shared_ptr<void> add_demo_commands(CLI::App& app, const std::string& cmdline);
+std::shared_ptr<void> add_view_commands(CLI::App& app, const std::string& cmdline);
 
 }  // namespace colibri::apps
