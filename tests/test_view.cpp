@@ -8,8 +8,11 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -187,6 +190,50 @@ TEST(View, TheCommandsRefuseAPortInUseAndAMalformedLogWithExit2) {
   EXPECT_NE(v.err.find("bad.csv:3:"), std::string::npos) << v.err;
   EXPECT_NE(v.err.find("'vx'"), std::string::npos) << v.err;
   EXPECT_EQ(v.err.find("view: http"), std::string::npos) << "served a malformed log: " << v.err;
+}
+
+// A command's page address, from what it printed on stderr (it serves on any free port).
+std::optional<int> served_port(const std::filesystem::path& err) {
+  for (int i = 0; i < 400; ++i) {
+    const std::string text = colibri::testing::read_text(err);
+    const auto at = text.find("view: http://127.0.0.1:");
+    if (at != std::string::npos && text.find('/', at + 23) != std::string::npos) return std::stoi(text.substr(at + 23));
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  return std::nullopt;
+}
+
+TEST(View, ARecordedFlightPlaysBackWithItsVideo) {
+  // GIVEN a simulated flight's log, and the real drone's H.264 stream captured from its port 5555
+  colibri::testing::TempDir dir;
+  const auto video = colibri::testing::fixtures_dir() / "video/python-ardrone_tcp5555.capture";
+  if (colibri::testing::fixtures_dir().empty()) GTEST_SKIP() << "the real capture is not in ../shared/fixtures: skipped";
+  const auto log = dir / "hover.csv";
+  ASSERT_EQ(colibri::testing::run_colibri("simulate hover --geometric --duration 4 --out " + log.string(), dir.path()).status, 0);
+  // WHEN `colibri view` plays it at 4x with the video
+  const auto err = dir / "view.err";
+  const std::string cmd = std::string(COLIBRI_BINARY) + " view " + log.string() + " --video " + video.string() +
+                          " --speed 4 --port 0 --linger 3 >" + (dir / "view.out").string() + " 2>" + err.string() + " &";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const auto port = served_port(err);
+  ASSERT_TRUE(port) << colibri::testing::read_text(err);
+  httplib::Client c("127.0.0.1", *port);
+  // THEN the page gets the log's last row, and the camera the video's pictures
+  const FlightLog fl = read_log(log);
+  const std::string last_t = "\"t\":" + nlohmann::json(fl.rows.back().t).dump();
+  std::string got;
+  c.Get("/events", [&](const char* data, std::size_t n) {
+    got.append(data, n);
+    return got.find(last_t) == std::string::npos;
+  });
+  EXPECT_NE(got.find(last_t), std::string::npos);
+  const auto frame = c.Get("/frame.jpg");
+  ASSERT_TRUE(frame);
+  EXPECT_EQ(frame->status, 200);
+  EXPECT_EQ(frame->get_header_value("Content-Type"), "image/jpeg");
+  EXPECT_GT(frame->body.size(), 5000u);
+  EXPECT_TRUE(nlohmann::json::parse(c.Get("/info")->body)["camera"].get<bool>());
+  EXPECT_TRUE(eventually([&] { return colibri::testing::read_text(err).find("played to the end") != std::string::npos; }));
 }
 
 TEST(View, TheEventsCarryTheRowsAsLogged) {
