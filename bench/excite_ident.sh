@@ -54,7 +54,7 @@ truth_extent() { awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i; next }
 
 n=${#seeds[@]}
 for i in "${!seeds[@]}"; do
-  "$colibri" simulate excite --params "$params" --duration "$duration" --seed "${seeds[$i]}" --out "$work/ol$i.csv" >/dev/null
+  "$colibri" simulate excite --params "$params" --duration "$duration" --seed "${seeds[$i]}" --out "$work/ol$i.csv" >"$work/ol$i.txt"
 done
 for i in "${!seeds[@]}"; do ident_row "$work/ol$i.csv" "$work/ol$(((i + 1) % n)).csv"; done >"$work/ol.rows"
 names="K1 K2 d_vx fit_vx K3 K4 d_vy fit_vy K5 K6 d_z fit_z K7 K8 d_yaw fit_yaw"
@@ -92,6 +92,14 @@ for g in ${GAINS:-0.6}; do
         if (fit) printf "%-8s %10.1f %10.1f %8.1f pt %9.1f pt %9.1f pt\n", nm[i], a, b, b - a, $4, $8;
         else if (dly) printf "%-8s %10.3f %10.3f %6.0f ms %9.0f ms %9.0f ms\n", nm[i], a, b, 1000 * (b - a), 1000 * $4, 1000 * $8;
         else printf "%-8s %10.4f %10.4f %8.1f %% %10.1f %% %10.1f %%\n", nm[i], a, b, 100 * (b - a) / a, 100 * $4 / a, 100 * $8 / b }'
+    # The plant's own z and yaw constants (its first-order loops: exact), which both fits miss the
+    # same way: the air's wander fed back by whichever pilot holds the drone.
+    read -r k5 k6 k7 k8 dz dyaw < <(sed -n 's/^plant z, yaw *K5 \([^ ]*\)  K6 \([^ ]*\)  K7 \([^ ]*\)  K8 \([^,]*\), delays \([^ ]*\) s and \([^ ]*\) s.*/\1 \2 \3 \4 \5 \6/p' "$work/ol0.txt")
+    echo "against the plant's own z and yaw loops (exact): plant, open loop, fly excite, each off the plant"
+    paste "$work/ol.sum" "$work/cl.sum" | awk -v names="$names" -v k="$k5 $k6 $dz 0 $k7 $k8 $dyaw" 'BEGIN { split(names, nm, " "); split(k, kv, " ") }
+      $1 >= 9 && $1 % 4 != 0 { t = kv[$1 - 8]; a = $2; b = $6;
+        if ($1 % 4 == 3) printf "%-8s %8.3f %8.3f %8.3f %6.0f ms %6.0f ms\n", nm[$1], t, a, b, 1000 * (a - t), 1000 * (b - t);
+        else printf "%-8s %8.4f %8.4f %8.4f %7.1f %% %7.1f %%\n", nm[$1], t, a, b, 100 * (a - t) / t, 100 * (b - t) / t }'
     echo "held-out fit % on the open-loop flights, of the open-loop models and of the fly excite models:"
     paste "$work/ol.sum" "$work/x.sum" | awk -v names="$names" 'BEGIN { split(names, nm, " ") }
       $1 % 4 == 0 { printf "%-8s %10.1f %10.1f %8.1f pt\n", nm[$1], $2, $6, $6 - $2 }'

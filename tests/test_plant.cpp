@@ -104,6 +104,27 @@ TEST(ArdronePlant, ClimbAndYawRatesReachTheFirmwareLimits) {
   EXPECT_GT(plant->truth().s(kYDot), 0.5);
 }
 
+TEST(ArdronePlant, ItsVerticalAndYawLoopsAreModel3WithTheConstantsItNames) {
+  // GIVEN the default drone and the K5..K8 and delays it names for identification to find
+  const ArdronePlantParams a = default_sim_params().ardrone;
+  const ExactVerticalYaw k = exact_vertical_yaw(a);
+  EXPECT_NEAR(k.k5, 0.92 / 0.25, 1e-12);  // the paper preset's vz_max over its time constant
+  EXPECT_NEAR(k.k8, 1.0 / 0.52, 1e-12);
+  auto plant = make_ardrone_plant(a, 0.005);
+  TruthState s0;
+  s0.s(kZ) = 1.0;
+  plant->reset(s0);
+  // WHEN it climbs and turns at half command for 1.5 s
+  const double u = 0.5, dt = 0.005;
+  for (int i = 1; i <= 300; ++i) {
+    plant->step(Vec4(0, 0, u, u), Hover{}, Vec2::Zero());
+    const double t = i * dt;
+    // THEN its vertical speed and yaw rate are eq. (2)'s with those constants, after those delays
+    EXPECT_NEAR(plant->truth().s(kZDot), t > k.delay_z_s ? first_order_v(k.k5, k.k6, u, t - k.delay_z_s) : 0.0, 2e-3) << t;
+    EXPECT_NEAR(plant->truth().s(kPsiDot), t > k.delay_yaw_s ? first_order_v(k.k7, k.k8, u, t - k.delay_yaw_s) : 0.0, 2e-3) << t;
+  }
+}
+
 TEST(ArdronePlant, StopsClimbingAtTheAltitudeLimitAndStaysAboveTheGround) {
   const SimParams s = default_sim_params();
   auto plant = make_ardrone_plant(s.ardrone, 0.005);

@@ -18,6 +18,7 @@
 #include "colibri/missions/mission.hpp"
 #include "colibri/sim/camera.hpp"
 #include "colibri/sim/excite.hpp"
+#include "colibri/sim/plant.hpp"
 #include "colibri/sim/replay.hpp"
 #include "colibri/sim/simulator.hpp"
 #include "colibri/simflight/simulate.hpp"
@@ -311,6 +312,12 @@ void SimulateCommands::add_excite() {
       if (excite->count(o) > 0) throw InputError(std::string(o) + ": only with --pilot runtime");
     const auto sum = run_excite(ex);
     std::cout << excite_summary_text(sum, ex.out, ex.plant.c_str());
+    if (sim::parse_plant(ex.plant) == sim::PlantKind::kArdrone) {
+      // What identifying this flight should find on z and yaw (docs/ident.md, "Against the plant").
+      const sim::ExactVerticalYaw k = sim::exact_vertical_yaw(sim::sim_params(load_params(ex.params), "simulate excite").ardrone);
+      std::cout << "plant z, yaw     K5 " << fmt(k.k5, 4) << "  K6 " << fmt(k.k6, 4) << "  K7 " << fmt(k.k7, 4) << "  K8 " << fmt(k.k8, 4)
+                << ", delays " << fmt(k.delay_z_s) << " s and " << fmt(k.delay_yaw_s) << " s (first-order loops: exact)\n";
+    }
   });
 }
 

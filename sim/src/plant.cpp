@@ -267,6 +267,12 @@ std::unique_ptr<Plant> make_linear_plant(const ModelParams& m, double dt, const 
   return std::make_unique<LinearPlant>(m, dt, hover);
 }
 
+ExactVerticalYaw exact_vertical_yaw(const ArdronePlantParams& a) {
+  // zddot = (u_z vz_max - zdot) / tau_z and psiddot = (u_yaw r_max - psidot) / tau_psi (derivative()).
+  return {a.control_vz_max / a.vz_time_constant, 1.0 / a.vz_time_constant, a.control_yaw / a.yaw_rate_time_constant,
+          1.0 / a.yaw_rate_time_constant, a.command_delay + a.vertical_delay, a.command_delay};
+}
+
 std::unique_ptr<Plant> make_ardrone_plant(const ArdronePlantParams& a, double dt) {
   return std::make_unique<ArdronePlant>(a, dt);
 }

@@ -120,6 +120,14 @@ class Plant {
 std::unique_ptr<Plant> make_linear_plant(const ModelParams& m, double dt, const ArdronePlantParams& hover);
 /// The AR.Drone with its firmware loops (docs/simulator.md).
 std::unique_ptr<Plant> make_ardrone_plant(const ArdronePlantParams& a, double dt);
+/// Its vertical-speed and yaw-rate loops are first order behind a transport delay: model (3)'s
+/// K5..K8 and those two delays exactly, what identifying it should find. (The horizontal pair,
+/// through the attitude loop and the drag, has no exact counterpart.)
+struct ExactVerticalYaw {
+  double k5 = 0.0, k6 = 0.0, k7 = 0.0, k8 = 0.0;  ///< 1/s^2, 1/s, 1/s^2, 1/s as in eq. (2)
+  double delay_z_s = 0.0, delay_yaw_s = 0.0;     ///< s
+};
+ExactVerticalYaw exact_vertical_yaw(const ArdronePlantParams& a);
 /// The plant of `kind`: the linear one needs p's `model`; both take their hover from s.ardrone.
 std::unique_ptr<Plant> make_plant(PlantKind kind, const Params& p, const SimParams& s, double dt);
 
