@@ -181,6 +181,12 @@ TEST(View, TheCommandsRefuseAPortInUseAndAMalformedLogWithExit2) {
     EXPECT_NE(r.err.find("127.0.0.1:" + port), std::string::npos) << r.err;
     EXPECT_FALSE(std::filesystem::exists(dir / "c.csv"));
   }
+  // AND a view opened wider than this machine says so
+  const auto wide = colibri::testing::run_colibri("simulate hover --geometric --duration 1 --out " + (dir / "h.csv").string() +
+                                                  " --view 0 --view-host 0.0.0.0 --view-linger 0", dir.path());
+  EXPECT_EQ(wide.status, 0) << wide.err;
+  EXPECT_NE(wide.err.find("warning: listening on 0.0.0.0, not 127.0.0.1 only: anyone who can reach it sees the flight"), std::string::npos)
+      << wide.err;
   // AND `colibri view` of a malformed log exits 2 naming the file, line and column, as `log check` does
   colibri::testing::write_text(dir / "bad.csv", "t,u_vx,u_vy,u_z,u_yaw,vx,vy,z,roll,pitch,yaw\n0,0,0,0,0,0,0,1,0,0,0\n0.005,0,0,0,0,abc,0,1,0,0,0\n");
   const auto v = colibri::testing::run_colibri("view " + (dir / "bad.csv").string() + " --port 0 --linger 0", dir.path());

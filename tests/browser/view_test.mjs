@@ -97,6 +97,8 @@ await check('a rendered circle, seen at 10 s', async () => {
   const errors = [];
   page.on('pageerror', (e) => errors.push(e.message));
   page.on('requestfailed', (r) => { if (!r.url().endsWith('/camera.mjpg')) errors.push(`${r.url()}: failed`); });
+  const asked = [];  // every request the page makes: all must be colibri's own
+  page.on('request', (r) => asked.push(r.url()));
   const log = path.join(work, 'circle.csv');
   const sim = start(['simulate', 'circle', '--duration', '14', '--params', params, '--out', log, '--view', '0', '--view-linger', '3']);
   await page.goto(await sim.url);
@@ -105,6 +107,9 @@ await check('a rendered circle, seen at 10 s', async () => {
   const seen = await page.evaluate(looks);
   await page.screenshot({ path: path.join(artifacts, 'view-simulate-circle.png'), fullPage: true });
   assert.deepEqual(errors, []);  // (before the flight's end closes the streams)
+  const origin = new URL(await sim.url).origin;
+  assert.deepEqual(asked.filter((u) => !u.startsWith(origin + '/') && !u.startsWith('data:')), [], 'requests beyond colibri');
+  assert.ok(asked.some((u) => u.endsWith('/uPlot.iife.min.js')), 'uPlot not loaded from colibri');
   assert.equal(await sim.exited, 0, sim.err);
   // The camera image is there, and is a picture (not a blank).
   assert.equal(seen.camera.w, 640);
