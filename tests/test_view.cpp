@@ -68,6 +68,13 @@ LogRow row_at(double t) {
   return r;
 }
 
+// AddressSanitizer keeps freed memory in quarantine: resident memory then says nothing of leaks.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kAddressSanitizer = true;
+#else
+constexpr bool kAddressSanitizer = false;
+#endif
+
 // Resident memory, kB (Linux).
 long rss_kb() {
   std::ifstream in("/proc/self/status");
@@ -328,7 +335,9 @@ TEST(View, APageThatStopsReadingCostsTheFeedNothingAndIsLetGo) {
   std::cout << "held " << st.history_bytes << " bytes of history; resident memory +" << grown_kb << " kB from 2 s to 6 s; "
             << st.frames << " images encoded\n";
   EXPECT_LT(st.history_bytes, 2u << 20);
-  EXPECT_LT(grown_kb, 8 * 1024);
+  if (!kAddressSanitizer) {
+    EXPECT_LT(grown_kb, 8 * 1024);
+  }
   // AND the browsers were let go
   EXPECT_TRUE(eventually([&] { return server.stats().clients == 0; }));
 }
