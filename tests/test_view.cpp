@@ -328,7 +328,10 @@ TEST(View, APageThatStopsReadingCostsTheFeedNothingAndIsLetGo) {
   EXPECT_EQ(feed.dropped_rows(), 0u);
   EXPECT_TRUE(eventually([&] { return server.stats().rows == 6000u; }));
   const ViewStats st = server.stats();
-  EXPECT_GT(st.frames, 100u);
+  // images at the camera's rate, not the updates': nearly all of the 182 offered (30 a second)
+  if (!kAddressSanitizer) {
+    EXPECT_GT(st.frames, 137u);
+  }
   // AND what it holds for pages is bounded by its 20 s of history, and memory did not grow with
   // what the browsers did not read (6 s of JPEG noise is about 50 MB)
   const long grown_kb = rss_kb() - rss_at_2s;

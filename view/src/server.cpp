@@ -195,27 +195,19 @@ struct ViewServer::Impl {
     publish(j.dump());
   }
 
+  // Every 10 ms an image, when one came (the camera's 30 Hz, not the updates' rate); every
+  // batch_s an update.
   void run_pump() {
     flight::lower_priority();
+    constexpr double kFramePoll_s = 0.01;
     std::vector<Sample> got;
     auto next = std::chrono::steady_clock::now();
-    double last_batch = 0.0;
+    double last_batch = 0.0, last_update = 0.0;
     for (;;) {
-      next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(o.batch_s));
+      next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(kFramePoll_s));
       {
         std::unique_lock lk(m);
         if (cv.wait_until(lk, next, [&] { return quit; })) return;
-      }
-      got.clear();
-      feed.drain(got);
-      const double now_s = steady_now_s();
-      if (!got.empty() || now_s - last_batch > 0.5) {
-        batch(got, now_s);
-        last_batch = now_s;
-      }
-      {
-        std::lock_guard lk(m);
-        st.rows += got.size();
       }
       if (std::optional<Frame> f = feed.take_frame()) {
         auto j = std::make_shared<const std::string>(encode_jpeg(draw_observation(*f)));
@@ -225,6 +217,17 @@ struct ViewServer::Impl {
         ++st.frames;
         cv.notify_all();
       }
+      const double now_s = steady_now_s();
+      if (now_s - last_update < o.batch_s - 1e-3) continue;
+      last_update = now_s;
+      got.clear();
+      feed.drain(got);
+      if (!got.empty() || now_s - last_batch > 0.5) {
+        batch(got, now_s);
+        last_batch = now_s;
+      }
+      std::lock_guard lk(m);
+      st.rows += got.size();
     }
   }
 
