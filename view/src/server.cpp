@@ -90,6 +90,8 @@ std::string phase(const Sample& s, const std::string& last) {
   if (ev.find("landed") != std::string_view::npos) return "landed";
   if (s.has_status) return s.status.hover ? "hovering (safety)" : "flying";
   if (s.nav && !s.has_u) return ev.find("landing") != std::string_view::npos || last == "flying" || last == "landing" ? "landing" : last;
+  // The emulator's rows: the truth alone says whether it is up (its state goes with packets only).
+  if (s.nav && s.has_gt) return s.gt(2) <= 0.02 ? "landed" : "flying";
   return last;
 }
 
