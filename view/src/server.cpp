@@ -366,6 +366,9 @@ ViewServer::ViewServer(const ViewOptions& o, ViewInfo info, Feed& feed, ViewCont
     throw InputError("--view: cannot listen on " + o.host + ":" + std::to_string(o.port) + " (the port is in use, or the address is not this machine's)");
   if (o.port != 0) d.bound_port = o.port;
   d.listener = std::thread([&d] { d.svr.listen_after_bind(); });
+  // Until it listens: cpp-httplib's stop() before then is lost, and the listener would run on
+  // past the destructor's join.
+  for (int i = 0; i < 5000 && !d.svr.is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(1));
   d.pump = std::thread([&d] { d.run_pump(); });
 }
 
