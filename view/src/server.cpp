@@ -233,14 +233,17 @@ struct ViewServer::Impl {
     }
   }
 
-  // A stream's life: counted while open.
-  void opened() {
-    std::lock_guard lk(m);
-    ++st.clients;
-  }
-  void closed() {
-    std::lock_guard lk(m);
-    --st.clients;
+  // A long-lived response (the events, the camera): counted while open, never cached.
+  void stream(httplib::Response& res, const char* type, httplib::ContentProviderWithoutLength provider) {
+    {
+      std::lock_guard lk(m);
+      ++st.clients;
+    }
+    res.set_header("Cache-Control", "no-store");
+    res.set_chunked_content_provider(type, std::move(provider), [this](bool) {
+      std::lock_guard lk(m);
+      --st.clients;
+    });
   }
 
   void routes() {
@@ -265,50 +268,40 @@ struct ViewServer::Impl {
       res.set_content(*j, "image/jpeg");
     });
     svr.Get("/events", [this](const httplib::Request&, httplib::Response& res) {
-      opened();
-      res.set_header("Cache-Control", "no-store");
       auto cursor = std::make_shared<std::uint64_t>(0);
-      res.set_chunked_content_provider(
-          "text/event-stream",
-          [this, cursor](std::size_t, httplib::DataSink& sink) {
-            std::vector<std::shared_ptr<const std::string>> out;
-            {
-              std::unique_lock lk(m);
-              cv.wait_for(lk, std::chrono::seconds(1), [&] { return quit || next_batch > *cursor; });
-              if (quit) return false;
-              for (const auto& [n, b] : batches)
-                if (n >= *cursor) out.push_back(b);
-              *cursor = next_batch;
-            }
-            if (out.empty()) return sink.write(": still here\n\n", 14);
-            for (const auto& b : out) {
-              const std::string msg = "data: " + *b + "\n\n";
-              if (!sink.write(msg.data(), msg.size())) return false;
-            }
-            return true;
-          },
-          [this](bool) { closed(); });
+      stream(res, "text/event-stream", [this, cursor](std::size_t, httplib::DataSink& sink) {
+        std::vector<std::shared_ptr<const std::string>> out;
+        {
+          std::unique_lock lk(m);
+          cv.wait_for(lk, std::chrono::seconds(1), [&] { return quit || next_batch > *cursor; });
+          if (quit) return false;
+          for (const auto& [n, b] : batches)
+            if (n >= *cursor) out.push_back(b);
+          *cursor = next_batch;
+        }
+        if (out.empty()) return sink.write(": still here\n\n", 14);
+        for (const auto& b : out) {
+          const std::string msg = "data: " + *b + "\n\n";
+          if (!sink.write(msg.data(), msg.size())) return false;
+        }
+        return true;
+      });
     });
     svr.Get("/camera.mjpg", [this](const httplib::Request&, httplib::Response& res) {
-      opened();
-      res.set_header("Cache-Control", "no-store");
       auto seen = std::make_shared<std::uint64_t>(0);
-      res.set_chunked_content_provider(
-          "multipart/x-mixed-replace; boundary=colibriframe",
-          [this, seen](std::size_t, httplib::DataSink& sink) {
-            std::shared_ptr<const std::string> j;
-            {
-              std::unique_lock lk(m);
-              cv.wait_for(lk, std::chrono::seconds(1), [&] { return quit || (jpeg && jpeg_seq > *seen); });
-              if (quit) return false;
-              if (!jpeg || jpeg_seq <= *seen) return true;
-              j = jpeg;
-              *seen = jpeg_seq;
-            }
-            const std::string head = "--colibriframe\r\nContent-Type: image/jpeg\r\nContent-Length: " + std::to_string(j->size()) + "\r\n\r\n";
-            return sink.write(head.data(), head.size()) && sink.write(j->data(), j->size()) && sink.write("\r\n", 2);
-          },
-          [this](bool) { closed(); });
+      stream(res, "multipart/x-mixed-replace; boundary=colibriframe", [this, seen](std::size_t, httplib::DataSink& sink) {
+        std::shared_ptr<const std::string> j;
+        {
+          std::unique_lock lk(m);
+          cv.wait_for(lk, std::chrono::seconds(1), [&] { return quit || (jpeg && jpeg_seq > *seen); });
+          if (quit) return false;
+          if (!jpeg || jpeg_seq <= *seen) return true;
+          j = jpeg;
+          *seen = jpeg_seq;
+        }
+        const std::string head = "--colibriframe\r\nContent-Type: image/jpeg\r\nContent-Length: " + std::to_string(j->size()) + "\r\n\r\n";
+        return sink.write(head.data(), head.size()) && sink.write(j->data(), j->size()) && sink.write("\r\n", 2);
+      });
     });
     if (controls.land) {
       svr.Post("/land", [this](const httplib::Request&, httplib::Response& res) {

@@ -246,8 +246,10 @@ class Fixes {
       const std::optional<cv::Rect> window = tracking_window(in.image->t_capture, att, yaw);
       if (worker_) worker_->submit(in.image->t_capture, std::move(in.image->bgr), att, yaw, vo, window);
       else {
-        observed({in.image->t_capture, att, vision::locate_mark(in.image->bgr, att.roll, att.pitch, yaw, *p_.camera, *p_.marker, vo, window)});
-        if (o_.image_watch) o_.image_watch->image(in.image->t_capture, in.image->bgr, &last_obs_);
+        const VisionWorker::Done d{in.image->t_capture, att,
+                                   vision::locate_mark(in.image->bgr, att.roll, att.pitch, yaw, *p_.camera, *p_.marker, vo, window)};
+        observed(d);
+        if (o_.image_watch) o_.image_watch->image(d.t_capture, in.image->bgr, &d.obs);
       }
     }
     if (worker_)
@@ -275,7 +277,6 @@ class Fixes {
   }
   // An observation of the mark, from the loop or from the vision thread: a fix and a heading.
   void observed(const VisionWorker::Done& d) {
-    if (o_.image_watch && !worker_) last_obs_ = d.obs;
     ++sum_.images;
     if (d.obs.window) ++sum_.windowed;
     if (d.obs.ok && !hidden(d.t_capture)) {
@@ -291,7 +292,6 @@ class Fixes {
   FlightSummary& sum_;
   std::optional<double> t0_;
   std::optional<VisionWorker> worker_;
-  vision::MarkObservation last_obs_;  // the in-loop vision's last, for the image watcher
 };
 
 // The excitation on top of the controller's command, within its limits (a limit reached counts as
