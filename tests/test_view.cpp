@@ -203,6 +203,16 @@ TEST(View, TheCommandsRefuseAPortInUseAndAMalformedLogWithExit2) {
   EXPECT_NE(v.err.find("bad.csv:3:"), std::string::npos) << v.err;
   EXPECT_NE(v.err.find("'vx'"), std::string::npos) << v.err;
   EXPECT_EQ(v.err.find("view: http"), std::string::npos) << "served a malformed log: " << v.err;
+  // AND a video that is not a PaVE capture, and a speed out of range, exit 2 naming them
+  ASSERT_EQ(colibri::testing::run_colibri("simulate hover --geometric --duration 1 --out " + (dir / "ok.csv").string(), dir.path()).status, 0);
+  colibri::testing::write_text(dir / "noise.bin", std::string(5000, 'x'));
+  const auto vid = colibri::testing::run_colibri("view " + (dir / "ok.csv").string() + " --video " + (dir / "noise.bin").string() +
+                                                 " --port 0 --linger 0", dir.path());
+  EXPECT_EQ(vid.status, 2);
+  EXPECT_NE(vid.err.find("noise.bin: no PaVE frame"), std::string::npos) << vid.err;
+  const auto fast = colibri::testing::run_colibri("view " + (dir / "ok.csv").string() + " --speed 0 --port 0 --linger 0", dir.path());
+  EXPECT_EQ(fast.status, 2);
+  EXPECT_NE(fast.err.find("--speed"), std::string::npos) << fast.err;
 }
 
 // A command's page address, from what it printed on stderr (it serves on any free port).
