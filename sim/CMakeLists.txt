@@ -3,6 +3,7 @@ add_library(colibri_sim
   src/camera.cpp
   src/chessboard.cpp
   src/excite.cpp
+  src/model_error.cpp
   src/params.cpp
   src/plant.cpp
   src/random.cpp

@@ -26,7 +26,7 @@ colibri_test(test_params test_params.cpp)
 target_link_libraries(test_params PRIVATE colibri::sim colibri::core yaml-cpp)
 add_dependencies(test_params colibri)
 
-colibri_test(test_sim test_plant.cpp test_sensors.cpp test_render.cpp test_excite.cpp)
+colibri_test(test_sim test_plant.cpp test_sensors.cpp test_render.cpp test_excite.cpp test_model_error.cpp)
 target_link_libraries(test_sim PRIVATE colibri::sim colibri::core opencv_imgproc opencv_calib3d)
 
 colibri_test(test_cli test_cli.cpp)

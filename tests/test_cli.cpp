@@ -34,7 +34,7 @@ int lines(const std::string& s) {
 TEST(Cli, HelpAtEveryLevelExitsZero) {
   TempDir dir;
   for (const char* a : {"--help", "params --help", "params defaults --help", "params check --help", "log --help",
-                        "log check --help", "simulate --help", "simulate excite --help", "simulate render --help", "vision --help", "vision marker --help", "vision locate --help", "ident --help", "report --help", "tune --help", "tune filter --help", "tune gains --help",
+                        "log check --help", "simulate --help", "simulate excite --help", "simulate render --help", "vision --help", "vision marker --help", "vision locate --help", "ident --help", "report --help", "tune --help", "tune filter --help", "tune gains --help", "tune robustness --help",
                         "navdata --help", "navdata decode --help", "import --help", "emulate --help", "fly --help", "demo --help"}) {
     const auto r = run(a, dir);
     EXPECT_EQ(r.status, 0) << a;
@@ -365,6 +365,29 @@ TEST(CliTune, FilterTuningWritesTheCalibratedFilterAndItsInnovationsFigures) {
   EXPECT_NE(r.out.find("in 8 candidates, 20 replays"), std::string::npos) << r.out;
 }
 
+TEST(CliTune, RobustnessExitsFourWhenACornerDoesNotHoldAndSaysHowMany) {
+  TempDir dir;
+  const std::filesystem::path src(COLIBRI_SOURCE_DIR);
+  // GIVEN a stiff x loop that still tracks the circle on the model itself
+  std::string yaml = read_text(src / "datasets" / "ardrone_model.yaml");
+  const std::string kp = "  kp: {x: 4,", kd = "  kd: {x: 3.5,";
+  ASSERT_NE(yaml.find(kp), std::string::npos);
+  yaml.replace(yaml.find(kp), kp.size(), "  kp: {x: 7,");
+  yaml.replace(yaml.find(kd), kd.size(), "  kd: {x: 4,");
+  write_text(dir / "stiff.yaml", yaml);
+  const auto r = run("tune robustness --params " + (dir / "stiff.yaml").string() + " --plant linear --duration 12 --model-error 0.1,0.02", dir);
+  // THEN 128 of the corners lose it: exit 4, the last line says so
+  EXPECT_EQ(r.status, 4) << r.out << r.err;
+  EXPECT_NE(r.out.find("worst corner   x "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("UNSTABLE: an RMSE of "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("stable at 384 of 512 corners\n"), std::string::npos) << r.out;
+  // and the default gains hold at every corner: exit 0
+  const auto ok = run("tune robustness --params " + (src / "datasets" / "ardrone_model.yaml").string() +
+                          " --plant linear --duration 12 --model-error 0.1,0.02", dir);
+  EXPECT_EQ(ok.status, 0) << ok.out << ok.err;
+  EXPECT_NE(ok.out.find("stable at 512 of 512 corners\n"), std::string::npos) << ok.out;
+}
+
 TEST(CliTune, BadFilterTuningExitsTwoAndWritesNothing) {
   TempDir dir;
   const std::filesystem::path src(COLIBRI_SOURCE_DIR);
@@ -378,7 +401,11 @@ TEST(CliTune, BadFilterTuningExitsTwoAndWritesNothing) {
                                   "tune filter " + log + " --params " + (dir / "none.yaml").string() + " --out " + out.string(),
                                   "tune gains --params " + params + " --seeds 4-1 --out " + out.string(),
                                   "tune gains --params " + params + " --missions circle,nowhere --out " + out.string(),
-                                  "tune gains --params " + params + " --algorithm LD_MMA --out " + out.string()}) {
+                                  "tune gains --params " + params + " --algorithm LD_MMA --out " + out.string(),
+                                  "tune gains --params " + params + " --model-error 1.5,0.05 --out " + out.string(),
+                                  "tune gains --params " + params + " --model-error 0.2 --out " + out.string(),
+                                  "tune robustness --params " + params + " --model-error 0.2,-0.05",
+                                  "tune robustness --params " + params + " --mission nowhere"}) {
     const auto r = run(args, dir);
     EXPECT_EQ(r.status, 2) << args << ": " << r.err;
     EXPECT_EQ(lines(r.err), 1) << r.err;

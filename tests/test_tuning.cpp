@@ -197,6 +197,82 @@ TEST(GainTuning, LowersTheTrackingCostWithCommonRandomNumbers) {
   }
 }
 
+TEST(GainTuning, EachSeedAfterTheFirstFliesADroneOffTheModel) {
+  const Params p = identified();
+  GainTuningOptions o = short_gain_run();
+  o.missions = {"circle", "eight"};
+  o.seeds = {1, 2, 3};
+  // GIVEN the default model error: every K +-20 %, delays +-50 ms
+  const std::vector<std::string> d = tuning_drones(p, o);
+  ASSERT_EQ(d.size(), 6u);
+  // THEN the first seed of each mission flies the model, the others a corner off it, another
+  // corner for each mission
+  EXPECT_EQ(d[0], "circle, seed 1: nominal");
+  EXPECT_EQ(d[3], "eight, seed 1: nominal");
+  for (std::size_t i : {1u, 2u, 4u, 5u}) EXPECT_NE(d[i].find(": K x"), std::string::npos) << d[i];
+  auto drone = [](const std::string& s) { return s.substr(s.find(':')); };
+  EXPECT_NE(drone(d[1]), drone(d[4]));
+  EXPECT_NE(drone(d[1]), drone(d[2]));
+  // and the flights off the model cost otherwise; the model's flight is the same to the bit
+  o.missions = {"circle"};
+  o.seeds = {1, 2};
+  GainTuningOptions exact = o;
+  exact.model_error_k = exact.model_error_delay_s = 0.0;
+  for (const std::string& s : tuning_drones(p, exact)) EXPECT_NE(s.find(": nominal"), std::string::npos) << s;
+  const std::vector<double> off = tracking_costs(p, o), on = tracking_costs(p, exact);
+  EXPECT_EQ(off[0], on[0]);
+  EXPECT_GT(std::abs(off[1] - on[1]), 0.01 * on[1]);
+  // meta says how far off and how many flights were
+  const auto f = meta_figures(GainTuningResult{}, o);
+  for (const auto& [key, value] : std::vector<std::pair<std::string, double>>{
+           {"model_error_k", 0.2}, {"model_error_delay_s", 0.05}, {"model_error_flights", 1.0}})
+    EXPECT_NE(std::find(f.begin(), f.end(), std::pair<std::string, double>{key, value}), f.end()) << key;
+  // an error that would make a K negative, or a delay error past half a second, is refused
+  o.model_error_k = 0.95;
+  EXPECT_THROW(o.validate(), InputError);
+  o.model_error_k = 0.2;
+  o.model_error_delay_s = 0.6;
+  EXPECT_THROW(o.validate(), InputError);
+}
+
+TEST(GainTuning, RobustnessFliesEveryCornerAndFindsTheGainsThatDoNotHold) {
+  // GIVEN the default gains on the identified model's linear plant, a short circle
+  Params p = identified();
+  RobustnessOptions o;
+  o.plant = "linear";
+  o.duration_s = 12.0;
+  o.k_error = 0.1;
+  o.delay_s = 0.02;
+  // WHEN flown on the model and at every corner of K +-10 %, delays +-20 ms
+  const RobustnessResult r = robustness(p, o);
+  // THEN every flight holds, each corner is the one it names, and the worst is the worst
+  ASSERT_EQ(r.corners.size(), 512u);
+  EXPECT_TRUE(r.nominal.stable) << r.nominal.why;
+  EXPECT_TRUE(r.nominal.error.nominal());
+  EXPECT_EQ(r.unstable, 0u);
+  const Vec8 span = sim::model_error_span(*p.model, 0.1);
+  double largest = 0.0;
+  for (unsigned c = 0; c < 512; ++c) {
+    EXPECT_EQ(r.corners[c].error.k_factor, sim::model_error_corner(span, 0.02, c).k_factor);
+    EXPECT_EQ(r.corners[c].error.delay_s, c >= 256 ? 0.02 : -0.02);
+    largest = std::max(largest, r.corners[c].rmse_xyz());
+  }
+  EXPECT_EQ(r.corners[r.worst].rmse_xyz(), largest);
+  EXPECT_GT(r.worst_ratio(0), 1.05);  // the model's own drone is not the worst one
+  // GIVEN a stiff x loop (kp 7, kd 4) that still tracks on the model itself
+  p.controller->kp(0) = 7.0;
+  p.controller->kd(0) = 4.0;
+  const RobustnessResult s = robustness(p, o);
+  // THEN some corners of the same error lose it, and are named with the error that grew
+  EXPECT_TRUE(s.nominal.stable) << s.nominal.why;
+  EXPECT_GT(s.unstable, 0u);
+  EXPECT_LT(s.unstable, 512u);
+  EXPECT_FALSE(s.corners[s.worst].stable);
+  EXPECT_EQ(s.corners[s.worst].why.rfind("an RMSE of ", 0), 0u) << s.corners[s.worst].why;
+  o.k_error = 1.0;
+  EXPECT_THROW(robustness(p, o), InputError);
+}
+
 TEST(GainTuning, AnAxisNoMissionMovesOrPushesKeepsItsGains) {
   // The circle moves x and y; the house z too; the hover pushes x and y; only the eight turns.
   EXPECT_EQ(tuned_axes({"circle"}, 60.0), (std::array<bool, 4>{true, true, false, false}));

@@ -1,6 +1,7 @@
 // `colibri tune`: tuning with NLopt: the filter over logs, the gains in closed-loop simulation.
 #include "commands.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <csignal>
 #include <filesystem>
@@ -25,8 +26,15 @@ struct TuneCommands {
   CLI::App* tfilter = nullptr;
   std::string gains_params, gains_out, gains_missions = "circle,eight,waypoints", gains_seeds = "1-4";
   tuning::GainTuningOptions tgo;
+  std::vector<double> gains_model_error{0.2, 0.05};
+  bool gains_exact_model = false;
   CLI::App* tgains = nullptr;
+  std::string robust_params;
+  std::vector<double> robust_model_error{0.2, 0.05};
+  tuning::RobustnessOptions tro;
+  CLI::App* trobust = nullptr;
   void add(CLI::App& app);
+  void add_robustness();
 };
 
 void TuneCommands::add(CLI::App& app) {
@@ -101,7 +109,15 @@ void TuneCommands::add(CLI::App& app) {
   tgains->add_option("--algorithm", tgo.algorithm, "NLopt derivative-free algorithm (LN_* local, GN_* global)")->capture_default_str();
   tgains->add_option("--max-evals", tgo.max_evaluations, "largest number of candidates")->capture_default_str();
   tgains->add_option("--duration", tgo.duration_s, "s flown per mission and seed")->capture_default_str();
+  tgains->add_option("--model-error", gains_model_error,
+                     "K,DELAY: each seed after the first flies a drone off the model, every K by +-K (relative) and every delay by +-DELAY s")
+      ->expected(2)
+      ->delimiter(',')
+      ->capture_default_str();
+  tgains->add_flag("--exact-model", gains_exact_model, "every flight flies the model itself (no model error)");
   tgains->callback([&] {
+    tgo.model_error_k = gains_exact_model ? 0.0 : gains_model_error[0];
+    tgo.model_error_delay_s = gains_exact_model ? 0.0 : gains_model_error[1];
     tgo.missions.clear();
     std::stringstream ms(gains_missions);
     for (std::string m; std::getline(ms, m, ',');)
@@ -114,6 +130,8 @@ void TuneCommands::add(CLI::App& app) {
     static std::atomic<bool> stop{false};
     tgo.stop = &stop;
     std::signal(SIGINT, [](int) { stop = true; });
+    if (tgo.model_error_k > 0.0 || tgo.model_error_delay_s > 0.0)
+      for (const std::string& d : tuning::tuning_drones(p, tgo)) std::cerr << "tune gains: flies " << d << "\n";
     const auto r = tuning::tune_gains(p, tgo, [](const tuning::GainTuningProgress& pr) {
       std::cerr << "\rtune gains: " << pr.evaluations << "/" << pr.max_evaluations << " candidates, best " << fmt(pr.best, 5)
                 << ", " << fmt(pr.elapsed_s, 0) << " s elapsed, about " << fmt(pr.remaining_s, 0) << " s left   " << std::flush;
@@ -141,6 +159,45 @@ void TuneCommands::add(CLI::App& app) {
               << fmt(r.tuned.kp(1), 2) << ", " << fmt(r.tuned.kp(2), 2) << ", " << fmt(r.tuned.kp(3), 2) << "; kd "
               << fmt(r.tuned.kd(0), 2) << ", " << fmt(r.tuned.kd(1), 2) << ", " << fmt(r.tuned.kd(2), 2) << ", "
               << fmt(r.tuned.kd(3), 2) << "; wrote " << gains_out << "\n";
+  });
+  add_robustness();
+}
+
+void TuneCommands::add_robustness() {
+  trobust = tune->add_subcommand("robustness", "Fly the gains of a parameter file on a drone off its model: every corner of K and delays");
+  trobust->add_option("--params", robust_params, "parameter file (model and controller sections)")->required();
+  trobust->add_option("--mission", tro.mission, "builtin or mission file")->capture_default_str();
+  trobust->add_option("--seed", tro.seed, "seed of the flights' noise (the same for every corner)")->capture_default_str();
+  trobust->add_option("--plant", tro.plant, "linear (the model in --params) or ardrone")->capture_default_str();
+  trobust->add_option("--model-error", robust_model_error, "K,DELAY: the corners, every K at 1 +- K and every delay +- DELAY s")
+      ->expected(2)
+      ->delimiter(',')
+      ->capture_default_str();
+  trobust->add_option("--duration", tro.duration_s, "s flown per corner")->capture_default_str();
+  trobust->add_option("--stable-rmse", tro.stable_rmse_m, "m: a flight whose x, y or z RMSE reaches this is unstable")->capture_default_str();
+  trobust->callback([&] {
+    tro.k_error = robust_model_error[0];
+    tro.delay_s = robust_model_error[1];
+    tro.validate();
+    const Params p = read_all_params(robust_params);
+    const tuning::RobustnessResult r = tuning::robustness(p, tro);
+    auto row = [](const std::string& name, const tuning::RobustnessFlight& f) {
+      std::cout << name << "  x " << fmt(f.rmse(0), 4) << "  y " << fmt(f.rmse(1), 4) << "  z " << fmt(f.rmse(2), 4) << " m  yaw "
+                << fmt(f.rmse(3), 4) << " rad" << (f.stable ? "" : "  UNSTABLE: " + f.why) << "\n";
+    };
+    std::cout << tro.mission << ", seed " << tro.seed << ", " << tro.plant << " plant, " << fmt(tro.duration_s, 0)
+              << " s: RMSE reference - truth after " << fmt(tro.settle_s, 0) << " s\n";
+    row("nominal      ", r.nominal);
+    const tuning::RobustnessFlight& w = r.corners[r.worst];
+    row("worst corner ", w);
+    std::cout << "worst corner is " << w.error.describe() << "\n";
+    std::cout << "largest over the 512 corners, against nominal: x " << fmt(r.worst_ratio(0), 2) << "x  y " << fmt(r.worst_ratio(1), 2)
+              << "x  z " << fmt(r.worst_ratio(2), 2) << "x  yaw " << fmt(r.worst_ratio(3), 2) << "x; worst x+y+z "
+              << fmt(w.rmse_xyz() / std::max(1e-12, r.nominal.rmse_xyz()), 2) << "x\n";
+    const std::string stable = "stable at " + std::to_string(r.corners.size() - r.unstable) + " of " + std::to_string(r.corners.size()) +
+                               " corners" + (r.nominal.stable ? "" : ", unstable on the model itself");
+    if (r.unstable > 0 || !r.nominal.stable) throw CommandExit{kExitUnstable, stable};
+    std::cout << stable << "\n";
   });
 }
 

@@ -68,6 +68,11 @@ flight::FlightSummary simulate_mission(const Params& p, const missions::Mission&
   o.validate();
   sim::SimParams sp = sim::sim_params(p, "simulate");
   sp.pushes = missions::push_schedule(m, sp.pushes);
+  Params plant_p = p;  // what the plant flies; the runtime below flies p
+  if (!so.model_error.nominal()) {
+    if (p.model) plant_p.model = sim::with_model_error(*p.model, so.model_error);
+    sp.ardrone = sim::with_model_error(sp.ardrone, so.model_error);
+  }
   sim::SimOptions opt;
   opt.plant = sim::parse_plant(so.plant);
   opt.seed = so.seed;
@@ -76,7 +81,7 @@ flight::FlightSummary simulate_mission(const Params& p, const missions::Mission&
   opt.geometric_fixes = !so.render;
   opt.record_noise = so.record_noise;
   opt.replay_noise = so.replay_noise;
-  sim::Simulator simulator(p, sp, opt);
+  sim::Simulator simulator(plant_p, sp, opt);
   TruthState s0;
   s0.s.head<4>() = m.at(0.0).x;
   simulator.reset(s0);

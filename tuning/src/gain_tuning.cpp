@@ -15,6 +15,7 @@
 #include "colibri/flight/runtime.hpp"
 #include "colibri/simflight/simulate.hpp"
 #include "colibri/missions/mission.hpp"
+#include "colibri/sim/model_error.hpp"
 #include "colibri/sim/plant.hpp"
 #include "colibri/sim/random.hpp"
 #include "nlopt_search.hpp"
@@ -29,6 +30,10 @@ void GainTuningOptions::validate() const {
   if (max_evaluations < 1) throw InputError("tune gains: --max-evals must be >= 1");
   if (restarts < 0) throw InputError("tune gains: restarts must be >= 0");
   if (!(duration_s > settle_s) || !(settle_s >= 0)) throw InputError("tune gains: the flights must last longer than the settling time");
+  if (!(model_error_k >= 0.0 && model_error_k <= sim::kModelErrorSpanMax))
+    throw InputError("tune gains: --model-error: the K error must be in [0, " + format_double(sim::kModelErrorSpanMax) + "]");
+  if (!(model_error_delay_s >= 0.0 && model_error_delay_s <= 0.5))
+    throw InputError("tune gains: --model-error: the delay error must be in [0, 0.5] s");
 }
 
 namespace {
@@ -40,6 +45,7 @@ struct Job {
   // ones (common random numbers are the same numbers: no need to draw them again). Each job is
   // flown by one thread at a time, and fly_jobs joins its threads before the next candidate.
   std::shared_ptr<sim::NoiseRecording> noise;
+  sim::ModelError error;  // the drone flown, against the model the runtime flies
 };
 
 // What one flight scored (reference minus truth, after the settling time).
@@ -47,6 +53,7 @@ struct FlightTerms {
   Vec4 rmse = Vec4::Zero(), max = Vec4::Zero();
   double saturated = 0.0;  // share of the cycles with a saturated command
   bool ok = false;         // false: nothing scored, or the flight diverged
+  std::string ended_early;  // the flight's end_reason when it did not fly the whole mission
 };
 
 // A tuning flight's simulator: the chosen plant and seed, geometric fixes (no rendering).
@@ -60,6 +67,7 @@ simflight::SimulateOptions tuning_sim(const GainTuningOptions& o, std::uint64_t 
 
 FlightTerms fly_job(const Params& p, const Job& j, const GainTuningOptions& o) {
   simflight::SimulateOptions so = tuning_sim(o, j.seed);
+  so.model_error = j.error;
   if (j.noise && j.noise->complete)
     so.replay_noise = j.noise;
   else
@@ -70,6 +78,7 @@ FlightTerms fly_job(const Params& p, const Job& j, const GainTuningOptions& o) {
   const flight::FlightSummary s = simflight::simulate_mission(p, *j.mission, so, fo, nullptr);
   if (so.record_noise) so.record_noise->complete = true;
   FlightTerms t;
+  if (s.end_cause != flight::EndCause::kCompleted) t.ended_early = s.end_reason;
   if (s.scored_cycles == 0) return t;
   t.rmse = s.tracking_rmse;
   t.max = s.tracking_max;
@@ -149,7 +158,17 @@ Flights make_flights(const Params& p, const GainTuningOptions& o) {
       throw InputError("mission " + m->name() + " saturates the drone from its first second (" +
                        std::to_string(100 * s.scored_saturated / s.scored_cycles) +
                        " % of the cycles at a command limit): slow it down or start it where the drone is");
-    for (std::uint64_t seed : o.seeds) f.jobs.push_back({m.get(), seed, std::make_shared<sim::NoiseRecording>()});
+    // The first seed flies the model itself; the others a drone off it, the same for every
+    // candidate, and another for each mission (three missions of four seeds: nine corners).
+    const Vec8 span = p.model ? sim::model_error_span(*p.model, o.model_error_k) : Vec8::Constant(o.model_error_k);
+    const bool off = o.model_error_k > 0.0 || o.model_error_delay_s > 0.0;
+    const auto mission_index = static_cast<std::uint64_t>(&m - f.missions.data());
+    for (std::size_t i = 0; i < o.seeds.size(); ++i) {
+      const std::uint64_t seed = o.seeds[i];
+      const std::uint64_t draw_seed = seed + 0x9e3779b97f4a7c15ull * mission_index;
+      f.jobs.push_back({m.get(), seed, std::make_shared<sim::NoiseRecording>(),
+                        i > 0 && off ? sim::model_error_draw(span, o.model_error_delay_s, draw_seed) : sim::ModelError{}});
+    }
   }
   return f;
 }
@@ -166,6 +185,15 @@ ControllerParams gains_from(const ControllerParams& base, const std::vector<doub
 }
 
 }  // namespace
+
+std::vector<std::string> tuning_drones(const Params& p, const GainTuningOptions& o) {
+  o.validate();
+  require_section(p.model, p, "model", "tune gains");
+  const Flights f = make_flights(p, o);
+  std::vector<std::string> out;
+  for (const Job& j : f.jobs) out.push_back(j.mission->name() + ", seed " + std::to_string(j.seed) + ": " + j.error.describe());
+  return out;
+}
 
 std::vector<double> tracking_costs(const Params& p, const GainTuningOptions& o) {
   o.validate();
@@ -297,11 +325,67 @@ GainTuningResult tune_gains(const Params& p, const GainTuningOptions& o, const s
   return res;
 }
 
+void RobustnessOptions::validate() const {
+  sim::parse_plant(plant);
+  if (!(k_error >= 0.0 && k_error <= sim::kModelErrorSpanMax))
+    throw InputError("tune robustness: --model-error: the K error must be in [0, " + format_double(sim::kModelErrorSpanMax) + "]");
+  if (!(delay_s >= 0.0 && delay_s <= 0.5)) throw InputError("tune robustness: --model-error: the delay error must be in [0, 0.5] s");
+  if (!(duration_s > settle_s) || !(settle_s >= 0)) throw InputError("tune robustness: the flight must last longer than the settling time");
+  if (!(stable_rmse_m > 0.0)) throw InputError("tune robustness: --stable-rmse must be > 0");
+}
+
+RobustnessResult robustness(const Params& p, const RobustnessOptions& o) {
+  o.validate();
+  const ModelParams& model = require_section(p.model, p, "model", "tune robustness");
+  require_section(p.controller, p, "controller", "tune robustness");
+  const std::unique_ptr<missions::Mission> mission = missions::load(o.mission);
+  const Vec8 span = sim::model_error_span(model, o.k_error);
+  std::vector<sim::ModelError> errors{sim::ModelError{}};
+  for (unsigned c = 0; c < 512; ++c) errors.push_back(sim::model_error_corner(span, o.delay_s, c));
+  // Every corner is a job of fly_jobs: the mission on the same seed, another drone each.
+  GainTuningOptions go;
+  go.plant = o.plant;
+  go.duration_s = o.duration_s;
+  go.settle_s = o.settle_s;
+  go.threads = o.threads;
+  std::vector<Job> jobs;
+  for (const sim::ModelError& e : errors) jobs.push_back({mission.get(), o.seed, nullptr, e});
+  const std::vector<FlightTerms> terms = fly_jobs(p, jobs, go);
+  std::vector<RobustnessFlight> flights(errors.size());
+  for (std::size_t i = 0; i < flights.size(); ++i) {
+    RobustnessFlight& f = flights[i];
+    f.error = errors[i];
+    f.rmse = terms[i].rmse;
+    if (!terms[i].ended_early.empty()) f.why = "ended early: " + terms[i].ended_early;
+    else if (!terms[i].ok) f.why = "nothing scored";
+    else if (f.rmse.head<3>().maxCoeff() >= o.stable_rmse_m) f.why = "an RMSE of " + format_fixed(f.rmse.head<3>().maxCoeff(), 3) + " m";
+    f.stable = f.why.empty();
+  }
+  RobustnessResult r;
+  r.nominal = flights.front();
+  r.corners.assign(flights.begin() + 1, flights.end());
+  auto worse = [](const RobustnessFlight& a, const RobustnessFlight& b) {  // a worse than b
+    if (a.stable != b.stable) return !a.stable;
+    return a.rmse_xyz() > b.rmse_xyz();
+  };
+  for (std::size_t i = 0; i < r.corners.size(); ++i) {
+    const RobustnessFlight& c = r.corners[i];
+    if (!c.stable) ++r.unstable;
+    if (worse(c, r.corners[r.worst])) r.worst = i;
+    r.worst_ratio = r.worst_ratio.cwiseMax(c.rmse.cwiseQuotient(r.nominal.rmse.cwiseMax(1e-12)));
+  }
+  return r;
+}
+
 std::vector<std::pair<std::string, double>> meta_figures(const GainTuningResult& r, const GainTuningOptions& o) {
   auto f = tuning_figures(r.evaluations, r.cost_before, r.cost_after);
   f.emplace_back("absolute_cost_before", r.absolute_before);
   f.emplace_back("absolute_cost_after", r.absolute_after);
   for (std::size_t i = 0; i < o.seeds.size(); ++i) f.emplace_back("seed_" + std::to_string(i + 1), static_cast<double>(o.seeds[i]));
+  f.emplace_back("model_error_k", o.model_error_k);
+  f.emplace_back("model_error_delay_s", o.model_error_delay_s);
+  const bool off = o.model_error_k > 0.0 || o.model_error_delay_s > 0.0;
+  f.emplace_back("model_error_flights", off ? static_cast<double>(o.missions.size() * (o.seeds.size() - 1)) : 0.0);
   f.emplace_back("bound_kp_min", kKpMin);
   f.emplace_back("bound_kp_max", kKpMax);
   f.emplace_back("bound_kd_min", kKdMin);

@@ -8,6 +8,7 @@ namespace colibri::apps {
 /// Exit statuses beyond 0 (success), 1 (failure) and 2 (bad usage or input); README's table.
 enum ExitStatus : int {
   kExitRefused = 3,        ///< ident: the data cannot support a model worth writing (--force writes it)
+  kExitUnstable = 4,       ///< tune robustness: the gains flew unstably at some corner
   kExitStopped = 10,       ///< fly: Ctrl-C or SIGTERM; landed
   kExitBox = 11,           ///< fly: the estimate left the box
   kExitEstimateLost = 12,  ///< fly: the estimate stayed lost

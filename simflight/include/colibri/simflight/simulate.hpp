@@ -13,6 +13,7 @@
 #include "colibri/core/params.hpp"
 #include "colibri/flight/runtime.hpp"
 #include "colibri/missions/mission.hpp"
+#include "colibri/sim/model_error.hpp"
 #include "colibri/sim/random.hpp"
 #include "colibri/sim/simulator.hpp"
 
@@ -65,6 +66,8 @@ struct SimulateOptions {
   std::shared_ptr<const sim::NoiseRecording> replay_noise;
   /// Fly in real time (for the live view) instead of as fast as it computes; the same flight.
   bool realtime = false;
+  /// The drone flown is this far off the model (its plant only; the runtime keeps p's model).
+  sim::ModelError model_error;
 };
 /// The landing that follows a simulated flight (truth, world frame).
 struct SimLanding {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "colibri/core/params.hpp"
+#include "colibri/sim/model_error.hpp"
 
 namespace colibri::tuning {
 
@@ -32,10 +33,19 @@ struct GainTuningOptions {
   /// step's errors are ten times a circle's, and z's a tenth of x's: in absolute terms the
   /// horizontal steps would decide every gain). Off: the absolute cost.
   bool relative = true;
+  /// Model error: each seed after the first flies a drone off the model, at a corner of K_i (1 +-
+  /// span_i) and delays +- model_error_delay_s drawn from the seed (sim::model_error_draw; span_i
+  /// is model_error_k, or three of model.sigma where larger). Both 0: every flight the model.
+  double model_error_k = 0.2;
+  double model_error_delay_s = 0.05;   ///< s
   int threads = 0;                      ///< 0: every core
   const std::atomic<bool>* stop = nullptr;  ///< set (from a signal handler) to stop with the best so far
   void validate() const;                ///< throws InputError naming the bad field
 };
+
+/// The drone each flight of o flies: missions in order, the seeds within each, as "circle, seed 2:
+/// K x1.20 ..., delays -0.050 s" (sim::ModelError::describe).
+std::vector<std::string> tuning_drones(const Params& p, const GainTuningOptions& o);
 
 struct GainTuningProgress {
   int evaluations = 0, max_evaluations = 0;
@@ -68,7 +78,8 @@ inline constexpr const char* kGainAxisNames[4] = {"x", "y", "z", "yaw"};
 inline constexpr double kKpMin = 0.2, kKpMax = 30.0, kKdMin = 0.2, kKdMax = 20.0;
 
 /// What a tuned file's `meta` records: candidates, the objective before and after (relative and
-/// absolute), the seeds flown, the bounds and which axes were tuned (1) or kept (0).
+/// absolute), the seeds flown, the model error and how many flights flew a drone off the model,
+/// the bounds and which axes were tuned (1) or kept (0).
 std::vector<std::pair<std::string, double>> meta_figures(const GainTuningResult& r, const GainTuningOptions& o);
 
 /// The absolute cost: mean over missions and seeds of sum RMSE(x, y, z) + w_yaw RMSE(yaw) + w_max
@@ -83,5 +94,41 @@ std::vector<double> tracking_costs(const Params& p, const GainTuningOptions& o);
 
 GainTuningResult tune_gains(const Params& p, const GainTuningOptions& o,
                             const std::function<void(const GainTuningProgress&)>& progress = {});
+
+/// `colibri tune robustness`: one mission flown by the runtime with p's model and gains on the
+/// model itself and on every corner of K_i (1 +- span_i), delays +- delay_s (docs/tuning.md).
+struct RobustnessOptions {
+  std::string mission = "circle";
+  std::uint64_t seed = 1;
+  std::string plant = "ardrone";  ///< linear | ardrone
+  double k_error = 0.2;           ///< span of every K (model.sigma's three where larger)
+  double delay_s = 0.05;          ///< s
+  double duration_s = 60.0;       ///< s
+  double settle_s = 5.0;          ///< s left out of the errors
+  /// A flight is stable when it flies the whole mission with x, y and z RMSE under this (m).
+  double stable_rmse_m = 0.25;
+  int threads = 0;                ///< 0: every core
+  void validate() const;          ///< throws InputError naming the bad field
+};
+
+struct RobustnessFlight {
+  sim::ModelError error;
+  Vec4 rmse = Vec4::Zero();  ///< reference minus truth after settle_s: x, y, z (m), yaw (rad)
+  bool stable = false;
+  std::string why;           ///< when not stable: the flight's end, or the error that grew
+  /// sum of x, y, z RMSE (m): what the worst corner is chosen by.
+  double rmse_xyz() const { return rmse.head<3>().sum(); }
+};
+
+struct RobustnessResult {
+  RobustnessFlight nominal;
+  std::vector<RobustnessFlight> corners;  ///< the 512, in sim::model_error_corner's order
+  std::size_t worst = 0;                  ///< the corner of the largest rmse_xyz (an unstable one first)
+  std::size_t unstable = 0;
+  /// Per axis x, y, z, yaw: the largest RMSE over the corners over the nominal's.
+  Vec4 worst_ratio = Vec4::Zero();
+};
+
+RobustnessResult robustness(const Params& p, const RobustnessOptions& o);
 
 }  // namespace colibri::tuning
