@@ -20,6 +20,7 @@
 #include "colibri/flight/runtime.hpp"
 #include "colibri/simflight/simulate.hpp"
 #include "colibri/missions/mission.hpp"
+#include "colibri/sim/params.hpp"
 #include "colibri/sim/random.hpp"
 #include "test_helpers.hpp"
 
@@ -110,6 +111,47 @@ TEST(Flight, HoverIsBackWithinATenthOfAMetreFourSecondsAfterEachPush) {
       EXPECT_GT(furthest, 0.1) << "seed " << seed << ": the push at " << p.t << " s did not move it out of the 0.1 m ball";
       ASSERT_GE(back, 0.0) << "seed " << seed << ": never back after the push at " << p.t << " s";
       EXPECT_LE(back - p.t, 4.0) << "seed " << seed << ", push at " << p.t << " s";
+    }
+  }
+}
+
+// The controller has no estimate of the wind: a step of its mean leaves the drag's offset (y_b's
+// drag is twice x_b's: 0.04-0.08 m along y against 0.01-0.03 m along x), and on top of it the gusts'
+// wander, 0.06-0.12 m in still mean air. So the hold is within 0.14 m, not the 0.1 m a
+// disturbance-cancelling controller is to reach (docs/runtime.md).
+TEST(Flight, AHoverHoldsWithinFourteenCentimetresThreeSecondsAfterAWindStep) {
+  // GIVEN a hold at (0, 0, 1.2) m and the wind's mean stepping by 0.5 m/s along x at 10 s, then
+  // along -y at 25 s (the gusts on as well)
+  TempDir dir;
+  colibri::testing::write_text(dir / "hold.yaml", "duration: 40\nsinusoids:\n  z: {offset: 1.2}\n");
+  Params p = identified();
+  sim::SimParams sp = sim::sim_params(p, "test");
+  sp.wind.steps = {{10.0, Vec2(0.5, 0.0)}, {25.0, Vec2(0.0, -0.5)}};
+  sim::set_sim_params(p, sp);
+  const auto m = missions::load((dir / "hold.yaml").string());
+  for (std::uint64_t seed = 1; seed <= 5; ++seed) {
+    const auto path = dir / ("hold" + std::to_string(seed) + ".csv");
+    LogWriter w(path, flight_log_groups());
+    SimulateOptions so;
+    so.seed = seed;
+    FlightOptions o;
+    o.duration_s = m->duration();
+    simulate_mission(p, *m, so, o, &w);
+    w.close();
+    const FlightLog log = read_log(path);
+    for (const double t_step : {10.0, 25.0}) {
+      // THEN from 3 s after each step to the next, the drone is within 0.14 m of the hold, and
+      // the wind is felt: on average it sits downwind of the hold along the step
+      double furthest = 0.0, downwind = 0.0;
+      int n = 0;
+      for (const LogRow& r : log.rows) {
+        if (r.t < t_step + 3.0 || r.t >= t_step + 12.0) continue;
+        furthest = std::max(furthest, distance_to(r, m->at(r.t).x));
+        downwind += t_step == 10.0 ? r.gt(kX) : -r.gt(kY);
+        ++n;
+      }
+      EXPECT_LE(furthest, 0.14) << "seed " << seed << ", wind step at " << t_step << " s";
+      EXPECT_GT(downwind / n, 0.005) << "seed " << seed << ", wind step at " << t_step << " s";
     }
   }
 }

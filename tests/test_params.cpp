@@ -120,6 +120,7 @@ TEST(Params, DefaultsRoundTripExactly) {
   p.meta.warnings = {"written with --force: the z fit on the training logs is -196 %", "a: b"};
   sim::SimParams s = sim::default_sim_params();
   s.pushes.push_back(Push{12.5, Vec3(0.5, 0, 0)});
+  s.wind.steps = {{10.0, Vec2(0.5, 0.0)}, {25.5, Vec2(0.0, -0.25)}};
   s.camera.occluder_w = {Vec3(1, -0.2, 0.8), Vec3(1, 0.2, 0.8), Vec3(1, 0.2, 1.4), Vec3(1, -0.2, 1.4)};
   sim::set_sim_params(p, s);
   const std::string text = emit_params(p);
@@ -136,6 +137,28 @@ TEST(Params, DefaultsRoundTripExactly) {
   ASSERT_EQ(qs.pushes.size(), 1u);
   EXPECT_EQ(qs.pushes[0].dv_w(0), 0.5);
   EXPECT_EQ(qs.camera.occluder_w[2], Vec3(1, 0.2, 1.4));
+  ASSERT_EQ(qs.wind.steps.size(), 2u);
+  EXPECT_EQ(qs.wind.steps[1].t, 25.5);
+  EXPECT_EQ(qs.wind.steps[1].dw_w, Vec2(0.0, -0.25));
+  EXPECT_EQ(emit_params(default_params()).find("steps"), std::string::npos);  // none, no key
+  // wind steps out of order, or misspelt, are named
+  const std::string second = "{t: 25.5, dw_w: [0, -0.25]}", key = "    steps:";
+  ASSERT_NE(text.find(second), std::string::npos) << text;
+  std::string backwards = text;
+  backwards.replace(backwards.find(second), second.size(), "{t: 5, dw_w: [0, -0.25]}");
+  EXPECT_THROW(
+      {
+        try {
+          sim::sim_params(parse_params(backwards, "mem.yaml"), "the test");
+        } catch (const InputError& e) {
+          EXPECT_NE(std::string(e.what()).find("wind.steps[1].t"), std::string::npos) << e.what();
+          throw;
+        }
+      },
+      InputError);
+  std::string misspelt = text;
+  misspelt.replace(misspelt.find(key), key.size(), "    stesp:");
+  EXPECT_THROW(sim::sim_params(parse_params(misspelt, "mem.yaml"), "the test"), InputError);
 }
 
 TEST(Params, ThePaperModelIsThePaperGroupsConstants) {

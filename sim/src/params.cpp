@@ -89,6 +89,13 @@ std::optional<ParamIssue> SimParams::validate() const {
     return ParamIssue{"ardrone.preset", "unknown preset \"" + ardrone.preset + "\" (expected paper or indoor)"};
   if (auto why = kNonNeg.check(wind.gust_std)) return ParamIssue{"wind.gust_std", *why};
   if (auto why = kPositive.check(wind.gust_time)) return ParamIssue{"wind.gust_time", *why};
+  double last_step = -1.0;
+  for (std::size_t i = 0; i < wind.steps.size(); ++i) {
+    const std::string key = "wind.steps[" + std::to_string(i) + "].t";
+    if (auto why = kNonNeg.check(wind.steps[i].t)) return ParamIssue{key, *why};
+    if (wind.steps[i].t <= last_step) return ParamIssue{key, "wind steps must come in increasing time"};
+    last_step = wind.steps[i].t;
+  }
   if (auto e = check_scalars(camera, kCameraSimKeys, "camera.")) return e;
   if (!camera.occluder_w.empty() && camera.occluder_w.size() != 4)
     return ParamIssue{"camera.occluder", "expected [] or a list of 4 corners [x, y, z]"};
@@ -125,9 +132,21 @@ SimParams read_sim(YamlMap m) {
   read_scalars(n, s.navdata, kNavdataKeys);
   n.done();
   YamlMap w = m.sub("wind");
+  w.expect({"mean_w", "gust_std", "gust_time", "steps"});
   s.wind.mean_w = w.vec<2>("mean_w");
   s.wind.gust_std = w.num("gust_std");
   s.wind.gust_time = w.num("gust_time");
+  if (w.has("steps")) {
+    const YAML::Node steps = w.list("steps", "{t, dw_w}");
+    for (std::size_t i = 0; i < steps.size(); ++i) {
+      YamlMap sm = w.item(steps, "steps", i);
+      WindParams::Step st;
+      st.t = sm.num("t");
+      st.dw_w = sm.vec<2>("dw_w");
+      sm.done();
+      s.wind.steps.push_back(st);
+    }
+  }
   w.done();
   YamlMap d = m.sub("disturbance");
   read_scalars(d, s.disturbance, kDisturbanceKeys);
@@ -171,6 +190,13 @@ void emit_sim(YAML::Emitter& e, const SimParams& s) {
   emit_list<2>(e, "mean_w", s.wind.mean_w, "m/s, world frame");
   emit_number(e, "gust_std", s.wind.gust_std, "m/s");
   emit_number(e, "gust_time", s.wind.gust_time, "s");
+  if (!s.wind.steps.empty()) {
+    e << YAML::Key << "steps" << YAML::Value << YAML::BeginSeq;
+    for (const auto& st : s.wind.steps)
+      e << YAML::Flow << YAML::BeginMap << YAML::Key << "t" << YAML::Value << format_double(st.t) << YAML::Key << "dw_w" << YAML::Value
+        << YAML::Flow << YAML::BeginSeq << format_double(st.dw_w(0)) << format_double(st.dw_w(1)) << YAML::EndSeq << YAML::EndMap;
+    e << YAML::EndSeq;
+  }
   e << YAML::EndMap;
   e << YAML::Key << "disturbance" << YAML::Value << YAML::BeginMap;
   emit_scalars(e, s.disturbance, kDisturbanceKeys);

@@ -127,8 +127,16 @@ Wind::Wind(const WindParams& p, Rng rng, bool enabled) : p_(p), rng_(std::move(r
   if (!enabled_) {
     p_.mean_w.setZero();
     p_.gust_std = 0.0;
+    p_.steps.clear();
   }
   gust_ = Vec2(rng_.normal(), rng_.normal()) * p_.gust_std;
+}
+
+Vec2 Wind::steps_at(double t) const {
+  Vec2 sum = Vec2::Zero();
+  for (const WindParams::Step& st : p_.steps)
+    if (st.t <= t + 1e-9) sum += st.dw_w;
+  return sum;
 }
 
 Vec2 Wind::advance(double dt) {

@@ -54,14 +54,14 @@ SimOutput Simulator::reset(const TruthState& s0) {
   next_push_ = 0;
   fix_queue_.clear();
   frame_queue_.clear();
-  wind_now_ = wind_.current();
+  wind_now_ = wind_.current() + wind_.steps_at(0.0);
   return sense();
 }
 
 SimOutput Simulator::step(const Vec4& u, bool hover) {
   plant_->step(u, Hover{hover, nav_.velocity_bias()}, wind_now_, LoopRates{loop_.vz(), loop_.yaw_rate()});
   ++k_;
-  wind_now_ = wind_.advance(dt_);
+  wind_now_ = wind_.advance(dt_) + wind_.steps_at(time());
   loop_.advance();
   const auto& pushes = sim_.pushes;
   pushed_ = false;

@@ -66,6 +66,12 @@ struct WindParams {
   Vec2 mean_w = Vec2::Zero();  ///< m/s, world frame
   double gust_std = 0.0;       ///< m/s, stationary std per axis
   double gust_time = 0.0;      ///< s, correlation time
+  /// Steps of the mean (key `steps`, optional): from time t (s) on, dw_w (m/s, world frame) more.
+  struct Step {
+    double t = 0.0;
+    Vec2 dw_w = Vec2::Zero();
+  };
+  std::vector<Step> steps;
 };
 
 /// `sim.camera`: image timing, rendering effects and the geometric fix model.

@@ -114,6 +114,8 @@ class Wind {
   /// Advances dt seconds and returns the wind (m/s, world frame) to hold over the next step.
   Vec2 advance(double dt);
   Vec2 current() const { return p_.mean_w + gust_; }
+  /// m/s, world frame: the sum of the mean's steps that have come by time t (s).
+  Vec2 steps_at(double t) const;
 
  private:
   WindParams p_;
