@@ -375,9 +375,18 @@ TEST(CliTune, RobustnessExitsFourWhenACornerDoesNotHoldAndSaysHowMany) {
   yaml.replace(yaml.find(kp), kp.size(), "  kp: {x: 7,");
   yaml.replace(yaml.find(kd), kd.size(), "  kd: {x: 4,");
   write_text(dir / "stiff.yaml", yaml);
-  const auto r = run("tune robustness --params " + (dir / "stiff.yaml").string() + " --plant linear --duration 12 --model-error 0.1,0.02", dir);
+  const auto r = run("tune robustness --params " + (dir / "stiff.yaml").string() +
+                         " --plant linear --duration 12 --model-error 0.1,0.02 --out " + (dir / "corners.csv").string(),
+                     dir);
   // THEN 128 of the corners lose it: exit 4, the last line says so
   EXPECT_EQ(r.status, 4) << r.out << r.err;
+  // what costs most is K1 (x's authority) and the delay; the CSV holds the model and every corner
+  EXPECT_NE(r.out.find("what each error costs (mean x+y+z RMSE with it high minus low): K1 +"), std::string::npos) << r.out;
+  const std::string csv = read_text(dir / "corners.csv");
+  EXPECT_EQ(lines(csv), 514) << csv.substr(0, 400);
+  EXPECT_EQ(csv.rfind("corner,k1,k2,k3,k4,k5,k6,k7,k8,delay_s,rmse_x,rmse_y,rmse_z,rmse_yaw,stable,why\nnominal,1,1,1,1,1,1,1,1,0,", 0), 0u);
+  EXPECT_NE(csv.find("\n511,1.1,1.1,1.1,1.1,1.1,1.1,1.1,1.1,0.02,"), std::string::npos);
+  EXPECT_NE(csv.find(",0,\"an RMSE of "), std::string::npos);
   EXPECT_NE(r.out.find("worst corner   x "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("UNSTABLE: an RMSE of "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("stable at 384 of 512 corners\n"), std::string::npos) << r.out;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "colibri/core/error.hpp"
+#include "colibri/core/files.hpp"
 #include "colibri/tuning/filter_tuning.hpp"
 #include "colibri/tuning/gain_tuning.hpp"
 
@@ -29,7 +30,7 @@ struct TuneCommands {
   std::vector<double> gains_model_error{0.2, 0.05};
   bool gains_exact_model = false;
   CLI::App* tgains = nullptr;
-  std::string robust_params;
+  std::string robust_params, robust_out;
   std::vector<double> robust_model_error{0.2, 0.05};
   tuning::RobustnessOptions tro;
   CLI::App* trobust = nullptr;
@@ -175,11 +176,13 @@ void TuneCommands::add_robustness() {
       ->capture_default_str();
   trobust->add_option("--duration", tro.duration_s, "s flown per corner")->capture_default_str();
   trobust->add_option("--stable-rmse", tro.stable_rmse_m, "m: a flight whose x, y or z RMSE reaches this is unstable")->capture_default_str();
+  trobust->add_option("--out", robust_out, "CSV to write (atomically): every corner's factors and RMSE");
   trobust->callback([&] {
     tro.k_error = robust_model_error[0];
     tro.delay_s = robust_model_error[1];
     tro.validate();
     const Params p = read_all_params(robust_params);
+    if (!robust_out.empty()) ensure_parent_dir(robust_out);
     const tuning::RobustnessResult r = tuning::robustness(p, tro);
     auto row = [](const std::string& name, const tuning::RobustnessFlight& f) {
       std::cout << name << "  x " << fmt(f.rmse(0), 4) << "  y " << fmt(f.rmse(1), 4) << "  z " << fmt(f.rmse(2), 4) << " m  yaw "
@@ -191,6 +194,11 @@ void TuneCommands::add_robustness() {
     const tuning::RobustnessFlight& w = r.corners[r.worst];
     row("worst corner ", w);
     std::cout << "worst corner is " << w.error.describe() << "\n";
+    std::cout << "what each error costs (mean x+y+z RMSE with it high minus low):";
+    for (std::size_t b = 0; b < r.effect.size(); ++b)
+      std::cout << (b < 8 ? " K" + std::to_string(b + 1) : std::string(" delay")) << " " << (r.effect[b] >= 0 ? "+" : "") << fmt(r.effect[b], 4);
+    std::cout << " m\n";
+    if (!robust_out.empty()) write_file_atomic(robust_out, tuning::robustness_csv(r));
     std::cout << "largest over the 512 corners, against nominal: x " << fmt(r.worst_ratio(0), 2) << "x  y " << fmt(r.worst_ratio(1), 2)
               << "x  z " << fmt(r.worst_ratio(2), 2) << "x  yaw " << fmt(r.worst_ratio(3), 2) << "x; worst x+y+z "
               << fmt(w.rmse_xyz() / std::max(1e-12, r.nominal.rmse_xyz()), 2) << "x\n";

@@ -373,8 +373,29 @@ RobustnessResult robustness(const Params& p, const RobustnessOptions& o) {
     if (!c.stable) ++r.unstable;
     if (worse(c, r.corners[r.worst])) r.worst = i;
     r.worst_ratio = r.worst_ratio.cwiseMax(c.rmse.cwiseQuotient(r.nominal.rmse.cwiseMax(1e-12)));
+    for (std::size_t b = 0; b < r.effect.size(); ++b) r.effect[b] += ((i >> b) & 1u ? 1.0 : -1.0) * c.rmse_xyz() / 256.0;
   }
   return r;
+}
+
+std::string robustness_csv(const RobustnessResult& r) {
+  std::string out = "corner,k1,k2,k3,k4,k5,k6,k7,k8,delay_s,rmse_x,rmse_y,rmse_z,rmse_yaw,stable,why\n";
+  auto field = [&](double v) {
+    out += ',';
+    out += format_double(v);
+  };
+  auto row = [&](const std::string& name, const RobustnessFlight& f) {
+    out += name;
+    for (int i = 0; i < 8; ++i) field(f.error.k_factor(i));
+    field(f.error.delay_s);
+    for (int i = 0; i < 4; ++i) field(f.rmse(i));
+    out += f.stable ? ",1,\"" : ",0,\"";
+    for (char ch : f.why) out += ch == '"' ? std::string("\"\"") : std::string(1, ch);  // RFC 4180 quoting
+    out += "\"\n";
+  };
+  row("nominal", r.nominal);
+  for (std::size_t c = 0; c < r.corners.size(); ++c) row(std::to_string(c), r.corners[c]);
+  return out;
 }
 
 std::vector<std::pair<std::string, double>> meta_figures(const GainTuningResult& r, const GainTuningOptions& o) {

@@ -127,7 +127,13 @@ struct RobustnessResult {
   std::size_t unstable = 0;
   /// Per axis x, y, z, yaw: the largest RMSE over the corners over the nominal's.
   Vec4 worst_ratio = Vec4::Zero();
+  /// What each error costs: per K1..K8 and the delay, the mean rmse_xyz (m) of the corners with it
+  /// high (late) minus that of the corners with it low (early).
+  std::array<double, 9> effect{};
 };
+
+/// The corners as CSV: corner, the nine factors (k1..k8, delay_s), the RMSE per axis, stable, why.
+std::string robustness_csv(const RobustnessResult& r);
 
 RobustnessResult robustness(const Params& p, const RobustnessOptions& o);
 
