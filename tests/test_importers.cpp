@@ -213,10 +213,20 @@ TEST(Importers, ABadMatlabFileOrMapNamesTheVariableAndTheMapsLine) {
   EXPECT_EQ(error_with("state(:,2)", "state(:,5)"), mat + ": state has 4 columns, not 5 (" + yaml + ":9)");
   EXPECT_EQ(error_with("state(:,2)", "state(2,:)"), mat + ": state(2,:) has 4 samples, t_ms 101: every series must be as long (" + yaml + ":9)");
   EXPECT_EQ(error_with("state(:,2)", "state(:,x)"), yaml + ":9: 'state(:,x)': the index must be a whole number from 1");
-  write_text(dir / "text.mat", "t,a\n0,1\n");  // a CSV named .mat
+  // A header that declares more than the file holds (t_ms as 1 x 2^28 doubles, 2 GB, in a 4 kB
+  // file) is refused before anything is sized by it. Uncompressed v5: the first variable's
+  // dimensions follow the 128-byte header, its tag and its array flags.
+  std::string bytes = colibri::testing::read_text(dir / "lab.mat");
+  ASSERT_EQ(bytes.substr(160, 8), std::string("\x01\x00\x00\x00\x65\x00\x00\x00", 8));  // 1 x 101
+  bytes.replace(164, 4, std::string("\x00\x00\x00\x10", 4));
+  write_text(dir / "huge.mat", bytes);
   write_text(dir / "ok.yaml", nav_mat_map());
-  const TableMap map = read_map(dir / "ok.yaml", TableMap::Role::kLog);
-  EXPECT_EQ(error_of([&] { read_source(dir / "text.mat", map); }), (dir / "text.mat").string() + ": cannot read it as a MATLAB file (v5, v7 or v7.3)");
+  const TableMap ok = read_map(dir / "ok.yaml", TableMap::Role::kLog);
+  EXPECT_EQ(error_of([&] { read_source(dir / "huge.mat", ok); }),
+            (dir / "huge.mat").string() + ": t_ms declares a 1x268435456 array (2147.5 MB), more than its " + std::to_string(bytes.size()) +
+                "-byte file can hold: the file is damaged");
+  write_text(dir / "text.mat", "t,a\n0,1\n");  // a CSV named .mat
+  EXPECT_EQ(error_of([&] { read_source(dir / "text.mat", ok); }), (dir / "text.mat").string() + ": cannot read it as a MATLAB file (v5, v7 or v7.3)");
 }
 
 TEST(Importers, ImportingAMatlabFileSaysWhatItReadOrWritesNothing) {

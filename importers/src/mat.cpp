@@ -7,6 +7,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <set>
@@ -67,11 +68,46 @@ SeriesName parse_series(const std::string& s, const std::string& where) {
   return n;
 }
 
+std::string dims_text(const matvar_t* v) {
+  std::string s;
+  for (int i = 0; i < v->rank; ++i) {
+    if (i) s += 'x';
+    s += std::to_string(v->dims[i]);
+  }
+  return s;
+}
+
+// zlib compresses at most about 1032:1, so a variable cannot hold more bytes than this many per
+// byte of its file (v7's compressed variables; an uncompressed one holds at most the file).
+constexpr double kMaxInflation = 1032.0;
+
+// Bytes a variable's header declares, from its dimensions alone (a struct's or a cell's: none
+// of its own; its fields are checked as they are reached).
+double declared_bytes(const matvar_t* v) {
+  if (v->class_type == MAT_C_STRUCT || v->class_type == MAT_C_CELL) return 0.0;
+  double n = 1.0;
+  for (int i = 0; i < v->rank; ++i) n *= static_cast<double>(v->dims[i]);
+  return n * static_cast<double>(Mat_SizeOfClass(v->class_type)) * (v->isComplex ? 2.0 : 1.0);
+}
+
+// A header that declares more than its file could hold: refused before matio sizes its buffers
+// by it (a 4 kB file can declare a gigabyte).
+void check_declared(const matvar_t* v, std::uintmax_t file_bytes, const std::string& what) {
+  const double bytes = declared_bytes(v);
+  if (bytes > kMaxInflation * static_cast<double>(file_bytes) + 65536.0)
+    throw InputError(what + " declares a " + dims_text(v) + " array (" + format_fixed(bytes / 1e6, 1) + " MB), more than its " +
+                     std::to_string(file_bytes) + "-byte file can hold: the file is damaged");
+}
+
 // The numbers of a numeric variable, column-major, as doubles.
 std::vector<double> numbers(const matvar_t* v, const std::string& what) {
   if (v->isComplex) throw InputError(what + " is complex");
   std::size_t n = 1;
   for (int i = 0; i < v->rank; ++i) n *= v->dims[i];
+  // What matio read must hold every element the header declares.
+  if (v->class_type != MAT_C_STRUCT && v->class_type != MAT_C_CELL &&
+      static_cast<double>(n) * static_cast<double>(Mat_SizeOfClass(v->class_type)) > static_cast<double>(v->nbytes))
+    throw InputError(what + " declares a " + dims_text(v) + " array but holds " + std::to_string(v->nbytes) + " bytes: the file is damaged");
   std::vector<double> out(n);
   auto copy = [&](const auto* p) { std::transform(p, p + n, out.begin(), [](auto x) { return static_cast<double>(x); }); };
   switch (v->class_type) {
@@ -91,14 +127,6 @@ std::vector<double> numbers(const matvar_t* v, const std::string& what) {
   return out;
 }
 
-std::string dims_text(const matvar_t* v) {
-  std::string s;
-  for (int i = 0; i < v->rank; ++i) {
-    if (i) s += 'x';
-    s += std::to_string(v->dims[i]);
-  }
-  return s;
-}
 
 }  // namespace
 
@@ -118,6 +146,9 @@ Table read_mat(const std::filesystem::path& path, const TableMap& map) {
   MatFile f;
   f.mat = Mat_Open(t.source.c_str(), MAT_ACC_RDONLY);
   if (!f.mat) throw InputError(t.source + ": cannot read it as a MATLAB file (v5, v7 or v7.3)");
+  std::error_code size_error;
+  const std::uintmax_t file_bytes = std::filesystem::file_size(path, size_error);
+  if (size_error) throw InputError(t.source + ": cannot read it: " + size_error.message());
   std::size_t rows = 0;
   std::string first;
   std::map<std::string, Var> read;  // each variable read once, however many series it gives
@@ -125,7 +156,11 @@ Table read_mat(const std::filesystem::path& path, const TableMap& map) {
     const std::string where = map.source + ":" + std::to_string(line);
     const SeriesName sn = parse_series(name, where);
     Var& var = read[sn.variable];
-    if (!var) var.reset(Mat_VarRead(f.mat, sn.variable.c_str()));
+    if (!var) {
+      const Var info(Mat_VarReadInfo(f.mat, sn.variable.c_str()));
+      if (info) check_declared(info.get(), file_bytes, t.source + ": " + sn.variable);
+      var.reset(Mat_VarRead(f.mat, sn.variable.c_str()));
+    }
     if (!var) {
       // Say what the file does hold: the likeliest fix is a name.
       std::string names;
@@ -148,6 +183,7 @@ Table read_mat(const std::filesystem::path& path, const TableMap& map) {
       if (!next) throw InputError(what + " has no field '" + field + "' (" + where + ")");
       v = next;
       what += "." + field;
+      check_declared(v, file_bytes, what);
     }
     if (v->rank != 2) throw InputError(what + " is a " + dims_text(v) + " array; name a vector, or a matrix's row or column (" + where + ")");
     const std::vector<double> all = numbers(v, what);
