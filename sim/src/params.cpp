@@ -78,6 +78,20 @@ inline const Scalar<CameraSimParams> kCameraSimKeys[] = {
     {"illumination_std", &CameraSimParams::illumination_std, Range{0.0, 0.5, false, false, "must be in [0, 0.5]"}, nullptr},
 };
 
+// A schedule (pushes, wind steps: anything with a time t, s): each time at least 0 and later
+// than the one before; the first that is not is named, as `list[i].t`.
+template <class Item>
+std::optional<ParamIssue> check_schedule(const std::vector<Item>& items, const std::string& list, const char* what) {
+  double last = -1.0;
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    const std::string key = list + "[" + std::to_string(i) + "].t";
+    if (auto why = kNonNeg.check(items[i].t)) return ParamIssue{key, *why};
+    if (items[i].t <= last) return ParamIssue{key, std::string(what) + " must come in increasing time"};
+    last = items[i].t;
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 std::optional<ParamIssue> SimParams::validate() const {
@@ -89,24 +103,11 @@ std::optional<ParamIssue> SimParams::validate() const {
     return ParamIssue{"ardrone.preset", "unknown preset \"" + ardrone.preset + "\" (expected paper or indoor)"};
   if (auto why = kNonNeg.check(wind.gust_std)) return ParamIssue{"wind.gust_std", *why};
   if (auto why = kPositive.check(wind.gust_time)) return ParamIssue{"wind.gust_time", *why};
-  double last_step = -1.0;
-  for (std::size_t i = 0; i < wind.steps.size(); ++i) {
-    const std::string key = "wind.steps[" + std::to_string(i) + "].t";
-    if (auto why = kNonNeg.check(wind.steps[i].t)) return ParamIssue{key, *why};
-    if (wind.steps[i].t <= last_step) return ParamIssue{key, "wind steps must come in increasing time"};
-    last_step = wind.steps[i].t;
-  }
+  if (auto e = check_schedule(wind.steps, "wind.steps", "wind steps")) return e;
   if (auto e = check_scalars(camera, kCameraSimKeys, "camera.")) return e;
   if (!camera.occluder_w.empty() && camera.occluder_w.size() != 4)
     return ParamIssue{"camera.occluder", "expected [] or a list of 4 corners [x, y, z]"};
-  double last = -1.0;
-  for (std::size_t i = 0; i < pushes.size(); ++i) {
-    const std::string key = "pushes[" + std::to_string(i) + "].t";
-    if (auto why = kNonNeg.check(pushes[i].t)) return ParamIssue{key, *why};
-    if (pushes[i].t <= last) return ParamIssue{key, "pushes must come in increasing time"};
-    last = pushes[i].t;
-  }
-  return std::nullopt;
+  return check_schedule(pushes, "pushes", "pushes");
 }
 
 namespace {
