@@ -102,12 +102,11 @@ void check_declared(const matvar_t* v, std::uintmax_t file_bytes, const std::str
 // The numbers of a numeric variable, column-major, as doubles.
 std::vector<double> numbers(const matvar_t* v, const std::string& what) {
   if (v->isComplex) throw InputError(what + " is complex");
+  // What matio read must hold every element the header declares.
+  if (declared_bytes(v) > static_cast<double>(v->nbytes))
+    throw InputError(what + " declares a " + dims_text(v) + " array but holds " + std::to_string(v->nbytes) + " bytes: the file is damaged");
   std::size_t n = 1;
   for (int i = 0; i < v->rank; ++i) n *= v->dims[i];
-  // What matio read must hold every element the header declares.
-  if (v->class_type != MAT_C_STRUCT && v->class_type != MAT_C_CELL &&
-      static_cast<double>(n) * static_cast<double>(Mat_SizeOfClass(v->class_type)) > static_cast<double>(v->nbytes))
-    throw InputError(what + " declares a " + dims_text(v) + " array but holds " + std::to_string(v->nbytes) + " bytes: the file is damaged");
   std::vector<double> out(n);
   auto copy = [&](const auto* p) { std::transform(p, p + n, out.begin(), [](auto x) { return static_cast<double>(x); }); };
   switch (v->class_type) {
