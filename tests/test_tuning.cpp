@@ -247,7 +247,7 @@ TEST(GainTuning, RobustnessFliesEveryCornerAndFindsTheGainsThatDoNotHold) {
   const RobustnessResult r = robustness(p, o);
   // THEN every flight holds, each corner is the one it names, and the worst is the worst
   ASSERT_EQ(r.corners.size(), 512u);
-  EXPECT_TRUE(r.nominal.stable) << r.nominal.why;
+  EXPECT_TRUE(r.nominal.stable()) << r.nominal.why;
   EXPECT_TRUE(r.nominal.error.nominal());
   EXPECT_EQ(r.unstable, 0u);
   const Vec8 span = sim::model_error_span(*p.model, 0.1);
@@ -264,10 +264,10 @@ TEST(GainTuning, RobustnessFliesEveryCornerAndFindsTheGainsThatDoNotHold) {
   p.controller->kd(0) = 4.0;
   const RobustnessResult s = robustness(p, o);
   // THEN some corners of the same error lose it, and are named with the error that grew
-  EXPECT_TRUE(s.nominal.stable) << s.nominal.why;
+  EXPECT_TRUE(s.nominal.stable()) << s.nominal.why;
   EXPECT_GT(s.unstable, 0u);
   EXPECT_LT(s.unstable, 512u);
-  EXPECT_FALSE(s.corners[s.worst].stable);
+  EXPECT_FALSE(s.corners[s.worst].stable());
   EXPECT_EQ(s.corners[s.worst].why.rfind("an RMSE of ", 0), 0u) << s.corners[s.worst].why;
   o.k_error = 1.0;
   EXPECT_THROW(robustness(p, o), InputError);

@@ -131,7 +131,7 @@ void TuneCommands::add(CLI::App& app) {
     static std::atomic<bool> stop{false};
     tgo.stop = &stop;
     std::signal(SIGINT, [](int) { stop = true; });
-    if (tgo.model_error_k > 0.0 || tgo.model_error_delay_s > 0.0)
+    if (tgo.model_error_on())
       for (const std::string& d : tuning::tuning_drones(p, tgo)) std::cerr << "tune gains: flies " << d << "\n";
     const auto r = tuning::tune_gains(p, tgo, [](const tuning::GainTuningProgress& pr) {
       std::cerr << "\rtune gains: " << pr.evaluations << "/" << pr.max_evaluations << " candidates, best " << fmt(pr.best, 5)
@@ -186,7 +186,7 @@ void TuneCommands::add_robustness() {
     const tuning::RobustnessResult r = tuning::robustness(p, tro);
     auto row = [](const std::string& name, const tuning::RobustnessFlight& f) {
       std::cout << name << "  x " << fmt(f.rmse(0), 4) << "  y " << fmt(f.rmse(1), 4) << "  z " << fmt(f.rmse(2), 4) << " m  yaw "
-                << fmt(f.rmse(3), 4) << " rad" << (f.stable ? "" : "  UNSTABLE: " + f.why) << "\n";
+                << fmt(f.rmse(3), 4) << " rad" << (f.stable() ? "" : "  UNSTABLE: " + f.why) << "\n";
     };
     std::cout << tro.mission << ", seed " << tro.seed << ", " << tro.plant << " plant, " << fmt(tro.duration_s, 0)
               << " s: RMSE reference - truth after " << fmt(tro.settle_s, 0) << " s\n";
@@ -203,8 +203,8 @@ void TuneCommands::add_robustness() {
               << "x  z " << fmt(r.worst_ratio(2), 2) << "x  yaw " << fmt(r.worst_ratio(3), 2) << "x; worst x+y+z "
               << fmt(w.rmse_xyz() / std::max(1e-12, r.nominal.rmse_xyz()), 2) << "x\n";
     const std::string stable = "stable at " + std::to_string(r.corners.size() - r.unstable) + " of " + std::to_string(r.corners.size()) +
-                               " corners" + (r.nominal.stable ? "" : ", unstable on the model itself");
-    if (r.unstable > 0 || !r.nominal.stable) throw CommandExit{kExitUnstable, stable};
+                               " corners" + (r.nominal.stable() ? "" : ", unstable on the model itself");
+    if (r.unstable > 0 || !r.nominal.stable()) throw CommandExit{kExitUnstable, stable};
     std::cout << stable << "\n";
   });
 }

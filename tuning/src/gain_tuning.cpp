@@ -22,6 +22,17 @@
 
 namespace colibri::tuning {
 
+namespace {
+
+// --model-error's K and delay spans, for `who`.
+void check_model_error(const char* who, double k, double delay_s) {
+  if (!(k >= 0.0 && k <= sim::kModelErrorSpanMax))
+    throw InputError(std::string(who) + ": --model-error: the K error must be in [0, " + format_double(sim::kModelErrorSpanMax) + "]");
+  if (!(delay_s >= 0.0 && delay_s <= 0.5)) throw InputError(std::string(who) + ": --model-error: the delay error must be in [0, 0.5] s");
+}
+
+}  // namespace
+
 void GainTuningOptions::validate() const {
   if (missions.empty()) throw InputError("tune gains: --missions is empty");
   if (seeds.empty()) throw InputError("tune gains: --seeds is empty");
@@ -30,10 +41,7 @@ void GainTuningOptions::validate() const {
   if (max_evaluations < 1) throw InputError("tune gains: --max-evals must be >= 1");
   if (restarts < 0) throw InputError("tune gains: restarts must be >= 0");
   if (!(duration_s > settle_s) || !(settle_s >= 0)) throw InputError("tune gains: the flights must last longer than the settling time");
-  if (!(model_error_k >= 0.0 && model_error_k <= sim::kModelErrorSpanMax))
-    throw InputError("tune gains: --model-error: the K error must be in [0, " + format_double(sim::kModelErrorSpanMax) + "]");
-  if (!(model_error_delay_s >= 0.0 && model_error_delay_s <= 0.5))
-    throw InputError("tune gains: --model-error: the delay error must be in [0, 0.5] s");
+  check_model_error("tune gains", model_error_k, model_error_delay_s);
 }
 
 namespace {
@@ -147,6 +155,7 @@ struct Flights {
 Flights make_flights(const Params& p, const GainTuningOptions& o) {
   Flights f;
   for (const auto& name : o.missions) f.missions.push_back(missions::load(name));
+  const Vec8 span = p.model ? sim::model_error_span(*p.model, o.model_error_k) : Vec8::Constant(o.model_error_k);
   for (const auto& m : f.missions) {
     // A mission that pins the commands at their limits from its start cannot be tuned for.
     const simflight::SimulateOptions so = tuning_sim(o, o.seeds.front());
@@ -160,14 +169,12 @@ Flights make_flights(const Params& p, const GainTuningOptions& o) {
                        " % of the cycles at a command limit): slow it down or start it where the drone is");
     // The first seed flies the model itself; the others a drone off it, the same for every
     // candidate, and another for each mission (three missions of four seeds: nine corners).
-    const Vec8 span = p.model ? sim::model_error_span(*p.model, o.model_error_k) : Vec8::Constant(o.model_error_k);
-    const bool off = o.model_error_k > 0.0 || o.model_error_delay_s > 0.0;
     const auto mission_index = static_cast<std::uint64_t>(&m - f.missions.data());
     for (std::size_t i = 0; i < o.seeds.size(); ++i) {
       const std::uint64_t seed = o.seeds[i];
       const std::uint64_t draw_seed = seed + 0x9e3779b97f4a7c15ull * mission_index;
       f.jobs.push_back({m.get(), seed, std::make_shared<sim::NoiseRecording>(),
-                        i > 0 && off ? sim::model_error_draw(span, o.model_error_delay_s, draw_seed) : sim::ModelError{}});
+                        i > 0 && o.model_error_on() ? sim::model_error_draw(span, o.model_error_delay_s, draw_seed) : sim::ModelError{}});
     }
   }
   return f;
@@ -327,9 +334,7 @@ GainTuningResult tune_gains(const Params& p, const GainTuningOptions& o, const s
 
 void RobustnessOptions::validate() const {
   sim::parse_plant(plant);
-  if (!(k_error >= 0.0 && k_error <= sim::kModelErrorSpanMax))
-    throw InputError("tune robustness: --model-error: the K error must be in [0, " + format_double(sim::kModelErrorSpanMax) + "]");
-  if (!(delay_s >= 0.0 && delay_s <= 0.5)) throw InputError("tune robustness: --model-error: the delay error must be in [0, 0.5] s");
+  check_model_error("tune robustness", k_error, delay_s);
   if (!(duration_s > settle_s) || !(settle_s >= 0)) throw InputError("tune robustness: the flight must last longer than the settling time");
   if (!(stable_rmse_m > 0.0)) throw InputError("tune robustness: --stable-rmse must be > 0");
 }
@@ -359,18 +364,17 @@ RobustnessResult robustness(const Params& p, const RobustnessOptions& o) {
     if (!terms[i].ended_early.empty()) f.why = "ended early: " + terms[i].ended_early;
     else if (!terms[i].ok) f.why = "nothing scored";
     else if (f.rmse.head<3>().maxCoeff() >= o.stable_rmse_m) f.why = "an RMSE of " + format_fixed(f.rmse.head<3>().maxCoeff(), 3) + " m";
-    f.stable = f.why.empty();
   }
   RobustnessResult r;
   r.nominal = flights.front();
   r.corners.assign(flights.begin() + 1, flights.end());
   auto worse = [](const RobustnessFlight& a, const RobustnessFlight& b) {  // a worse than b
-    if (a.stable != b.stable) return !a.stable;
+    if (a.stable() != b.stable()) return !a.stable();
     return a.rmse_xyz() > b.rmse_xyz();
   };
   for (std::size_t i = 0; i < r.corners.size(); ++i) {
     const RobustnessFlight& c = r.corners[i];
-    if (!c.stable) ++r.unstable;
+    if (!c.stable()) ++r.unstable;
     if (worse(c, r.corners[r.worst])) r.worst = i;
     r.worst_ratio = r.worst_ratio.cwiseMax(c.rmse.cwiseQuotient(r.nominal.rmse.cwiseMax(1e-12)));
     for (std::size_t b = 0; b < r.effect.size(); ++b) r.effect[b] += ((i >> b) & 1u ? 1.0 : -1.0) * c.rmse_xyz() / 256.0;
@@ -389,7 +393,7 @@ std::string robustness_csv(const RobustnessResult& r) {
     for (int i = 0; i < 8; ++i) field(f.error.k_factor(i));
     field(f.error.delay_s);
     for (int i = 0; i < 4; ++i) field(f.rmse(i));
-    out += f.stable ? ",1,\"" : ",0,\"";
+    out += f.stable() ? ",1,\"" : ",0,\"";
     for (char ch : f.why) out += ch == '"' ? std::string("\"\"") : std::string(1, ch);  // RFC 4180 quoting
     out += "\"\n";
   };
@@ -405,8 +409,7 @@ std::vector<std::pair<std::string, double>> meta_figures(const GainTuningResult&
   for (std::size_t i = 0; i < o.seeds.size(); ++i) f.emplace_back("seed_" + std::to_string(i + 1), static_cast<double>(o.seeds[i]));
   f.emplace_back("model_error_k", o.model_error_k);
   f.emplace_back("model_error_delay_s", o.model_error_delay_s);
-  const bool off = o.model_error_k > 0.0 || o.model_error_delay_s > 0.0;
-  f.emplace_back("model_error_flights", off ? static_cast<double>(o.missions.size() * (o.seeds.size() - 1)) : 0.0);
+  f.emplace_back("model_error_flights", o.model_error_on() ? static_cast<double>(o.missions.size() * (o.seeds.size() - 1)) : 0.0);
   f.emplace_back("bound_kp_min", kKpMin);
   f.emplace_back("bound_kp_max", kKpMax);
   f.emplace_back("bound_kd_min", kKdMin);

@@ -38,6 +38,7 @@ struct GainTuningOptions {
   /// is model_error_k, or three of model.sigma where larger). Both 0: every flight the model.
   double model_error_k = 0.2;
   double model_error_delay_s = 0.05;   ///< s
+  bool model_error_on() const { return model_error_k > 0.0 || model_error_delay_s > 0.0; }
   int threads = 0;                      ///< 0: every core
   const std::atomic<bool>* stop = nullptr;  ///< set (from a signal handler) to stop with the best so far
   void validate() const;                ///< throws InputError naming the bad field
@@ -114,8 +115,8 @@ struct RobustnessOptions {
 struct RobustnessFlight {
   sim::ModelError error;
   Vec4 rmse = Vec4::Zero();  ///< reference minus truth after settle_s: x, y, z (m), yaw (rad)
-  bool stable = false;
-  std::string why;           ///< when not stable: the flight's end, or the error that grew
+  std::string why;           ///< empty when stable; else the flight's end, or the error that grew
+  bool stable() const { return why.empty(); }
   /// sum of x, y, z RMSE (m): what the worst corner is chosen by.
   double rmse_xyz() const { return rmse.head<3>().sum(); }
 };
