@@ -2,6 +2,7 @@
 add_library(colibri_core
   src/camera_info.cpp
   src/command_history.cpp
+  src/consistency.cpp
   src/excitation.cpp
   src/files.cpp
   src/flight_log.cpp

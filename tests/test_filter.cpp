@@ -43,7 +43,7 @@ TEST(Filter, NavdataUpdateWrapsTheYawInnovation) {
   // GIVEN an estimate heading 3.1 rad and a reported yaw of -3.1 rad (0.083 rad further on)
   FilterState s;
   s.x(kPsi) = 3.1;
-  s.P = Mat8::Identity() * 0.01;
+  s.P = MatF::Identity() * 0.01;
   NavSample nav;
   nav.yaw = -3.1;
   nav.z = 0.0;
@@ -70,7 +70,7 @@ TEST(Filter, AReplaysUpdateFromTheStoredMeasurementIsTheSameUpdate) {
   // must come out bit for bit as the cycle's own update made it.
   FilterState s;
   s.x << 0.3, -0.2, 1.1, 2.9, 0.4, -0.1, 0.05, 0.2;
-  s.P = Mat8::Identity() * 0.02;
+  s.P = MatF::Identity() * 0.02;
   s.P(kXDot, kPsi) = s.P(kPsi, kXDot) = 0.003;
   NavSample nav;
   nav.yaw = -3.05;
@@ -89,7 +89,7 @@ TEST(Filter, AReplaysUpdateFromTheStoredMeasurementIsTheSameUpdate) {
 TEST(Filter, BodyVelocitiesAreRotatedIntoTheWorldFrame) {
   // GIVEN a drone heading +90 degrees that reports 1 m/s forward (eq. (7))
   FilterState s;
-  s.P = Mat8::Identity() * 100.0;
+  s.P = MatF::Identity() * 100.0;
   NavSample nav;
   nav.yaw = std::numbers::pi / 2;
   nav.vx_b = 1.0;
@@ -108,7 +108,7 @@ TEST(Filter, CovarianceStaysSymmetricPositiveDefiniteOverRandomSequences) {
   for (int model = 0; model < 2; ++model) {
     FilterState s;
     s.x << 0, 0, 1, 3.0, 0, 0, 0, 0;
-    s.P = Mat8::Identity();
+    s.P = MatF::Identity();
     for (int k = 1; k <= 3000; ++k) {
       const PredictionModel pm{model ? &m : nullptr};
       s = predict(s, k * 0.005, f, pm, Vec4(0.3 * n(rng), 0.3 * n(rng), 0.2 * n(rng), 0.5 * n(rng)));
@@ -122,7 +122,7 @@ TEST(Filter, CovarianceStaysSymmetricPositiveDefiniteOverRandomSequences) {
       if (k % 7 == 0) s = update_fix(s, VisualFix{s.t, n(rng), n(rng)}, f, 0.0).s;
       ASSERT_LE(std::abs(s.x(kPsi)), std::numbers::pi + 1e-12) << k;
       ASSERT_LT((s.P - s.P.transpose()).norm(), 1e-12) << k;
-      ASSERT_GT(Eigen::SelfAdjointEigenSolver<Mat8>(s.P).eigenvalues().minCoeff(), 0.0) << k;
+      ASSERT_GT(Eigen::SelfAdjointEigenSolver<Mat8>(s.eq5_covariance()).eigenvalues().minCoeff(), 0.0) << k;
     }
   }
 }
@@ -225,7 +225,7 @@ TEST(Filter, ModelPredictionFollowsTheCommandedAcceleration) {
   // GIVEN a drone at rest commanded u_vx = 0.5 (heading 0) for 0.2 s
   ModelParams m = *default_params().model;
   FilterState s;
-  s.P = Mat8::Identity() * 1e-4;
+  s.P = MatF::Identity() * 1e-4;
   // WHEN predicted with model (3) against constant velocity
   const FilterState with_model = predict(s, 0.2, params(), PredictionModel{&m}, Vec4(0.5, 0, 0, 0));
   const FilterState cv = predict(s, 0.2, params());
@@ -281,30 +281,69 @@ TEST(Filter, GateReopensWhenTheEstimateHasLostTheMark) {
   EXPECT_NEAR(kf.state().x(kX), 1.0, 0.05);
 }
 
-// A random symmetric positive definite P; with `coupled` false it has no covariance between
-// {z, zdot} and the other states, the structure a flight's P keeps.
-Mat8 random_covariance(std::mt19937_64& rng, bool coupled) {
+constexpr int kPlanarStates[] = {kX, kY, kPsi, kXDot, kYDot, kPsiDot, kBiasVx, kBiasVy, kDistX, kDistY};
+constexpr int kVerticalStates[] = {kZ, kZDot, kDistZ, kAltOffset};
+
+// A random symmetric positive definite P over the first n states (the rest: identity); with
+// `coupled` false it has no covariance between the vertical states and the planar ones, the
+// structure a flight's P keeps.
+MatF random_covariance(std::mt19937_64& rng, bool coupled, int n_states = 8) {
   std::normal_distribution<double> n(0.0, 1.0);
-  Mat8 l;
-  for (int i = 0; i < 8; ++i)
-    for (int j = 0; j < 8; ++j) l(i, j) = 0.1 * n(rng);
-  Mat8 p = l * l.transpose() + 0.01 * Mat8::Identity();
+  MatF l = MatF::Zero();
+  for (int i = 0; i < n_states; ++i)
+    for (int j = 0; j < n_states; ++j) l(i, j) = 0.1 * n(rng);
+  MatF p = l * l.transpose() + 0.01 * MatF::Identity();
+  for (int i = n_states; i < kFilterStates; ++i) p(i, i) = 1.0;
   if (!coupled)
-    for (int i : {kX, kY, kPsi, kXDot, kYDot, kPsiDot})
-      for (int j : {kZ, kZDot}) p(i, j) = p(j, i) = 0.0;
+    for (int i : kPlanarStates)
+      for (int j : kVerticalStates) p(i, j) = p(j, i) = 0.0;
   return p;
 }
 
-// The textbook Joseph-form update with dense matrices: x + K nu and (I - K H) P (I - K H)^T + K R K^T.
-template <int M>
-void textbook_update(const FilterState& s, const Eigen::Matrix<double, M, 8>& h, const Eigen::Matrix<double, M, 1>& nu,
-                     const Eigen::Matrix<double, M, M>& r, Vec8& x, Mat8& p, double& nis) {
-  const Eigen::Matrix<double, M, M> sm = h * s.P * h.transpose() + r;
-  const Eigen::Matrix<double, 8, M> k = s.P * h.transpose() * sm.inverse();
-  const Mat8 ikh = Mat8::Identity() - k * h;
-  x = s.x + k * nu;
-  p = ikh * s.P * ikh.transpose() + k * r * k.transpose();
+// The textbook Joseph-form update with dense matrices over the first N states: x + K nu and
+// (I - K H) P (I - K H)^T + K R K^T.
+template <int M, int N = 8>
+void textbook_update(const FilterState& s, const Eigen::Matrix<double, M, N>& h, const Eigen::Matrix<double, M, 1>& nu,
+                     const Eigen::Matrix<double, M, M>& r, Eigen::Matrix<double, N, 1>& x,
+                     Eigen::Matrix<double, N, N>& p, double& nis) {
+  const Eigen::Matrix<double, N, N> p0 = s.P.topLeftCorner<N, N>();
+  const Eigen::Matrix<double, M, M> sm = h * p0 * h.transpose() + r;
+  const Eigen::Matrix<double, N, M> k = p0 * h.transpose() * sm.inverse();
+  const Eigen::Matrix<double, N, N> ikh = Eigen::Matrix<double, N, N>::Identity() - k * h;
+  x = s.x.head<N>() + k * nu;
+  p = ikh * p0 * ikh.transpose() + k * r * k.transpose();
   nis = nu.dot(sm.inverse() * nu);
+}
+
+// Eq. (6)'s process noise over dt, per axis q^2 [dt^3/3, dt^2/2; dt^2/2, dt], plus the position walk.
+MatF white_acceleration_q(const FilterParams& f, double dt) {
+  MatF q = MatF::Zero();
+  for (int i = 0; i < 4; ++i) {
+    const double q2 = f.process_accel(i) * f.process_accel(i);
+    q(i, i) = q2 * dt * dt * dt / 3.0;
+    q(i, i + 4) = q(i + 4, i) = q2 * dt * dt / 2.0;
+    q(i + 4, i + 4) = q2 * dt;
+  }
+  q(kX, kX) += f.position_walk * f.position_walk * dt;
+  q(kY, kY) += f.position_walk * f.position_walk * dt;
+  return q;
+}
+
+// A random estimate over the first n states and a navdata sample near it.
+struct RandomCase {
+  FilterState s;
+  NavSample nav;
+};
+RandomCase random_case(std::mt19937_64& rng, bool coupled, int n_states) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  RandomCase c;
+  for (int i = 0; i < n_states; ++i) c.s.x(i) = 0.5 * n(rng);
+  c.s.P = random_covariance(rng, coupled, n_states);
+  c.nav.z = c.s.x(kZ) + 0.1 * n(rng);
+  c.nav.yaw = wrap_angle(c.s.x(kPsi) + 0.1 * n(rng));
+  c.nav.vx_b = n(rng);
+  c.nav.vy_b = n(rng);
+  return c;
 }
 
 TEST(Filter, UpdatesAndPredictionsAreTheTextbookOnesWhetherOrNotZIsCoupled) {
@@ -315,14 +354,7 @@ TEST(Filter, UpdatesAndPredictionsAreTheTextbookOnesWhetherOrNotZIsCoupled) {
   const FilterParams f = params();
   for (int coupled = 0; coupled < 2; ++coupled) {
     for (int trial = 0; trial < 20; ++trial) {
-      FilterState s;
-      for (int i = 0; i < 8; ++i) s.x(i) = 0.5 * n(rng);
-      s.P = random_covariance(rng, coupled);
-      NavSample nav;
-      nav.z = s.x(kZ) + 0.1 * n(rng);
-      nav.yaw = wrap_angle(s.x(kPsi) + 0.1 * n(rng));
-      nav.vx_b = n(rng);
-      nav.vy_b = n(rng);
+      const auto [s, nav] = random_case(rng, coupled, 8);
       const NavMeasurement m = navdata_measurement(nav, f);
       // Navdata, eq. (8): H selects z, psi, xdot, ydot.
       Eigen::Matrix<double, 4, 8> h8 = Eigen::Matrix<double, 4, 8>::Zero();
@@ -333,10 +365,10 @@ TEST(Filter, UpdatesAndPredictionsAreTheTextbookOnesWhetherOrNotZIsCoupled) {
       double nis = 0;
       textbook_update<4>(s, h8, nu, m.r, x, p, nis);
       const UpdateResult r = update_navdata(s, m);
-      EXPECT_LT((r.s.x - x).norm(), 1e-12) << coupled << " " << trial;
-      EXPECT_LT((r.s.P - p).norm(), 1e-12 * p.norm()) << coupled << " " << trial;
+      EXPECT_LT((r.s.eq5() - x).norm(), 1e-12) << coupled << " " << trial;
+      EXPECT_LT((r.s.eq5_covariance() - p).norm(), 1e-12 * p.norm()) << coupled << " " << trial;
       EXPECT_NEAR(r.nis, nis, 1e-10 * nis);
-      EXPECT_NEAR(r.log_det_s, std::log((h8 * s.P * h8.transpose() + m.r).determinant()), 1e-10);
+      EXPECT_NEAR(r.log_det_s, std::log((h8 * s.eq5_covariance() * h8.transpose() + m.r).determinant()), 1e-10);
       // Fix, eq. (10): H selects x, y.
       const VisualFix fix{0.0, s.x(kX) + 0.05 * n(rng), s.x(kY) + 0.05 * n(rng)};
       Eigen::Matrix<double, 2, 8> h2 = Eigen::Matrix<double, 2, 8>::Zero();
@@ -345,32 +377,194 @@ TEST(Filter, UpdatesAndPredictionsAreTheTextbookOnesWhetherOrNotZIsCoupled) {
       textbook_update<2>(s, h2, Vec2(fix.x_w - s.x(kX), fix.y_w - s.x(kY)), r2, x, p, nis);
       const UpdateResult rf = update_fix(s, fix, f, 0.0);
       x(kPsi) = wrap_angle(x(kPsi));
-      EXPECT_LT((rf.s.x - x).norm(), 1e-12);
-      EXPECT_LT((rf.s.P - p).norm(), 1e-12 * p.norm());
+      EXPECT_LT((rf.s.eq5() - x).norm(), 1e-12);
+      EXPECT_LT((rf.s.eq5_covariance() - p).norm(), 1e-12 * p.norm());
       EXPECT_NEAR(rf.nis, nis, 1e-10 * nis);
       // Constant-velocity prediction, eq. (6): F = [I, dt I; 0, I], Q per axis.
       const double dt = 0.005;
       Mat8 fm = Mat8::Identity();
       fm.topRightCorner<4, 4>() = dt * Eigen::Matrix4d::Identity();
-      Mat8 q = Mat8::Zero();
-      for (int i = 0; i < 4; ++i) {
-        const double q2 = f.process_accel(i) * f.process_accel(i);
-        q(i, i) = q2 * dt * dt * dt / 3.0;
-        q(i, i + 4) = q(i + 4, i) = q2 * dt * dt / 2.0;
-        q(i + 4, i + 4) = q2 * dt;
-      }
-      q(kX, kX) += f.position_walk * f.position_walk * dt;
-      q(kY, kY) += f.position_walk * f.position_walk * dt;
+      const Mat8 q = white_acceleration_q(f, dt).topLeftCorner<8, 8>();
       const FilterState pr = predict(s, s.t + dt, f);
-      EXPECT_LT((pr.P - (fm * s.P * fm.transpose() + q)).norm(), 1e-12 * s.P.norm());
+      EXPECT_LT((pr.eq5_covariance() - (fm * s.eq5_covariance() * fm.transpose() + q)).norm(), 1e-12 * s.P.norm());
+      // The extra states, off, are neither read nor written.
+      for (const FilterState* out : {&r.s, &rf.s, &pr}) {
+        EXPECT_EQ((out->P.bottomRightCorner<6, 6>()), (s.P.bottomRightCorner<6, 6>()));
+        EXPECT_EQ(out->x.tail<6>(), s.x.tail<6>());
+      }
       if (!coupled) {
         // The structure holds: no covariance between {z, zdot} and the rest, exactly.
-        for (const Mat8* out : {&r.s.P, &rf.s.P, &pr.P})
+        for (const MatF* out : {&r.s.P, &rf.s.P, &pr.P})
           for (int i : {kX, kY, kPsi, kXDot, kYDot, kPsiDot})
             for (int j : {kZ, kZDot}) EXPECT_EQ((*out)(i, j), 0.0);
       }
     }
   }
+}
+
+// The filter with every extra state on (docs/math.md).
+FilterParams with_extra_states() {
+  FilterParams f = params();
+  f.velocity_bias = 0.05;
+  f.velocity_bias_time = 20.0;
+  f.disturbance_xy = 0.1;
+  f.disturbance_z = 0.2;
+  f.altitude_offset = 0.03;
+  f.altitude_offset_time = 10.0;
+  return f;
+}
+
+// What a navdata sample measures with the extra states, written out independently of the filter:
+// [z + offset, psi, v_w + R(psi) b_b].
+Vec4 navdata_h(const VecF& x) {
+  const Vec2 v = Vec2(x(kXDot), x(kYDot)) + rotate_yaw<double>(x(kPsi), Vec2(x(kBiasVx), x(kBiasVy)));
+  return Vec4(x(kZ) + x(kAltOffset), x(kPsi), v(0), v(1));
+}
+
+TEST(Filter, WithTheExtraStatesUpdatesAndPredictionsAreTheTextbookOnes) {
+  // GIVEN random states and covariances over all 14 states, with and without coupling between
+  // the vertical and the planar ones
+  std::mt19937_64 rng(13);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const FilterParams f = with_extra_states();
+  for (int coupled = 0; coupled < 2; ++coupled) {
+    for (int trial = 0; trial < 20; ++trial) {
+      const auto [s, nav] = random_case(rng, coupled, kFilterStates);
+      const NavMeasurement m = navdata_measurement(nav, f);
+      // H by central differences of h
+      Eigen::Matrix<double, 4, kFilterStates> h;
+      for (int c = 0; c < kFilterStates; ++c) {
+        VecF xp = s.x, xm = s.x;
+        xp(c) += 1e-6;
+        xm(c) -= 1e-6;
+        h.col(c) = (navdata_h(xp) - navdata_h(xm)) / 2e-6;
+      }
+      Vec4 nu = m.z - navdata_h(s.x);
+      nu(1) = wrap_angle(nu(1));
+      VecF x;
+      MatF p;
+      double nis = 0;
+      textbook_update<4, kFilterStates>(s, h, nu, m.r, x, p, nis);
+      x(kPsi) = wrap_angle(x(kPsi));
+      // THEN the navdata update is the extended Kalman filter's, to the differences' rounding
+      const UpdateResult r = update_navdata(s, m);
+      EXPECT_LT((r.s.x - x).norm(), 1e-8) << coupled << " " << trial;
+      EXPECT_LT((r.s.P - p).norm(), 1e-8 * p.norm()) << coupled << " " << trial;
+      EXPECT_NEAR(r.nis, nis, 1e-7 * nis);
+      // the fix's, H selecting x and y
+      const VisualFix fix{0.0, s.x(kX) + 0.05 * n(rng), s.x(kY) + 0.05 * n(rng)};
+      Eigen::Matrix<double, 2, kFilterStates> h2 = Eigen::Matrix<double, 2, kFilterStates>::Zero();
+      h2(0, kX) = h2(1, kY) = 1.0;
+      const Eigen::Matrix2d r2 = Eigen::Vector2d(f.meas_vis_x * f.meas_vis_x, f.meas_vis_y * f.meas_vis_y).asDiagonal();
+      textbook_update<2, kFilterStates>(s, h2, Vec2(fix.x_w - s.x(kX), fix.y_w - s.x(kY)), r2, x, p, nis);
+      x(kPsi) = wrap_angle(x(kPsi));
+      const UpdateResult rf = update_fix(s, fix, f, 0.0);
+      EXPECT_LT((rf.s.x - x).norm(), 1e-12);
+      EXPECT_LT((rf.s.P - p).norm(), 1e-12 * p.norm());
+      // and the constant-velocity prediction's: F = I + A dt + A^2 dt^2 / 2, where A moves each
+      // position by its rate, each rate by its disturbance, and decays the bias and the offset
+      const double dt = 0.005;
+      MatF a = MatF::Zero();
+      for (int i = 0; i < 4; ++i) a(i, i + 4) = 1.0;
+      a(kXDot, kDistX) = a(kYDot, kDistY) = a(kZDot, kDistZ) = 1.0;
+      a(kBiasVx, kBiasVx) = a(kBiasVy, kBiasVy) = -1.0 / f.velocity_bias_time;
+      a(kAltOffset, kAltOffset) = -1.0 / f.altitude_offset_time;
+      const MatF fm = MatF::Identity() + a * dt + a * a * (dt * dt / 2);
+      MatF q = white_acceleration_q(f, dt);
+      q(kBiasVx, kBiasVx) = q(kBiasVy, kBiasVy) = 2 * f.velocity_bias * f.velocity_bias * dt / f.velocity_bias_time;
+      q(kDistX, kDistX) = q(kDistY, kDistY) = f.disturbance_xy * f.disturbance_xy * dt;
+      q(kDistZ, kDistZ) = f.disturbance_z * f.disturbance_z * dt;
+      q(kAltOffset, kAltOffset) = 2 * f.altitude_offset * f.altitude_offset * dt / f.altitude_offset_time;
+      const FilterState pr = predict(s, s.t + dt, f);
+      VecF xp = fm * s.x;
+      xp(kPsi) = wrap_angle(xp(kPsi));
+      EXPECT_LT((pr.x - xp).norm(), 1e-12);
+      EXPECT_LT((pr.P - (fm * s.P * fm.transpose() + q)).norm(), 1e-12 * s.P.norm());
+      if (!coupled) {
+        for (const MatF* out : {&r.s.P, &rf.s.P, &pr.P})
+          for (int i : kPlanarStates)
+            for (int j : kVerticalStates) EXPECT_EQ((*out)(i, j), 0.0);
+      }
+    }
+  }
+}
+
+TEST(Filter, TheVelocityBiasStateLearnsTheNavdataBiasFromTheFixes) {
+  // GIVEN a drone hovering at the origin, heading 0.6 rad, whose navdata report a body velocity
+  // of (0.04, -0.03) m/s (their bias) with 0.02 m/s of noise, and fixes at 30 Hz
+  FilterParams with = params();
+  with.velocity_bias = 0.05;
+  with.position_walk = 1e-3;
+  FilterParams without = with;
+  without.velocity_bias = 0.0;
+  KalmanFilter a(with, FilterOptions{}, std::nullopt), b(without, FilterOptions{}, std::nullopt);
+  Vec8 x0 = Vec8::Zero();
+  x0(kZ) = 1.0;
+  x0(kPsi) = 0.6;
+  a.reset(0.0, x0, start_std());
+  b.reset(0.0, x0, start_std());
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int k = 1; k <= 200 * 30; ++k) {
+    NavSample nav;
+    nav.t = 0.005 * k;
+    nav.z = 1.0;
+    nav.yaw = 0.6;
+    nav.vx_b = 0.04 + 0.02 * n(rng);
+    nav.vy_b = -0.03 + 0.02 * n(rng);
+    a.add_navdata(nav);
+    b.add_navdata(nav);
+    if (k % 7 == 0) {
+      const VisualFix fix{nav.t, 0.01 * n(rng), 0.01 * n(rng)};
+      a.add_fix(fix);
+      b.add_fix(fix);
+    }
+  }
+  // THEN after 30 s the state holds the bias, within its own standard deviation (a fifth of the
+  // prior's), and the velocity estimate is the truth's (zero)
+  const double sd = std::sqrt(std::max(a.state().P(kBiasVx, kBiasVx), a.state().P(kBiasVy, kBiasVy)));
+  EXPECT_LT(sd, 0.01);
+  EXPECT_NEAR(a.state().x(kBiasVx), 0.04, std::max(sd, 0.005));
+  EXPECT_NEAR(a.state().x(kBiasVy), -0.03, std::max(sd, 0.005));
+  EXPECT_LT(a.state().x.segment<2>(kXDot).norm(), 0.01);
+  // while a filter without it takes the bias for a velocity
+  EXPECT_GT(b.state().x.segment<2>(kXDot).norm(), 0.03);
+}
+
+TEST(Filter, TheDisturbanceStateLearnsAWindsPushThroughTheModel) {
+  // GIVEN a drone on model (3), commanded nothing, heading 0.4 rad, in a steady 0.5 m/s wind
+  // along x_w (so it drifts towards the wind's speed), its navdata exact but for 0.01 m/s of noise;
+  // the filter's white acceleration noise lowered to 0.1 m/s^2/sqrt(Hz) (at the default 1, the
+  // white noise explains the push as well as the state does)
+  const ModelParams model = *default_params().model;
+  FilterParams f = params();
+  f.disturbance_xy = 0.1;
+  f.process_accel(0) = f.process_accel(1) = 0.1;
+  KalmanFilter kf(f, FilterOptions{}, model);
+  Vec8 truth = Vec8::Zero();
+  truth(kZ) = 1.0;
+  truth(kPsi) = 0.4;
+  kf.reset(0.0, truth, start_std());
+  std::mt19937_64 rng(6);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const ModelDiscretization<double> step = model_discretization<double>(model.K, 0.005);
+  for (int k = 1; k <= 200 * 20; ++k) {
+    truth = model_step<double>(truth, Vec4::Zero(), step, Vec2(0.5, 0.0));
+    NavSample nav;
+    nav.t = 0.005 * k;
+    nav.z = truth(kZ);
+    nav.yaw = truth(kPsi);
+    const Vec2 v_b = rotate_yaw<double>(-truth(kPsi), truth.segment<2>(kXDot));
+    nav.vx_b = v_b(0) + 0.01 * n(rng);
+    nav.vy_b = v_b(1) + 0.01 * n(rng);
+    kf.add_navdata(nav);
+    if (k % 7 == 0) kf.add_fix({nav.t, truth(kX), truth(kY)});
+  }
+  // THEN the disturbance is the wind's drag on a drone at rest: R(psi) diag(K2, K4) R(-psi) w
+  const Vec2 w_b = rotate_yaw<double>(-0.4, Vec2(0.5, 0.0));
+  const Vec2 d = rotate_yaw<double>(0.4, Vec2(model.K(1) * w_b(0), model.K(3) * w_b(1)));
+  EXPECT_NEAR(kf.state().x(kDistX), d(0), 0.05 * d.norm());
+  EXPECT_NEAR(kf.state().x(kDistY), d(1), 0.05 * d.norm());
 }
 
 TEST(Filter, ModelPredictionOfADecoupledCovarianceIsTheWholeMatrixOne) {

@@ -141,6 +141,20 @@ TEST(Params, DefaultsRoundTripExactly) {
   EXPECT_EQ(qs.wind.steps[1].t, 25.5);
   EXPECT_EQ(qs.wind.steps[1].dw_w, Vec2(0.0, -0.25));
   EXPECT_EQ(emit_params(default_params()).find("steps"), std::string::npos);  // none, no key
+  // the filter's extra states: no key while all are off, each value exact when one is on
+  EXPECT_EQ(text.find("states:"), std::string::npos);
+  Params with_states = p;
+  with_states.filter->velocity_bias = 0.009;
+  with_states.filter->altitude_offset_time = 12.5;
+  const std::string states_text = emit_params(with_states);
+  const Params qst = parse_params(states_text, "mem.yaml");
+  EXPECT_EQ(emit_params(qst), states_text);
+  EXPECT_EQ(qst.filter->velocity_bias, 0.009);
+  EXPECT_EQ(qst.filter->velocity_bias_time, 60.0);
+  EXPECT_EQ(qst.filter->altitude_offset_time, 12.5);
+  EXPECT_EQ(qst.filter->disturbance_xy, 0.0);
+  EXPECT_TRUE(qst.filter->planar_states());
+  EXPECT_FALSE(qst.filter->vertical_states());
   // wind steps out of order, or misspelt, are named
   const std::string second = "{t: 25.5, dw_w: [0, -0.25]}", key = "    steps:";
   ASSERT_NE(text.find(second), std::string::npos) << text;
@@ -341,6 +355,13 @@ INSTANTIATE_TEST_SUITE_P(
         BadParams{"wrong_type", "K2: ", "K2: fast", "model.K2: expected a number, got \"fast\""},
         BadParams{"not_finite", "K4: ", "K4: .nan", "model.K4: value is not finite"},
         BadParams{"negative_std", "vx: 0.05  # m/s, body frame", "vx: -0.05", "filter.measurement.vx: must be > 0"},
+        BadParams{"negative_state", "vis_yaw: 0.05  # rad, heading from the mark's pose",
+                  "vis_yaw: 0.05\n  states:\n    velocity_bias: -0.01", "filter.states.velocity_bias: must be >= 0, got -0.01"},
+        BadParams{"zero_state_time", "vis_yaw: 0.05  # rad, heading from the mark's pose",
+                  "vis_yaw: 0.05\n  states: {altitude_offset: 0.01, altitude_offset_time: 0}",
+                  "filter.states.altitude_offset_time: must be > 0"},
+        BadParams{"misspelt_state", "vis_yaw: 0.05  # rad, heading from the mark's pose",
+                  "vis_yaw: 0.05\n  states: {velocity_biass: 0.01}", "filter.states.velocity_biass: unknown key"},
         BadParams{"negative_gain", "kp: {x: 4,", "kp: {x: -4,", "controller.kp.x: must be > 0"},
         BadParams{"delay_too_long", "delay_z: ", "delay_z: 2", "model.delay_z: must be in [0, 1] s"},
         BadParams{"short_list", "distortion: [", "distortion: [0.1, 0.2]\n  old_distortion: [", "camera.distortion: expected a list of 5 numbers"},

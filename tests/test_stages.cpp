@@ -245,7 +245,7 @@ TEST(Estimator, DrivenOverAFlownLogItGivesTheFlightsOwnEstimates) {
     }
     e.add_navdata(r.nav);
     e.sent(r.t, r.u);
-    Vec8 d = e.state().x - r.est;
+    Vec8 d = e.state().eq5() - r.est;
     d(kPsi) = wrap_angle(d(kPsi));
     worst = std::max(worst, d.cwiseAbs().maxCoeff());
   }

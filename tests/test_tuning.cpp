@@ -95,6 +95,54 @@ TEST(FilterTuning, ScalingABlockScalesItsInnovationsAndLeavesTheEstimates) {
   EXPECT_DOUBLE_EQ(s.planar, a.nav_planar_nis.mean / 3.0);
 }
 
+TEST(FilterTuning, ScalingABlockWithTheExtraStatesOnLeavesTheEstimates) {
+  // GIVEN the same circle replayed with every state beyond eq. (5) on, and again with the
+  // vertical block's variances x4 and the planar block's x0.25 (the extra states' among them)
+  TempDir dir;
+  const std::vector<FlightLog> logs{circle_log(dir)};
+  estimation::EstimatorOptions fo;
+  fo.filter.gate = false;
+  Params p = identified();
+  p.filter->velocity_bias = 0.01;
+  p.filter->disturbance_xy = 0.1;
+  p.filter->disturbance_z = 0.1;
+  p.filter->altitude_offset = 0.005;
+  const ReplayFigures a = replay(logs, p, fo);
+  p.filter = scaled(*p.filter, BlockScales{4.0, 0.25});
+  EXPECT_DOUBLE_EQ(p.filter->velocity_bias, 0.005);
+  EXPECT_DOUBLE_EQ(p.filter->altitude_offset, 0.01);
+  const ReplayFigures b = replay(logs, p, fo);
+  // THEN the estimates stay, as without them: a state left unscaled would move them
+  EXPECT_NEAR(b.position_rmse, a.position_rmse, 1e-3 * a.position_rmse);
+  EXPECT_NEAR(b.z_rmse, a.z_rmse, 1e-3 * a.z_rmse);
+  EXPECT_NEAR(b.velocity_rmse, a.velocity_rmse, 1e-3 * a.velocity_rmse);
+}
+
+TEST(FilterTuning, AnExtraStateOnIsSearchedAndOneOffStaysOff) {
+  // GIVEN a circle and a filter with the velocity bias on and the disturbances off
+  TempDir dir;
+  const std::vector<FlightLog> logs{circle_log(dir)};
+  Params p = identified();
+  p.filter->velocity_bias = 0.05;
+  FilterTuningOptions o;
+  o.max_evaluations = 40;
+  // WHEN tuned
+  const FilterTuningResult r = tune_filter(logs, p, o);
+  // THEN the bias's standard deviation moved, the disturbances' stayed at 0, and meta bounds the
+  // one searched alone
+  EXPECT_NE(r.tuned.velocity_bias, 0.05);
+  EXPECT_GT(r.tuned.velocity_bias, 0.0);
+  EXPECT_EQ(r.tuned.disturbance_xy, 0.0);
+  EXPECT_EQ(r.tuned.altitude_offset, 0.0);
+  const auto figures = meta_figures(r, o, std::nullopt);
+  const auto has = [&](const std::string& key) {
+    return std::any_of(figures.begin(), figures.end(), [&](const auto& f) { return f.first == key; });
+  };
+  EXPECT_TRUE(has("bound_lo_states.velocity_bias"));
+  EXPECT_FALSE(has("bound_lo_states.disturbance_xy"));
+  EXPECT_TRUE(has("bound_hi_measurement.vis_y"));
+}
+
 TEST(FilterTuning, LikelihoodFindsTheNavdataNoiseWithoutTruth) {
   // GIVEN a flown circle, tuned by the innovations' likelihood alone (no gt_* needed)
   TempDir dir;

@@ -295,6 +295,15 @@ void SimulateCommands::add_fly(CLI::App& app) {
                   << " the box";
       std::cout << "\n";
     }
+    if (sum.nees.n > 0) {
+      // The filter against the truth (docs/runtime.md): the estimate's error in units of its own P.
+      std::cout << "filter against the truth: NEES mean " << fmt(sum.nees.mean, 2) << " over " << sum.nees.n
+                << " samples a second apart (95 % band " << fmt(sum.nees.mean_lo, 2) << "-" << fmt(sum.nees.mean_hi, 2)
+                << "); per state, error^2 / variance:";
+      const char* names[8] = {"x", "y", "z", "yaw", "vx", "vy", "vz", "yaw rate"};
+      for (int i = 0; i < 8; ++i) std::cout << " " << names[i] << " " << fmt(sum.nees_per_state(i), 2);
+      std::cout << "\n";
+    }
     std::cout.flush();
     vs.linger();
     // An early end says so, with the status `fly` would give.

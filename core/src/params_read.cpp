@@ -32,10 +32,16 @@ ModelParams read_model(YamlMap m) {
 }
 
 FilterParams read_filter(YamlMap m) {
-  m.expect({"process_accel", "position_walk", "yaw_bias_walk", "measurement"});
+  m.expect({"process_accel", "position_walk", "yaw_bias_walk", "measurement", "states"});
   FilterParams f;
   f.process_accel = m.axes("process_accel", kXyz);
   read_scalars(m, f, kFilterKeys);
+  if (m.has("states")) {
+    // Optional, and each of its keys: a state left out is off (its time keeps the default).
+    YamlMap st = m.sub("states");
+    for (const auto& k : kFilterStateKeys) f.*k.member = st.num_or(k.key, f.*k.member);
+    st.done();
+  }
   YamlMap r = m.sub("measurement");
   r.expect({"z", "yaw", "vx", "vy", "vis_x", "vis_y", "vis_yaw"});
   read_scalars(r, f, kMeasurementKeys);

@@ -47,6 +47,7 @@ std::optional<ParamIssue> ModelParams::validate() const {
 std::optional<ParamIssue> FilterParams::validate() const {
   if (auto e = check_axes(process_accel, "process_accel", kXyz, kPositive)) return e;
   if (auto e = check_scalars(*this, kFilterKeys)) return e;
+  if (auto e = check_scalars(*this, kFilterStateKeys, "states.")) return e;
   return check_scalars(*this, kMeasurementKeys, "measurement.");
 }
 

@@ -62,7 +62,13 @@ void emit_filter(YAML::Emitter& e, const FilterParams& f) {
   emit_scalars(e, f, kFilterKeys);
   e << YAML::Key << "measurement" << YAML::Value << YAML::BeginMap;
   emit_scalars(e, f, kMeasurementKeys);
-  e << YAML::EndMap << YAML::EndMap;
+  e << YAML::EndMap;
+  if (f.planar_states() || f.vertical_states()) {
+    e << YAML::Key << "states" << YAML::Value << YAML::BeginMap;
+    emit_scalars(e, f, kFilterStateKeys);
+    e << YAML::EndMap;
+  }
+  e << YAML::EndMap;
 }
 
 void emit_controller(YAML::Emitter& e, const ControllerParams& c) {

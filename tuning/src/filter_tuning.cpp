@@ -13,51 +13,21 @@ namespace colibri::tuning {
 
 namespace {
 
-// Chi-square quantiles (2.5 % and 97.5 %) for the degrees of freedom used here.
-std::array<double, 2> chi2_band(int dof) {
-  switch (dof) {
-    case 1: return {0.000982, 5.0239};
-    case 2: return {0.0506, 7.3778};
-    case 3: return {0.2158, 9.3484};
-    case 4: return {0.4844, 11.1433};
-    default: return {2.1797, 17.5345};  // 8
-  }
-}
-
-struct Acc {
-  int dof;
-  std::size_t n = 0, inside = 0;
-  double sum = 0.0;
-  void add(double v) {
-    const auto b = chi2_band(dof);
-    ++n;
-    sum += v;
-    inside += (v >= b[0] && v <= b[1]) ? 1 : 0;
-  }
-  Consistency get() const {
-    Consistency c;
-    c.dof = dof;
-    c.n = n;
-    if (n == 0) return c;
-    c.mean = sum / static_cast<double>(n);
-    const double half = 1.96 * std::sqrt(2.0 * dof / static_cast<double>(n));
-    c.mean_lo = dof - half;
-    c.mean_hi = dof + half;
-    c.share_in_band = static_cast<double>(inside) / static_cast<double>(n);
-    return c;
-  }
-};
-
 // The tuned values as pointers into FilterParams, in filter_tuning_values() order.
-std::array<double*, 11> fields(FilterParams& f) {
+std::array<double*, kTunedValues> fields(FilterParams& f) {
   return {&f.process_accel(0), &f.process_accel(1), &f.process_accel(2), &f.process_accel(3), &f.position_walk,
-          &f.meas_z,           &f.meas_yaw,         &f.meas_vx,          &f.meas_vy,          &f.meas_vis_x, &f.meas_vis_y};
+          &f.meas_z,           &f.meas_yaw,         &f.meas_vx,          &f.meas_vy,          &f.meas_vis_x,
+          &f.meas_vis_y,       &f.velocity_bias,    &f.disturbance_xy,   &f.disturbance_z,    &f.altitude_offset};
 }
+
+// The extra states' values (filter_tuning_values() from here on): a state the file has off stays
+// off, and is neither searched nor bounded in meta.
+constexpr std::size_t kFirstState = 11;
 
 }  // namespace
 
-const std::array<TunedValue, 11>& filter_tuning_values() {
-  static const std::array<TunedValue, 11> v = {{{"process_accel.x", 0.01, 30.0},
+const std::array<TunedValue, kTunedValues>& filter_tuning_values() {
+  static const std::array<TunedValue, kTunedValues> v = {{{"process_accel.x", 0.01, 30.0},
                                                 {"process_accel.y", 0.01, 30.0},
                                                 {"process_accel.z", 0.01, 30.0},
                                                 {"process_accel.yaw", 0.01, 30.0},
@@ -67,7 +37,11 @@ const std::array<TunedValue, 11>& filter_tuning_values() {
                                                 {"measurement.vx", 1e-3, 1.0},
                                                 {"measurement.vy", 1e-3, 1.0},
                                                 {"measurement.vis_x", 1e-3, 1.0},
-                                                {"measurement.vis_y", 1e-3, 1.0}}};
+                                                {"measurement.vis_y", 1e-3, 1.0},
+                                                {"states.velocity_bias", 1e-4, 0.3},
+                                                {"states.disturbance_xy", 1e-3, 3.0},
+                                                {"states.disturbance_z", 1e-3, 3.0},
+                                                {"states.altitude_offset", 1e-4, 0.3}}};
   return v;
 }
 
@@ -91,7 +65,7 @@ ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const 
   ReplayFigures out;
   out.has_truth = !logs.empty();
   for (const auto& l : logs) out.has_truth = out.has_truth && l.groups.gt;
-  Acc nav{4}, fix{2}, nees{8}, nav_z{1}, nav_planar{3};
+  ConsistencyAccumulator nav{4}, fix{2}, nees{8}, nav_z{1}, nav_planar{3};
   double se_pos = 0, se_z = 0, se_yaw = 0, sum_z = 0, sum_yaw = 0, se_vel = 0, se_nav_vel = 0, se_nav_z = 0, sum_nav_z = 0, nll = 0;
   std::size_t n = 0, updates = 0;
   const double log2pi = std::log(2.0 * std::numbers::pi);
@@ -125,7 +99,7 @@ ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const 
       nll += 0.5 * (kf.last_navdata_nis() + kf.last_navdata_log_det_s() + 4 * log2pi);
       ++updates;
       if (r.has_gt) {
-        const Vec8& x = kf.state().x;
+        const Vec8 x = kf.state().eq5();
         Vec8 e = x - r.gt;
         e(kPsi) = wrap_angle(e(kPsi));
         se_pos += e.head<2>().squaredNorm();
@@ -139,7 +113,7 @@ ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const 
         const Vec2 v_true_b = rotate_yaw<double>(-r.gt(kPsi), Vec2(r.gt(kXDot), r.gt(kYDot)));
         se_vel += (rotate_yaw<double>(-x(kPsi), Vec2(x(kXDot), x(kYDot))) - v_true_b).squaredNorm();
         se_nav_vel += (Vec2(r.nav.vx_b, r.nav.vy_b) - v_true_b).squaredNorm();
-        nees.add(e.dot(kf.state().P.ldlt().solve(e)));
+        nees.add(e.dot(kf.state().eq5_covariance().ldlt().solve(e)));
         ++n;
       }
     }
@@ -196,8 +170,12 @@ FilterParams scaled(FilterParams f, const BlockScales& s) {
   const double v = std::sqrt(s.vertical), h = std::sqrt(s.planar);  // on standard deviations
   f.process_accel(2) *= v;
   f.meas_z *= v;
+  f.disturbance_z *= v;
+  f.altitude_offset *= v;
   for (int a : {0, 1, 3}) f.process_accel(a) *= h;
-  for (double* sd : {&f.position_walk, &f.meas_yaw, &f.meas_vx, &f.meas_vy, &f.meas_vis_x, &f.meas_vis_y}) *sd *= h;
+  for (double* sd : {&f.position_walk, &f.meas_yaw, &f.meas_vx, &f.meas_vy, &f.meas_vis_x, &f.meas_vis_y, &f.velocity_bias,
+                     &f.disturbance_xy})
+    *sd *= h;
   return f;
 }
 
@@ -218,12 +196,16 @@ FilterTuningResult tune_filter(const std::vector<FlightLog>& logs, const Params&
   for (const auto& l : logs)
     for (const LogRow& r : l.rows) any_fix = any_fix || r.has_vis;
   std::vector<std::size_t> free;  // indices into vals of the values searched
+  FilterParams f0 = start;
+  const auto start_values = fields(f0);
   for (std::size_t i = 0; i < vals.size(); ++i) {
     const std::string name = vals[i].name;
-    if (!any_fix && (name == "position_walk" || name.rfind("measurement.vis_", 0) == 0)) res.held.push_back(name);
-    else free.push_back(i);
+    if (i >= kFirstState && *start_values[i] == 0.0) continue;  // off, and stays so
+    if (!any_fix && (name == "position_walk" || name.rfind("measurement.vis_", 0) == 0 || name == "states.velocity_bias"))
+      res.held.push_back(name);
+    else
+      free.push_back(i);
   }
-  FilterParams f0 = start;
   std::vector<double> x(free.size()), lo(free.size()), hi(free.size());
   auto ptr = fields(f0);
   for (std::size_t j = 0; j < free.size(); ++j) {
@@ -311,7 +293,11 @@ std::vector<std::pair<std::string, double>> meta_figures(const FilterTuningResul
   };
   rmses("", r.before, r.after);
   if (held_out) rmses("validate_", held_out->before, held_out->after);
-  for (const auto& v : filter_tuning_values()) {
+  FilterParams tuned = r.tuned;
+  const auto values = fields(tuned);
+  for (std::size_t i = 0; i < kTunedValues; ++i) {
+    if (i >= kFirstState && *values[i] == 0.0) continue;
+    const TunedValue& v = filter_tuning_values()[i];
     f.emplace_back(std::string("bound_lo_") + v.name, v.lo);
     f.emplace_back(std::string("bound_hi_") + v.name, v.hi);
   }

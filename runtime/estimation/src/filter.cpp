@@ -25,7 +25,18 @@ struct Jacobian {
   double xd_psi = 0, xd_xd = 0, xd_yd = 0;  // row xdot: columns psi, xdot, ydot
   double yd_psi = 0, yd_xd = 0, yd_yd = 0;  // row ydot
   double zd_zd = 0, psid_psid = 0;
+  // The extra states: each disturbance adds to its rate's derivative (1, in every block that holds
+  // it), the bias and the offset decay (-1/tau, 0 when off), the disturbances walk.
+  double bias_bias = 0, offset_offset = 0;
 };
+
+// -1/tau of a Gauss-Markov state that is on, else 0.
+double decay(double std, double tau) { return std > 0.0 ? -1.0 / tau : 0.0; }
+
+void add_extra(Jacobian& a, const FilterParams& f) {
+  a.bias_bias = decay(f.velocity_bias, f.velocity_bias_time);
+  a.offset_offset = decay(f.altitude_offset, f.altitude_offset_time);
+}
 
 Jacobian sparse_jacobian(const Vec8& x, const Vec4& u, const ModelGains<double>& k) {
   const double c = std::cos(x(kPsi)), s = std::sin(x(kPsi));
@@ -50,20 +61,44 @@ Jacobian sparse_jacobian(const Vec8& x, const Vec4& u, const ModelGains<double>&
 // diagonal). A P that starts block-diagonal in {x, y, psi, xdot, ydot, psidot} and {z, zdot} stays
 // so through every prediction and update, and the filter's products then run over a 6x6 and a 2x2
 // block: about half the arithmetic of the whole 8x8, which a late fix's replay repeats 20 times.
+// The extra states keep the split: the velocity bias and the horizontal disturbance meet only the
+// planar block's rates and the velocity rows, the vertical disturbance and the altitude offset only
+// z's. A filter with none of them runs the blocks of eq. (5) alone, the arithmetic of before.
 template <int N>
 struct Block {
-  std::array<int, N> states;  // the block's eq. (5) indices, ascending
-  std::array<int, 8> at;      // each eq. (5) state's place in the block, -1 when not in it
+  std::array<int, N> states;             // the block's state indices, ascending
+  std::array<int, kFilterStates> at;     // each state's place in the block, -1 when not in it
 };
-constexpr Block<8> kWhole{{kX, kY, kZ, kPsi, kXDot, kYDot, kZDot, kPsiDot}, {0, 1, 2, 3, 4, 5, 6, 7}};
-constexpr Block<6> kPlanar{{kX, kY, kPsi, kXDot, kYDot, kPsiDot}, {0, 1, -1, 2, 3, 4, -1, 5}};
-constexpr Block<2> kVertical{{kZ, kZDot}, {-1, -1, 0, -1, -1, -1, 1, -1}};
+constexpr Block<8> kWhole{{kX, kY, kZ, kPsi, kXDot, kYDot, kZDot, kPsiDot}, {0, 1, 2, 3, 4, 5, 6, 7, -1, -1, -1, -1, -1, -1}};
+constexpr Block<kFilterStates> kWholeExtra{{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13}, {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13}};
+constexpr Block<6> kPlanar{{kX, kY, kPsi, kXDot, kYDot, kPsiDot}, {0, 1, -1, 2, 3, 4, -1, 5, -1, -1, -1, -1, -1, -1}};
+constexpr Block<10> kPlanarExtra{{kX, kY, kPsi, kXDot, kYDot, kPsiDot, kBiasVx, kBiasVy, kDistX, kDistY},
+                                 {0, 1, -1, 2, 3, 4, -1, 5, 6, 7, 8, 9, -1, -1}};
+constexpr Block<2> kVertical{{kZ, kZDot}, {-1, -1, 0, -1, -1, -1, 1, -1, -1, -1, -1, -1, -1, -1}};
+constexpr Block<4> kVerticalExtra{{kZ, kZDot, kDistZ, kAltOffset}, {-1, -1, 0, -1, -1, -1, 1, -1, -1, -1, -1, -1, 2, 3}};
+
+// The planar and the vertical block a filter runs (which extra states it holds).
+template <int NP, const Block<NP>& BP, int NV, const Block<NV>& BV, int NW, const Block<NW>& BW>
+struct Layout {
+  static constexpr int np = NP, nv = NV, nw = NW;
+  static constexpr const Block<NP>& planar = BP;
+  static constexpr const Block<NV>& vertical = BV;
+  static constexpr const Block<NW>& whole = BW;
+};
+template <class Fn>
+decltype(auto) with_layout(bool planar_extra, bool vertical_extra, Fn&& fn) {
+  if (planar_extra && vertical_extra) return fn(Layout<10, kPlanarExtra, 4, kVerticalExtra, kFilterStates, kWholeExtra>{});
+  if (planar_extra) return fn(Layout<10, kPlanarExtra, 2, kVertical, kFilterStates, kWholeExtra>{});
+  if (vertical_extra) return fn(Layout<6, kPlanar, 4, kVerticalExtra, kFilterStates, kWholeExtra>{});
+  return fn(Layout<6, kPlanar, 2, kVertical, 8, kWhole>{});
+}
 
 // Whether P has no covariance between the planar and the vertical block, so that each can be
 // predicted and updated on its own.
-bool separable(const Mat8& p) {
-  for (int i : kPlanar.states)
-    for (int j : kVertical.states)
+template <class L>
+bool separable(const MatF& p) {
+  for (int i : L::planar.states)
+    for (int j : L::vertical.states)
       if (p(i, j) != 0.0 || p(j, i) != 0.0) return false;
   return true;
 }
@@ -74,12 +109,12 @@ template <int N>
 using RowBlockMat = Eigen::Matrix<double, N, N, Eigen::RowMajor>;
 
 template <int N, const Block<N>& B, typename Out>
-void gather(const Mat8& p, Out& out) {
+void gather(const MatF& p, Out& out) {
   for (int i = 0; i < N; ++i)
     for (int j = 0; j < N; ++j) out(i, j) = p(B.states[i], B.states[j]);
 }
 template <int N, const Block<N>& B, typename In>
-void scatter(const In& in, Mat8& p) {
+void scatter(const In& in, MatF& p) {
   for (int i = 0; i < N; ++i)
     for (int j = 0; j < N; ++j) p(B.states[i], B.states[j]) = in(i, j);
 }
@@ -88,7 +123,7 @@ void scatter(const In& in, Mat8& p) {
 // row-major so that each row is contiguous. A block holds every state its rows of A read.
 template <int N, const Block<N>& B>
 RowBlockMat<N> times_jacobian(const Jacobian& a, const RowBlockMat<N>& m) {
-  constexpr const std::array<int, 8>& at = B.at;
+  constexpr const std::array<int, kFilterStates>& at = B.at;
   RowBlockMat<N> out;
   for (int i = 0; i < 4; ++i)  // d(position)/d(rate) = I
     if (at[i] >= 0) out.row(at[i]) = m.row(at[i + 4]);
@@ -98,6 +133,19 @@ RowBlockMat<N> times_jacobian(const Jacobian& a, const RowBlockMat<N>& m) {
   }
   if constexpr (at[kZDot] >= 0) out.row(at[kZDot]) = a.zd_zd * m.row(at[kZDot]);
   if constexpr (at[kPsiDot] >= 0) out.row(at[kPsiDot]) = a.psid_psid * m.row(at[kPsiDot]);
+  if constexpr (at[kDistX] >= 0) {
+    out.row(at[kXDot]) += m.row(at[kDistX]);
+    out.row(at[kYDot]) += m.row(at[kDistY]);
+    out.row(at[kDistX]).setZero();
+    out.row(at[kDistY]).setZero();
+    out.row(at[kBiasVx]) = a.bias_bias * m.row(at[kBiasVx]);
+    out.row(at[kBiasVy]) = a.bias_bias * m.row(at[kBiasVy]);
+  }
+  if constexpr (at[kDistZ] >= 0) {
+    out.row(at[kZDot]) += m.row(at[kDistZ]);
+    out.row(at[kDistZ]).setZero();
+    out.row(at[kAltOffset]) = a.offset_offset * m.row(at[kAltOffset]);
+  }
   return out;
 }
 
@@ -105,8 +153,8 @@ RowBlockMat<N> times_jacobian(const Jacobian& a, const RowBlockMat<N>& m) {
 // transition; exact for eq. (6), where A^2 = 0): F P F^T = P + G P + (G P)^T + G (G P)^T, P
 // symmetric. Q from the white-noise-acceleration densities per axis, plus the position walk.
 template <int N, const Block<N>& B>
-void propagate(const Mat8& p_in, const Jacobian& a, double dt, const FilterParams& f, Mat8& p_out) {
-  constexpr const std::array<int, 8>& at = B.at;
+void propagate(const MatF& p_in, const Jacobian& a, double dt, const FilterParams& f, MatF& p_out) {
+  constexpr const std::array<int, kFilterStates>& at = B.at;
   RowBlockMat<N> q = RowBlockMat<N>::Zero();
   for (int i = 0; i < 4; ++i) {
     if (at[i] < 0) continue;
@@ -117,6 +165,17 @@ void propagate(const Mat8& p_in, const Jacobian& a, double dt, const FilterParam
   }
   for (int i : {kX, kY})
     if (at[i] >= 0) q(at[i], at[i]) += f.position_walk * f.position_walk * dt;
+  // The extra states: a Gauss-Markov state's 2 sigma^2 dt / tau, a walk's q^2 dt (0 when off).
+  if constexpr (at[kDistX] >= 0) {
+    const double qb = f.velocity_bias > 0.0 ? 2.0 * f.velocity_bias * f.velocity_bias * dt / f.velocity_bias_time : 0.0;
+    q(at[kBiasVx], at[kBiasVx]) = q(at[kBiasVy], at[kBiasVy]) = qb;
+    q(at[kDistX], at[kDistX]) = q(at[kDistY], at[kDistY]) = f.disturbance_xy * f.disturbance_xy * dt;
+  }
+  if constexpr (at[kDistZ] >= 0) {
+    q(at[kDistZ], at[kDistZ]) = f.disturbance_z * f.disturbance_z * dt;
+    q(at[kAltOffset], at[kAltOffset]) =
+        f.altitude_offset > 0.0 ? 2.0 * f.altitude_offset * f.altitude_offset * dt / f.altitude_offset_time : 0.0;
+  }
   const auto times_g = [&](const RowBlockMat<N>& m) -> RowBlockMat<N> {
     const RowBlockMat<N> am = times_jacobian<N, B>(a, m);
     return dt * am + (0.5 * dt * dt) * times_jacobian<N, B>(a, am);
@@ -129,11 +188,26 @@ void propagate(const Mat8& p_in, const Jacobian& a, double dt, const FilterParam
   scatter<N, B>(RowBlockMat<N>(0.5 * (p1 + p1.transpose())), p_out);
 }
 
+// x + K nu and the Joseph form (I - K H) P (I - K H)^T + K R K^T of a block's update, given H P,
+// S^-1 and `a_ht`, which makes A H^T from A = (I - K H) P. Coefficient-based products: at these
+// sizes Eigen's blocked matrix product spends most of its time packing.
+template <int N, const Block<N>& B, int M, typename AHt>
+void apply_gain(const BlockMat<N>& p, const Eigen::Matrix<double, M, N>& hp, const Eigen::Matrix<double, M, M>& s_inv,
+                const Eigen::Matrix<double, M, 1>& nu, const Eigen::Matrix<double, M, M>& r, const AHt& a_ht,
+                FilterState& out) {
+  const Eigen::Matrix<double, N, M> k = hp.transpose().lazyProduct(s_inv);  // P H^T S^-1 (P symmetric)
+  const Eigen::Matrix<double, N, 1> dx = k.lazyProduct(nu);
+  for (int i = 0; i < N; ++i) out.x(B.states[i]) += dx(i);
+  const BlockMat<N> a = p - k.lazyProduct(hp);  // (I - K H) P
+  const Eigen::Matrix<double, N, M> ah_kr = a_ht(a) - k.lazyProduct(r);  // A H^T - K R
+  const BlockMat<N> pn = a - ah_kr.lazyProduct(k.transpose());
+  scatter<N, B>(BlockMat<N>(0.5 * (pn + pn.transpose())), out.P);
+}
+
 // The part of a measurement update that falls in one block: M of its states, idx (block-local; H
 // has one 1 per row, at column idx[i]: every row of eqs. (8) and (10) is such a selection), their
-// innovation nu and noise r. The products exploit the selection (H P is M rows of P, (I - K H) A
-// is A - K times M rows of A) and are coefficient-based: at these sizes Eigen's blocked matrix
-// product spends most of its time packing.
+// innovation nu and noise r. The products exploit the selection (H P is M rows of P, A H^T is M
+// columns of A).
 template <int N, const Block<N>& B, int M>
 struct BlockUpdate {
   std::array<int, M> idx;
@@ -144,8 +218,8 @@ struct BlockUpdate {
   Eigen::Matrix<double, M, M> s;  // H P H^T + R
   Eigen::Matrix<double, M, M> s_inv;
 
-  // `states`: the measured eq. (5) indices.
-  BlockUpdate(const Mat8& p_full, const std::array<int, M>& states, const Eigen::Matrix<double, M, 1>& nu_,
+  // `states`: the measured state indices.
+  BlockUpdate(const MatF& p_full, const std::array<int, M>& states, const Eigen::Matrix<double, M, 1>& nu_,
               const Eigen::Matrix<double, M, M>& r_)
       : nu(nu_), r(r_) {
     for (int i = 0; i < M; ++i) idx[i] = B.at[states[i]];
@@ -158,17 +232,41 @@ struct BlockUpdate {
     s_inv = s.inverse();
   }
   double nis() const { return nu.dot(s_inv * nu); }
-  // Joseph form: (I - K H) P (I - K H)^T + K R K^T, and x + K nu.
   void apply(FilterState& out) const {
-    const Eigen::Matrix<double, N, M> k = hp.transpose().lazyProduct(s_inv);  // P H^T S^-1 (P symmetric)
-    const Eigen::Matrix<double, N, 1> dx = k.lazyProduct(nu);
-    for (int i = 0; i < N; ++i) out.x(B.states[i]) += dx(i);
-    const BlockMat<N> a = p - k.lazyProduct(hp);  // (I - K H) P
-    Eigen::Matrix<double, N, M> ah;              // A H^T: the columns idx of A
-    for (int i = 0; i < M; ++i) ah.col(i) = a.col(idx[i]);
-    const Eigen::Matrix<double, N, M> ah_kr = ah - k.lazyProduct(r);  // A H^T - K R
-    const BlockMat<N> pn = a - ah_kr.lazyProduct(k.transpose());
-    scatter<N, B>(BlockMat<N>(0.5 * (pn + pn.transpose())), out.P);
+    apply_gain<N, B, M>(p, hp, s_inv, nu, r, [&](const BlockMat<N>& a) {
+      Eigen::Matrix<double, N, M> ah;
+      for (int i = 0; i < M; ++i) ah.col(i) = a.col(idx[i]);
+      return ah;
+    }, out);
+  }
+};
+
+// The same with a dense H: the extra states make the navdata rows sums (velocity plus the rotated
+// bias, height plus the offset). `h_full`: H's rows over every state; the block's columns are used.
+template <int N, const Block<N>& B, int M>
+struct DenseBlockUpdate {
+  Eigen::Matrix<double, M, N> h;
+  Eigen::Matrix<double, M, 1> nu;
+  Eigen::Matrix<double, M, M> r;
+  BlockMat<N> p;
+  Eigen::Matrix<double, M, N> hp;
+  Eigen::Matrix<double, M, M> s;
+  Eigen::Matrix<double, M, M> s_inv;
+
+  DenseBlockUpdate(const MatF& p_full, const Eigen::Matrix<double, M, kFilterStates>& h_full,
+                   const Eigen::Matrix<double, M, 1>& nu_, const Eigen::Matrix<double, M, M>& r_)
+      : nu(nu_), r(r_) {
+    for (int j = 0; j < N; ++j) h.col(j) = h_full.col(B.states[j]);
+    gather<N, B>(p_full, p);
+    hp = h.lazyProduct(p);
+    s = r + hp.lazyProduct(h.transpose());
+    s_inv = s.inverse();
+  }
+  double nis() const { return nu.dot(s_inv * nu); }
+  void apply(FilterState& out) const {
+    apply_gain<N, B, M>(p, hp, s_inv, nu, r, [&](const BlockMat<N>& a) -> Eigen::Matrix<double, N, M> {
+      return a.lazyProduct(h.transpose());
+    }, out);
   }
 };
 
@@ -191,56 +289,123 @@ UpdateResult update(const FilterState& s, double gate_chi2, bool figures, const 
 }
 
 // The state x predicted dt > 0 ahead (psi wrapped), and in `a` the Jacobian at x (all zero for
-// eq. (6)).
-Vec8 predicted_state(const Vec8& x, double dt, const PredictionModel& m, const Vec4& u_delayed, Jacobian& a) {
-  Vec8 out;
+// eq. (6) but the extra states').
+VecF predicted_state(const VecF& x, double dt, const FilterParams& f, const PredictionModel& m, const Vec4& u_delayed,
+                     Jacobian& a) {
+  VecF out = x;
+  const Vec8 x8 = x.head<8>();
+  const bool dist_xy = f.disturbance_xy > 0.0, dist_z = f.disturbance_z > 0.0;
   if (m.model) {
-    // Model (3), the same step function the simulator's linear plant flies.
-    out = model_step<double>(x, u_delayed, m.discretizations.get(m.model->K, dt), Vec2::Zero());
-    a = sparse_jacobian(x, u_delayed, m.model->K);
+    // Model (3), the same step function the simulator's linear plant flies. A disturbance d enters
+    // it as the air that gives it: wind R(psi) diag(1/K2, 1/K4) R(-psi) d_w horizontally (drag K2
+    // and K4 on the air-relative velocity), a command offset d_z / K5 vertically.
+    const ModelGains<double>& k = m.model->K;
+    Vec2 wind_w = Vec2::Zero();
+    Vec4 u = u_delayed;
+    if (dist_xy) {
+      const Vec2 d_b = rotate_yaw<double>(-x(kPsi), Vec2(x(kDistX), x(kDistY)));
+      wind_w = rotate_yaw<double>(x(kPsi), Vec2(d_b(0) / k(1), d_b(1) / k(3)));
+    }
+    if (dist_z) u(2) += x(kDistZ) / k(4);
+    out.head<8>() = model_step<double>(x8, u, m.discretizations.get(k, dt), wind_w);
+    a = sparse_jacobian(x8, u_delayed, k);
   } else {
-    // Eq. (6): constant velocity.
-    out = x;
+    // Eq. (6): constant velocity (plus the disturbances' accelerations).
     for (int i = 0; i < 4; ++i) out(i) += dt * x(i + 4);
+    if (dist_xy)
+      for (int i : {0, 1}) {
+        out(i) += 0.5 * dt * dt * x(kDistX + i);
+        out(i + 4) += dt * x(kDistX + i);
+      }
+    if (dist_z) {
+      out(kZ) += 0.5 * dt * dt * x(kDistZ);
+      out(kZDot) += dt * x(kDistZ);
+    }
   }
+  add_extra(a, f);
+  // The Gauss-Markov states decay by the same second-order transition as their covariance.
+  const auto step = [dt](double k) { return 1.0 + k * dt + 0.5 * k * k * dt * dt; };
+  if (f.velocity_bias > 0.0) out.segment<2>(kBiasVx) *= step(a.bias_bias);
+  if (f.altitude_offset > 0.0) out(kAltOffset) *= step(a.offset_offset);
   out(kPsi) = wrap_angle(out(kPsi));
   return out;
 }
 
 // The innovation of eq. (8)'s rows z, psi (wrapped), xdot, ydot.
-Vec4 navdata_innovation(const Vec8& x, const NavMeasurement& m) {
+Vec4 navdata_innovation(const VecF& x, const NavMeasurement& m) {
   return Vec4(m.z(0) - x(kZ), wrap_angle(m.z(1) - x(kPsi)), m.z(2) - x(kXDot), m.z(3) - x(kYDot));
 }
 
+// With extra states: the rows of eq. (8) as they are then, h(x) = [z + offset, psi, v_w + R(psi)
+// b_b], their H over every state, and the innovation z - h(x).
+struct ExtraNavRows {
+  Eigen::Matrix<double, 4, kFilterStates> h = Eigen::Matrix<double, 4, kFilterStates>::Zero();
+  Vec4 nu = Vec4::Zero();
+};
+ExtraNavRows extra_navdata_rows(const VecF& x, const NavMeasurement& m) {
+  ExtraNavRows out;
+  out.nu = navdata_innovation(x, m);
+  out.h(0, kZ) = out.h(1, kPsi) = out.h(2, kXDot) = out.h(3, kYDot) = 1.0;
+  if (m.altitude_offset) {
+    out.h(0, kAltOffset) = 1.0;
+    out.nu(0) -= x(kAltOffset);
+  }
+  if (m.velocity_bias) {
+    const double c = std::cos(x(kPsi)), sn = std::sin(x(kPsi)), bx = x(kBiasVx), by = x(kBiasVy);
+    out.nu(2) -= c * bx - sn * by;
+    out.nu(3) -= sn * bx + c * by;
+    out.h(2, kBiasVx) = c;
+    out.h(2, kBiasVy) = -sn;
+    out.h(3, kBiasVx) = sn;
+    out.h(3, kBiasVy) = c;
+    out.h(2, kPsi) = -sn * bx - c * by;  // d R(psi) b / d psi
+    out.h(3, kPsi) = c * bx - sn * by;
+  }
+  return out;
+}
+
 // The planar block's part of the navdata update: eq. (8)'s rows psi, xdot, ydot of the innovation
-// nu (all four rows) and of m's noise.
-BlockUpdate<6, kPlanar, 3> planar_navdata_part(const Mat8& p, const Vec4& nu, const NavMeasurement& m) {
-  return BlockUpdate<6, kPlanar, 3>(p, {kPsi, kXDot, kYDot}, nu.tail<3>(), m.r.bottomRightCorner<3, 3>());
+// nu (all four rows) and of m's noise. With extra states, `rows` (extra_navdata_rows) gives them.
+template <class L>
+auto planar_navdata_part(const MatF& p, const Vec4& nu, const NavMeasurement& m, const ExtraNavRows* rows) {
+  if constexpr (L::np == 6) {
+    return BlockUpdate<6, kPlanar, 3>(p, {kPsi, kXDot, kYDot}, nu.tail<3>(), m.r.bottomRightCorner<3, 3>());
+  } else {
+    return DenseBlockUpdate<L::np, L::planar, 3>(p, rows->h.bottomRows<3>(), rows->nu.tail<3>(),
+                                                 m.r.bottomRightCorner<3, 3>());
+  }
 }
 
 // One navdata cycle (predict to t under u, fuse m) on the planar block of s alone, in place; the
 // vertical block of s is left as it is, stale. A late fix's replay needs no more when P is
 // separable and m's z row uncoupled (navdata_measurement's always is): the fix moves no vertical
 // state or covariance, so the stored estimates' vertical blocks stay right.
+template <class L>
 void planar_cycle(FilterState& s, double t, const FilterParams& f, const PredictionModel& pm, const Vec4& u,
                   const NavMeasurement& m) {
   const double dt = t - s.t;
   if (dt > 0.0) {
     Jacobian a;
-    const Vec8 x = predicted_state(s.x, dt, pm, u, a);
-    for (int i : kPlanar.states) s.x(i) = x(i);
-    propagate<6, kPlanar>(s.P, a, dt, f, s.P);  // reads the block before it writes it
+    const VecF x = predicted_state(s.x, dt, f, pm, u, a);
+    for (int i : L::planar.states) s.x(i) = x(i);
+    propagate<L::np, L::planar>(s.P, a, dt, f, s.P);  // reads the block before it writes it
     s.t = t;
   }
-  planar_navdata_part(s.P, navdata_innovation(s.x, m), m).apply(s);
+  if constexpr (L::np == 6) {
+    planar_navdata_part<L>(s.P, navdata_innovation(s.x, m), m, nullptr).apply(s);
+  } else {
+    const ExtraNavRows rows = extra_navdata_rows(s.x, m);
+    planar_navdata_part<L>(s.P, rows.nu, m, &rows).apply(s);
+  }
   s.x(kPsi) = wrap_angle(s.x(kPsi));
 }
 
 // Copies the planar block's states and covariance from `from` into `to`.
+template <class L>
 void copy_planar(const FilterState& from, FilterState& to) {
-  for (int i : kPlanar.states) {
+  for (int i : L::planar.states) {
     to.x(i) = from.x(i);
-    for (int j : kPlanar.states) to.P(i, j) = from.P(i, j);
+    for (int j : L::planar.states) to.P(i, j) = from.P(i, j);
   }
 }
 
@@ -253,14 +418,21 @@ FilterState predict(const FilterState& s, double t, const FilterParams& f, const
   FilterState out;
   out.t = t;
   Jacobian a;
-  out.x = predicted_state(s.x, dt, m, u_delayed, a);
-  if (separable(s.P)) {
-    out.P.setZero();
-    propagate<6, kPlanar>(s.P, a, dt, f, out.P);
-    propagate<2, kVertical>(s.P, a, dt, f, out.P);
-  } else {
-    propagate<8, kWhole>(s.P, a, dt, f, out.P);
-  }
+  out.x = predicted_state(s.x, dt, f, m, u_delayed, a);
+  with_layout(f.planar_states(), f.vertical_states(), [&](auto l) {
+    using L = decltype(l);
+    if (separable<L>(s.P)) {
+      // The states of neither block (extra states that are off) keep their covariance.
+      out.P = s.P;
+      for (int i : L::planar.states)
+        for (int j : L::vertical.states) out.P(i, j) = out.P(j, i) = 0.0;
+      propagate<L::np, L::planar>(s.P, a, dt, f, out.P);
+      propagate<L::nv, L::vertical>(s.P, a, dt, f, out.P);
+    } else {
+      out.P = s.P;
+      propagate<L::nw, L::whole>(s.P, a, dt, f, out.P);
+    }
+  });
   return out;
 }
 
@@ -276,23 +448,44 @@ NavMeasurement navdata_measurement(const NavSample& nav, const FilterParams& f) 
   rot << c, -sn, sn, c;
   const Eigen::Matrix2d rb = Eigen::Vector2d(f.meas_vx * f.meas_vx, f.meas_vy * f.meas_vy).asDiagonal();
   m.r.block<2, 2>(2, 2) = rot * rb * rot.transpose();
+  m.planar_states = f.planar_states();
+  m.vertical_states = f.vertical_states();
+  m.velocity_bias = f.velocity_bias > 0.0;
+  m.altitude_offset = f.altitude_offset > 0.0;
   return m;
 }
 
 UpdateResult update_navdata(const FilterState& s, const NavMeasurement& m, bool figures) {
-  const Vec4 nu = navdata_innovation(s.x, m);
-  // The rows of eq. (8): z in the vertical block, psi and the velocities in the planar one, when
-  // nothing couples them.
-  const bool r_separable = m.r.block<1, 3>(0, 1).isZero(0.0) && m.r.block<3, 1>(1, 0).isZero(0.0);
-  if (r_separable && separable(s.P)) {
-    const BlockUpdate<2, kVertical, 1> v(s.P, {kZ}, nu.head<1>(), m.r.topLeftCorner<1, 1>());
-    UpdateResult out = update(s, 0.0, figures, v, planar_navdata_part(s.P, nu, m));
-    if (figures) out.vertical_nis = v.nis();
-    return out;
-  }
-  UpdateResult out = update(s, 0.0, figures, BlockUpdate<8, kWhole, 4>(s.P, {kZ, kPsi, kXDot, kYDot}, nu, m.r));
-  out.vertical_nis = std::numeric_limits<double>::quiet_NaN();
-  return out;
+  return with_layout(m.planar_states, m.vertical_states, [&](auto l) {
+    using L = decltype(l);
+    // The rows of eq. (8): z in the vertical block, psi and the velocities in the planar one, when
+    // nothing couples them.
+    const bool r_separable = m.r.block<1, 3>(0, 1).isZero(0.0) && m.r.block<3, 1>(1, 0).isZero(0.0);
+    if constexpr (L::np == 6 && L::nv == 2) {
+      const Vec4 nu = navdata_innovation(s.x, m);
+      if (r_separable && separable<L>(s.P)) {
+        const BlockUpdate<2, kVertical, 1> v(s.P, {kZ}, nu.head<1>(), m.r.topLeftCorner<1, 1>());
+        UpdateResult out = update(s, 0.0, figures, v, planar_navdata_part<L>(s.P, nu, m, nullptr));
+        if (figures) out.vertical_nis = v.nis();
+        return out;
+      }
+      UpdateResult out = update(s, 0.0, figures, BlockUpdate<8, kWhole, 4>(s.P, {kZ, kPsi, kXDot, kYDot}, nu, m.r));
+      out.vertical_nis = std::numeric_limits<double>::quiet_NaN();
+      return out;
+    } else {
+      const ExtraNavRows rows = extra_navdata_rows(s.x, m);
+      if (r_separable && separable<L>(s.P)) {
+        const DenseBlockUpdate<L::nv, L::vertical, 1> v(s.P, rows.h.topRows<1>(), rows.nu.head<1>(),
+                                                        m.r.topLeftCorner<1, 1>());
+        UpdateResult out = update(s, 0.0, figures, v, planar_navdata_part<L>(s.P, rows.nu, m, &rows));
+        if (figures) out.vertical_nis = v.nis();
+        return out;
+      }
+      UpdateResult out = update(s, 0.0, figures, DenseBlockUpdate<L::nw, L::whole, 4>(s.P, rows.h, rows.nu, m.r));
+      out.vertical_nis = std::numeric_limits<double>::quiet_NaN();
+      return out;
+    }
+  });
 }
 
 UpdateResult update_navdata(const FilterState& s, const NavSample& nav, const FilterParams& f) {
@@ -303,8 +496,11 @@ UpdateResult update_fix(const FilterState& s, const VisualFix& fix, const Filter
   // Rows 1-2 of eq. (10), in the planar block.
   const Vec2 nu(fix.x_w - s.x(kX), fix.y_w - s.x(kY));
   const Eigen::Matrix2d r = Eigen::Vector2d(f.meas_vis_x * f.meas_vis_x, f.meas_vis_y * f.meas_vis_y).asDiagonal();
-  if (separable(s.P)) return update(s, gate_chi2, true, BlockUpdate<6, kPlanar, 2>(s.P, {kX, kY}, nu, r));
-  return update(s, gate_chi2, true, BlockUpdate<8, kWhole, 2>(s.P, {kX, kY}, nu, r));
+  return with_layout(f.planar_states(), f.vertical_states(), [&](auto l) {
+    using L = decltype(l);
+    if (separable<L>(s.P)) return update(s, gate_chi2, true, BlockUpdate<L::np, L::planar, 2>(s.P, {kX, kY}, nu, r));
+    return update(s, gate_chi2, true, BlockUpdate<L::nw, L::whole, 2>(s.P, {kX, kY}, nu, r));
+  });
 }
 
 Mat8 model_jacobian(const Vec8& x, const Vec4& u, const ModelGains<double>& k) {
@@ -324,6 +520,14 @@ Mat8 model_jacobian(const Vec8& x, const Vec4& u, const ModelGains<double>& k) {
 
 Vec8 start_std() { return (Vec8() << 0.3, 0.3, 0.05, 0.05, 0.1, 0.1, 0.1, 0.1).finished(); }
 
+Eigen::Matrix<double, kFilterStates - 8, 1> extra_start_std(const FilterParams& f) {
+  constexpr double kDisturbance = 0.2;  // m/s^2: a 0.4 m/s wind's drag on the paper's drone
+  Eigen::Matrix<double, kFilterStates - 8, 1> out;
+  out << f.velocity_bias, f.velocity_bias, f.disturbance_xy > 0.0 ? kDisturbance : 0.0,
+      f.disturbance_xy > 0.0 ? kDisturbance : 0.0, f.disturbance_z > 0.0 ? kDisturbance : 0.0, f.altitude_offset;
+  return out;
+}
+
 void FilterOptions::validate() const {
   if (gate && !(gate_chi2 > 0.0)) throw InputError("filter options: gate_chi2 must be > 0, got " + std::to_string(gate_chi2));
   if (!(history_s >= 0.0)) throw InputError("filter options: history_s must be >= 0, got " + std::to_string(history_s));
@@ -340,9 +544,12 @@ KalmanFilter::KalmanFilter(const FilterParams& f, const FilterOptions& o, std::o
 void KalmanFilter::reset(double t, const Vec8& x0, const Vec8& p0_std) {
   last_fix_t_.reset();
   s_.t = t;
-  s_.x = x0;
+  s_.x.setZero();
+  s_.x.head<8>() = x0;
   s_.x(kPsi) = wrap_angle(s_.x(kPsi));
-  s_.P = p0_std.cwiseProduct(p0_std).asDiagonal();
+  VecF sd;
+  sd << p0_std, extra_start_std(f_);
+  s_.P = sd.cwiseProduct(sd).asDiagonal();
   history_.clear();
 }
 
@@ -399,13 +606,16 @@ bool KalmanFilter::fuse_fix(const VisualFix& fix) {
   // The planar block alone (planar_cycle). The filter's P is always separable: reset() makes it
   // diagonal, and every prediction and update keeps it so; the stored measurements come from
   // navdata_measurement.
-  FilterState s = r.s;
-  assert(separable(s.P));
-  for (std::size_t j = k; j < history_.size(); ++j) {
-    copy_planar(s, history_[j].before);
-    planar_cycle(s, history_[j].nav.t, f_, pm_, history_[j].u, history_[j].m);
-  }
-  copy_planar(s, s_);
+  with_layout(f_.planar_states(), f_.vertical_states(), [&](auto l) {
+    using L = decltype(l);
+    FilterState s = r.s;
+    assert(separable<L>(s.P));
+    for (std::size_t j = k; j < history_.size(); ++j) {
+      copy_planar<L>(s, history_[j].before);
+      planar_cycle<L>(s, history_[j].nav.t, f_, pm_, history_[j].u, history_[j].m);
+    }
+    copy_planar<L>(s, s_);
+  });
   return true;
 }
 

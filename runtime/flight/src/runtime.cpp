@@ -311,8 +311,10 @@ void count_sign_changes(const Vec4& u, const Vec4& last_u, std::array<std::uint6
 }
 
 // The stages' figures at the end of the flight.
-void summarize(FlightSummary& sum, const Safety& safety, const TrackingScore& score, const estimation::Estimator& est,
-               const Excitation* excite) {
+void summarize(FlightSummary& sum, const Safety& safety, const TrackingScore& score, const EstimateScore& consistency,
+               const estimation::Estimator& est, const Excitation* excite) {
+  sum.nees = consistency.nees();
+  sum.nees_per_state = consistency.per_state();
   sum.safety_hovers = safety.hovers();
   sum.tracking_rmse = score.rmse();
   sum.tracking_max = score.max();
@@ -344,6 +346,7 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
   estimation::Estimator est(fp, o.estimator, model);
   Safety safety(o.safety);
   TrackingScore score;
+  EstimateScore consistency;
   const control::DelayPredictor predictor(model, 0.01);
   FlightSummary sum;
   std::optional<double> t0;
@@ -376,7 +379,7 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     }
     const double tm = nav.t - *t0;
     est.add_navdata(nav);
-    const Vec8& x = est.state().x;
+    const Vec8 x = est.state().eq5();
     const missions::Mission& flown = brake ? brake->hold() : m;
     const double tf = brake ? brake->since(nav.t) : tm;  // s, on the flown mission's clock
     const control::Reference ref = flown.at(tf);
@@ -425,7 +428,10 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
       if (!braked.empty()) break;
       continue;
     }
-    if (in.truth && tm >= o.score_after_s) score.add(ref.x, *in.truth, any);
+    if (in.truth && tm >= o.score_after_s) {
+      score.add(ref.x, *in.truth, any);
+      consistency.add(nav.t, est.state(), *in.truth);
+    }
     if (!v.end.empty()) {
       sum.end_reason = v.end;
       sum.end_cause = v.end_box ? EndCause::kBox : EndCause::kEstimateLost;
@@ -447,7 +453,7 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     if (log && log->last_t()) log->write_event(in.t, events);
     if (o.watch) o.watch->event(in.t, events);
   }
-  summarize(sum, safety, score, est, excite ? &*excite : nullptr);
+  summarize(sum, safety, score, consistency, est, excite ? &*excite : nullptr);
   return sum;
 }
 

@@ -16,6 +16,17 @@ void TrackingScore::add(const Vec4& ref, const TruthState& truth, bool saturated
 
 Vec4 TrackingScore::rmse() const { return n_ ? Vec4((sq_ / static_cast<double>(n_)).cwiseSqrt()) : Vec4::Zero(); }
 
+void EstimateScore::add(double t, const estimation::FilterState& s, const TruthState& truth) {
+  if (next_t_ && t < *next_t_) return;
+  next_t_ = (next_t_ ? *next_t_ : t) + every_s_;
+  Vec8 e = s.eq5() - truth.s;
+  e(kPsi) = wrap_angle(e(kPsi));
+  const estimation::Mat8 p = s.eq5_covariance();
+  nees_.add(e.dot(p.ldlt().solve(e)));
+  sum_ += e.cwiseAbs2().cwiseQuotient(p.diagonal());
+  ++n_;
+}
+
 LogRow log_row(const CycleRecord& c) {
   LogRow row;
   if (c.fix) {

@@ -64,6 +64,16 @@ inline const Scalar<FilterParams> kFilterKeys[] = {
     {"yaw_bias_walk", &FilterParams::yaw_bias_walk, kNonNeg, "rad/sqrt(s), random walk of the navdata yaw's offset"},
 };
 
+/// `filter.states`: written only when one is on, so files from before them read and write as they did.
+inline const Scalar<FilterParams> kFilterStateKeys[] = {
+    {"velocity_bias", &FilterParams::velocity_bias, kNonNeg, "m/s, stationary std of the navdata body-velocity bias; 0: off"},
+    {"velocity_bias_time", &FilterParams::velocity_bias_time, kPositive, "s, its correlation time"},
+    {"disturbance_xy", &FilterParams::disturbance_xy, kNonNeg, "m/s^2/sqrt(s), horizontal disturbance random walk; 0: off"},
+    {"disturbance_z", &FilterParams::disturbance_z, kNonNeg, "m/s^2/sqrt(s), vertical disturbance random walk; 0: off"},
+    {"altitude_offset", &FilterParams::altitude_offset, kNonNeg, "m, stationary std of the navdata altitude's offset; 0: off"},
+    {"altitude_offset_time", &FilterParams::altitude_offset_time, kPositive, "s, its correlation time"},
+};
+
 inline const Scalar<FilterParams> kMeasurementKeys[] = {
     {"z", &FilterParams::meas_z, kPositive, "m"},
     {"yaw", &FilterParams::meas_yaw, kPositive, "rad"},

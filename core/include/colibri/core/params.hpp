@@ -53,6 +53,17 @@ struct FilterParams {
   double meas_vis_x = 0.0;  ///< m, visual fix x_w
   double meas_vis_y = 0.0;  ///< m, visual fix y_w
   double meas_vis_yaw = 0.0;  ///< rad, heading from the mark's pose
+  /// States beyond eq. (5), `states` in the file; each is off at 0 (docs/math.md).
+  double velocity_bias = 0.0;         ///< m/s, stationary std of the navdata body-velocity bias (Gauss-Markov)
+  double velocity_bias_time = 60.0;   ///< s, its correlation time
+  double disturbance_xy = 0.0;        ///< m/s^2/sqrt(s), random walk of the horizontal disturbance (world)
+  double disturbance_z = 0.0;         ///< m/s^2/sqrt(s), random walk of the vertical disturbance
+  double altitude_offset = 0.0;       ///< m, stationary std of the navdata altitude's slow offset (Gauss-Markov)
+  double altitude_offset_time = 30.0;  ///< s, its correlation time
+  /// Whether any state beyond eq. (5) is on: the velocity bias or the horizontal disturbance.
+  bool planar_states() const { return velocity_bias > 0.0 || disturbance_xy > 0.0; }
+  /// The vertical disturbance or the altitude offset.
+  bool vertical_states() const { return disturbance_z > 0.0 || altitude_offset > 0.0; }
   std::optional<ParamIssue> validate() const;
 };
 

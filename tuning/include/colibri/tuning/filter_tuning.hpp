@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "colibri/core/consistency.hpp"
 #include "colibri/core/flight_log.hpp"
 #include "colibri/core/params.hpp"
 #include "colibri/estimation/estimator.hpp"
@@ -16,17 +17,6 @@
 namespace colibri::tuning {
 
 /// A normalized squared error's statistics against its chi-square distribution.
-struct Consistency {
-  int dof = 0;
-  std::size_t n = 0;
-  double mean = 0.0;
-  /// 95 % band of the mean of n independent values (dof +- 1.96 sqrt(2 dof / n)).
-  double mean_lo = 0.0, mean_hi = 0.0;
-  /// Share of the values inside their own 95 % chi-square band.
-  double share_in_band = 0.0;
-  bool mean_inside() const { return mean >= mean_lo && mean <= mean_hi; }
-};
-
 /// What one replay of the logs gives.
 struct ReplayFigures {
   bool has_truth = false;
@@ -66,7 +56,8 @@ struct TunedValue {
   const char* name;
   double lo, hi;
 };
-const std::array<TunedValue, 11>& filter_tuning_values();
+inline constexpr std::size_t kTunedValues = 15;
+const std::array<TunedValue, kTunedValues>& filter_tuning_values();
 
 struct FilterTuningOptions {
   Objective objective = Objective::kTruth;

@@ -18,12 +18,23 @@ namespace colibri::estimation {
 
 using Mat8 = Eigen::Matrix<double, 8, 8>;
 
-/// Estimate of the eq. (5) state at time t: x = [x, y, z, psi, xdot, ydot, zdot, psidot] (world
-/// frame; psi wrapped to (-pi, pi]) with its covariance P.
+/// The states after eq. (5)'s eight, each on when its FilterParams value is > 0 (docs/math.md): the
+/// navdata's body-velocity bias (m/s, body frame), the horizontal disturbance acceleration (m/s^2,
+/// world frame: wind, drag error), the vertical one (m/s^2) and the navdata altitude's offset (m).
+enum FilterExtraState : int { kBiasVx = 8, kBiasVy = 9, kDistX = 10, kDistY = 11, kDistZ = 12, kAltOffset = 13 };
+inline constexpr int kFilterStates = 14;
+using VecF = Eigen::Matrix<double, kFilterStates, 1>;
+using MatF = Eigen::Matrix<double, kFilterStates, kFilterStates>;
+
+/// Estimate at time t: x = [x, y, z, psi, xdot, ydot, zdot, psidot] (eq. (5), world frame; psi
+/// wrapped to (-pi, pi]) then the extra states, with the covariance P. A state that is off is
+/// neither read nor written: it stays as reset() left it (zero, with zero variance).
 struct FilterState {
   double t = 0.0;  ///< s
-  Vec8 x = Vec8::Zero();
-  Mat8 P = Mat8::Identity();
+  VecF x = VecF::Zero();
+  MatF P = MatF::Identity();
+  Vec8 eq5() const { return x.head<8>(); }
+  Mat8 eq5_covariance() const { return P.topLeftCorner<8, 8>(); }
 };
 
 /// What the prediction knows of the vehicle: nothing (the paper's constant-velocity model (6), B = 0
@@ -39,7 +50,7 @@ struct PredictionModel {
 /// Predicts s forward to time t (t >= s.t) under the constant-velocity model (6) or, with a model,
 /// under eq. (3) with the command u_delayed (the command acting on the vehicle now, delays applied).
 /// Q per axis from the white-noise-acceleration densities of `f`: q^2 [dt^3/3, dt^2/2; dt^2/2, dt],
-/// plus f.position_walk^2 dt on x and y.
+/// plus f.position_walk^2 dt on x and y; the extra states that are on add their own.
 FilterState predict(const FilterState& s, double t, const FilterParams& f, const PredictionModel& m = {},
                     const Vec4& u_delayed = Vec4::Zero());
 
@@ -65,6 +76,9 @@ UpdateResult update_navdata(const FilterState& s, const NavSample& nav, const Fi
 struct NavMeasurement {
   Vec4 z = Vec4::Zero();
   Eigen::Matrix<double, 4, 4> r = Eigen::Matrix<double, 4, 4>::Zero();
+  /// Which extra states the filter holds (FilterParams::planar_states, vertical_states), and
+  /// whether the velocity rows carry the bias and the altitude row the offset.
+  bool planar_states = false, vertical_states = false, velocity_bias = false, altitude_offset = false;
 };
 NavMeasurement navdata_measurement(const NavSample& nav, const FilterParams& f);
 /// update_navdata with the measurement made; `figures` false leaves nis, vertical_nis and log_det_s at 0 (a
@@ -84,6 +98,9 @@ Mat8 model_jacobian(const Vec8& x, const Vec4& u, const ModelGains<double>& k);
 /// take-off spot, before the first fix), 0.05 m and 0.05 rad (from the first navdata), 0.1 for
 /// each rate.
 Vec8 start_std();
+/// The extra states' (kBiasVx..kAltOffset): the bias's and the offset's stationary std, 0.2 m/s^2
+/// for a disturbance; 0 for a state that is off.
+Eigen::Matrix<double, kFilterStates - 8, 1> extra_start_std(const FilterParams& f);
 
 /// The beyond-the-paper features, each switchable; defaults: all on.
 struct FilterOptions {
@@ -121,7 +138,8 @@ class KalmanFilter {
   KalmanFilter(const KalmanFilter&) = delete;
   KalmanFilter& operator=(const KalmanFilter&) = delete;
 
-  /// Starts from a state known to within `p0_std` (per component, eq. (5) units) at time t.
+  /// Starts from a state known to within `p0_std` (per component, eq. (5) units) at time t; the
+  /// extra states at zero, within extra_start_std.
   void reset(double t, const Vec8& x0, const Vec8& p0_std);
   /// Predicts to nav.t under u_delayed (the command acting now) and applies the navdata update.
   void add_navdata(const NavSample& nav, const Vec4& u_delayed = Vec4::Zero());

@@ -13,6 +13,7 @@
 #include <opencv2/core.hpp>
 
 #include "colibri/control/controller.hpp"
+#include "colibri/core/consistency.hpp"
 #include "colibri/core/flight_log.hpp"
 #include "colibri/core/params.hpp"
 #include "colibri/core/types.hpp"
@@ -159,6 +160,10 @@ struct FlightSummary {
   Vec4 tracking_max = Vec4::Zero();
   std::uint64_t scored_cycles = 0;
   std::uint64_t scored_saturated = 0;  ///< of those, cycles with any command saturated
+  /// The filter's NEES against the truth over the same cycles, once a second (EstimateScore), and
+  /// per state the mean normalized squared error.
+  Consistency nees;
+  Vec8 nees_per_state = Vec8::Zero();
   std::uint64_t fixes_logged = 0;    ///< visual fixes in the log's rows (one a row: fewer than fused when two came in one cycle)
   double brake_s = 0.0;              ///< s braked after the mission (FlightOptions::brake_max_s)
   std::optional<Vec2> last_position_w;  ///< m, world frame: the estimate's x, y at the last cycle

@@ -6,6 +6,7 @@
 #include <optional>
 #include <string>
 
+#include "colibri/core/consistency.hpp"
 #include "colibri/core/flight_log.hpp"
 #include "colibri/core/types.hpp"
 #include "colibri/flight/runtime.hpp"
@@ -25,6 +26,25 @@ class TrackingScore {
  private:
   Vec4 sq_ = Vec4::Zero(), max_ = Vec4::Zero();
   std::uint64_t n_ = 0, saturated_ = 0;
+};
+
+/// The filter's consistency against the truth: NEES over eq. (5)'s 8 states, e^T P^-1 e with e the
+/// estimate minus the truth (yaw wrapped), sampled every `every_s` of time so that the samples are
+/// nearly independent (a fix every 33 ms pulls the position error back within a second), which
+/// their mean's 95 % band assumes; and per state the mean of e_i^2 / P_ii (1 when P_ii is right).
+class EstimateScore {
+ public:
+  explicit EstimateScore(double every_s = 1.0) : every_s_(every_s) {}
+  void add(double t, const estimation::FilterState& s, const TruthState& truth);
+  Consistency nees() const { return nees_.get(); }
+  Vec8 per_state() const { return n_ ? Vec8(sum_ / static_cast<double>(n_)) : Vec8::Zero(); }
+
+ private:
+  double every_s_;
+  std::optional<double> next_t_;
+  ConsistencyAccumulator nees_{8};
+  Vec8 sum_ = Vec8::Zero();
+  std::uint64_t n_ = 0;
 };
 
 /// What one cycle logs: every group the flight loop writes (flight_log_groups()); the vis group
