@@ -32,11 +32,23 @@ NavSample nav_at(int k) {
   return n;
 }
 
+// The filter with every state beyond eq. (5) on (docs/math.md), or none.
+FilterParams filter_params(bool extra_states) {
+  FilterParams f = *default_params().filter;
+  if (extra_states) {
+    f.velocity_bias = 0.01;
+    f.disturbance_xy = 0.1;
+    f.disturbance_z = 0.1;
+    f.altitude_offset = 0.005;
+  }
+  return f;
+}
+
 void BM_FilterNavdataCycle(benchmark::State& state) {
   const Params p = sim::with_default_sim(default_params());
   estimation::FilterOptions o;
   o.model_prediction = state.range(0) != 0;
-  estimation::KalmanFilter kf(*p.filter, o, *p.model);
+  estimation::KalmanFilter kf(filter_params(state.range(1) != 0), o, *p.model);
   kf.reset(0.0, Vec8::Zero(), Vec8::Constant(0.1));
   int k = 0;
   for (auto _ : state) {
@@ -44,21 +56,22 @@ void BM_FilterNavdataCycle(benchmark::State& state) {
     benchmark::DoNotOptimize(kf.state().x.data());
   }
 }
-BENCHMARK(BM_FilterNavdataCycle)->Arg(0)->Arg(1)->ArgName("model");
+BENCHMARK(BM_FilterNavdataCycle)->ArgsProduct({{0, 1}, {0, 1}})->ArgNames({"model", "states"});
 
 void BM_FilterLateFix100ms(benchmark::State& state) {
-  const Params p = sim::with_default_sim(default_params());
-  estimation::KalmanFilter kf(*p.filter, estimation::FilterOptions{}, std::nullopt);
+  estimation::KalmanFilter kf(filter_params(state.range(0) != 0), estimation::FilterOptions{}, std::nullopt);
   kf.reset(0.0, Vec8::Zero(), Vec8::Constant(0.1));
   int k = 0;
   for (int i = 0; i < 200; ++i) kf.add_navdata(nav_at(++k));
   for (auto _ : state) {
     kf.add_navdata(nav_at(++k));
-    // a fix captured 20 samples (100 ms) ago: 20 navdata updates replayed
-    benchmark::DoNotOptimize(kf.add_fix({0.005 * (k - 20), kf.state().x(kX), kf.state().x(kY)}));
+    // a fix captured 20 samples (100 ms) ago, where the drone was then: 20 navdata updates replayed
+    const Vec8 x = kf.state().eq5();
+    benchmark::DoNotOptimize(kf.add_fix({0.005 * (k - 20), x(kX) - 0.1 * x(kXDot), x(kY) - 0.1 * x(kYDot)}));
   }
+  state.counters["rejected"] = static_cast<double>(kf.stats().fixes_rejected);
 }
-BENCHMARK(BM_FilterLateFix100ms);
+BENCHMARK(BM_FilterLateFix100ms)->Arg(0)->Arg(1)->ArgName("states");
 
 void BM_ControllerWithDelayCompensation(benchmark::State& state) {
   const Params p = read_params(std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml");
