@@ -28,6 +28,7 @@ LogRow make_row(int i) {
   r.nav.yaw = 3.0;
   r.has_vis = (i % 7 == 0);
   r.vis = VisualFix{r.t - 0.1, 0.5 + i * 1e-3, -0.25};
+  if (r.has_vis && i % 2 == 0) r.vis_yaw = 0.1 - i * 1e-3;  // not every fix has a heading
   r.has_gt = true;
   r.gt << 1, 2, 3, 0.5, 0.1, 0.2, 0.3, 0.4;
   r.has_ref = (i % 2 == 0);
@@ -39,7 +40,7 @@ LogRow make_row(int i) {
 TEST(FlightLog, RoundTripKeepsEveryValue) {
   TempDir dir;
   LogGroups g;
-  g.vis = g.gt = g.ref = g.event = true;
+  g.vis = g.gt = g.ref = g.event = g.mark = true;
   {
     LogWriter w(dir / "a.csv", g);
     for (int i = 0; i < 50; ++i) w.write(make_row(i));
@@ -57,6 +58,10 @@ TEST(FlightLog, RoundTripKeepsEveryValue) {
     EXPECT_EQ(b.has_vis, a.has_vis);
     if (a.has_vis) {
       EXPECT_EQ(b.vis.t_capture, a.vis.t_capture);
+    }
+    ASSERT_EQ(b.vis_yaw.has_value(), a.vis_yaw.has_value()) << i;
+    if (a.vis_yaw) {
+      EXPECT_NEAR(*b.vis_yaw, *a.vis_yaw, 1e-12);
     }
     EXPECT_EQ(b.has_ref, a.has_ref);
     EXPECT_NEAR(b.gt(7), 0.4, 1e-12);
@@ -168,6 +173,8 @@ const std::string kCases[] = {
     "\n\n",                                                                            // 22 blank header
     doc(",est_x,est_y,est_z,est_yaw,est_vx,est_vy,est_vz,est_yawrate",
         "0,0,0,0,0,0,0,1,0,0,0,1,2,3,x,5,6,7,8\n"),                                   // 23 bad est cell
+    doc(",vis_yaw", "0,0,0,0,0,0,0,1,0,0,0,0.2\n"),                                   // 24 heading, no fix columns
+    doc(",vis_t,vis_x,vis_y,vis_yaw", "0.2,0,0,0,0,0,0,1,0,0,0,,,,0.2\n"),            // 25 heading without its fix
 };
 
 INSTANTIATE_TEST_SUITE_P(
@@ -195,7 +202,9 @@ INSTANTIATE_TEST_SUITE_P(
                       BadLog{"trailing garbage", kCases[20].c_str(), ":3:8: column 'z': not a number: \"1.2.3\""},
                       BadLog{"gt group short", kCases[21].c_str(), ":1: missing column 'gt_yawrate'"},
                       BadLog{"blank header", kCases[22].c_str(), ":1: empty header row"},
-                      BadLog{"bad est cell", kCases[23].c_str(), ":2:15: column 'est_yaw': not a number"}),
+                      BadLog{"bad est cell", kCases[23].c_str(), ":2:15: column 'est_yaw': not a number"},
+                      BadLog{"heading without fix columns", kCases[24].c_str(), ":1: column 'vis_yaw' without the visual fix's columns"},
+                      BadLog{"heading without its fix", kCases[25].c_str(), ":2:15: column 'vis_yaw': a heading on a row without a visual fix"}),
     [](const ::testing::TestParamInfo<BadLog>& i) {
       std::string n = i.param.name;
       for (char& c : n)

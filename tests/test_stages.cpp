@@ -145,6 +145,30 @@ TEST(TrackingScore, RmseAndMaxPerAxisWithTheYawWrapped) {
   EXPECT_EQ(TrackingScore{}.rmse(), Vec4::Zero());
 }
 
+TEST(EstimateScore, SamplesOnceASecondInUnitsOfTheFiltersOwnCovariance) {
+  // GIVEN an estimate 0.1 m off in x and 0.02 rad in yaw (across pi) with variances 0.01 and
+  // 0.0001, scored every 5 ms for 3 s
+  estimation::FilterState s;
+  s.P = estimation::MatF::Identity();
+  s.P(kX, kX) = 0.01;
+  s.P(kPsi, kPsi) = 1e-4;
+  s.x(kX) = 1.1;
+  s.x(kPsi) = 3.13;
+  TruthState truth;
+  truth.s(kX) = 1.0;
+  truth.s(kPsi) = 3.15 - 2 * std::numbers::pi;  // 0.02 rad past 3.13, across pi
+  EstimateScore score;
+  for (int k = 0; k <= 600; ++k) score.add(0.005 * k, s, truth);
+  // THEN it took the samples at 0, 1, 2 and 3 s, each 0.1^2 / 0.01 + 0.02^2 / 1e-4 = 5
+  const Consistency c = score.nees();
+  EXPECT_EQ(c.n, 4u);
+  EXPECT_NEAR(c.mean, 5.0, 1e-4);
+  EXPECT_NEAR(score.per_state()(kX), 1.0, 1e-9);
+  EXPECT_NEAR(score.per_state()(kPsi), 4.0, 1e-4);
+  EXPECT_EQ(score.per_state()(kY), 0.0);
+  EXPECT_NEAR(c.mean_hi, 8 + 1.96 * std::sqrt(16.0 / 4.0), 1e-12);
+}
+
 TEST(LogRow, CarriesTheFixAndTheTruthOnlyWhenThereAreSome) {
   const NavSample nav = nav_at(2.5);
   const Vec4 u(0.1, -0.2, 0.3, -0.4), ref(1, 2, 3, 0.5);
@@ -153,11 +177,13 @@ TEST(LogRow, CarriesTheFixAndTheTruthOnlyWhenThereAreSome) {
   const std::optional<TruthState> none;
   const std::string ev = "push";
   const std::optional<NavLinkInfo> link = NavLinkInfo{17, 2.503, "flying"};
-  const LogRow r = log_row({nav, u, est, &ref, fix, none, ev, link});
+  const std::optional<double> heading = 0.31, no_heading;
+  const LogRow r = log_row({nav, u, est, &ref, fix, heading, none, ev, link});
   EXPECT_EQ(r.t, 2.5);
   EXPECT_EQ(r.u, u);
   EXPECT_TRUE(r.has_vis);
   EXPECT_EQ(r.vis.t_capture, 2.45);
+  EXPECT_EQ(r.vis_yaw, heading);
   EXPECT_TRUE(r.has_est && r.has_ref);
   EXPECT_FALSE(r.has_gt);
   EXPECT_EQ(r.event, "push");
@@ -165,11 +191,11 @@ TEST(LogRow, CarriesTheFixAndTheTruthOnlyWhenThereAreSome) {
   EXPECT_EQ(r.seq, 17u);
   EXPECT_EQ(r.t_rx, 2.503);
   EXPECT_EQ(r.state, "flying");
-  const LogRow plain = log_row({nav, u, est, &ref, std::nullopt, none, ev, std::nullopt});
+  const LogRow plain = log_row({nav, u, est, &ref, std::nullopt, no_heading, none, ev, std::nullopt});
   EXPECT_FALSE(plain.has_vis);
   EXPECT_FALSE(plain.has_link);
   // A brake cycle after the mission: estimate and command, no reference.
-  const LogRow brake = log_row({nav, u, est, nullptr, std::nullopt, none, ev, std::nullopt});
+  const LogRow brake = log_row({nav, u, est, nullptr, std::nullopt, no_heading, none, ev, std::nullopt});
   EXPECT_TRUE(brake.has_est);
   EXPECT_FALSE(brake.has_ref);
 }

@@ -9,6 +9,7 @@
 
 #include <filesystem>
 
+#include "colibri/core/angles.hpp"
 #include "colibri/core/error.hpp"
 #include "colibri/flight/runtime.hpp"
 #include "colibri/sim/params.hpp"
@@ -141,6 +142,38 @@ TEST(FilterTuning, AnExtraStateOnIsSearchedAndOneOffStaysOff) {
   EXPECT_TRUE(has("bound_lo_states.velocity_bias"));
   EXPECT_FALSE(has("bound_lo_states.disturbance_xy"));
   EXPECT_TRUE(has("bound_hi_measurement.vis_y"));
+}
+
+TEST(FilterTuning, TheReplayCorrectsTheNavdataYawByTheLoggedMarkHeadings) {
+  // GIVEN a circle flown with rendered images and the marker vision: its log holds each fix's
+  // mark heading, which the flight's heading-offset estimator took
+  TempDir dir;
+  const auto m = missions::builtin("circle");
+  LogWriter w(dir / "rendered.csv", flight::flight_log_groups());
+  flight::FlightOptions fo;
+  fo.duration_s = 40.0;
+  simflight::simulate_mission(identified(), *m, simflight::SimulateOptions{}, fo, &w);
+  w.close();
+  FlightLog log = read_log(dir / "rendered.csv");
+  const auto with_heading = std::count_if(log.rows.begin(), log.rows.end(), [](const LogRow& r) { return r.vis_yaw.has_value(); });
+  ASSERT_GT(with_heading, 900);
+  // WHEN it is replayed as logged, and with the headings taken out
+  const ReplayFigures as_flown = replay({log}, identified(), estimation::EstimatorOptions{});
+  for (LogRow& r : log.rows) r.vis_yaw.reset();
+  const ReplayFigures without = replay({log}, identified(), estimation::EstimatorOptions{});
+  // THEN the replay's yaw error is the flight's own (its logged estimate against the truth), and
+  // without the headings the navdata's drift is back, four times as large or more
+  double se = 0.0;
+  std::size_t n = 0;
+  for (const LogRow& r : read_log(dir / "rendered.csv").rows)
+    if (r.has_est && r.has_gt) {
+      const double e = wrap_angle(r.est(kPsi) - r.gt(kPsi));
+      se += e * e;
+      ++n;
+    }
+  const double flown = std::sqrt(se / static_cast<double>(n));
+  EXPECT_NEAR(as_flown.yaw_rmse, flown, 0.05 * flown);
+  EXPECT_LT(as_flown.yaw_rmse, 0.25 * without.yaw_rmse) << as_flown.yaw_rmse << " against " << without.yaw_rmse;
 }
 
 TEST(FilterTuning, LikelihoodFindsTheNavdataNoiseWithoutTruth) {

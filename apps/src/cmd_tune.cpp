@@ -53,6 +53,9 @@ void TuneCommands::add(CLI::App& app) {
   tfilter->add_option("--consistency-weight", tfo.consistency_weight,
                       "truth objective: m per squared log ratio of the planar navdata's and the fixes' NIS (0: the RMSE alone)")
       ->capture_default_str();
+  tfilter->add_option("--state-weight", tfo.state_weight,
+                      "truth objective: m per squared log ratio of each state's error^2 to its variance (0: none)")
+      ->capture_default_str();
   tfilter->callback([&] {
     tfo.objective = tuning::parse_objective(tune_objective);
     tfo.validate();
@@ -72,7 +75,11 @@ void TuneCommands::add(CLI::App& app) {
           << " rad; less their means z " << fmt(f.z_rmse_unbiased, 4) << " m, yaw " << fmt(f.yaw_rmse_unbiased, 4) << " rad; velocity "
           << fmt(f.velocity_rmse, 4) << " m/s (the navdata's own: z " << fmt(f.navdata_z_rmse, 4) << " m, " << fmt(f.navdata_z_rmse_unbiased, 4)
           << " less its mean, velocity " << fmt(f.navdata_velocity_rmse, 4) << " m/s); NEES mean " << fmt(f.nees.mean, 2)
-          << " (95 % band " << fmt(f.nees.mean_lo, 2) << "-" << fmt(f.nees.mean_hi, 2) << ", " << fmt(100 * f.nees.share_in_band, 1) << " % of samples in band); ";
+          << " (95 % band " << fmt(f.nees.mean_lo, 2) << "-" << fmt(f.nees.mean_hi, 2) << ", " << fmt(100 * f.nees.share_in_band, 1)
+          << " % of samples in band; error^2 / variance x " << fmt(f.state_error_ratio(0), 2) << ", y " << fmt(f.state_error_ratio(1), 2)
+          << ", z " << fmt(f.state_error_ratio(2), 2) << ", yaw " << fmt(f.state_error_ratio(3), 2) << ", vx "
+          << fmt(f.state_error_ratio(4), 2) << ", vy " << fmt(f.state_error_ratio(5), 2) << ", vz " << fmt(f.state_error_ratio(6), 2)
+          << ", yaw rate " << fmt(f.state_error_ratio(7), 2) << "); ";
       o << "navdata NIS mean " << fmt(f.nav_nis.mean, 2) << " (band " << fmt(f.nav_nis.mean_lo, 2) << "-" << fmt(f.nav_nis.mean_hi, 2)
         << ", " << fmt(100 * f.nav_nis.share_in_band, 1) << " % in band; z " << fmt(f.nav_z_nis.mean, 2) << " of 1, yaw and velocity "
         << fmt(f.nav_planar_nis.mean, 2) << " of 3), ";

@@ -14,7 +14,7 @@
 namespace colibri {
 namespace {
 
-enum Group : int { kRequired = 0, kVis, kEst, kRef, kGt, kLink, kEvent, kGroups };
+enum Group : int { kRequired = 0, kVis, kEst, kRef, kGt, kLink, kEvent, kMark, kGroups };
 
 struct Field {
   const char* name;
@@ -22,7 +22,7 @@ struct Field {
 };
 
 // Every column the format knows, in the order the writer emits them.
-constexpr std::array<Field, 38> kFields = {{
+constexpr std::array<Field, 39> kFields = {{
     {"t", kRequired},        {"u_vx", kRequired},     {"u_vy", kRequired},    {"u_z", kRequired},
     {"u_yaw", kRequired},    {"vx", kRequired},       {"vy", kRequired},      {"z", kRequired},
     {"roll", kRequired},     {"pitch", kRequired},    {"yaw", kRequired},     {"vis_t", kVis},
@@ -32,13 +32,13 @@ constexpr std::array<Field, 38> kFields = {{
     {"ref_z", kRef},         {"ref_yaw", kRef},       {"gt_x", kGt},          {"gt_y", kGt},
     {"gt_z", kGt},           {"gt_yaw", kGt},         {"gt_vx", kGt},         {"gt_vy", kGt},
     {"gt_vz", kGt},          {"gt_yawrate", kGt},     {"seq", kLink},         {"t_rx", kLink},
-    {"state", kLink},        {"event", kEvent},
+    {"state", kLink},        {"event", kEvent},       {"vis_yaw", kMark},
 }};
 constexpr std::size_t kNumFields = kFields.size();
 
 // Field indices, by position in kFields.
 constexpr int kT = 0, kU = 1, kNav = 5, kVisT = 11, kEstFirst = 14, kRefFirst = 22, kGtFirst = 26,
-              kSeq = 34, kTrx = 35, kState = 36, kEventField = 37;
+              kSeq = 34, kTrx = 35, kState = 36, kEventField = 37, kVisYaw = 38;
 
 bool group_on(const LogGroups& g, Group grp) {
   switch (grp) {
@@ -49,6 +49,7 @@ bool group_on(const LogGroups& g, Group grp) {
     case kGt: return g.gt;
     case kLink: return g.link;
     case kEvent: return g.event;
+    case kMark: return g.mark;
     default: return false;
   }
 }
@@ -105,6 +106,8 @@ LogReader::LogReader(const std::filesystem::path& path) : name_(path.string()), 
   groups_.gt = have[kGt] == total[kGt];
   groups_.link = have[kLink] == total[kLink];
   groups_.event = have[kEvent] == total[kEvent];
+  groups_.mark = have[kMark] == total[kMark];
+  if (groups_.mark && !groups_.vis) throw InputError(name_ + ":1: column 'vis_yaw' without the visual fix's columns (vis_t, vis_x, vis_y)");
 }
 
 void LogReader::fail(std::size_t field, const std::string& msg) const {
@@ -301,6 +304,15 @@ bool LogReader::next(LogRow& row) {
         fail(static_cast<std::size_t>(col_[kVisT]), "column 'vis_t': capture time after the row's time");
       row.vis = VisualFix{v[0], v[1], v[2]};
     }
+  }
+  row.vis_yaw.reset();
+  if (groups_.mark) {
+    // The mark's heading comes with its fix, or not at all.
+    bool empty = false;
+    const std::size_t c_yaw = static_cast<std::size_t>(col_[kVisYaw]);
+    const double yaw = number(c_yaw, true, &empty);
+    if (!empty && !row.has_vis) fail(c_yaw, "column 'vis_yaw': a heading on a row without a visual fix");
+    if (!empty) row.vis_yaw = yaw;
   }
   row.has_est = groups_.est && group(kEstFirst, 8, row.est.data());
   row.has_ref = groups_.ref && group(kRefFirst, 4, row.ref.data());

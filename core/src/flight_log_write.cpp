@@ -125,6 +125,10 @@ void LogWriter::write(const LogRow& r) {
     b.push_back(',');
     put_event(b, r.event);
   }
+  if (groups_.mark) {
+    b.push_back(',');
+    if (r.has_vis && r.vis_yaw) put(b, *r.vis_yaw, p);
+  }
   b.push_back('\n');
   if (r.t - last_flush_t_ >= opt_.flush_interval_s || b.size() > (1u << 20)) {
     if (std::fwrite(b.data(), 1, b.size(), f_) != b.size() || std::fflush(f_) != 0)

@@ -57,6 +57,8 @@ void FilterTuningOptions::validate() const {
   if (!(relative_tolerance > 0)) throw InputError("tune filter: relative_tolerance must be > 0");
   if (!(consistency_weight >= 0) || !std::isfinite(consistency_weight))
     throw InputError("tune filter: --consistency-weight must be a finite number >= 0, got " + std::to_string(consistency_weight));
+  if (!(state_weight >= 0) || !std::isfinite(state_weight))
+    throw InputError("tune filter: --state-weight must be a finite number >= 0, got " + std::to_string(state_weight));
 }
 
 ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const estimation::EstimatorOptions& fo) {
@@ -68,11 +70,14 @@ ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const 
   ConsistencyAccumulator nav{4}, fix{2}, nees{8}, nav_z{1}, nav_planar{3};
   double se_pos = 0, se_z = 0, se_yaw = 0, sum_z = 0, sum_yaw = 0, se_vel = 0, se_nav_vel = 0, se_nav_z = 0, sum_nav_z = 0, nll = 0;
   std::size_t n = 0, updates = 0;
+  Vec8 ratio = Vec8::Zero();
   const double log2pi = std::log(2.0 * std::numbers::pi);
   for (const FlightLog& log : logs) {
     if (log.rows.empty()) continue;
-    // The runtime's own estimation stage, driven as fly() drives it. Logs carry no mark heading,
-    // so the heading offset stays at zero and the navdata yaw goes in as reported.
+    // The runtime's own estimation stage, driven as fly() drives it: each fix's mark heading (the
+    // `vis_yaw` column) into the heading offset before the fix, as the flight loop does. A log
+    // without them (older logs, imports, geometric fixes) leaves the offset at zero, the navdata
+    // yaw as reported.
     estimation::EstimatorOptions o = fo;
     // Without the commands (an imported navdata-only capture) the model has nothing to predict
     // from: the paper's constant-velocity prediction instead.
@@ -84,6 +89,7 @@ ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const 
     est.start(r0.nav, r0.has_est ? Vec2(r0.est(0), r0.est(1)) : Vec2::Zero());
     for (const LogRow& r : log.rows) {
       if (r.has_vis) {
+        if (r.vis_yaw) est.add_mark_heading(r.vis.t_capture, est.attitude_at(r.vis.t_capture).yaw, *r.vis_yaw);
         est.add_fix(r.vis);
         fix.add(kf.last_fix_nis());
         // Gated fixes count too: otherwise a tiny visual noise, which gates every fix out, would
@@ -113,7 +119,9 @@ ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const 
         const Vec2 v_true_b = rotate_yaw<double>(-r.gt(kPsi), Vec2(r.gt(kXDot), r.gt(kYDot)));
         se_vel += (rotate_yaw<double>(-x(kPsi), Vec2(x(kXDot), x(kYDot))) - v_true_b).squaredNorm();
         se_nav_vel += (Vec2(r.nav.vx_b, r.nav.vy_b) - v_true_b).squaredNorm();
-        nees.add(e.dot(kf.state().eq5_covariance().ldlt().solve(e)));
+        const estimation::Mat8 pe = kf.state().eq5_covariance();
+        nees.add(e.dot(pe.ldlt().solve(e)));
+        ratio += e.cwiseAbs2().cwiseQuotient(pe.diagonal());
         ++n;
       }
     }
@@ -132,6 +140,7 @@ ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const 
     out.velocity_rmse = rms(se_vel);
     out.navdata_velocity_rmse = rms(se_nav_vel);
     out.navdata_z_rmse = rms(se_nav_z);
+    out.state_error_ratio = ratio / dn;
   }
   out.has_fixes = fix.get().n > 0;
   out.nll = updates ? nll / static_cast<double>(updates) : 0.0;
@@ -152,11 +161,22 @@ double planar_consistency_penalty(const ReplayFigures& r) {
   return d > 0.0 ? d * d : 0.0;
 }
 
-double cost(const ReplayFigures& r, Objective o, double consistency_weight) {
+double state_consistency_penalty(const ReplayFigures& r) {
+  if (!r.has_truth || r.nees.n == 0) return 0.0;
+  double sum = 0.0;
+  for (int i = 0; i < 8; ++i) {
+    const double l = std::log(std::max(r.state_error_ratio(i), 1e-12));
+    sum += l * l;
+  }
+  return sum / 8.0;
+}
+
+double cost(const ReplayFigures& r, Objective o, double consistency_weight, double state_weight) {
   if (o == Objective::kNll) return r.nll;
-  if (!r.has_fixes) return 1.0 * r.velocity_rmse + r.z_rmse_unbiased + 1.0 * r.yaw_rmse_unbiased;  // m/s at 1 s, m, rad at 1 m/rad
+  const double states = state_weight > 0.0 ? state_weight * state_consistency_penalty(r) : 0.0;
+  if (!r.has_fixes) return 1.0 * r.velocity_rmse + r.z_rmse_unbiased + 1.0 * r.yaw_rmse_unbiased + states;  // m/s at 1 s, m, rad at 1 m/rad
   return r.position_rmse + r.z_rmse + 1.0 * r.yaw_rmse  // m, m, rad at 1 m/rad
-         + consistency_weight * planar_consistency_penalty(r);
+         + consistency_weight * planar_consistency_penalty(r) + states;
 }
 
 BlockScales consistency_scales(const ReplayFigures& r) {
@@ -248,11 +268,11 @@ FilterTuningResult tune_filter(const std::vector<FlightLog>& logs, const Params&
     ++res.evaluations;
     ReplayFigures r = run(f);
     calibrate(f, r, 1);
-    const double c = cost(r, o.objective, o.consistency_weight);
+    const double c = cost(r, o.objective, o.consistency_weight, o.state_weight);
     return std::isfinite(c) ? c : 1e30;
   };
   res.before = replay(logs, p, fo);
-  res.cost_before = cost(res.before, o.objective, o.consistency_weight);
+  res.cost_before = cost(res.before, o.objective, o.consistency_weight, o.state_weight);
   nlopt::opt opt(derivative_free_algorithm(o.algorithm), static_cast<unsigned>(x.size()));
   opt.set_lower_bounds(lo);
   opt.set_upper_bounds(hi);
@@ -263,7 +283,7 @@ FilterTuningResult tune_filter(const std::vector<FlightLog>& logs, const Params&
   res.after = run(tuned);
   calibrate(tuned, res.after, kCalibrationPasses);
   res.tuned = tuned;
-  res.cost_after = cost(res.after, o.objective, o.consistency_weight);
+  res.cost_after = cost(res.after, o.objective, o.consistency_weight, o.state_weight);
   return res;
 }
 
@@ -277,6 +297,7 @@ std::vector<std::pair<std::string, double>> meta_figures(const FilterTuningResul
                                                          const std::optional<Validation>& held_out) {
   auto f = tuning_figures(r.evaluations, r.cost_before, r.cost_after);
   if (o.objective == Objective::kTruth) f.emplace_back("consistency_weight", o.consistency_weight);
+  if (o.objective == Objective::kTruth && o.state_weight > 0.0) f.emplace_back("state_weight", o.state_weight);
   f.emplace_back("navdata_nis_mean_after", r.after.nav_nis.mean);
   f.emplace_back("fix_nis_mean_after", r.after.fix_nis.mean);
   auto rmses = [&](const std::string& prefix, const ReplayFigures& before, const ReplayFigures& after) {

@@ -47,7 +47,7 @@ void FlightOptions::validate() const {
 
 LogGroups flight_log_groups() {
   LogGroups g;
-  g.vis = g.est = g.ref = g.gt = g.event = true;
+  g.vis = g.est = g.ref = g.gt = g.event = g.mark = true;
   return g;
 }
 
@@ -257,6 +257,7 @@ class Fixes {
     if (in.fix && t0 && !hidden(in.fix->t_capture)) fuse(*in.fix);
   }
   std::optional<VisualFix> logged;  // a fix logged with the next navdata row
+  std::optional<double> logged_yaw;  // and the mark's heading in its image, when the vision gave one
 
  private:
   // While fixes come (the last within kTrackingFixAge_s of the capture), where the estimate puts
@@ -271,9 +272,10 @@ class Fixes {
   }
   // Fixes whose images were taken while the mark is to be hidden (mission time) never reach the filter.
   bool hidden(double t_capture) const { return o_.vision_off && o_.vision_off->contains(t_capture - *t0_); }
-  void fuse(const VisualFix& fix) {
+  void fuse(const VisualFix& fix, std::optional<double> mark_yaw = std::nullopt) {
     est_.add_fix(fix);
     logged = fix;
+    logged_yaw = mark_yaw;
   }
   // An observation of the mark, from the loop or from the vision thread: a fix and a heading.
   void observed(const VisionWorker::Done& d) {
@@ -281,7 +283,7 @@ class Fixes {
     if (d.obs.window) ++sum_.windowed;
     if (d.obs.ok && !hidden(d.t_capture)) {
       est_.add_mark_heading(d.t_capture, d.att.yaw, d.obs.yaw_from_mark);
-      fuse({d.t_capture, d.obs.p_w_b(0), d.obs.p_w_b(1)});
+      fuse({d.t_capture, d.obs.p_w_b(0), d.obs.p_w_b(1)}, d.obs.yaw_from_mark);
     } else if (!d.obs.ok) {
       ++sum_.bad_observations;
     }
@@ -418,12 +420,13 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     if (o.watch)
       o.watch->status({nav.t, tm, est.filter().position_std(), since_fix, hover, in.link ? in.link->battery_percent : -1});
     if (log || o.watch) {
-      const LogRow row = log_row({nav, c.u, x, brake ? nullptr : &ref.x, fixes.logged, in.truth, ev, in.link});
+      const LogRow row = log_row({nav, c.u, x, brake ? nullptr : &ref.x, fixes.logged, fixes.logged_yaw, in.truth, ev, in.link});
       if (log) log->write(row);
       if (o.watch) o.watch->row(row);
     }
     if (fixes.logged) ++sum.fixes_logged;
     fixes.logged.reset();
+    fixes.logged_yaw.reset();
     if (brake) {
       if (!braked.empty()) break;
       continue;

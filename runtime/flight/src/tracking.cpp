@@ -32,6 +32,7 @@ LogRow log_row(const CycleRecord& c) {
   if (c.fix) {
     row.has_vis = true;
     row.vis = *c.fix;
+    row.vis_yaw = c.mark_yaw;
   }
   row.t = c.nav.t;
   row.u = c.u;

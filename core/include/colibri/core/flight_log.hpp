@@ -22,6 +22,7 @@ struct LogGroups {
   bool gt = false;     ///< gt_x ... gt_yawrate
   bool link = false;   ///< seq, t_rx, state: how the sample came over the drone's link
   bool event = false;  ///< event
+  bool mark = false;   ///< vis_yaw: the heading the mark's pose gave with each fix
   bool operator==(const LogGroups&) const = default;
 };
 
@@ -39,6 +40,10 @@ struct LogRow {
   NavSample nav;           ///< vx, vy (body, m/s), z (m), roll, pitch, yaw (rad) as reported
   bool has_vis = false;    ///< a new visual fix arrived with this row
   VisualFix vis;           ///< capture time and world position of that fix
+  /// rad, world frame: the body's heading from the mark's pose in that fix's image (the heading
+  /// offset's measurement, runtime/estimation); only with a fix, and not every fix has one (the
+  /// simulator's geometric fixes do not).
+  std::optional<double> vis_yaw;
   bool has_est = false;
   Vec8 est = Vec8::Zero(); ///< filter estimate, eq. (5) order, world frame
   bool has_ref = false;

@@ -38,6 +38,9 @@ struct ReplayFigures {
   double navdata_velocity_rmse = 0.0, navdata_z_rmse = 0.0, navdata_z_rmse_unbiased = 0.0;
   double nll = 0.0;            ///< negative log-likelihood of every innovation, per update
   Consistency nav_nis, fix_nis, nees;  ///< NEES over the 8 states, with truth
+  /// With truth, per eq. (5) state the mean of e_i^2 / P_ii: 1 where the filter's variance is its
+  /// error's.
+  Vec8 state_error_ratio = Vec8::Zero();
   /// nav_nis split into its z row (1 dof, the vertical block) and its yaw and velocity rows (3
   /// dof, the planar block), for a filter whose P keeps the two blocks apart.
   Consistency nav_z_nis, nav_planar_nis;
@@ -67,6 +70,9 @@ struct FilterTuningOptions {
   /// truth: the weight of the planar consistency penalty (m per squared log ratio; 0: the RMSE
   /// alone, the scales still calibrated).
   double consistency_weight = 0.1;
+  /// truth: the weight of the states' consistency penalty (m per squared log ratio, mean over the
+  /// 8 states of ln(state_error_ratio)^2; 0: none).
+  double state_weight = 0.0;
   void validate() const;               ///< throws InputError naming the bad field
 };
 
@@ -112,7 +118,9 @@ FilterParams scaled(FilterParams f, const BlockScales& s);
 /// planar consistency penalty; without fixes (the position dead reckoning, in a frame of its own)
 /// 1 s x velocity RMSE + the unbiased z RMSE + 1 m/rad x the unbiased yaw RMSE; nll, the mean negative
 /// log-likelihood.
-double cost(const ReplayFigures& r, Objective o, double consistency_weight);
+double cost(const ReplayFigures& r, Objective o, double consistency_weight, double state_weight = 0.0);
+/// The mean over eq. (5)'s states of ln(e_i^2 / P_ii)^2 (0 without truth).
+double state_consistency_penalty(const ReplayFigures& r);
 
 /// Tunes p.filter's standard deviations (filter_tuning_values()) from p.filter's.
 FilterTuningResult tune_filter(const std::vector<FlightLog>& logs, const Params& p, const FilterTuningOptions& o);

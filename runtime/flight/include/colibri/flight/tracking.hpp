@@ -55,6 +55,7 @@ struct CycleRecord {
   const Vec8& est;
   const Vec4* ref;  ///< none: a cycle outside the mission (the brake before landing)
   const std::optional<VisualFix>& fix;
+  const std::optional<double>& mark_yaw;  ///< rad, the heading from the mark's pose in the fix's image
   const std::optional<TruthState>& truth;
   const std::string& event;
   const std::optional<NavLinkInfo>& link;
