@@ -40,6 +40,7 @@ FilterParams filter_params(bool extra_states) {
     f.disturbance_xy = 0.1;
     f.disturbance_z = 0.1;
     f.altitude_offset = 0.005;
+    f.heading_offset = 0.1;
   }
   return f;
 }

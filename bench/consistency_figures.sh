@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # The consistency figures in docs/tuning.md: `colibri tune filter` (truth objective, 300
 # candidates) on a rendered circle (seed 1, the marker vision, the mark's headings in the log),
-# from datasets/ardrone_model.yaml with the filter's extra states off or all on, with and without
+# from datasets/ardrone_model.yaml with the filter's extra states off, on but the heading offset,
+# or all on, with and without
 # the states' consistency penalty (--state-weight); each tuned file then flies the circle and the
 # eight on seeds 2-5, which tuning did not see. Prints the replay's figures after tuning and the
 # held-out flights' NEES (`simulate`'s once-a-second NEES, pooled over the four flights, with the
 # band of that many samples and the range of the flights' own means) and each state's e^2 / P.
-# About 4 min on 2 cores.
+# About 6 min on 2 cores.
 # Usage: bench/consistency_figures.sh [path/to/colibri]
 set -euo pipefail
 source "$(dirname "$0")/setup.sh"
@@ -14,10 +15,11 @@ model="$here/datasets/ardrone_model.yaml"
 all="velocity_bias: 0.009, disturbance_xy: 0.1, disturbance_z: 0.1, altitude_offset: 0.005, altitude_offset_time: 10"
 awk '{ print }' "$model" > "$work/off.yaml"
 awk -v m="$all" '{ print } /^    vis_yaw:/ { print "  states: {" m "}" }' "$model" > "$work/on.yaml"
+awk -v m="$all, heading_offset: 0.1" '{ print } /^    vis_yaw:/ { print "  states: {" m "}" }' "$model" > "$work/heading.yaml"
 "$colibri" simulate circle --params "$model" --seed 1 --out "$work/circle1.csv" > /dev/null
-for c in "off 0" "off 0.01" "on 0" "on 0.01" "on 0.03"; do
+for c in "off 0" "off 0.01" "on 0" "on 0.01" "on 0.03" "heading 0.01" "heading 0.03"; do
   set -- $c
-  echo "== extra states $1, --state-weight $2"
+  echo "== extra states $1 (heading: all on, the heading offset too), --state-weight $2"
   "$colibri" tune filter "$work/circle1.csv" --params "$work/$1.yaml" --state-weight "$2" --out "$work/t.yaml" |
     sed -n 's/^after: \(position RMSE [^;]*\);.*NEES mean \([^ ]*\) .*samples in band; \([^)]*\)).*/replay after tuning: \1; NEES mean \2; \3/p'
   for mission in circle eight; do

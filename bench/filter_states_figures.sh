@@ -4,7 +4,7 @@
 # none of the states, and with each added in turn. Per case: the filter's NEES against the truth
 # (mean over the five flights of `simulate`'s once-a-second NEES, and of each state's e^2 / P),
 # the estimate's horizontal position RMSE against the truth and the tracking RMSE (reference
-# minus truth) per axis, both after 5 s. About 2 min on 2 cores.
+# minus truth) per axis, both after 5 s. About 2.5 min on 2 cores.
 # Usage: bench/filter_states_figures.sh [path/to/colibri]
 set -euo pipefail
 source "$(dirname "$0")/setup.sh"
@@ -30,7 +30,8 @@ errors() {
 cases=("none|" "velocity bias|velocity_bias: 0.009"
        "+ horizontal disturbance|velocity_bias: 0.009, disturbance_xy: 0.1"
        "+ vertical disturbance|velocity_bias: 0.009, disturbance_xy: 0.1, disturbance_z: 0.1"
-       "+ altitude offset (all)|velocity_bias: 0.009, disturbance_xy: 0.1, disturbance_z: 0.1, altitude_offset: 0.005, altitude_offset_time: 10")
+       "+ altitude offset|velocity_bias: 0.009, disturbance_xy: 0.1, disturbance_z: 0.1, altitude_offset: 0.005, altitude_offset_time: 10"
+       "+ heading offset (all)|velocity_bias: 0.009, disturbance_xy: 0.1, disturbance_z: 0.1, altitude_offset: 0.005, altitude_offset_time: 10, heading_offset: 0.1")
 echo "| states | mission | NEES mean (95 % band) | e^2/P x, y, z, yaw, vx, vy, vz, yaw rate | estimate x-y RMSE (m) | tracking RMSE x, y, z (m), yaw (rad) |"
 echo "|---|---|---|---|---|---|"
 for c in "${cases[@]}"; do

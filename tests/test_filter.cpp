@@ -281,7 +281,7 @@ TEST(Filter, GateReopensWhenTheEstimateHasLostTheMark) {
   EXPECT_NEAR(kf.state().x(kX), 1.0, 0.05);
 }
 
-constexpr int kPlanarStates[] = {kX, kY, kPsi, kXDot, kYDot, kPsiDot, kBiasVx, kBiasVy, kDistX, kDistY};
+constexpr int kPlanarStates[] = {kX, kY, kPsi, kXDot, kYDot, kPsiDot, kBiasVx, kBiasVy, kDistX, kDistY, kYawOffset};
 constexpr int kVerticalStates[] = {kZ, kZDot, kDistZ, kAltOffset};
 
 // A random symmetric positive definite P over the first n states (the rest: identity); with
@@ -389,8 +389,9 @@ TEST(Filter, UpdatesAndPredictionsAreTheTextbookOnesWhetherOrNotZIsCoupled) {
       EXPECT_LT((pr.eq5_covariance() - (fm * s.eq5_covariance() * fm.transpose() + q)).norm(), 1e-12 * s.P.norm());
       // The extra states, off, are neither read nor written.
       for (const FilterState* out : {&r.s, &rf.s, &pr}) {
-        EXPECT_EQ((out->P.bottomRightCorner<6, 6>()), (s.P.bottomRightCorner<6, 6>()));
-        EXPECT_EQ(out->x.tail<6>(), s.x.tail<6>());
+        EXPECT_EQ((out->P.bottomRightCorner<kFilterStates - 8, kFilterStates - 8>()),
+                  (s.P.bottomRightCorner<kFilterStates - 8, kFilterStates - 8>()));
+        EXPECT_EQ((out->x.tail<kFilterStates - 8>()), (s.x.tail<kFilterStates - 8>()));
       }
       if (!coupled) {
         // The structure holds: no covariance between {z, zdot} and the rest, exactly.
@@ -411,14 +412,15 @@ FilterParams with_extra_states() {
   f.disturbance_z = 0.2;
   f.altitude_offset = 0.03;
   f.altitude_offset_time = 10.0;
+  f.heading_offset = 0.2;
   return f;
 }
 
 // What a navdata sample measures with the extra states, written out independently of the filter:
-// [z + offset, psi, v_w + R(psi) b_b].
+// [z + offset, psi + heading offset, v_w + R(psi) b_b].
 Vec4 navdata_h(const VecF& x) {
   const Vec2 v = Vec2(x(kXDot), x(kYDot)) + rotate_yaw<double>(x(kPsi), Vec2(x(kBiasVx), x(kBiasVy)));
-  return Vec4(x(kZ) + x(kAltOffset), x(kPsi), v(0), v(1));
+  return Vec4(x(kZ) + x(kAltOffset), x(kPsi) + x(kYawOffset), v(0), v(1));
 }
 
 TEST(Filter, WithTheExtraStatesUpdatesAndPredictionsAreTheTextbookOnes) {
@@ -475,6 +477,7 @@ TEST(Filter, WithTheExtraStatesUpdatesAndPredictionsAreTheTextbookOnes) {
       q(kDistX, kDistX) = q(kDistY, kDistY) = f.disturbance_xy * f.disturbance_xy * dt;
       q(kDistZ, kDistZ) = f.disturbance_z * f.disturbance_z * dt;
       q(kAltOffset, kAltOffset) = 2 * f.altitude_offset * f.altitude_offset * dt / f.altitude_offset_time;
+      q(kYawOffset, kYawOffset) = f.yaw_bias_walk * f.yaw_bias_walk * dt;
       const FilterState pr = predict(s, s.t + dt, f);
       VecF xp = fm * s.x;
       xp(kPsi) = wrap_angle(xp(kPsi));
@@ -565,6 +568,43 @@ TEST(Filter, TheDisturbanceStateLearnsAWindsPushThroughTheModel) {
   const Vec2 d = rotate_yaw<double>(0.4, Vec2(model.K(1) * w_b(0), model.K(3) * w_b(1)));
   EXPECT_NEAR(kf.state().x(kDistX), d(0), 0.05 * d.norm());
   EXPECT_NEAR(kf.state().x(kDistY), d(1), 0.05 * d.norm());
+}
+
+TEST(Filter, TheHeadingOffsetStateHoldsTheNavdataYawsOffsetAndItsUncertainty) {
+  // GIVEN a drone hovering at heading 0.5 rad whose navdata yaw reads 0.08 rad more, and at 30 Hz
+  // a fix with the mark's heading (0.03 rad of noise): the navdata yaw then minus it
+  FilterParams f = params();
+  f.heading_offset = 0.3;
+  KalmanFilter kf(f, FilterOptions{}, std::nullopt);
+  Vec8 x0 = Vec8::Zero();
+  x0(kZ) = 1.0;
+  x0(kPsi) = 0.58;
+  kf.reset(0.0, x0, start_std());
+  // at the start the heading is as unsure as the offset, and anti-correlated with it
+  EXPECT_NEAR(kf.state().P(kPsi, kYawOffset), -0.09, 1e-12);
+  std::mt19937_64 rng(8);
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int k = 1; k <= 200 * 10; ++k) {
+    NavSample nav;
+    nav.t = 0.005 * k;
+    nav.z = 1.0;
+    nav.yaw = 0.58 + 0.002 * n(rng);
+    kf.add_navdata(nav);
+    if (k % 7 == 0) kf.add_fix({nav.t, 0.01 * n(rng), 0.01 * n(rng)}, HeadingMeasurement{nav.yaw - (0.5 + 0.03 * n(rng)), 0.03 * 0.03, 3.0});
+  }
+  // THEN the state holds the offset and the heading is the truth's, and the heading's variance is
+  // (nearly all) the offset's: the navdata yaw, precise as it is, only tells heading plus offset
+  const FilterState s = kf.state();
+  const double sd_b = std::sqrt(s.P(kYawOffset, kYawOffset)), sd_psi = std::sqrt(s.P(kPsi, kPsi));
+  EXPECT_LT(sd_b, 0.01);  // the offset's walk keeps it from shrinking further
+  EXPECT_NEAR(s.x(kYawOffset), 0.08, 3 * sd_b);
+  EXPECT_NEAR(s.x(kPsi), 0.5, 3 * sd_psi);
+  EXPECT_GT(sd_psi, 0.9 * sd_b);
+  EXPECT_EQ(kf.stats().headings_rejected, 0u);
+  // and a pose 0.5 rad off is gated out and counted, the fix with it taken
+  EXPECT_TRUE(kf.add_fix({s.t, 0.0, 0.0}, HeadingMeasurement{0.58 - 0.0, 0.03 * 0.03, 3.0}));
+  EXPECT_EQ(kf.stats().headings_rejected, 1u);
+  EXPECT_NEAR(kf.state().x(kYawOffset), s.x(kYawOffset), 1e-3);
 }
 
 TEST(Filter, ModelPredictionOfADecoupledCovarianceIsTheWholeMatrixOne) {

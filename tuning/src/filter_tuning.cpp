@@ -192,6 +192,9 @@ FilterParams scaled(FilterParams f, const BlockScales& s) {
   f.meas_z *= v;
   f.disturbance_z *= v;
   f.altitude_offset *= v;
+  // The heading offset state's walk and the mark heading's noise are not scaled: no calibrated
+  // NIS sees the headings, and scaled with the planar block they gate out true ones (the eight
+  // then diverged, docs/tuning.md). With that state on, a scale is then not exactly neutral.
   for (int a : {0, 1, 3}) f.process_accel(a) *= h;
   for (double* sd : {&f.position_walk, &f.meas_yaw, &f.meas_vx, &f.meas_vy, &f.meas_vis_x, &f.meas_vis_y, &f.velocity_bias,
                      &f.disturbance_xy})

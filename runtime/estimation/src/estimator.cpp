@@ -11,7 +11,8 @@ constexpr double kCommandKeep_s = 1.5;    // s of commands kept: more than any i
 }  // namespace
 
 Estimator::Estimator(const FilterParams& fp, const EstimatorOptions& o, const ModelParams& model)
-    : opt_(o), delay_s_(model.delay_s), filter_(fp, o.filter, model), heading_(fp) {}
+    : opt_(o), filter_params_(fp), delay_s_(model.delay_s), filter_(fp, o.filter, model), heading_(fp),
+      offset_state_(o.heading_bias && fp.heading_offset > 0.0) {}
 
 void Estimator::start(const NavSample& nav, const Vec2& p_start_w) {
   Vec8 x0 = Vec8::Zero();
@@ -25,7 +26,8 @@ void Estimator::add_navdata(const NavSample& nav) {
   recent_.push_back(nav);
   while (recent_.size() > 1 && nav.t - recent_.front().t > kAttitudeKeep_s) recent_.pop_front();
   NavSample corrected = nav;
-  corrected.yaw = corrected_yaw(nav.yaw);
+  // With the offset in the filter, its yaw row measures the navdata's yaw as reported.
+  if (!offset_state_) corrected.yaw = corrected_yaw(nav.yaw);
   filter_.add_navdata(corrected, sent_.delayed(nav.t, delay_s_));
 }
 
@@ -40,10 +42,36 @@ NavSample Estimator::attitude_at(double t_capture) const {
   return recent_.empty() ? NavSample{} : recent_.back();
 }
 
-double Estimator::corrected_yaw(double nav_yaw) const { return opt_.heading_bias ? heading_.corrected(nav_yaw) : nav_yaw; }
+double Estimator::corrected_yaw(double nav_yaw) const {
+  if (offset_state_) return wrap_angle(nav_yaw - filter_.state().x(kYawOffset));
+  return opt_.heading_bias ? heading_.corrected(nav_yaw) : nav_yaw;
+}
+
+double Estimator::heading_offset() const { return offset_state_ ? filter_.state().x(kYawOffset) : heading_.offset(); }
 
 void Estimator::add_mark_heading(double t_capture, double nav_yaw, double mark_yaw) {
-  if (opt_.heading_bias) heading_.add(t_capture, nav_yaw, mark_yaw);
+  if (!opt_.heading_bias) return;
+  if (!offset_state_) {
+    heading_.add(t_capture, nav_yaw, mark_yaw);
+    return;
+  }
+  constexpr double kGateSigma = 3.0;  // as the scalar estimator's
+  const FilterParams& f = filter_params_;
+  if (!heading_.started()) {
+    // The first headings go to the scalar estimator alone: its median start is robust to a
+    // flipped pose, and the state starts from it, ungated, at its variance.
+    heading_.add(t_capture, nav_yaw, mark_yaw);
+    if (heading_.started()) pending_ = {t_capture, {heading_.offset(), heading_.offset_std() * heading_.offset_std(), 0.0}};
+    return;
+  }
+  pending_ = {t_capture, {wrap_angle(nav_yaw - mark_yaw), f.meas_vis_yaw * f.meas_vis_yaw, kGateSigma}};
+}
+
+bool Estimator::add_fix(const VisualFix& fix) {
+  std::optional<HeadingMeasurement> h;
+  if (pending_ && pending_->first == fix.t_capture) h = pending_->second;
+  pending_.reset();
+  return filter_.add_fix(fix, h);
 }
 
 }  // namespace colibri::estimation

@@ -69,13 +69,14 @@ struct Block {
   std::array<int, N> states;             // the block's state indices, ascending
   std::array<int, kFilterStates> at;     // each state's place in the block, -1 when not in it
 };
-constexpr Block<8> kWhole{{kX, kY, kZ, kPsi, kXDot, kYDot, kZDot, kPsiDot}, {0, 1, 2, 3, 4, 5, 6, 7, -1, -1, -1, -1, -1, -1}};
-constexpr Block<kFilterStates> kWholeExtra{{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13}, {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13}};
-constexpr Block<6> kPlanar{{kX, kY, kPsi, kXDot, kYDot, kPsiDot}, {0, 1, -1, 2, 3, 4, -1, 5, -1, -1, -1, -1, -1, -1}};
-constexpr Block<10> kPlanarExtra{{kX, kY, kPsi, kXDot, kYDot, kPsiDot, kBiasVx, kBiasVy, kDistX, kDistY},
-                                 {0, 1, -1, 2, 3, 4, -1, 5, 6, 7, 8, 9, -1, -1}};
-constexpr Block<2> kVertical{{kZ, kZDot}, {-1, -1, 0, -1, -1, -1, 1, -1, -1, -1, -1, -1, -1, -1}};
-constexpr Block<4> kVerticalExtra{{kZ, kZDot, kDistZ, kAltOffset}, {-1, -1, 0, -1, -1, -1, 1, -1, -1, -1, -1, -1, 2, 3}};
+constexpr Block<8> kWhole{{kX, kY, kZ, kPsi, kXDot, kYDot, kZDot, kPsiDot}, {0, 1, 2, 3, 4, 5, 6, 7, -1, -1, -1, -1, -1, -1, -1}};
+constexpr Block<kFilterStates> kWholeExtra{{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14},
+                                           {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14}};
+constexpr Block<6> kPlanar{{kX, kY, kPsi, kXDot, kYDot, kPsiDot}, {0, 1, -1, 2, 3, 4, -1, 5, -1, -1, -1, -1, -1, -1, -1}};
+constexpr Block<11> kPlanarExtra{{kX, kY, kPsi, kXDot, kYDot, kPsiDot, kBiasVx, kBiasVy, kDistX, kDistY, kYawOffset},
+                                 {0, 1, -1, 2, 3, 4, -1, 5, 6, 7, 8, 9, -1, -1, 10}};
+constexpr Block<2> kVertical{{kZ, kZDot}, {-1, -1, 0, -1, -1, -1, 1, -1, -1, -1, -1, -1, -1, -1, -1}};
+constexpr Block<4> kVerticalExtra{{kZ, kZDot, kDistZ, kAltOffset}, {-1, -1, 0, -1, -1, -1, 1, -1, -1, -1, -1, -1, 2, 3, -1}};
 
 // The planar and the vertical block a filter runs (which extra states it holds).
 template <int NP, const Block<NP>& BP, int NV, const Block<NV>& BV, int NW, const Block<NW>& BW>
@@ -87,8 +88,8 @@ struct Layout {
 };
 template <class Fn>
 decltype(auto) with_layout(bool planar_extra, bool vertical_extra, Fn&& fn) {
-  if (planar_extra && vertical_extra) return fn(Layout<10, kPlanarExtra, 4, kVerticalExtra, kFilterStates, kWholeExtra>{});
-  if (planar_extra) return fn(Layout<10, kPlanarExtra, 2, kVertical, kFilterStates, kWholeExtra>{});
+  if (planar_extra && vertical_extra) return fn(Layout<11, kPlanarExtra, 4, kVerticalExtra, kFilterStates, kWholeExtra>{});
+  if (planar_extra) return fn(Layout<11, kPlanarExtra, 2, kVertical, kFilterStates, kWholeExtra>{});
   if (vertical_extra) return fn(Layout<6, kPlanar, 4, kVerticalExtra, kFilterStates, kWholeExtra>{});
   return fn(Layout<6, kPlanar, 2, kVertical, 8, kWhole>{});
 }
@@ -140,6 +141,7 @@ RowBlockMat<N> times_jacobian(const Jacobian& a, const RowBlockMat<N>& m) {
     out.row(at[kDistY]).setZero();
     out.row(at[kBiasVx]) = a.bias_bias * m.row(at[kBiasVx]);
     out.row(at[kBiasVy]) = a.bias_bias * m.row(at[kBiasVy]);
+    out.row(at[kYawOffset]).setZero();
   }
   if constexpr (at[kDistZ] >= 0) {
     out.row(at[kZDot]) += m.row(at[kDistZ]);
@@ -170,6 +172,7 @@ void propagate(const MatF& p_in, const Jacobian& a, double dt, const FilterParam
     const double qb = f.velocity_bias > 0.0 ? 2.0 * f.velocity_bias * f.velocity_bias * dt / f.velocity_bias_time : 0.0;
     q(at[kBiasVx], at[kBiasVx]) = q(at[kBiasVy], at[kBiasVy]) = qb;
     q(at[kDistX], at[kDistX]) = q(at[kDistY], at[kDistY]) = f.disturbance_xy * f.disturbance_xy * dt;
+    q(at[kYawOffset], at[kYawOffset]) = f.heading_offset > 0.0 ? f.yaw_bias_walk * f.yaw_bias_walk * dt : 0.0;
   }
   if constexpr (at[kDistZ] >= 0) {
     q(at[kDistZ], at[kDistZ]) = f.disturbance_z * f.disturbance_z * dt;
@@ -350,6 +353,10 @@ ExtraNavRows extra_navdata_rows(const VecF& x, const NavMeasurement& m) {
     out.h(0, kAltOffset) = 1.0;
     out.nu(0) -= x(kAltOffset);
   }
+  if (m.yaw_offset) {
+    out.h(1, kYawOffset) = 1.0;
+    out.nu(1) = wrap_angle(out.nu(1) - x(kYawOffset));
+  }
   if (m.velocity_bias) {
     const double c = std::cos(x(kPsi)), sn = std::sin(x(kPsi)), bx = x(kBiasVx), by = x(kBiasVy);
     out.nu(2) -= c * bx - sn * by;
@@ -452,6 +459,7 @@ NavMeasurement navdata_measurement(const NavSample& nav, const FilterParams& f) 
   m.vertical_states = f.vertical_states();
   m.velocity_bias = f.velocity_bias > 0.0;
   m.altitude_offset = f.altitude_offset > 0.0;
+  m.yaw_offset = f.heading_offset > 0.0;
   return m;
 }
 
@@ -524,8 +532,26 @@ Eigen::Matrix<double, kFilterStates - 8, 1> extra_start_std(const FilterParams& 
   constexpr double kDisturbance = 0.2;  // m/s^2: a 0.4 m/s wind's drag on the paper's drone
   Eigen::Matrix<double, kFilterStates - 8, 1> out;
   out << f.velocity_bias, f.velocity_bias, f.disturbance_xy > 0.0 ? kDisturbance : 0.0,
-      f.disturbance_xy > 0.0 ? kDisturbance : 0.0, f.disturbance_z > 0.0 ? kDisturbance : 0.0, f.altitude_offset;
+      f.disturbance_xy > 0.0 ? kDisturbance : 0.0, f.disturbance_z > 0.0 ? kDisturbance : 0.0, f.altitude_offset,
+      f.heading_offset;
   return out;
+}
+
+UpdateResult update_heading(const FilterState& s, const HeadingMeasurement& h, const FilterParams& f) {
+  return with_layout(f.planar_states(), f.vertical_states(), [&](auto l) {
+    using L = decltype(l);
+    if constexpr (L::np == 6) {  // no heading offset state: nothing to fuse
+      UpdateResult none;
+      none.s = s;
+      none.accepted = false;
+      return none;
+    } else {
+      const Eigen::Matrix<double, 1, 1> nu(wrap_angle(h.z - s.x(kYawOffset))), r(h.r);
+      const double gate = h.gate_sigma * h.gate_sigma;
+      if (separable<L>(s.P)) return update(s, gate, true, BlockUpdate<L::np, L::planar, 1>(s.P, {kYawOffset}, nu, r));
+      return update(s, gate, true, BlockUpdate<L::nw, L::whole, 1>(s.P, {kYawOffset}, nu, r));
+    }
+  });
 }
 
 void FilterOptions::validate() const {
@@ -550,6 +576,12 @@ void KalmanFilter::reset(double t, const Vec8& x0, const Vec8& p0_std) {
   VecF sd;
   sd << p0_std, extra_start_std(f_);
   s_.P = sd.cwiseProduct(sd).asDiagonal();
+  if (f_.heading_offset > 0.0) {
+    // x0's yaw is the navdata's, whose offset is the state: the true heading is that yaw less it.
+    const double b2 = f_.heading_offset * f_.heading_offset;
+    s_.P(kPsi, kPsi) += b2;
+    s_.P(kPsi, kYawOffset) = s_.P(kYawOffset, kPsi) = -b2;
+  }
   history_.clear();
 }
 
@@ -567,13 +599,23 @@ void KalmanFilter::add_navdata(const NavSample& nav, const Vec4& u_delayed) {
   ++stats_.navdata;
 }
 
-bool KalmanFilter::add_fix(const VisualFix& fix) {
-  const bool accepted = fuse_fix(fix);
+bool KalmanFilter::add_fix(const VisualFix& fix, const std::optional<HeadingMeasurement>& heading) {
+  const bool accepted = fuse_fix(fix, f_.heading_offset > 0.0 ? heading : std::nullopt);
   if (accepted && !(last_fix_t_ && *last_fix_t_ >= fix.t_capture)) last_fix_t_ = fix.t_capture;
   return accepted;
 }
 
-bool KalmanFilter::fuse_fix(const VisualFix& fix) {
+UpdateResult KalmanFilter::with_heading(UpdateResult r, const std::optional<HeadingMeasurement>& heading) {
+  // The image's heading, fused where its fix was (the same capture time), so that a later late
+  // fix's replay keeps it.
+  if (!heading || !r.accepted) return r;
+  const UpdateResult h = update_heading(r.s, *heading, f_);
+  if (h.accepted) r.s = h.s;
+  else ++stats_.headings_rejected;
+  return r;
+}
+
+bool KalmanFilter::fuse_fix(const VisualFix& fix, const std::optional<HeadingMeasurement>& heading) {
   ++stats_.fixes;
   const double gate = opt_.gate ? opt_.gate_chi2 : 0.0;
   // Oldest stored sample after the capture: everything from it on is replayed.
@@ -588,7 +630,9 @@ bool KalmanFilter::fuse_fix(const VisualFix& fix) {
   }
   if (k == history_.size()) {
     // As if captured now (the paper's way, or a fix from the future of the last navdata).
-    const UpdateResult r = update_fix(predict(s_, std::max(s_.t, fix.t_capture), f_, pm_, history_.empty() ? Vec4::Zero() : history_.back().u), fix, f_, gate);
+    const UpdateResult r = with_heading(
+        update_fix(predict(s_, std::max(s_.t, fix.t_capture), f_, pm_, history_.empty() ? Vec4::Zero() : history_.back().u), fix, f_, gate),
+        heading);
     fix_nis_ = r.nis;
     fix_logdet_ = r.log_det_s;
     if (!r.accepted) return reject(fix);
@@ -598,7 +642,7 @@ bool KalmanFilter::fuse_fix(const VisualFix& fix) {
   }
   // Back to the estimate before sample k, forward to the capture time, update, then replay.
   const Entry& e = history_[k];
-  const UpdateResult r = update_fix(predict(e.before, fix.t_capture, f_, pm_, e.u), fix, f_, gate);
+  const UpdateResult r = with_heading(update_fix(predict(e.before, fix.t_capture, f_, pm_, e.u), fix, f_, gate), heading);
   fix_nis_ = r.nis;
   fix_logdet_ = r.log_det_s;
   if (!r.accepted) return reject(fix);

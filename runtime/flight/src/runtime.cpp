@@ -323,7 +323,7 @@ void summarize(FlightSummary& sum, const Safety& safety, const TrackingScore& sc
   sum.scored_cycles = score.cycles();
   sum.scored_saturated = score.saturated();
   sum.filter = est.filter().stats();
-  sum.heading_offset = est.heading().offset();
+  sum.heading_offset = est.heading_offset();
   if (excite) {
     sum.excited_s = excite->excited_s();
     sum.excitation_amplitude = excite->amplitude();

@@ -72,6 +72,7 @@ inline const Scalar<FilterParams> kFilterStateKeys[] = {
     {"disturbance_z", &FilterParams::disturbance_z, kNonNeg, "m/s^2/sqrt(s), vertical disturbance random walk; 0: off"},
     {"altitude_offset", &FilterParams::altitude_offset, kNonNeg, "m, stationary std of the navdata altitude's offset; 0: off"},
     {"altitude_offset_time", &FilterParams::altitude_offset_time, kPositive, "s, its correlation time"},
+    {"heading_offset", &FilterParams::heading_offset, kNonNeg, "rad, the navdata yaw's offset as a state: its std before the mark; 0: off"},
 };
 
 inline const Scalar<FilterParams> kMeasurementKeys[] = {

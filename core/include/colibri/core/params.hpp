@@ -60,8 +60,12 @@ struct FilterParams {
   double disturbance_z = 0.0;         ///< m/s^2/sqrt(s), random walk of the vertical disturbance
   double altitude_offset = 0.0;       ///< m, stationary std of the navdata altitude's slow offset (Gauss-Markov)
   double altitude_offset_time = 30.0;  ///< s, its correlation time
-  /// Whether any state beyond eq. (5) is on: the velocity bias or the horizontal disturbance.
-  bool planar_states() const { return velocity_bias > 0.0 || disturbance_xy > 0.0; }
+  /// rad: the navdata yaw's offset from the true heading as a filter state, its std before the
+  /// mark's headings have come (walking by yaw_bias_walk); 0: estimated outside the filter.
+  double heading_offset = 0.0;
+  /// Whether any planar state beyond eq. (5) is on: the velocity bias, the horizontal
+  /// disturbance, the heading offset.
+  bool planar_states() const { return velocity_bias > 0.0 || disturbance_xy > 0.0 || heading_offset > 0.0; }
   /// The vertical disturbance or the altitude offset.
   bool vertical_states() const { return disturbance_z > 0.0 || altitude_offset > 0.0; }
   std::optional<ParamIssue> validate() const;

@@ -4,6 +4,8 @@
 #pragma once
 
 #include <deque>
+#include <optional>
+#include <utility>
 
 #include "colibri/core/command_history.hpp"
 #include "colibri/core/params.hpp"
@@ -53,11 +55,15 @@ class Estimator {
   NavSample attitude_at(double t_capture) const;
   /// The navdata yaw corrected by the heading offset (as reported with the option off), rad.
   double corrected_yaw(double nav_yaw) const;
+  /// rad: the navdata yaw's offset estimated now (the filter's state when it holds one).
+  double heading_offset() const;
   /// The mark's heading (rad, world) seen in an image taken at t_capture, with the navdata yaw
-  /// (rad) of that time: fused into the heading offset (with the option on).
+  /// (rad) of that time: fused into the heading offset (with the option on). With the filter's
+  /// heading offset state, it is fused with the fix of the same image, the next add_fix; the
+  /// scalar estimator gives the state its start (the median of the first headings).
   void add_mark_heading(double t_capture, double nav_yaw, double mark_yaw);
   /// A visual fix, at its capture time with late fusion. Returns whether the gate accepted it.
-  bool add_fix(const VisualFix& fix) { return filter_.add_fix(fix); }
+  bool add_fix(const VisualFix& fix);
 
   const FilterState& state() const { return filter_.state(); }
   const KalmanFilter& filter() const { return filter_; }
@@ -68,12 +74,15 @@ class Estimator {
 
  private:
   EstimatorOptions opt_;
+  FilterParams filter_params_;
   Vec4 delay_s_;
   KalmanFilter filter_;
   HeadingBias heading_;
   CommandHistory sent_;
   std::deque<NavSample> recent_;  // the last second of navdata, for attitudes at capture times
   bool started_ = false;
+  bool offset_state_ = false;  // the filter holds the heading offset (FilterParams::heading_offset)
+  std::optional<std::pair<double, HeadingMeasurement>> pending_;  // an image's heading, for its fix
 };
 
 }  // namespace colibri::estimation

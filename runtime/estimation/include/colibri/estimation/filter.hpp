@@ -20,9 +20,10 @@ using Mat8 = Eigen::Matrix<double, 8, 8>;
 
 /// The states after eq. (5)'s eight, each on when its FilterParams value is > 0 (docs/math.md): the
 /// navdata's body-velocity bias (m/s, body frame), the horizontal disturbance acceleration (m/s^2,
-/// world frame: wind, drag error), the vertical one (m/s^2) and the navdata altitude's offset (m).
-enum FilterExtraState : int { kBiasVx = 8, kBiasVy = 9, kDistX = 10, kDistY = 11, kDistZ = 12, kAltOffset = 13 };
-inline constexpr int kFilterStates = 14;
+/// world frame: wind, drag error), the vertical one (m/s^2), the navdata altitude's offset (m)
+/// and the navdata yaw's offset from the true heading (rad).
+enum FilterExtraState : int { kBiasVx = 8, kBiasVy = 9, kDistX = 10, kDistY = 11, kDistZ = 12, kAltOffset = 13, kYawOffset = 14 };
+inline constexpr int kFilterStates = 15;
 using VecF = Eigen::Matrix<double, kFilterStates, 1>;
 using MatF = Eigen::Matrix<double, kFilterStates, kFilterStates>;
 
@@ -79,6 +80,7 @@ struct NavMeasurement {
   /// Which extra states the filter holds (FilterParams::planar_states, vertical_states), and
   /// whether the velocity rows carry the bias and the altitude row the offset.
   bool planar_states = false, vertical_states = false, velocity_bias = false, altitude_offset = false;
+  bool yaw_offset = false;  ///< the yaw row measures psi plus the heading offset state
 };
 NavMeasurement navdata_measurement(const NavSample& nav, const FilterParams& f);
 /// update_navdata with the measurement made; `figures` false leaves nis, vertical_nis and log_det_s at 0 (a
@@ -90,6 +92,16 @@ UpdateResult update_navdata(const FilterState& s, const NavMeasurement& m, bool 
 /// a fix whose NIS exceeds it is rejected and s returned unchanged.
 UpdateResult update_fix(const FilterState& s, const VisualFix& fix, const FilterParams& f, double gate_chi2);
 
+/// A measurement of the heading offset state (kYawOffset): the navdata yaw at an image's capture
+/// minus the mark's heading in it (rad), its variance, and a gate in standard deviations (0: none).
+struct HeadingMeasurement {
+  double z = 0.0;
+  double r = 0.0;
+  double gate_sigma = 0.0;
+};
+/// Fuses it into the planar block (the filter's heading offset on, f.heading_offset > 0).
+UpdateResult update_heading(const FilterState& s, const HeadingMeasurement& h, const FilterParams& f);
+
 /// The Jacobian d f / d x of model (3)'s derivative (model_derivative, still air) at (x, u) with
 /// which the model-based prediction propagates P, written out by hand; dense, for checking.
 Mat8 model_jacobian(const Vec8& x, const Vec4& u, const ModelGains<double>& k);
@@ -98,8 +110,8 @@ Mat8 model_jacobian(const Vec8& x, const Vec4& u, const ModelGains<double>& k);
 /// take-off spot, before the first fix), 0.05 m and 0.05 rad (from the first navdata), 0.1 for
 /// each rate.
 Vec8 start_std();
-/// The extra states' (kBiasVx..kAltOffset): the bias's and the offset's stationary std, 0.2 m/s^2
-/// for a disturbance; 0 for a state that is off.
+/// The extra states' (kBiasVx..kYawOffset): the bias's and the offsets' stationary std, 0.2 m/s^2
+/// for a disturbance, f.heading_offset for the heading; 0 for a state that is off.
 Eigen::Matrix<double, kFilterStates - 8, 1> extra_start_std(const FilterParams& f);
 
 /// The beyond-the-paper features, each switchable; defaults: all on.
@@ -125,6 +137,7 @@ struct FilterStats {
   std::uint64_t fixes_rejected = 0;  ///< by the gate
   std::uint64_t fixes_too_late = 0;  ///< older than the history: fused as current
   std::uint64_t gate_resets = 0;     ///< times gate_reset_after rejections in a row reopened the gate
+  std::uint64_t headings_rejected = 0;  ///< mark headings gated out (the heading offset state on)
 };
 
 /// The filter as the flight loop runs it: navdata in time order, fixes whenever they arrive.
@@ -143,8 +156,9 @@ class KalmanFilter {
   void reset(double t, const Vec8& x0, const Vec8& p0_std);
   /// Predicts to nav.t under u_delayed (the command acting now) and applies the navdata update.
   void add_navdata(const NavSample& nav, const Vec4& u_delayed = Vec4::Zero());
-  /// Fuses a fix (at its capture time when late fusion is on). Returns whether it was accepted.
-  bool add_fix(const VisualFix& fix);
+  /// Fuses a fix (at its capture time when late fusion is on), and with it the heading of the
+  /// same image when given (the heading offset state on). Returns whether the fix was accepted.
+  bool add_fix(const VisualFix& fix, const std::optional<HeadingMeasurement>& heading = std::nullopt);
 
   const FilterState& state() const { return s_; }
   const FilterStats& stats() const { return stats_; }
@@ -164,7 +178,8 @@ class KalmanFilter {
   std::optional<double> last_fix_time() const { return last_fix_t_; }
 
  private:
-  bool fuse_fix(const VisualFix& fix);
+  bool fuse_fix(const VisualFix& fix, const std::optional<HeadingMeasurement>& heading);
+  UpdateResult with_heading(UpdateResult r, const std::optional<HeadingMeasurement>& heading);
   std::optional<double> last_fix_t_;
   struct Entry {
     FilterState before;  // estimate before this navdata sample's prediction
