@@ -327,7 +327,13 @@ bool ArdroneLink::receive(LinkInput& in) {
   for (;;) {
     if (emergency_) return end_with(in, EndCause::kEmergency, "emergency from the live view: motors cut");
     if (stop_) return end_with(in, EndCause::kStopped, land_asked_ ? "land asked from the live view" : "stopped (interrupt or terminate signal)");
-    if (stall_land_) return end_with(in, EndCause::kStalled, "control loop stalled for " + format_double(o_.stall_land_s) + " s: land");
+    if (stall_land_) {
+      // A loop that waited for navdata that never came did not stall: the silence is the cause
+      // (both watchdogs run 2 s, and either may see its own first).
+      if (!o_.lockstep && have_nav_ && now() - last_nav_.t >= o_.navdata_land_s)
+        return end_with(in, EndCause::kLinkLost, "navdata silent for " + format_double(o_.navdata_land_s) + " s");
+      return end_with(in, EndCause::kStalled, "control loop stalled for " + format_double(o_.stall_land_s) + " s: land");
+    }
     cv_.wait_for(lk, std::chrono::milliseconds(20), [&] { return !nav_q_.empty() || !image_q_.empty() || stop_.load() || emergency_.load(); });
     const double t = now();
     // Lockstep: a packet goes after the frames it announces (a frame still on its way holds it).
