@@ -1,7 +1,7 @@
 // The paper's 8-state Kalman filter (section III-A): constant-velocity prediction (6), the navdata
 // update (7)-(8) every cycle and the visual update (9)-(10) when a fix arrives; beyond the paper, a
-// chi-square gate on fixes, late fixes fused at their capture time, and an optional model-based
-// prediction with the identified K (docs/math.md).
+// chi-square gate on fixes, late fixes fused at their capture time, an optional model-based
+// prediction with the identified K, and optional states beyond eq. (5) (docs/math.md).
 #pragma once
 
 #include <cstdint>

@@ -2,6 +2,7 @@
 // the heading the mark's pose gives (a scalar Kalman filter over a random walk). The navdata yaw
 // corrected by it feeds the 8-state filter and the vision's own world transform, so the drift
 // neither bends the visual fixes (2.5 m from the mark, 0.04 rad of drift is 0.1 m) nor the yaw.
+// With the filter's own heading offset state on, this only gives that state its start.
 #pragma once
 
 #include <cstddef>
