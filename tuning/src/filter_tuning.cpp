@@ -119,9 +119,9 @@ ReplayFigures replay(const std::vector<FlightLog>& logs, const Params& p, const 
         const Vec2 v_true_b = rotate_yaw<double>(-r.gt(kPsi), Vec2(r.gt(kXDot), r.gt(kYDot)));
         se_vel += (rotate_yaw<double>(-x(kPsi), Vec2(x(kXDot), x(kYDot))) - v_true_b).squaredNorm();
         se_nav_vel += (Vec2(r.nav.vx_b, r.nav.vy_b) - v_true_b).squaredNorm();
-        const estimation::Mat8 pe = kf.state().eq5_covariance();
-        nees.add(e.dot(pe.ldlt().solve(e)));
-        ratio += e.cwiseAbs2().cwiseQuotient(pe.diagonal());
+        const estimation::NormalizedError ne = estimation::normalized_error(kf.state(), r.gt);
+        nees.add(ne.nees);
+        ratio += ne.per_state;
         ++n;
       }
     }

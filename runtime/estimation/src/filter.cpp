@@ -511,6 +511,13 @@ UpdateResult update_fix(const FilterState& s, const VisualFix& fix, const Filter
   });
 }
 
+NormalizedError normalized_error(const FilterState& s, const Vec8& truth) {
+  Vec8 e = s.eq5() - truth;
+  e(kPsi) = wrap_angle(e(kPsi));
+  const Mat8 p = s.eq5_covariance();
+  return {e.dot(p.ldlt().solve(e)), e.cwiseAbs2().cwiseQuotient(p.diagonal())};
+}
+
 Mat8 model_jacobian(const Vec8& x, const Vec4& u, const ModelGains<double>& k) {
   const Jacobian a = sparse_jacobian(x, u, k);
   Mat8 j = Mat8::Zero();

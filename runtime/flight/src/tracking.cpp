@@ -19,11 +19,9 @@ Vec4 TrackingScore::rmse() const { return n_ ? Vec4((sq_ / static_cast<double>(n
 void EstimateScore::add(double t, const estimation::FilterState& s, const TruthState& truth) {
   if (next_t_ && t < *next_t_) return;
   next_t_ = (next_t_ ? *next_t_ : t) + every_s_;
-  Vec8 e = s.eq5() - truth.s;
-  e(kPsi) = wrap_angle(e(kPsi));
-  const estimation::Mat8 p = s.eq5_covariance();
-  nees_.add(e.dot(p.ldlt().solve(e)));
-  sum_ += e.cwiseAbs2().cwiseQuotient(p.diagonal());
+  const estimation::NormalizedError e = estimation::normalized_error(s, truth.s);
+  nees_.add(e.nees);
+  sum_ += e.per_state;
   ++n_;
 }
 

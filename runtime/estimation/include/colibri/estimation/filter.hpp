@@ -102,6 +102,14 @@ struct HeadingMeasurement {
 /// Fuses it into the planar block (the filter's heading offset on, f.heading_offset > 0).
 UpdateResult update_heading(const FilterState& s, const HeadingMeasurement& h, const FilterParams& f);
 
+/// The estimate's error against a truth (eq. (5) order) in units of its own covariance: NEES
+/// e^T P^-1 e over the 8 states (yaw wrapped), and each state's e_i^2 / P_ii.
+struct NormalizedError {
+  double nees = 0.0;
+  Vec8 per_state = Vec8::Zero();
+};
+NormalizedError normalized_error(const FilterState& s, const Vec8& truth);
+
 /// The Jacobian d f / d x of model (3)'s derivative (model_derivative, still air) at (x, u) with
 /// which the model-based prediction propagates P, written out by hand; dense, for checking.
 Mat8 model_jacobian(const Vec8& x, const Vec4& u, const ModelGains<double>& k);
