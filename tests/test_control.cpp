@@ -72,6 +72,37 @@ TEST(Controller, WrapsTheYawErrorAndSaturates) {
   EXPECT_EQ(o.u(0), 0.0);
 }
 
+TEST(Controller, CancelsTheDisturbanceSoThatTheModelAccelerationIsTheDemand) {
+  // GIVEN a drone heading 0.7 rad, moving and climbing, pushed by a disturbance acceleration in
+  // the world frame, and a reference it is off
+  Vec8 x;
+  x << 0.2, -0.1, 1.1, 0.7, 0.3, -0.2, 0.1, 0.05;
+  Reference r;
+  r.x = Vec4(0.25, -0.05, 1.15, 0.72);
+  r.xd = Vec4(0.35, -0.15, 0.0, 0.0);
+  r.xdd = Vec4(0.1, 0.2, 0.0, 0.0);
+  const Vec3 d_w(0.3, -0.4, 0.2);  // m/s^2
+  // WHEN the law cancels it
+  const ControllerParams c = gains();
+  const ControlOutput o = inverse_dynamics(x, r, c, k(), d_w);
+  ASSERT_FALSE(o.saturated[0] || o.saturated[1] || o.saturated[2]);
+  // THEN model (3) with the disturbance as its inputs (the filter's and the predictor's
+  // disturbance_input) accelerates as eq. (12)'s demand nu asks, in the world frame
+  const DisturbanceInput in = disturbance_input(x(kPsi), d_w.head<2>(), d_w(2), k());
+  Vec4 u = o.u;
+  u(2) += in.u_z;
+  const Vec8 xd = model_derivative<double>(x, u, k(), in.wind_w);
+  Vec4 e = r.x - x.head<4>();
+  const Vec4 nu = r.xdd + c.kp.cwiseProduct(e) + c.kd.cwiseProduct(r.xd - x.tail<4>());
+  for (int a = 0; a < 4; ++a) EXPECT_NEAR(xd(4 + a), nu(a), 1e-12) << "axis " << a;
+  // and without the cancellation the disturbance is left over: the plain law's acceleration is nu + d
+  const ControlOutput plain = inverse_dynamics(x, r, c, k());
+  Vec4 up = plain.u;
+  up(2) += in.u_z;
+  const Vec8 xp = model_derivative<double>(x, up, k(), in.wind_w);
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(xp(4 + a), nu(a) + d_w(a), 1e-12) << "axis " << a;
+}
+
 TEST(CommandHistory, DelayedLooksUpEachAxisAtItsOwnDelay) {
   CommandHistory h;
   h.push(0.0, Vec4(0.1, 0.1, 0.1, 0.1));
@@ -158,6 +189,29 @@ TEST(PredictAhead, IsTheModelDrivenByTheCommandsStillInFlight) {
   EXPECT_NEAR(p(kXDot), v, 1e-9);
   // and with no delay there is nothing to predict
   EXPECT_EQ(predict_ahead(x, 0.0, 0.0, m, h), x);
+}
+
+TEST(PredictAhead, HoldsTheDisturbanceOverTheHorizon) {
+  // GIVEN a drone at rest heading 0.5 rad, no command in flight, a disturbance acceleration
+  ModelParams m = *default_params().model;
+  CommandHistory h;
+  h.push(-1.0, Vec4::Zero());
+  Vec8 x = Vec8::Zero();
+  x(kZ) = 1.0;
+  x(kPsi) = 0.5;
+  const Vec3 d_w(0.4, -0.3, 0.2);  // m/s^2, world frame
+  // WHEN 0.3 s ahead is predicted with it
+  const Vec8 p = predict_ahead(x, 0.0, 0.3, m, h, 0.01, true, d_w);
+  // THEN each body axis accelerates against its own drag: v_b = d_b (1 - exp(-K t)) / K, and z
+  // the same with K6
+  const double t = 0.3;
+  const Vec2 d_b = rotate_yaw(-0.5, Vec2(d_w(0), d_w(1)));
+  const Vec2 v_b(d_b(0) * (1 - std::exp(-m.K(1) * t)) / m.K(1), d_b(1) * (1 - std::exp(-m.K(3) * t)) / m.K(3));
+  const Vec2 v_w = rotate_yaw(0.5, v_b);
+  EXPECT_NEAR(p(kXDot), v_w(0), 1e-9);
+  EXPECT_NEAR(p(kYDot), v_w(1), 1e-9);
+  EXPECT_NEAR(p(kZDot), d_w(2) * (1 - std::exp(-m.K(5) * t)) / m.K(5), 1e-9);
+  EXPECT_NEAR(p(kPsi), 0.5, 1e-12);
 }
 
 TEST(PredictAhead, ZAndYawAloneMatchTheFullPrediction) {

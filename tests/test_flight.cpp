@@ -38,9 +38,8 @@ Params identified() { return read_params(std::filesystem::path(COLIBRI_SOURCE_DI
 
 // Flies through the whole runtime: rendered camera images and the marker vision, unless
 // `render` is false (the simulator's geometric fixes).
-FlightLog fly_log(const std::string& mission, std::uint64_t seed, const FlightOptions& o, const TempDir& dir,
-                  bool render = true, SimLanding* landing = nullptr) {
-  const Params p = identified();
+FlightLog fly_log(const Params& p, const std::string& mission, std::uint64_t seed, const FlightOptions& o,
+                  const TempDir& dir, bool render = true, SimLanding* landing = nullptr) {
   const auto m = missions::load(mission);
   const auto path = dir / (mission + std::to_string(seed) + ".csv");
   LogWriter w(path, flight_log_groups());
@@ -52,6 +51,27 @@ FlightLog fly_log(const std::string& mission, std::uint64_t seed, const FlightOp
   simulate_mission(p, *m, so, oo, &w, landing);
   w.close();
   return read_log(path);
+}
+
+FlightLog fly_log(const std::string& mission, std::uint64_t seed, const FlightOptions& o, const TempDir& dir,
+                  bool render = true, SimLanding* landing = nullptr) {
+  return fly_log(identified(), mission, seed, o, dir, render, landing);
+}
+
+// The filter holding the horizontal and vertical disturbance, with the smaller white acceleration
+// noise that lets those states, not the noise, explain a steady push; the controller cancels them
+// and predicts over every delay (docs/runtime.md, "Cancelling the disturbance").
+Params with_disturbance_states(Params p) {
+  FilterParams& f = *p.filter;
+  f.disturbance_xy = 2.0;
+  f.disturbance_z = 10.0;
+  f.process_accel.head<2>().setConstant(0.5);
+  f.process_accel(2) = 0.05;
+  return p;
+}
+FlightOptions cancelling(FlightOptions o) {
+  o.delay_compensation = parse_delay_compensation("all");
+  return o;
 }
 
 // The room the circle (radius 1 m, at 1.2 m) is flown in: 0.5 m to spare.
@@ -115,11 +135,11 @@ TEST(Flight, HoverIsBackWithinATenthOfAMetreFourSecondsAfterEachPush) {
   }
 }
 
-// The controller has no estimate of the wind: a step of its mean leaves the drag's offset (y_b's
-// drag is twice x_b's: 0.04-0.08 m along y against 0.01-0.03 m along x), and on top of it the gusts'
-// wander, 0.06-0.12 m in still mean air. So the hold is within 0.14 m, not the 0.1 m a
-// disturbance-cancelling controller is to reach (docs/runtime.md).
-TEST(Flight, AHoverHoldsWithinFourteenCentimetresThreeSecondsAfterAWindStep) {
+// Without the disturbance states the controller has no estimate of the wind: a step of its mean
+// leaves the drag's offset (y_b's drag is twice x_b's) on top of the gusts' wander, within 0.14 m.
+// With them the filter learns the push and the law cancels it: within 0.1 m, and the offset left
+// downwind is under half of what it was (docs/runtime.md).
+TEST(Flight, AWindStepIsHeldWithinATenthOfAMetreWhenTheDisturbanceIsCancelled) {
   // GIVEN a hold at (0, 0, 1.2) m and the wind's mean stepping by 0.5 m/s along x at 10 s, then
   // along -y at 25 s (the gusts on as well)
   TempDir dir;
@@ -128,31 +148,68 @@ TEST(Flight, AHoverHoldsWithinFourteenCentimetresThreeSecondsAfterAWindStep) {
   sim::SimParams sp = sim::sim_params(p, "test");
   sp.wind.steps = {{10.0, Vec2(0.5, 0.0)}, {25.0, Vec2(0.0, -0.5)}};
   sim::set_sim_params(p, sp);
-  const auto m = missions::load((dir / "hold.yaml").string());
+  const std::string hold = (dir / "hold.yaml").string();
+  const auto m = missions::load(hold);
+  double downwind_sum[2] = {0.0, 0.0};  // m, the mean offsets along the steps: [plain, cancelling]
   for (std::uint64_t seed = 1; seed <= 5; ++seed) {
-    const auto path = dir / ("hold" + std::to_string(seed) + ".csv");
-    LogWriter w(path, flight_log_groups());
-    SimulateOptions so;
-    so.seed = seed;
-    FlightOptions o;
-    o.duration_s = m->duration();
-    simulate_mission(p, *m, so, o, &w);
-    w.close();
-    const FlightLog log = read_log(path);
-    for (const double t_step : {10.0, 25.0}) {
-      // THEN from 3 s after each step to the next, the drone is within 0.14 m of the hold, and
-      // the wind is felt: on average it sits downwind of the hold along the step
-      double furthest = 0.0, downwind = 0.0;
-      int n = 0;
-      for (const LogRow& r : log.rows) {
-        if (r.t < t_step + 3.0 || r.t >= t_step + 12.0) continue;
-        furthest = std::max(furthest, distance_to(r, m->at(r.t).x));
-        downwind += t_step == 10.0 ? r.gt(kX) : -r.gt(kY);
-        ++n;
+    const FlightLog logs[2] = {fly_log(p, hold, seed, mission_length(), dir),
+                               fly_log(with_disturbance_states(p), hold, seed, cancelling(mission_length()), dir)};
+    for (int k = 0; k < 2; ++k) {
+      for (const double t_step : {10.0, 25.0}) {
+        // THEN from 3 s after each step to the next, the drone stays within the limit of the hold
+        double furthest = 0.0, downwind = 0.0;
+        int n = 0;
+        for (const LogRow& r : logs[k].rows) {
+          if (r.t < t_step + 3.0 || r.t >= t_step + 12.0) continue;
+          furthest = std::max(furthest, distance_to(r, m->at(r.t).x));
+          downwind += t_step == 10.0 ? r.gt(kX) : -r.gt(kY);
+          ++n;
+        }
+        ASSERT_GT(n, 1000);
+        EXPECT_LE(furthest, k == 0 ? 0.14 : 0.1) << "seed " << seed << ", wind step at " << t_step << " s, "
+                                                 << (k == 0 ? "plain" : "cancelling");
+        // and the plain controller is pushed downwind
+        if (k == 0) {
+          EXPECT_GT(downwind / n, 0.005) << "seed " << seed << ", wind step at " << t_step << " s";
+        }
+        downwind_sum[k] += k == 0 ? downwind / n : std::abs(downwind / n);
       }
-      EXPECT_LE(furthest, 0.14) << "seed " << seed << ", wind step at " << t_step << " s";
-      EXPECT_GT(downwind / n, 0.005) << "seed " << seed << ", wind step at " << t_step << " s";
     }
+  }
+  // AND cancelling the disturbance takes most of the push's offset away
+  EXPECT_LT(downwind_sum[1], 0.5 * downwind_sum[0]) << downwind_sum[1] << " m against " << downwind_sum[0] << " m";
+}
+
+// The disturbance the law cancels is the filter's estimate from the commands sent, saturated as
+// they were, not an integral of the error: a long saturation does not wind it up.
+TEST(Flight, CancellingTheDisturbanceDoesNotWindUpUnderSaturation) {
+  // GIVEN steps of 2 m along y with the horizontal commands limited to a quarter, so that each
+  // step saturates u_vy for most of a second
+  TempDir dir;
+  colibri::testing::write_text(dir / "steps.yaml", "waypoints:\n  - {x: 0, y: -1, z: 1.2, dwell: 6}\n"
+                                                   "  - {x: 0, y: 1, z: 1.2, dwell: 6}\n  - {x: 0, y: -1, z: 1.2, dwell: 6}\n");
+  const std::string steps = (dir / "steps.yaml").string();
+  Params p = with_disturbance_states(identified());
+  p.controller->u_max.head<2>().setConstant(0.25);
+  FlightOptions o = cancelling(mission_length());
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    // WHEN the same flight is flown with the cancellation and without it
+    double overshoot[2] = {0.0, 0.0};
+    for (int k = 0; k < 2; ++k) {
+      o.cancel_disturbance = k == 0;
+      const FlightLog log = fly_log(p, steps, seed, o, dir);
+      int saturated = 0;
+      for (const LogRow& r : log.rows) {
+        if (r.t >= 6.0 && r.t < 12.0) overshoot[k] = std::max(overshoot[k], r.gt(kY) - 1.0);
+        if (r.t >= 12.0) overshoot[k] = std::max(overshoot[k], -1.0 - r.gt(kY));
+        if (r.t >= 6.0 && r.t < 7.5 && std::abs(r.u(1)) >= 0.25 - 1e-12) ++saturated;
+      }
+      EXPECT_GT(saturated, 100) << "seed " << seed << ": the step did not saturate u_vy";
+    }
+    // THEN the cancelling flight overshoots each step by no more than the plain one, give or take
+    // the gusts' 1 cm
+    EXPECT_LE(overshoot[0], overshoot[1] + 0.01) << "seed " << seed;
+    EXPECT_LE(overshoot[0], 0.03) << "seed " << seed;
   }
 }
 

@@ -198,7 +198,7 @@ struct SimulateCommands {
   std::string mission_name, fly_params, fly_out;
   simflight::SimulateOptions fly_sim;
   flight::FlightOptions fly_opt;
-  bool fly_no_wind = false, no_gate = false, no_late = false, no_model = false, no_heading = false, geometric = false;
+  bool fly_no_wind = false, no_gate = false, no_late = false, no_model = false, no_heading = false, geometric = false, no_cancel = false;
   std::string delay_comp = "vertical";
   std::vector<double> vision_off, box;
   ViewFlags view;
@@ -248,6 +248,8 @@ void SimulateCommands::add_fly(CLI::App& app) {
   simulate->add_option("--delay-compensation", delay_comp,
                        "predict over the input delays for: none (the paper's law as printed), vertical (z and yaw) or all")
       ->capture_default_str();
+  simulate->add_flag("--no-disturbance-cancel", no_cancel,
+                     "leave the filter's disturbance estimate out of the controller's law and predictor");
   simulate->add_flag("--no-heading-bias", no_heading, "navdata yaw as reported, not corrected from the mark's heading (the paper)");
   simulate->add_flag("--geometric", geometric, "no rendering: the simulator's geometric fixes instead of the marker vision (fast)");
   simulate->add_option("--vision-off", vision_off, "hide the mark from FROM to TO s of mission time")->expected(2)->delimiter(',');
@@ -266,6 +268,7 @@ void SimulateCommands::add_fly(CLI::App& app) {
     fly_opt.estimator.filter.model_prediction = !no_model;
     fly_opt.delay_compensation = flight::parse_delay_compensation(delay_comp);
     fly_opt.estimator.heading_bias = !no_heading;
+    fly_opt.cancel_disturbance = !no_cancel;
     fly_sim.render = !geometric;
     fly_opt.vision_off = hidden_window(vision_off);
     fly_opt.safety.box = checked_box(box, *mission, fly_opt.duration_s, "not flown");

@@ -9,11 +9,13 @@
 
 namespace colibri::control {
 
-ControlOutput inverse_dynamics(const Vec8& x, const Reference& r, const ControllerParams& c, const ModelGains<double>& k) {
+ControlOutput inverse_dynamics(const Vec8& x, const Reference& r, const ControllerParams& c, const ModelGains<double>& k,
+                               const Vec3& d_w) {
   Vec4 e = r.x - x.head<4>();
   e(3) = wrap_angle(e(3));
   const Vec4 ed = r.xd - x.tail<4>();
-  const Vec4 nu = r.xdd + c.kp.cwiseProduct(e) + c.kd.cwiseProduct(ed);
+  Vec4 nu = r.xdd + c.kp.cwiseProduct(e) + c.kd.cwiseProduct(ed);
+  nu.head<3>() -= d_w;  // the thrust asked for less what the air already gives
   const double psi = x(kPsi);
   // Body-frame demand and velocity: R(-psi) applied to world-frame vectors.
   const Vec2 nu_b = rotate_yaw(-psi, Vec2(nu(0), nu(1)));
@@ -36,16 +38,24 @@ ControlOutput inverse_dynamics(const Vec8& x, const Reference& r, const Controll
 DelayPredictor::DelayPredictor(const ModelParams& m, double step_s)
     : m_(m), step_s_(step_s) {}
 
-Vec8 DelayPredictor::ahead(const Vec8& x, double t, double h, const CommandHistory& sent, bool horizontal) const {
+Vec8 DelayPredictor::ahead(const Vec8& x, double t, double h, const CommandHistory& sent, bool horizontal,
+                           const Vec3& d_w) const {
   Vec8 s = x;
   double tau = 0.0;
   CommandHistory::Reader commands(sent, m_.delay_s, {horizontal, horizontal, true, true});
+  const bool disturbed = d_w != Vec3::Zero();
   while (tau < h - 1e-12) {
     const double dt = std::min(step_s_, h - tau);
-    const Vec4 u = commands.delayed(t + tau);
+    Vec4 u = commands.delayed(t + tau);
+    Vec2 wind_w = Vec2::Zero();
+    if (disturbed) {
+      const DisturbanceInput d = disturbance_input(s(kPsi), d_w.head<2>(), d_w(2), m_.K);
+      wind_w = d.wind_w;
+      u(2) += d.u_z;
+    }
     const ModelDiscretization<double>& q = discretizations_.get(m_.K, dt);
     if (horizontal) {
-      s = model_step<double>(s, u, q, Vec2::Zero());
+      s = model_step<double>(s, u, q, wind_w);
     } else {
       // z and yaw do not depend on the horizontal states in eq. (3): their rows of model_step.
       const AxisStep<double> z = axis_step<double, double>(s(kZ), s(kZDot), u(2), q.gz, q.z);
@@ -62,8 +72,8 @@ Vec8 DelayPredictor::ahead(const Vec8& x, double t, double h, const CommandHisto
 }
 
 Vec8 predict_ahead(const Vec8& x, double t, double h, const ModelParams& m, const CommandHistory& sent, double step_s,
-                   bool horizontal) {
-  return DelayPredictor(m, step_s).ahead(x, t, h, sent, horizontal);
+                   bool horizontal, const Vec3& d_w) {
+  return DelayPredictor(m, step_s).ahead(x, t, h, sent, horizontal, d_w);
 }
 
 }  // namespace colibri::control

@@ -300,16 +300,15 @@ VecF predicted_state(const VecF& x, double dt, const FilterParams& f, const Pred
   const bool dist_xy = f.disturbance_xy > 0.0, dist_z = f.disturbance_z > 0.0;
   if (m.model) {
     // Model (3), the same step function the simulator's linear plant flies. A disturbance d enters
-    // it as the air that gives it: wind R(psi) diag(1/K2, 1/K4) R(-psi) d_w horizontally (drag K2
-    // and K4 on the air-relative velocity), a command offset d_z / K5 vertically.
+    // it as the air that gives it (disturbance_input).
     const ModelGains<double>& k = m.model->K;
     Vec2 wind_w = Vec2::Zero();
     Vec4 u = u_delayed;
-    if (dist_xy) {
-      const Vec2 d_b = rotate_yaw<double>(-x(kPsi), Vec2(x(kDistX), x(kDistY)));
-      wind_w = rotate_yaw<double>(x(kPsi), Vec2(d_b(0) / k(1), d_b(1) / k(3)));
+    if (dist_xy || dist_z) {
+      const DisturbanceInput d = disturbance_input(x(kPsi), Vec2(x(kDistX), x(kDistY)), x(kDistZ), k);
+      if (dist_xy) wind_w = d.wind_w;
+      if (dist_z) u(2) += d.u_z;
     }
-    if (dist_z) u(2) += x(kDistZ) / k(4);
     out.head<8>() = model_step<double>(x8, u, m.discretizations.get(k, dt), wind_w);
     a = sparse_jacobian(x8, u_delayed, k);
   } else {

@@ -124,6 +124,11 @@ class VisionWorker {
   std::thread thread_;
 };
 
+// m/s^2, world frame: the disturbance acceleration the filter holds (0 where its state is off).
+Vec3 disturbance(const estimation::FilterState& s) {
+  return {s.x(estimation::kDistX), s.x(estimation::kDistY), s.x(estimation::kDistZ)};
+}
+
 // The state the law acts on: with delay compensation, each axis group's part of the state
 // predicted over that group's delay (horizontal pair, z, yaw), and the reference there.
 struct Target {
@@ -133,7 +138,7 @@ struct Target {
 
 Target control_target(const Vec8& x_est, double t, double t_mission, const control::Reference& now, const missions::Mission& m,
                       const ModelParams& model, const control::DelayPredictor& predictor, const CommandHistory& sent,
-                      const DelayCompensation& dc) {
+                      const DelayCompensation& dc, const Vec3& d_w) {
   const bool compensate[3] = {dc.horizontal, dc.z, dc.yaw};
   Target out;
   out.x = x_est;
@@ -151,7 +156,7 @@ Target control_target(const Vec8& x_est, double t, double t_mission, const contr
       r = now;
       h_done = -1.0;
     } else if (h[g] != h_done) {
-      xp = predictor.ahead(x_est, t, h[g], sent, g == 0);
+      xp = predictor.ahead(x_est, t, h[g], sent, g == 0, d_w);
       r = m.at(t_mission + h[g]);
       h_done = h[g];
     }
@@ -385,9 +390,10 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     const missions::Mission& flown = brake ? brake->hold() : m;
     const double tf = brake ? brake->since(nav.t) : tm;  // s, on the flown mission's clock
     const control::Reference ref = flown.at(tf);
-    Target tgt = control_target(x, nav.t, tf, ref, flown, model, predictor, est.commands(), o.delay_compensation);
+    const Vec3 d_w = o.cancel_disturbance ? disturbance(est.state()) : Vec3::Zero();
+    Target tgt = control_target(x, nav.t, tf, ref, flown, model, predictor, est.commands(), o.delay_compensation, d_w);
     if (brake) tgt.ref.x.head<2>() = tgt.x.head<2>();
-    control::ControlOutput c = control::inverse_dynamics(tgt.x, tgt.ref, cp, model.K);
+    control::ControlOutput c = control::inverse_dynamics(tgt.x, tgt.ref, cp, model.K, d_w);
     const double since_fix = nav.t - std::max(*t0, est.filter().last_fix_time().value_or(*t0));
     const SafetyVerdict v = safety.check(nav.t, x, est.filter().position_std(), since_fix);
     // Braking, the box's end is already under way: only a lost estimate hovers instead.

@@ -219,4 +219,17 @@ State8<T> model_step(const State8<T>& s, const Input4<T>& u, const ModelGains<T>
   return model_step<T>(s, u, k, dt, Eigen::Matrix<T, 2, 1>::Zero());
 }
 
+/// A disturbance acceleration as eq. (3)'s own inputs: d_w (m/s^2, world frame, horizontal) as the
+/// wind whose drag on a drone at rest is d_w, R(psi) diag(1/K2, 1/K4) R(-psi) d_w (m/s, world), and
+/// d_z (m/s^2) as the command offset d_z / K5. Drag is linear in the air-relative velocity, so a
+/// moving drone feels d_w too. The filter's prediction and the controller's predictor share it.
+struct DisturbanceInput {
+  Eigen::Vector2d wind_w = Eigen::Vector2d::Zero();
+  double u_z = 0.0;
+};
+inline DisturbanceInput disturbance_input(double psi, const Eigen::Vector2d& d_w, double d_z, const ModelGains<double>& k) {
+  const Eigen::Vector2d d_b = rotate_yaw<double>(-psi, d_w);
+  return {rotate_yaw<double>(psi, Eigen::Vector2d(d_b(0) / k(1), d_b(1) / k(3))), d_z / k(4)};
+}
+
 }  // namespace colibri

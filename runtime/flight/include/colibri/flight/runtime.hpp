@@ -114,6 +114,9 @@ struct LoopGauges {
 struct FlightOptions {
   estimation::EstimatorOptions estimator;
   DelayCompensation delay_compensation;
+  /// Cancel the disturbance the filter estimates (its `disturbance_xy` and `disturbance_z` states,
+  /// when on) in the inverse dynamics and in the delay predictor. No such state on: nothing to cancel.
+  bool cancel_disturbance = true;
   SafetyOptions safety;
   double duration_s = 60.0;  ///< s, mission time flown
   /// Vision hidden over this window of mission time (the images' capture times): fixes dropped
