@@ -32,13 +32,16 @@ NavSample nav_at(int k) {
   return n;
 }
 
-// The filter with every state beyond eq. (5) on (docs/math.md), or none.
-FilterParams filter_params(bool extra_states) {
+// The filter with none of the states beyond eq. (5) (0), every one (1), or the disturbances alone
+// (2: what the controller cancels; docs/math.md).
+FilterParams filter_params(std::int64_t extra_states) {
   FilterParams f = *default_params().filter;
-  if (extra_states) {
-    f.velocity_bias = 0.01;
+  if (extra_states != 0) {
     f.disturbance_xy = 0.1;
     f.disturbance_z = 0.1;
+  }
+  if (extra_states == 1) {
+    f.velocity_bias = 0.01;
     f.altitude_offset = 0.005;
     f.heading_offset = 0.1;
   }
@@ -49,7 +52,7 @@ void BM_FilterNavdataCycle(benchmark::State& state) {
   const Params p = sim::with_default_sim(default_params());
   estimation::FilterOptions o;
   o.model_prediction = state.range(0) != 0;
-  estimation::KalmanFilter kf(filter_params(state.range(1) != 0), o, *p.model);
+  estimation::KalmanFilter kf(filter_params(state.range(1)), o, *p.model);
   kf.reset(0.0, Vec8::Zero(), Vec8::Constant(0.1));
   int k = 0;
   for (auto _ : state) {
@@ -57,10 +60,10 @@ void BM_FilterNavdataCycle(benchmark::State& state) {
     benchmark::DoNotOptimize(kf.state().x.data());
   }
 }
-BENCHMARK(BM_FilterNavdataCycle)->ArgsProduct({{0, 1}, {0, 1}})->ArgNames({"model", "states"});
+BENCHMARK(BM_FilterNavdataCycle)->ArgsProduct({{0, 1}, {0, 1, 2}})->ArgNames({"model", "states"});
 
 void BM_FilterLateFix100ms(benchmark::State& state) {
-  estimation::KalmanFilter kf(filter_params(state.range(0) != 0), estimation::FilterOptions{}, std::nullopt);
+  estimation::KalmanFilter kf(filter_params(state.range(0)), estimation::FilterOptions{}, std::nullopt);
   kf.reset(0.0, Vec8::Zero(), Vec8::Constant(0.1));
   int k = 0;
   for (int i = 0; i < 200; ++i) kf.add_navdata(nav_at(++k));
@@ -72,7 +75,7 @@ void BM_FilterLateFix100ms(benchmark::State& state) {
   }
   state.counters["rejected"] = static_cast<double>(kf.stats().fixes_rejected);
 }
-BENCHMARK(BM_FilterLateFix100ms)->Arg(0)->Arg(1)->ArgName("states");
+BENCHMARK(BM_FilterLateFix100ms)->Arg(0)->Arg(1)->Arg(2)->ArgName("states");
 
 void BM_ControllerWithDelayCompensation(benchmark::State& state) {
   const Params p = read_params(std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml");

@@ -423,15 +423,35 @@ Vec4 navdata_h(const VecF& x) {
   return Vec4(x(kZ) + x(kAltOffset), x(kPsi) + x(kYawOffset), v(0), v(1));
 }
 
-TEST(Filter, WithTheExtraStatesUpdatesAndPredictionsAreTheTextbookOnes) {
-  // GIVEN random states and covariances over all 14 states, with and without coupling between
-  // the vertical and the planar ones
-  std::mt19937_64 rng(13);
+// Which of the extra states f holds.
+std::array<bool, kFilterStates> states_on(const FilterParams& f) {
+  std::array<bool, kFilterStates> on{};
+  for (int i = 0; i < 8; ++i) on[static_cast<std::size_t>(i)] = true;
+  on[kBiasVx] = on[kBiasVy] = f.velocity_bias > 0.0;
+  on[kDistX] = on[kDistY] = f.disturbance_xy > 0.0;
+  on[kDistZ] = f.disturbance_z > 0.0;
+  on[kAltOffset] = f.altitude_offset > 0.0;
+  on[kYawOffset] = f.heading_offset > 0.0;
+  return on;
+}
+
+// Random states and covariances over the states f holds (those off zero, with zero variance, as
+// reset() leaves them), with and without coupling between the vertical and the planar ones: the
+// filter's navdata and fix updates and its constant-velocity prediction are the textbook
+// extended Kalman filter's.
+void expect_the_textbook_filter(const FilterParams& f, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
   std::normal_distribution<double> n(0.0, 1.0);
-  const FilterParams f = with_extra_states();
+  const std::array<bool, kFilterStates> on = states_on(f);
   for (int coupled = 0; coupled < 2; ++coupled) {
     for (int trial = 0; trial < 20; ++trial) {
-      const auto [s, nav] = random_case(rng, coupled, kFilterStates);
+      auto [s, nav] = random_case(rng, coupled, kFilterStates);
+      for (int i = 0; i < kFilterStates; ++i) {
+        if (on[static_cast<std::size_t>(i)]) continue;
+        s.x(i) = 0.0;
+        s.P.row(i).setZero();
+        s.P.col(i).setZero();
+      }
       const NavMeasurement m = navdata_measurement(nav, f);
       // H by central differences of h
       Eigen::Matrix<double, 4, kFilterStates> h;
@@ -440,6 +460,7 @@ TEST(Filter, WithTheExtraStatesUpdatesAndPredictionsAreTheTextbookOnes) {
         xp(c) += 1e-6;
         xm(c) -= 1e-6;
         h.col(c) = (navdata_h(xp) - navdata_h(xm)) / 2e-6;
+        if (!on[static_cast<std::size_t>(c)]) h.col(c).setZero();  // a state off is not in h
       }
       Vec4 nu = m.z - navdata_h(s.x);
       nu(1) = wrap_angle(nu(1));
@@ -468,16 +489,17 @@ TEST(Filter, WithTheExtraStatesUpdatesAndPredictionsAreTheTextbookOnes) {
       const double dt = 0.005;
       MatF a = MatF::Zero();
       for (int i = 0; i < 4; ++i) a(i, i + 4) = 1.0;
-      a(kXDot, kDistX) = a(kYDot, kDistY) = a(kZDot, kDistZ) = 1.0;
-      a(kBiasVx, kBiasVx) = a(kBiasVy, kBiasVy) = -1.0 / f.velocity_bias_time;
-      a(kAltOffset, kAltOffset) = -1.0 / f.altitude_offset_time;
+      if (on[kDistX]) a(kXDot, kDistX) = a(kYDot, kDistY) = 1.0;
+      if (on[kDistZ]) a(kZDot, kDistZ) = 1.0;
+      if (on[kBiasVx]) a(kBiasVx, kBiasVx) = a(kBiasVy, kBiasVy) = -1.0 / f.velocity_bias_time;
+      if (on[kAltOffset]) a(kAltOffset, kAltOffset) = -1.0 / f.altitude_offset_time;
       const MatF fm = MatF::Identity() + a * dt + a * a * (dt * dt / 2);
       MatF q = white_acceleration_q(f, dt);
       q(kBiasVx, kBiasVx) = q(kBiasVy, kBiasVy) = 2 * f.velocity_bias * f.velocity_bias * dt / f.velocity_bias_time;
       q(kDistX, kDistX) = q(kDistY, kDistY) = f.disturbance_xy * f.disturbance_xy * dt;
       q(kDistZ, kDistZ) = f.disturbance_z * f.disturbance_z * dt;
       q(kAltOffset, kAltOffset) = 2 * f.altitude_offset * f.altitude_offset * dt / f.altitude_offset_time;
-      q(kYawOffset, kYawOffset) = f.yaw_bias_walk * f.yaw_bias_walk * dt;
+      if (on[kYawOffset]) q(kYawOffset, kYawOffset) = f.yaw_bias_walk * f.yaw_bias_walk * dt;
       const FilterState pr = predict(s, s.t + dt, f);
       VecF xp = fm * s.x;
       xp(kPsi) = wrap_angle(xp(kPsi));
@@ -489,6 +511,50 @@ TEST(Filter, WithTheExtraStatesUpdatesAndPredictionsAreTheTextbookOnes) {
             for (int j : kVerticalStates) EXPECT_EQ((*out)(i, j), 0.0);
       }
     }
+  }
+}
+
+TEST(Filter, WithTheExtraStatesUpdatesAndPredictionsAreTheTextbookOnes) {
+  expect_the_textbook_filter(with_extra_states(), 13);
+}
+
+// The disturbances alone run blocks of their own (8 and 3 states), with the navdata rows as
+// selections: the same filter.
+TEST(Filter, WithTheDisturbancesAloneUpdatesAndPredictionsAreTheTextbookOnes) {
+  FilterParams f = with_extra_states();
+  f.velocity_bias = f.altitude_offset = f.heading_offset = 0.0;
+  ASSERT_TRUE(f.disturbances_only());
+  expect_the_textbook_filter(f, 17);
+  f.disturbance_z = 0.0;  // and each of them alone
+  expect_the_textbook_filter(f, 19);
+  f.disturbance_z = 0.2;
+  f.disturbance_xy = 0.0;
+  expect_the_textbook_filter(f, 23);
+}
+
+// A late fix replays the planar block alone (the navdata since, with the model and its commands):
+// with every layout of states the same estimate as fusing the fix in order.
+TEST(Filter, ALateFixEqualsFusingItInOrderWithEachLayoutOfStates) {
+  FilterParams disturbances = with_extra_states();
+  disturbances.velocity_bias = disturbances.altitude_offset = disturbances.heading_offset = 0.0;
+  const ModelParams model = *default_params().model;
+  const Vec4 u(0.2, -0.1, 0.5, 0.3);
+  for (const FilterParams& f : {params(), with_extra_states(), disturbances}) {
+    const VisualFix fix{0.005 * 40, 0.3, 0.1};
+    KalmanFilter in_order(f, FilterOptions{}, model), late(f, FilterOptions{}, model);
+    in_order.reset(0.0, Vec8::Zero(), Vec8::Constant(0.2));
+    late.reset(0.0, Vec8::Zero(), Vec8::Constant(0.2));
+    for (int k = 1; k <= 60; ++k) {
+      NavSample n = nav_at(k);
+      n.yaw = 0.002 * k;
+      in_order.add_navdata(n, u);
+      late.add_navdata(n, u);
+      if (k == 40) in_order.add_fix(fix);
+      if (k == 60) late.add_fix(fix);
+    }
+    EXPECT_LT((in_order.state().x - late.state().x).norm(), 1e-9) << f.disturbances_only() << f.planar_states();
+    EXPECT_LT((in_order.state().P - late.state().P).norm(), 1e-9) << f.disturbances_only() << f.planar_states();
+    EXPECT_GT(std::abs(late.state().x(kX)), 1e-3);  // the fix moved it
   }
 }
 

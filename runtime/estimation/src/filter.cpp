@@ -63,7 +63,9 @@ Jacobian sparse_jacobian(const Vec8& x, const Vec4& u, const ModelGains<double>&
 // block: about half the arithmetic of the whole 8x8, which a late fix's replay repeats 20 times.
 // The extra states keep the split: the velocity bias and the horizontal disturbance meet only the
 // planar block's rates and the velocity rows, the vertical disturbance and the altitude offset only
-// z's. A filter with none of them runs the blocks of eq. (5) alone, the arithmetic of before.
+// z's. A filter with none of them runs the blocks of eq. (5) alone, the arithmetic of before; one
+// with the disturbances alone (what the controller cancels) runs blocks of those alone, whose
+// navdata rows stay selections.
 template <int N>
 struct Block {
   std::array<int, N> states;             // the block's state indices, ascending
@@ -77,6 +79,8 @@ constexpr Block<11> kPlanarExtra{{kX, kY, kPsi, kXDot, kYDot, kPsiDot, kBiasVx, 
                                  {0, 1, -1, 2, 3, 4, -1, 5, 6, 7, 8, 9, -1, -1, 10}};
 constexpr Block<2> kVertical{{kZ, kZDot}, {-1, -1, 0, -1, -1, -1, 1, -1, -1, -1, -1, -1, -1, -1, -1}};
 constexpr Block<4> kVerticalExtra{{kZ, kZDot, kDistZ, kAltOffset}, {-1, -1, 0, -1, -1, -1, 1, -1, -1, -1, -1, -1, 2, 3, -1}};
+constexpr Block<8> kPlanarDist{{kX, kY, kPsi, kXDot, kYDot, kPsiDot, kDistX, kDistY}, {0, 1, -1, 2, 3, 4, -1, 5, -1, -1, 6, 7, -1, -1, -1}};
+constexpr Block<3> kVerticalDist{{kZ, kZDot, kDistZ}, {-1, -1, 0, -1, -1, -1, 1, -1, -1, -1, -1, -1, 2, -1, -1}};
 
 // The planar and the vertical block a filter runs (which extra states it holds).
 template <int NP, const Block<NP>& BP, int NV, const Block<NV>& BV, int NW, const Block<NW>& BW>
@@ -85,9 +89,16 @@ struct Layout {
   static constexpr const Block<NP>& planar = BP;
   static constexpr const Block<NV>& vertical = BV;
   static constexpr const Block<NW>& whole = BW;
+  /// Every navdata row selects one state: no bias, altitude offset or heading offset in the blocks.
+  static constexpr bool selection = BP.at[kBiasVx] < 0 && BP.at[kYawOffset] < 0 && BV.at[kAltOffset] < 0;
 };
+// The layout of the states that are on; `disturbances_only`: no extra state but the disturbances.
 template <class Fn>
-decltype(auto) with_layout(bool planar_extra, bool vertical_extra, Fn&& fn) {
+decltype(auto) with_layout(bool planar_extra, bool vertical_extra, bool disturbances_only, Fn&& fn) {
+  if (disturbances_only && planar_extra && vertical_extra)
+    return fn(Layout<8, kPlanarDist, 3, kVerticalDist, kFilterStates, kWholeExtra>{});
+  if (disturbances_only && planar_extra) return fn(Layout<8, kPlanarDist, 2, kVertical, kFilterStates, kWholeExtra>{});
+  if (disturbances_only && vertical_extra) return fn(Layout<6, kPlanar, 3, kVerticalDist, kFilterStates, kWholeExtra>{});
   if (planar_extra && vertical_extra) return fn(Layout<11, kPlanarExtra, 4, kVerticalExtra, kFilterStates, kWholeExtra>{});
   if (planar_extra) return fn(Layout<11, kPlanarExtra, 2, kVertical, kFilterStates, kWholeExtra>{});
   if (vertical_extra) return fn(Layout<6, kPlanar, 4, kVerticalExtra, kFilterStates, kWholeExtra>{});
@@ -139,15 +150,17 @@ RowBlockMat<N> times_jacobian(const Jacobian& a, const RowBlockMat<N>& m) {
     out.row(at[kYDot]) += m.row(at[kDistY]);
     out.row(at[kDistX]).setZero();
     out.row(at[kDistY]).setZero();
+  }
+  if constexpr (at[kBiasVx] >= 0) {
     out.row(at[kBiasVx]) = a.bias_bias * m.row(at[kBiasVx]);
     out.row(at[kBiasVy]) = a.bias_bias * m.row(at[kBiasVy]);
-    out.row(at[kYawOffset]).setZero();
   }
+  if constexpr (at[kYawOffset] >= 0) out.row(at[kYawOffset]).setZero();
   if constexpr (at[kDistZ] >= 0) {
     out.row(at[kZDot]) += m.row(at[kDistZ]);
     out.row(at[kDistZ]).setZero();
-    out.row(at[kAltOffset]) = a.offset_offset * m.row(at[kAltOffset]);
   }
+  if constexpr (at[kAltOffset] >= 0) out.row(at[kAltOffset]) = a.offset_offset * m.row(at[kAltOffset]);
   return out;
 }
 
@@ -168,17 +181,17 @@ void propagate(const MatF& p_in, const Jacobian& a, double dt, const FilterParam
   for (int i : {kX, kY})
     if (at[i] >= 0) q(at[i], at[i]) += f.position_walk * f.position_walk * dt;
   // The extra states: a Gauss-Markov state's 2 sigma^2 dt / tau, a walk's q^2 dt (0 when off).
-  if constexpr (at[kDistX] >= 0) {
+  if constexpr (at[kBiasVx] >= 0) {
     const double qb = f.velocity_bias > 0.0 ? 2.0 * f.velocity_bias * f.velocity_bias * dt / f.velocity_bias_time : 0.0;
     q(at[kBiasVx], at[kBiasVx]) = q(at[kBiasVy], at[kBiasVy]) = qb;
-    q(at[kDistX], at[kDistX]) = q(at[kDistY], at[kDistY]) = f.disturbance_xy * f.disturbance_xy * dt;
-    q(at[kYawOffset], at[kYawOffset]) = f.heading_offset > 0.0 ? f.yaw_bias_walk * f.yaw_bias_walk * dt : 0.0;
   }
-  if constexpr (at[kDistZ] >= 0) {
-    q(at[kDistZ], at[kDistZ]) = f.disturbance_z * f.disturbance_z * dt;
+  if constexpr (at[kDistX] >= 0) q(at[kDistX], at[kDistX]) = q(at[kDistY], at[kDistY]) = f.disturbance_xy * f.disturbance_xy * dt;
+  if constexpr (at[kYawOffset] >= 0)
+    q(at[kYawOffset], at[kYawOffset]) = f.heading_offset > 0.0 ? f.yaw_bias_walk * f.yaw_bias_walk * dt : 0.0;
+  if constexpr (at[kDistZ] >= 0) q(at[kDistZ], at[kDistZ]) = f.disturbance_z * f.disturbance_z * dt;
+  if constexpr (at[kAltOffset] >= 0)
     q(at[kAltOffset], at[kAltOffset]) =
         f.altitude_offset > 0.0 ? 2.0 * f.altitude_offset * f.altitude_offset * dt / f.altitude_offset_time : 0.0;
-  }
   const auto times_g = [&](const RowBlockMat<N>& m) -> RowBlockMat<N> {
     const RowBlockMat<N> am = times_jacobian<N, B>(a, m);
     return dt * am + (0.5 * dt * dt) * times_jacobian<N, B>(a, am);
@@ -374,8 +387,8 @@ ExtraNavRows extra_navdata_rows(const VecF& x, const NavMeasurement& m) {
 // nu (all four rows) and of m's noise. With extra states, `rows` (extra_navdata_rows) gives them.
 template <class L>
 auto planar_navdata_part(const MatF& p, const Vec4& nu, const NavMeasurement& m, const ExtraNavRows* rows) {
-  if constexpr (L::np == 6) {
-    return BlockUpdate<6, kPlanar, 3>(p, {kPsi, kXDot, kYDot}, nu.tail<3>(), m.r.bottomRightCorner<3, 3>());
+  if constexpr (L::selection) {
+    return BlockUpdate<L::np, L::planar, 3>(p, {kPsi, kXDot, kYDot}, nu.tail<3>(), m.r.bottomRightCorner<3, 3>());
   } else {
     return DenseBlockUpdate<L::np, L::planar, 3>(p, rows->h.bottomRows<3>(), rows->nu.tail<3>(),
                                                  m.r.bottomRightCorner<3, 3>());
@@ -397,7 +410,7 @@ void planar_cycle(FilterState& s, double t, const FilterParams& f, const Predict
     propagate<L::np, L::planar>(s.P, a, dt, f, s.P);  // reads the block before it writes it
     s.t = t;
   }
-  if constexpr (L::np == 6) {
+  if constexpr (L::selection) {
     planar_navdata_part<L>(s.P, navdata_innovation(s.x, m), m, nullptr).apply(s);
   } else {
     const ExtraNavRows rows = extra_navdata_rows(s.x, m);
@@ -425,7 +438,7 @@ FilterState predict(const FilterState& s, double t, const FilterParams& f, const
   out.t = t;
   Jacobian a;
   out.x = predicted_state(s.x, dt, f, m, u_delayed, a);
-  with_layout(f.planar_states(), f.vertical_states(), [&](auto l) {
+  with_layout(f.planar_states(), f.vertical_states(), f.disturbances_only(), [&](auto l) {
     using L = decltype(l);
     if (separable<L>(s.P)) {
       // The states of neither block (extra states that are off) keep their covariance.
@@ -463,20 +476,21 @@ NavMeasurement navdata_measurement(const NavSample& nav, const FilterParams& f) 
 }
 
 UpdateResult update_navdata(const FilterState& s, const NavMeasurement& m, bool figures) {
-  return with_layout(m.planar_states, m.vertical_states, [&](auto l) {
+  return with_layout(m.planar_states, m.vertical_states, !m.velocity_bias && !m.altitude_offset && !m.yaw_offset,
+                     [&](auto l) {
     using L = decltype(l);
     // The rows of eq. (8): z in the vertical block, psi and the velocities in the planar one, when
     // nothing couples them.
     const bool r_separable = m.r.block<1, 3>(0, 1).isZero(0.0) && m.r.block<3, 1>(1, 0).isZero(0.0);
-    if constexpr (L::np == 6 && L::nv == 2) {
+    if constexpr (L::selection) {
       const Vec4 nu = navdata_innovation(s.x, m);
       if (r_separable && separable<L>(s.P)) {
-        const BlockUpdate<2, kVertical, 1> v(s.P, {kZ}, nu.head<1>(), m.r.topLeftCorner<1, 1>());
+        const BlockUpdate<L::nv, L::vertical, 1> v(s.P, {kZ}, nu.head<1>(), m.r.topLeftCorner<1, 1>());
         UpdateResult out = update(s, 0.0, figures, v, planar_navdata_part<L>(s.P, nu, m, nullptr));
         if (figures) out.vertical_nis = v.nis();
         return out;
       }
-      UpdateResult out = update(s, 0.0, figures, BlockUpdate<8, kWhole, 4>(s.P, {kZ, kPsi, kXDot, kYDot}, nu, m.r));
+      UpdateResult out = update(s, 0.0, figures, BlockUpdate<L::nw, L::whole, 4>(s.P, {kZ, kPsi, kXDot, kYDot}, nu, m.r));
       out.vertical_nis = std::numeric_limits<double>::quiet_NaN();
       return out;
     } else {
@@ -503,7 +517,7 @@ UpdateResult update_fix(const FilterState& s, const VisualFix& fix, const Filter
   // Rows 1-2 of eq. (10), in the planar block.
   const Vec2 nu(fix.x_w - s.x(kX), fix.y_w - s.x(kY));
   const Eigen::Matrix2d r = Eigen::Vector2d(f.meas_vis_x * f.meas_vis_x, f.meas_vis_y * f.meas_vis_y).asDiagonal();
-  return with_layout(f.planar_states(), f.vertical_states(), [&](auto l) {
+  return with_layout(f.planar_states(), f.vertical_states(), f.disturbances_only(), [&](auto l) {
     using L = decltype(l);
     if (separable<L>(s.P)) return update(s, gate_chi2, true, BlockUpdate<L::np, L::planar, 2>(s.P, {kX, kY}, nu, r));
     return update(s, gate_chi2, true, BlockUpdate<L::nw, L::whole, 2>(s.P, {kX, kY}, nu, r));
@@ -544,9 +558,9 @@ Eigen::Matrix<double, kFilterStates - 8, 1> extra_start_std(const FilterParams& 
 }
 
 UpdateResult update_heading(const FilterState& s, const HeadingMeasurement& h, const FilterParams& f) {
-  return with_layout(f.planar_states(), f.vertical_states(), [&](auto l) {
+  return with_layout(f.planar_states(), f.vertical_states(), f.disturbances_only(), [&](auto l) {
     using L = decltype(l);
-    if constexpr (L::np == 6) {  // no heading offset state: nothing to fuse
+    if constexpr (L::planar.at[kYawOffset] < 0) {  // no heading offset state: nothing to fuse
       UpdateResult none;
       none.s = s;
       none.accepted = false;
@@ -656,7 +670,7 @@ bool KalmanFilter::fuse_fix(const VisualFix& fix, const std::optional<HeadingMea
   // The planar block alone (planar_cycle). The filter's P is always separable: reset() makes it
   // diagonal, and every prediction and update keeps it so; the stored measurements come from
   // navdata_measurement.
-  with_layout(f_.planar_states(), f_.vertical_states(), [&](auto l) {
+  with_layout(f_.planar_states(), f_.vertical_states(), f_.disturbances_only(), [&](auto l) {
     using L = decltype(l);
     FilterState s = r.s;
     assert(separable<L>(s.P));

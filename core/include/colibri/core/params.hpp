@@ -68,6 +68,8 @@ struct FilterParams {
   bool planar_states() const { return velocity_bias > 0.0 || disturbance_xy > 0.0 || heading_offset > 0.0; }
   /// The vertical disturbance or the altitude offset.
   bool vertical_states() const { return disturbance_z > 0.0 || altitude_offset > 0.0; }
+  /// No extra state on but the disturbances (what the controller cancels).
+  bool disturbances_only() const { return !(velocity_bias > 0.0 || altitude_offset > 0.0 || heading_offset > 0.0); }
   std::optional<ParamIssue> validate() const;
 };
 
