@@ -283,6 +283,53 @@ TEST(Flight, AWrongFirstMarkHeadingDoesNotLockTheGate) {
   EXPECT_LT(*f.position_rmse_est, 0.03);
 }
 
+// With the navdata's velocity bias a state, the filter's position std after the mark is lost is
+// the dead reckoning's error: a hover on the std alone (the clock's trigger off) comes when the true
+// error reaches the limit, and not while it stays under (docs/runtime.md, "Safety").
+TEST(Flight, AHiddenMarksHoverOnThePositionStdComesWhenTheTrueErrorReachesTheLimit) {
+  // GIVEN the simulator's velocity bias (0.009 m/s) as a filter state, and the position walk that
+  // stood for it before at a tenth of its default; the mark hidden from 10 to 20 s on the circle
+  TempDir dir;
+  Params p = identified();
+  p.filter->velocity_bias = 0.009;
+  p.filter->position_walk = 0.003;
+  FlightOptions o = mission_length();
+  o.duration_s = 25.0;
+  o.vision_off = TimeWindow{10.0, 20.0};
+  o.safety.max_fixless_s = 0.0;
+  constexpr int kSeeds = 20;
+  for (const double limit : {0.04, 0.5}) {
+    o.safety.max_position_std = limit;
+    double sum2 = 0.0, furthest = 0.0;
+    int hovers = 0;
+    for (std::uint64_t seed = 1; seed <= kSeeds; ++seed) {
+      const FlightLog log = fly_log(p, "circle", seed, o, dir, false);
+      for (const LogRow& r : log.rows) {
+        if (r.t < 10.0) continue;  // before the first fix, the start's 0.3 m hovers at a small limit
+        const Vec2 e = r.est.head<2>() - r.gt.head<2>();  // m, the estimate's error per axis
+        if (r.event.find("hover: position std") != std::string::npos) {
+          sum2 += e.squaredNorm();
+          ++hovers;
+          break;
+        }
+        furthest = std::max(furthest, e.cwiseAbs().maxCoeff());
+      }
+    }
+    if (limit < 0.1) {
+      // THEN at a limit the error reaches in the outage, every flight hovers, and when it does the
+      // true error's RMS over the flights and axes is the limit, give or take 30 %
+      ASSERT_EQ(hovers, kSeeds);
+      const double rms = std::sqrt(sum2 / (2.0 * kSeeds));
+      EXPECT_GT(rms, 0.7 * limit);
+      EXPECT_LT(rms, 1.3 * limit);
+    } else {
+      // AND at the safety's own 0.5 m, which no error reaches in 10 s, none does
+      EXPECT_EQ(hovers, 0);
+      EXPECT_LT(furthest, 0.5 * limit);
+    }
+  }
+}
+
 TEST(Flight, AMarkLostHoversWithinFiveSecondsBeforeTheErrorReachesTheMarginAndLands) {
   // GIVEN the circle at 0.8 m/s with the mark hidden from 10 s on, whatever the covariance says
   TempDir dir;
