@@ -5,7 +5,8 @@
 # that lets them learn a push), cancelled or not, predicted over every delay or over z and yaw's
 # alone, and with stiffer yaw gains; each case prints bench/flight_figures.sh's rows. Then
 # `colibri tune robustness` (the circle at every corner of K +-20 % and delays +-50 ms) for
-# disturbance states from slow to fast. About 5 min on 2 cores.
+# disturbance states from slow to fast, predicted over z and yaw's delays or over every one. About
+# 5 min on 2 cores.
 # Usage: bench/disturbance_figures.sh [path/to/colibri]
 set -euo pipefail
 source "$(dirname "$0")/setup.sh"
@@ -33,10 +34,12 @@ run "disturbance states, cancelled, z and yaw predicted" "$work/fast.yaml"
 run "disturbance states, cancelled, every delay predicted" "$work/fast.yaml" --delay-compensation all
 run "the same, yaw kp 49, kd 12" "$work/fast_yaw.yaml" --delay-compensation all
 
-echo "=== robustness: disturbance_xy, disturbance_z, process_accel x/y, z; circle, seed 1"
-for c in "0.1 1 1 0.5" "0.3 2 1 0.2" "1 5 0.5 0.1" "2 10 0.5 0.05"; do
-  # shellcheck disable=SC2086
-  with_states "$work/r.yaml" $c
+echo "=== robustness: disturbance_xy, disturbance_z, process_accel x/y, z, yaw kp, kd, delays predicted; circle, seed 1"
+for c in "0.1 1 1 0.5 4 3.5 vertical" "0.3 2 1 0.2 4 3.5 vertical" "1 5 0.5 0.1 4 3.5 vertical" \
+         "2 10 0.5 0.05 4 3.5 vertical" "2 10 0.5 0.05 49 12 all" "2 1 0.5 0.5 49 12 all"; do
+  read -r dxy dz qxy qz kp kd comp <<<"$c"
+  with_states "$work/r.yaml" "$dxy" "$dz" "$qxy" "$qz" "$kp" "$kd"
   echo "--- $c"
-  "$colibri" tune robustness --params "$work/r.yaml" | grep -E "^nominal|^worst corner|^largest|^stable" || true
+  "$colibri" tune robustness --params "$work/r.yaml" --delay-compensation "$comp" |
+    grep -E "^nominal|^worst corner|^largest|^stable" || true
 done

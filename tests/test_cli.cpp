@@ -397,6 +397,24 @@ TEST(CliTune, RobustnessExitsFourWhenACornerDoesNotHoldAndSaysHowMany) {
   EXPECT_NE(ok.out.find("stable at 512 of 512 corners\n"), std::string::npos) << ok.out;
 }
 
+TEST(CliTune, RobustnessFliesTheRuntimeAsTheFlagsSay) {
+  TempDir dir;
+  const std::string params = (std::filesystem::path(COLIBRI_SOURCE_DIR) / "datasets" / "ardrone_model.yaml").string();
+  const std::string base = "tune robustness --params " + params + " --plant linear --duration 12 --model-error 0.1,0.02";
+  // GIVEN the same corners flown with the default delay compensation and with every delay predicted
+  const auto vertical = run(base, dir), all = run(base + " --delay-compensation all", dir);
+  ASSERT_EQ(vertical.status, 0) << vertical.err;
+  ASSERT_EQ(all.status, 0) << all.err;
+  // THEN the flights differ: the flag reaches them
+  const auto nominal = [](const std::string& out) { return out.substr(out.find("nominal"), out.find('\n', out.find("nominal")) - out.find("nominal")); };
+  EXPECT_NE(nominal(vertical.out), nominal(all.out)) << vertical.out << all.out;
+  // and a value it does not know exits 2, naming it, before any flight
+  const auto bad = run(base + " --delay-compensation sideways", dir);
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_NE(bad.err.find("--delay-compensation: unknown value \"sideways\" (expected none, vertical or all)"), std::string::npos) << bad.err;
+  EXPECT_EQ(bad.out.find("nominal"), std::string::npos) << bad.out;
+}
+
 TEST(CliTune, BadFilterTuningExitsTwoAndWritesNothing) {
   TempDir dir;
   const std::filesystem::path src(COLIBRI_SOURCE_DIR);

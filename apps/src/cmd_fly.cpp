@@ -29,6 +29,8 @@ struct FlyCommands {
   flight::ArdroneLinkOptions real_link;
   flight::FlightOptions real_opt;
   std::vector<double> real_box;
+  std::string delay_comp = "vertical";
+  bool no_cancel = false;
   flight::ExcitationOptions real_ex;
   ViewFlags view;
   CLI::App* flyc = nullptr;
@@ -47,6 +49,7 @@ void FlyCommands::add(CLI::App& app) {
   flyc->add_option("--out", real_out, "flight log to write")->required();
   flyc->add_option("--duration", real_opt.duration_s, "mission time flown, s (default: the mission's length)");
   add_box_option(flyc, real_box);
+  add_flight_mode(flyc, delay_comp, no_cancel);
   flyc->add_option("--gauges", real_gauges, "write the queues, memory and descriptors here as CSV, every --gauges-every s (a long flight's watch)");
   flyc->add_option("--gauges-every", real_opt.gauge_every_s, "s of flight between two gauge rows")->capture_default_str();
   flyc->add_option("--amplitude", real_ex.amplitude, "excite: peak excitation per command channel, in (0, 1]")->capture_default_str();
@@ -85,6 +88,8 @@ void FlyCommands::run() {
     real_opt.excitation = real_ex;
   }
   real_opt.safety.box = checked_box(real_box, *mission, real_opt.duration_s, "not taking off");
+  real_opt.delay_compensation = flight::parse_delay_compensation(delay_comp);
+  real_opt.cancel_disturbance = !no_cancel;
   real_opt.vision_thread = !real_link.lockstep;  // lockstep: each image before the packet that announces it
   if (flyc->count("--gauges-every") > 0 && real_gauges.empty()) throw InputError("--gauges-every: only with --gauges FILE");
   real_opt.validate();

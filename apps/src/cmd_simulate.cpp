@@ -245,11 +245,7 @@ void SimulateCommands::add_fly(CLI::App& app) {
   simulate->add_flag("--no-gate", no_gate, "fuse every visual fix (no chi-square gate)");
   simulate->add_flag("--no-late-fusion", no_late, "fuse fixes as if captured now (the paper)");
   simulate->add_flag("--no-model-prediction", no_model, "constant-velocity prediction (the paper's eq. (6))");
-  simulate->add_option("--delay-compensation", delay_comp,
-                       "predict over the input delays for: none (the paper's law as printed), vertical (z and yaw) or all")
-      ->capture_default_str();
-  simulate->add_flag("--no-disturbance-cancel", no_cancel,
-                     "leave the filter's disturbance estimate out of the controller's law and predictor");
+  add_flight_mode(simulate, delay_comp, no_cancel);
   simulate->add_flag("--no-heading-bias", no_heading, "navdata yaw as reported, not corrected from the mark's heading (the paper)");
   simulate->add_flag("--geometric", geometric, "no rendering: the simulator's geometric fixes instead of the marker vision (fast)");
   simulate->add_option("--vision-off", vision_off, "hide the mark from FROM to TO s of mission time")->expected(2)->delimiter(',');

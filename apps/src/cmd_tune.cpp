@@ -29,6 +29,8 @@ struct TuneCommands {
   tuning::GainTuningOptions tgo;
   std::vector<double> gains_model_error{0.2, 0.05};
   bool gains_exact_model = false;
+  std::string gains_delay_comp = "vertical", robust_delay_comp = "vertical";
+  bool gains_no_cancel = false, robust_no_cancel = false;
   CLI::App* tgains = nullptr;
   std::string robust_params, robust_out;
   std::vector<double> robust_model_error{0.2, 0.05};
@@ -123,9 +125,12 @@ void TuneCommands::add(CLI::App& app) {
       ->delimiter(',')
       ->capture_default_str();
   tgains->add_flag("--exact-model", gains_exact_model, "every flight flies the model itself (no model error)");
+  add_flight_mode(tgains, gains_delay_comp, gains_no_cancel);
   tgains->callback([&] {
     tgo.model_error_k = gains_exact_model ? 0.0 : gains_model_error[0];
     tgo.model_error_delay_s = gains_exact_model ? 0.0 : gains_model_error[1];
+    tgo.delay_compensation = flight::parse_delay_compensation(gains_delay_comp);
+    tgo.cancel_disturbance = !gains_no_cancel;
     tgo.missions.clear();
     std::stringstream ms(gains_missions);
     for (std::string m; std::getline(ms, m, ',');)
@@ -184,9 +189,12 @@ void TuneCommands::add_robustness() {
   trobust->add_option("--duration", tro.duration_s, "s flown per corner")->capture_default_str();
   trobust->add_option("--stable-rmse", tro.stable_rmse_m, "m: a flight whose x, y or z RMSE reaches this is unstable")->capture_default_str();
   trobust->add_option("--out", robust_out, "CSV to write (atomically): every corner's factors and RMSE");
+  add_flight_mode(trobust, robust_delay_comp, robust_no_cancel);
   trobust->callback([&] {
     tro.k_error = robust_model_error[0];
     tro.delay_s = robust_model_error[1];
+    tro.delay_compensation = flight::parse_delay_compensation(robust_delay_comp);
+    tro.cancel_disturbance = !robust_no_cancel;
     tro.validate();
     const Params p = read_all_params(robust_params);
     if (!robust_out.empty()) ensure_parent_dir(robust_out);

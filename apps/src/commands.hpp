@@ -48,6 +48,9 @@ InputRecord hashed_input(const std::string& path);
 std::vector<FlightLog> read_hashed_logs(const std::vector<std::string>& paths, std::vector<InputRecord>& inputs);
 /// `--box xmin,xmax,ymin,ymax,zmin,zmax` on c, into v.
 void add_box_option(CLI::App* c, std::vector<double>& v);
+/// How the runtime's controller flies, on c: `--delay-compensation` into delay_comp (for
+/// flight::parse_delay_compensation) and `--no-disturbance-cancel` into no_cancel.
+void add_flight_mode(CLI::App* c, std::string& delay_comp, bool& no_cancel);
 /// The box v names (none when v is empty), checked against m flown for duration_s: InputError when
 /// the mission's start point or reference leaves it, the message ending with `refusal`.
 std::optional<flight::Box> checked_box(const std::vector<double>& v, const missions::Mission& m, double duration_s,

@@ -122,6 +122,14 @@ void add_box_option(CLI::App* c, std::vector<double>& v) {
   c->add_option("--box", v, "xmin,xmax,ymin,ymax,zmin,zmax (m): the estimate outside brakes and lands")->expected(6)->delimiter(',');
 }
 
+void add_flight_mode(CLI::App* c, std::string& delay_comp, bool& no_cancel) {
+  c->add_option("--delay-compensation", delay_comp,
+                "predict over the input delays for: none (the paper's law as printed), vertical (z and yaw) or all")
+      ->capture_default_str();
+  c->add_flag("--no-disturbance-cancel", no_cancel,
+              "leave the filter's disturbance estimate out of the controller's law and predictor");
+}
+
 std::optional<flight::Box> checked_box(const std::vector<double>& v, const missions::Mission& m, double duration_s,
                                        const std::string& refusal) {
   if (v.empty()) return std::nullopt;

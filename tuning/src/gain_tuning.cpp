@@ -83,6 +83,8 @@ FlightTerms fly_job(const Params& p, const Job& j, const GainTuningOptions& o) {
   flight::FlightOptions fo;
   fo.duration_s = o.duration_s;
   fo.score_after_s = o.settle_s;
+  fo.delay_compensation = o.delay_compensation;
+  fo.cancel_disturbance = o.cancel_disturbance;
   const flight::FlightSummary s = simflight::simulate_mission(p, *j.mission, so, fo, nullptr);
   if (so.record_noise) so.record_noise->complete = true;
   FlightTerms t;
@@ -162,6 +164,8 @@ Flights make_flights(const Params& p, const GainTuningOptions& o) {
     flight::FlightOptions fo;
     fo.duration_s = 1.0;
     fo.score_after_s = 0.0;
+    fo.delay_compensation = o.delay_compensation;
+    fo.cancel_disturbance = o.cancel_disturbance;
     const auto s = simflight::simulate_mission(p, *m, so, fo, nullptr);
     if (s.scored_cycles && s.scored_saturated > 0.9 * static_cast<double>(s.scored_cycles))
       throw InputError("mission " + m->name() + " saturates the drone from its first second (" +
@@ -351,6 +355,8 @@ RobustnessResult robustness(const Params& p, const RobustnessOptions& o) {
   GainTuningOptions go;
   go.plant = o.plant;
   go.duration_s = o.duration_s;
+  go.delay_compensation = o.delay_compensation;
+  go.cancel_disturbance = o.cancel_disturbance;
   go.settle_s = o.settle_s;
   go.threads = o.threads;
   std::vector<Job> jobs;

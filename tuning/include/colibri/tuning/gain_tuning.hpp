@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "colibri/core/params.hpp"
+#include "colibri/flight/runtime.hpp"
 #include "colibri/sim/model_error.hpp"
 
 namespace colibri::tuning {
@@ -39,6 +40,9 @@ struct GainTuningOptions {
   double model_error_k = 0.2;
   double model_error_delay_s = 0.05;   ///< s
   bool model_error_on() const { return model_error_k > 0.0 || model_error_delay_s > 0.0; }
+  /// How the flights fly (flight::FlightOptions): the gains are tuned for the runtime as flown.
+  flight::DelayCompensation delay_compensation;
+  bool cancel_disturbance = true;
   int threads = 0;                      ///< 0: every core
   const std::atomic<bool>* stop = nullptr;  ///< set (from a signal handler) to stop with the best so far
   void validate() const;                ///< throws InputError naming the bad field
@@ -108,6 +112,8 @@ struct RobustnessOptions {
   double settle_s = 5.0;          ///< s left out of the errors
   /// A flight is stable when it flies the whole mission with x, y and z RMSE under this (m).
   double stable_rmse_m = 0.25;
+  flight::DelayCompensation delay_compensation;  ///< flight::FlightOptions' own, as flown
+  bool cancel_disturbance = true;
   int threads = 0;                ///< 0: every core
   void validate() const;          ///< throws InputError naming the bad field
 };
