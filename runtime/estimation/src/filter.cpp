@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include <Eigen/Dense>
 
@@ -103,6 +104,15 @@ decltype(auto) with_layout(bool planar_extra, bool vertical_extra, bool disturba
   if (planar_extra) return fn(Layout<11, kPlanarExtra, 2, kVertical, kFilterStates, kWholeExtra>{});
   if (vertical_extra) return fn(Layout<6, kPlanar, 4, kVerticalExtra, kFilterStates, kWholeExtra>{});
   return fn(Layout<6, kPlanar, 2, kVertical, 8, kWhole>{});
+}
+// The layout of the states f holds, or of those a measurement m was made for.
+template <class Fn>
+decltype(auto) with_layout(const FilterParams& f, Fn&& fn) {
+  return with_layout(f.planar_states(), f.vertical_states(), f.disturbances_only(), std::forward<Fn>(fn));
+}
+template <class Fn>
+decltype(auto) with_layout(const NavMeasurement& m, Fn&& fn) {
+  return with_layout(m.planar_states, m.vertical_states, m.disturbances_only(), std::forward<Fn>(fn));
 }
 
 // Whether P has no covariance between the planar and the vertical block, so that each can be
@@ -438,7 +448,7 @@ FilterState predict(const FilterState& s, double t, const FilterParams& f, const
   out.t = t;
   Jacobian a;
   out.x = predicted_state(s.x, dt, f, m, u_delayed, a);
-  with_layout(f.planar_states(), f.vertical_states(), f.disturbances_only(), [&](auto l) {
+  with_layout(f, [&](auto l) {
     using L = decltype(l);
     if (separable<L>(s.P)) {
       // The states of neither block (extra states that are off) keep their covariance.
@@ -476,8 +486,7 @@ NavMeasurement navdata_measurement(const NavSample& nav, const FilterParams& f) 
 }
 
 UpdateResult update_navdata(const FilterState& s, const NavMeasurement& m, bool figures) {
-  return with_layout(m.planar_states, m.vertical_states, !m.velocity_bias && !m.altitude_offset && !m.yaw_offset,
-                     [&](auto l) {
+  return with_layout(m, [&](auto l) {
     using L = decltype(l);
     // The rows of eq. (8): z in the vertical block, psi and the velocities in the planar one, when
     // nothing couples them.
@@ -517,7 +526,7 @@ UpdateResult update_fix(const FilterState& s, const VisualFix& fix, const Filter
   // Rows 1-2 of eq. (10), in the planar block.
   const Vec2 nu(fix.x_w - s.x(kX), fix.y_w - s.x(kY));
   const Eigen::Matrix2d r = Eigen::Vector2d(f.meas_vis_x * f.meas_vis_x, f.meas_vis_y * f.meas_vis_y).asDiagonal();
-  return with_layout(f.planar_states(), f.vertical_states(), f.disturbances_only(), [&](auto l) {
+  return with_layout(f, [&](auto l) {
     using L = decltype(l);
     if (separable<L>(s.P)) return update(s, gate_chi2, true, BlockUpdate<L::np, L::planar, 2>(s.P, {kX, kY}, nu, r));
     return update(s, gate_chi2, true, BlockUpdate<L::nw, L::whole, 2>(s.P, {kX, kY}, nu, r));
@@ -558,7 +567,7 @@ Eigen::Matrix<double, kFilterStates - 8, 1> extra_start_std(const FilterParams& 
 }
 
 UpdateResult update_heading(const FilterState& s, const HeadingMeasurement& h, const FilterParams& f) {
-  return with_layout(f.planar_states(), f.vertical_states(), f.disturbances_only(), [&](auto l) {
+  return with_layout(f, [&](auto l) {
     using L = decltype(l);
     if constexpr (L::planar.at[kYawOffset] < 0) {  // no heading offset state: nothing to fuse
       UpdateResult none;
@@ -670,7 +679,7 @@ bool KalmanFilter::fuse_fix(const VisualFix& fix, const std::optional<HeadingMea
   // The planar block alone (planar_cycle). The filter's P is always separable: reset() makes it
   // diagonal, and every prediction and update keeps it so; the stored measurements come from
   // navdata_measurement.
-  with_layout(f_.planar_states(), f_.vertical_states(), f_.disturbances_only(), [&](auto l) {
+  with_layout(f_, [&](auto l) {
     using L = decltype(l);
     FilterState s = r.s;
     assert(separable<L>(s.P));

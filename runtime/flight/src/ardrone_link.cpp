@@ -324,14 +324,17 @@ bool ArdroneLink::receive(LinkInput& in) {
   in = LinkInput{};
   sync();
   std::unique_lock lk(mutex_);
+  // The link's end when the navdata have been silent for navdata_land_s, from either watchdog.
+  const auto end_silent = [&] {
+    return end_with(in, EndCause::kLinkLost, "navdata silent for " + format_double(o_.navdata_land_s) + " s");
+  };
   for (;;) {
     if (emergency_) return end_with(in, EndCause::kEmergency, "emergency from the live view: motors cut");
     if (stop_) return end_with(in, EndCause::kStopped, land_asked_ ? "land asked from the live view" : "stopped (interrupt or terminate signal)");
     if (stall_land_) {
       // A loop that waited for navdata that never came did not stall: the silence is the cause
       // (both watchdogs run 2 s, and either may see its own first).
-      if (!o_.lockstep && have_nav_ && now() - last_nav_.t >= o_.navdata_land_s)
-        return end_with(in, EndCause::kLinkLost, "navdata silent for " + format_double(o_.navdata_land_s) + " s");
+      if (!o_.lockstep && have_nav_ && now() - last_nav_.t >= o_.navdata_land_s) return end_silent();
       return end_with(in, EndCause::kStalled, "control loop stalled for " + format_double(o_.stall_land_s) + " s: land");
     }
     cv_.wait_for(lk, std::chrono::milliseconds(20), [&] { return !nav_q_.empty() || !image_q_.empty() || stop_.load() || emergency_.load(); });
@@ -376,8 +379,7 @@ bool ArdroneLink::receive(LinkInput& in) {
       continue;
     }
     const double silent = have_nav_ ? t - last_nav_.t : 0.0;
-    if (silent > o_.navdata_land_s)
-      return end_with(in, EndCause::kLinkLost, "navdata silent for " + format_double(o_.navdata_land_s) + " s");
+    if (silent > o_.navdata_land_s) return end_silent();
     if (silent > o_.navdata_hover_s && !hover_only_) {
       hover_only_ = true;
       ++stats_.silence_hovers;

@@ -81,6 +81,8 @@ struct NavMeasurement {
   /// whether the velocity rows carry the bias and the altitude row the offset.
   bool planar_states = false, vertical_states = false, velocity_bias = false, altitude_offset = false;
   bool yaw_offset = false;  ///< the yaw row measures psi plus the heading offset state
+  /// FilterParams::disturbances_only of the filter that made it.
+  bool disturbances_only() const { return !velocity_bias && !altitude_offset && !yaw_offset; }
 };
 NavMeasurement navdata_measurement(const NavSample& nav, const FilterParams& f);
 /// update_navdata with the measurement made; `figures` false leaves nis, vertical_nis and log_det_s at 0 (a
