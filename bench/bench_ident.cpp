@@ -1,5 +1,6 @@
 // Identification speed: a 10-minute 200 Hz log (120,000 samples, all four axes, delay search
-// included) fitted on one core (target <= 1 s).
+// included) fitted on one core (target <= 1 s), by output error and with z and yaw by prediction
+// error (--disturbance).
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
@@ -33,13 +34,15 @@ const FlightLog& ten_minutes() {
 
 void BM_Identify10MinuteLog(benchmark::State& state) {
   const std::vector<FlightLog> logs{ten_minutes()};  // copied once, outside the timed loop
+  ident::IdentOptions o;
+  o.disturbance = state.range(0) != 0;
   for (auto _ : state) {
-    const auto r = ident::identify(logs, ident::IdentOptions{});
+    const auto r = ident::identify(logs, o);
     benchmark::DoNotOptimize(r.model.K.data());
   }
   state.counters["samples"] = static_cast<double>(logs[0].rows.size());
 }
 // One fit per repetition; the median of five, as one run on a shared virtual core varies by 10 %.
-BENCHMARK(BM_Identify10MinuteLog)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_Identify10MinuteLog)->ArgName("disturbance")->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->Iterations(1)->Repetitions(5)->ReportAggregatesOnly(true);
 
 }  // namespace

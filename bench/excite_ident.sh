@@ -7,8 +7,9 @@
 # changes of a channel, and how far the truth went from the hold point. The sweep behind the
 # defaults: GAINS="0.4 0.6 0.8" AMPLITUDES="0.3 0.4 0.5" (13 min).
 # Usage: [BACKEND=sim|emulator] [SEEDS="1 2 3 4"] [GAINS="0.6"] [AMPLITUDES="0.4"] [DURATION=120]
-#        [PORT_BASE=26554] bench/excite_ident.sh [path/to/colibri]
+#        [IDENT_ARGS="--disturbance"] [PORT_BASE=26554] bench/excite_ident.sh [path/to/colibri]
 # BACKEND=emulator flies `colibri fly excite --lockstep` against `colibri emulate --lockstep`.
+# IDENT_ARGS go to every `colibri ident` (both kinds of flight).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 colibri=$(realpath "${1:-$here/build/release/apps/colibri}")
@@ -40,7 +41,7 @@ fly_excite() {  # seed gain amplitude out
 # The table's rows of `colibri ident`: per axis, gain K, damping K, delay, held-out fit %; "-" for an
 # axis not identified.
 ident_row() {  # train validate
-  { "$colibri" ident "$1" --validate "$2" --out "$work/model.yaml" 2>/dev/null || true; } |
+  { "$colibri" ident "$1" --validate "$2" --out "$work/model.yaml" ${IDENT_ARGS:-} 2>/dev/null || true; } |
     awk '$1 ~ /^(vx|vy|z|yaw)$/ { if ($0 ~ /not identified/) printf "- - - - "; else printf "%s %s %s %s ", $3, $7, $10, $15 } END { print "" }'
 }
 # Sign changes per channel (the runtime's summary line), the fewest.

@@ -212,6 +212,8 @@ TEST(CliIdent, BadInputExitsTwoAndWritesNothing) {
                                   "ident " + log.string() + " --window 0.01 --out " + out.string(),
                                   "ident " + log.string() + " --start nowhere --out " + out.string(),
                                   "ident " + log.string() + " --start params --out " + out.string(),
+                                  "ident " + log.string() + " --noise-window 3 --out " + out.string(),
+                                  "ident " + log.string() + " --disturbance --noise-window 30 --out " + out.string(),
                                   "ident " + log.string() + " --validate " + (dir / "none.csv").string() + " --out " + out.string()}) {
     const auto r = run(args, dir);
     EXPECT_EQ(r.status, 2) << args << ": " << r.err;

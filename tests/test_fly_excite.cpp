@@ -12,6 +12,8 @@
 #include "colibri/ident/identify.hpp"
 #include "colibri/missions/mission.hpp"
 #include "colibri/sim/params.hpp"
+#include "colibri/sim/plant.hpp"
+#include "colibri/sim/random.hpp"
 #include "colibri/simflight/simulate.hpp"
 #include "emulator_helpers.hpp"
 #include "test_helpers.hpp"
@@ -90,6 +92,62 @@ TEST(FlyExcite, HeldOnItsEstimateItIdentifiesThePlantItFlew) {
   const ModelParams truth = *default_params().model;
   for (int k = 0; k < 8; ++k) EXPECT_NEAR(r.model.K(k), truth.K(k), 0.03 * truth.K(k)) << "K" << k + 1;
   for (int a = 0; a < 4; ++a) EXPECT_NEAR(r.model.delay_s(a), truth.delay_s(a), 0.0101) << kAxisNames[static_cast<std::size_t>(a)];
+}
+
+// The excite mission on the `ardrone` plant of the default simulator (its firmware loops and the
+// air's wander in them), geometric fixes, flown as `simulate excite --pilot runtime --seed S`.
+FlightLog fly_excite_ardrone(const TempDir& dir, std::uint64_t seed) {
+  const Params p = sim::with_default_sim(default_params());
+  FlightOptions o;
+  o.duration_s = 120.0;
+  ExcitationOptions e;
+  e.seed = sim::derive_seed(seed, sim::Source::kExcitation);
+  o.excitation = e;
+  simflight::SimulateOptions so;
+  so.plant = "ardrone";
+  so.seed = seed;
+  so.render = false;
+  const auto m = missions::builtin("excite");
+  const std::string name = "excite" + std::to_string(seed) + ".csv";
+  {
+    LogWriter w(dir / name, flight_log_groups());
+    const FlightSummary sum = simflight::simulate_mission(p, *m, so, o, &w);
+    w.close();
+    EXPECT_EQ(sum.end_cause, EndCause::kCompleted) << sum.end_reason;
+  }
+  return read_log(dir / name);
+}
+
+TEST(FlyExcite, OnTheFirmwaresLoopsTheDisturbanceFitFindsWhatTheWanderHides) {
+  // The ardrone plant's vertical-speed and yaw-rate loops are first order behind a delay: their
+  // K5..K8 and delays are known exactly. The heading and height wanders inside them, which the
+  // hold answers, bias output error; prediction error with a noise model does not.
+  const sim::ExactVerticalYaw plant = sim::exact_vertical_yaw(sim::sim_params(sim::with_default_sim(default_params()), "test").ardrone);
+  const double truth[4] = {plant.k5, plant.k6, plant.k7, plant.k8};
+  TempDir dir;
+  constexpr int kSeeds = 4;
+  std::array<double, 4> mean_oe{}, mean_pe{};
+  for (int seed = 1; seed <= kSeeds; ++seed) {
+    const FlightLog log = fly_excite_ardrone(dir, static_cast<std::uint64_t>(seed));
+    ident::IdentOptions oe;
+    oe.axes = std::array<bool, 4>{false, false, true, true};
+    ident::IdentOptions pe = oe;
+    pe.disturbance = true;
+    const ident::IdentResult a = ident::identify({log}, oe), b = ident::identify({log}, pe);
+    for (int k = 0; k < 4; ++k) {
+      mean_oe[static_cast<std::size_t>(k)] += a.model.K(4 + k) / kSeeds;
+      mean_pe[static_cast<std::size_t>(k)] += b.model.K(4 + k) / kSeeds;
+      // One flight's constants spread by about 10 % over seeds: each within 15 %.
+      EXPECT_NEAR(b.model.K(4 + k), truth[k], 0.15 * truth[k]) << "seed " << seed << ", K" << 5 + k;
+    }
+    EXPECT_NEAR(b.model.delay_s(2), plant.delay_z_s, 0.0201) << "seed " << seed;
+    EXPECT_NEAR(b.model.delay_s(3), plant.delay_yaw_s, 0.0101) << "seed " << seed;
+  }
+  for (int k = 0; k < 4; ++k)
+    EXPECT_NEAR(mean_pe[static_cast<std::size_t>(k)], truth[k], 0.10 * truth[k]) << "K" << 5 + k << " by prediction error";
+  // Output error, on the same flights, lands far below the loops' damping: the bias the noise model removes.
+  EXPECT_LT(mean_oe[1], 0.85 * truth[1]) << "K6 by output error";
+  EXPECT_LT(mean_oe[3], 0.85 * truth[3]) << "K8 by output error";
 }
 
 TEST(FlyExcite, TheMarkHiddenItHoversResumesAndIdentificationLeavesTheHoverOut) {

@@ -304,6 +304,31 @@ TEST(Ident, SegmentsLeaveOutTheFirmwaresTakeOffAndLandingAndCutAtLostPackets) {
   EXPECT_EQ(segs[1].t.size(), 20u);  // rows 60-79
 }
 
+TEST(Ident, PredictionErrorsSegmentsStepOverOneLostPacketNotTwo) {
+  FlightLog log;
+  log.groups.link = true;
+  std::uint32_t seq = 0;
+  double t = 0.0;
+  for (int i = 0; i < 120; ++i) {
+    LogRow r;
+    const int lost = i == 40 ? 1 : i == 80 ? 2 : 0;  // one packet lost before row 40, two before row 80
+    seq += 1 + static_cast<std::uint32_t>(lost);
+    t += 0.005 * (1 + lost);
+    r.t = t;
+    r.has_link = true;
+    r.has_u = true;
+    r.seq = seq;
+    r.state = "flying";
+    log.rows.push_back(r);
+  }
+  ident::IdentOptions o;
+  EXPECT_EQ(ident::make_segments({log}, ident::fit_cut(o)).size(), 3u);
+  const auto segs = ident::make_segments({log}, ident::noise_cut(o));
+  ASSERT_EQ(segs.size(), 2u);
+  EXPECT_EQ(segs[0].t.size(), 80u);  // rows 0-79, across the one lost
+  EXPECT_EQ(segs[1].t.size(), 40u);
+}
+
 TEST(Ident, RowsWithoutACommandAroundTheFlightAreLeftOutOfTheFit) {
   // GIVEN an identification flight, and the same with 2 s of rows without a command before and
   // after it (a simulated flight's landing, fly's take-off: the firmware's own climb and descent)

@@ -110,6 +110,34 @@ TEST(IdentReal, TheFourRunsTogetherIdentifyEveryAxis) {
   EXPECT_TRUE(ident::refusal_reasons(r, std::nullopt).empty());
 }
 
+TEST(IdentReal, PredictionErrorDoesNotAnswerFromAPulseRun) {
+  const auto fx = colibri::testing::fixtures_dir();
+  if (fx.empty()) GTEST_SKIP() << "no ../shared/fixtures/ardrone: the real pulse runs are not here";
+  auto runs = pulse_runs(fx);
+  // Two pulses in 12 s: the noise model can take the response for noise. The fit says so and
+  // is refused, rather than giving gaz a 0.5 s delay.
+  for (const auto& [channel, axis] : {std::pair{"gaz", "z"}, std::pair{"yaw", "yaw"}}) {
+    ident::IdentOptions o;
+    o.axes = ident::parse_axes(axis);
+    o.delay_max_s = 0.8;
+    o.from_hover = true;
+    o.disturbance = true;
+    const std::vector<std::string> why = ident::refusal_reasons(ident::identify({runs[channel]}, o), std::nullopt);
+    ASSERT_FALSE(why.empty()) << channel;
+    EXPECT_NE(why.front().find("by prediction error (--disturbance)"), std::string::npos) << channel << ": " << why.front();
+  }
+  // Its horizontal fit is output error's, whatever --disturbance says.
+  ident::IdentOptions o;
+  o.axes = ident::parse_axes("vx");
+  o.delay_max_s = 0.8;
+  o.from_hover = true;
+  const ident::IdentResult plain = ident::identify({runs["pitch"]}, o);
+  o.disturbance = true;
+  const ident::IdentResult pe = ident::identify({runs["pitch"]}, o);
+  EXPECT_EQ(pe.model.K(0), plain.model.K(0));
+  EXPECT_EQ(pe.model.delay_s(0), plain.model.delay_s(0));
+}
+
 // A tud-cor hover flight with its OptiTrack as gt_*, the clocks lined up by altitude.
 FlightLog hover_flight(const std::filesystem::path& fx, const std::string& name, const char* nav_map, const char* truth_map) {
   using namespace importers;

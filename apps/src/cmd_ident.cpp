@@ -52,10 +52,14 @@ void IdentCommands::add(CLI::App& app) {
       ->capture_default_str();
   idc->add_flag("--from-hover", io.from_hover,
                 "the logs start from a hover: no command before each log's first row (a pulse test's first pulse)");
+  idc->add_flag("--disturbance", io.disturbance,
+                "fit z and yaw by prediction error, with a noise model for the air's wander (closed-loop flights)");
+  idc->add_option("--noise-window", io.noise_window_s, "with --disturbance: the z and yaw windows, s")->capture_default_str();
   idc->add_flag("--force", io.force,
                 "fit logs whose times look like arrival times, and write a model that would be refused (its reasons go to meta.warnings)");
   idc->callback([&] {
     io.loss = ident::parse_loss(ident_loss);
+    if (!io.disturbance && idc->count("--noise-window") > 0) throw InputError("--noise-window: only with --disturbance");
     if (!ident_axes.empty()) io.axes = ident::parse_axes(ident_axes);
     Params p = load_params(ident_params);
     if (p.model) io.keep = *p.model;  // what an axis not identified keeps

@@ -23,6 +23,7 @@ Loss parse_loss(const std::string& name) {
 
 void IdentOptions::validate() const {
   if (!(window_s >= 0.2 && window_s <= 10.0)) throw InputError("--window: must be in [0.2, 10] s");
+  if (!(noise_window_s >= 0.2 && noise_window_s <= 20.0)) throw InputError("--noise-window: must be in [0.2, 20] s");
   if (!(delay_max_s >= 0.0 && delay_max_s <= 1.0)) throw InputError("--delay-max: must be in [0, 1] s");
   if (!(loss_scale > 0.0)) throw InputError("--loss-scale: must be > 0");
   for (int i = 0; i < 8; ++i)
@@ -96,7 +97,6 @@ void keep_axis(std::size_t a, const IdentOptions& opt, const std::string& why, I
 // What the logs' sampling sets for every group.
 struct Grid {
   double period = 0.0;    // s, the median step
-  std::size_t n_win = 0;  // samples per window
   int max_delay = 0;      // samples
 };
 
@@ -137,9 +137,13 @@ void conditioning_warnings(Group g, const Fit& f, const std::function<bool(int)>
 void fit_group(Group g, const std::vector<Segment>& segs, const IdentOptions& opt, const Grid& grid, const std::array<bool, 2>& lanes,
                IdentResult& res, std::array<std::vector<std::string>, 4>& axis_doubts) {
   const int gi = static_cast<int>(g);
-  GroupFitter fitter(g, segs, opt, grid.period, grid.n_win, lanes);
+  // z and yaw by prediction error take their own windows: the noise model's filter restarts in each.
+  const bool noise_model = opt.disturbance && g != Group::kHorizontal;
+  const double window_s = noise_model ? opt.noise_window_s : opt.window_s;
+  const std::size_t n_win = std::max<std::size_t>(5, static_cast<std::size_t>(std::lround(window_s / grid.period)));
+  GroupFitter fitter(g, segs, opt, grid.period, n_win, lanes);
   if (fitter.windows() < 3)
-    throw InputError("ident: the logs hold fewer than 3 windows of " + std::to_string(opt.window_s) + " s without gaps");
+    throw InputError("ident: the logs hold fewer than 3 windows of " + std::to_string(window_s) + " s without gaps");
   res.windows = fitter.windows();
   // A lane held (one of the horizontal pair): its constants and delay are the kept model's.
   const std::function<bool(int)> held_k = [&](int i) { return !lanes[static_cast<std::size_t>(g == Group::kHorizontal ? i / 2 : 0)]; };
@@ -192,6 +196,12 @@ void fit_group(Group g, const std::vector<Segment>& segs, const IdentOptions& op
       m << "K" << ki + 1 << " stayed at its start value " << k0v << " and its covariance could not be computed: the data do not determine it";
     else if (k <= kKLower * 1.01 || k >= kKUpper * 0.99)
       m << "K" << ki + 1 << " = " << k << " stopped at the fit's bound [" << kKLower << ", " << kKUpper << "]: the fit ran away";
+    // A flexible noise model can take a short or sparse excitation's response for noise (a 12 s
+    // pulse run: K6 one sigma 49 %, a 0.5 s delay; a good flight's is under 5 %): then no finding.
+    else if (opt.disturbance && g != Group::kHorizontal && f.cov_ok && res.sigma_K[static_cast<std::size_t>(ki)] > 0.15 * k)
+      m << "K" << ki + 1 << "'s one sigma is " << std::lround(100.0 * res.sigma_K[static_cast<std::size_t>(ki)] / k)
+        << " % of its value by prediction error (--disturbance): its noise model took the commands' response for noise; "
+           "fit without --disturbance, or from a longer excitation flight";
     if (!m.str().empty()) axis_doubts[static_cast<std::size_t>(ki / 2)].push_back(m.str());
   }
   conditioning_warnings(g, f, held_k, res);
@@ -247,7 +257,6 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
   if (dts.empty()) throw InputError("ident: the logs hold no stretch of navdata long enough to fit");
   Grid grid;
   grid.period = median(dts);
-  grid.n_win = std::max<std::size_t>(5, static_cast<std::size_t>(std::lround(opt.window_s / grid.period)));
   grid.max_delay = static_cast<int>(std::floor(opt.delay_max_s / grid.period + 1e-9));
 
   IdentResult res;
@@ -259,10 +268,17 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
   for (std::size_t a = 0; a < 4; ++a)
     if (!fit_axis[a]) keep_axis(a, opt, opt.axes ? std::string("not asked for by --axes") : problems[a].substr(7), res);
   std::array<std::vector<std::string>, 4> axis_doubts;  // per axis: why its fit is not a result
+  std::vector<Segment> noise_segs;                      // z and yaw by prediction error: noise_cut's
   for (Group g : {Group::kHorizontal, Group::kZ, Group::kYaw}) {
     const auto& ga = kGroupAxes[static_cast<std::size_t>(g)];
     const std::array<bool, 2> lanes{fit_axis[static_cast<std::size_t>(ga[0])], fit_axis[static_cast<std::size_t>(ga[1])]};
-    if (lanes[0] || lanes[1]) fit_group(g, segs, opt, grid, lanes, res, axis_doubts);
+    if (!(lanes[0] || lanes[1])) continue;
+    if (opt.disturbance && g != Group::kHorizontal) {
+      if (noise_segs.empty()) noise_segs = make_segments(logs, noise_cut(opt));
+      fit_group(g, noise_segs, opt, grid, lanes, res, axis_doubts);
+    } else {
+      fit_group(g, segs, opt, grid, lanes, res, axis_doubts);
+    }
   }
   const std::vector<Segment> figure_segs = make_segments(logs, figures_cut(opt));
   res.train = evaluate(figure_segs, res.model);

@@ -36,6 +36,13 @@ SegmentCut fit_cut(const IdentOptions& opt) {
   return c;
 }
 
+SegmentCut noise_cut(const IdentOptions& opt) {
+  SegmentCut c = fit_cut(opt);
+  c.gap_factor = std::max(c.gap_factor, 2.5);
+  c.lost_max = 1;
+  return c;
+}
+
 SegmentCut figures_cut(const IdentOptions& opt) {
   SegmentCut c;
   c.max_gap_s = opt.eval_gap_s;
@@ -82,7 +89,8 @@ std::vector<Segment> make_segments(const std::vector<FlightLog>& logs, const Seg
         flush();
         continue;
       }
-      const bool lost = r.has_link && i > 0 && log.rows[i - 1].has_link && r.seq != log.rows[i - 1].seq + 1;
+      const bool lost = r.has_link && i > 0 && log.rows[i - 1].has_link &&
+                        (r.seq <= log.rows[i - 1].seq || r.seq - log.rows[i - 1].seq > static_cast<std::uint32_t>(cut.lost_max) + 1);
       if (!seg.t.empty() && (r.t - seg.t.back() > gap || lost)) flush();
       if (seg.t.empty()) {
         seg.source = log.source;

@@ -46,15 +46,48 @@ struct Window {
   std::size_t n;
 };
 
-// Residuals of one window for one group, templated for Ceres' automatic differentiation.
-// `k` holds the group's constants, `x0` the window's free initial state.
-template <Group G>
-struct WindowCost {
+// z or yaw of model (2) over a window's samples, from position 0 and rate v0 (m/s or rad/s),
+// driven by the delayed commands: the positions at each sample into p (n of them).
+template <class T>
+void axis_free_run(const SegmentData& d, std::size_t i0, std::size_t n, const T* k, const T& v0, T* p_out) {
+  const double* dt = d.dt.data() + i0;
+  const double* u0 = d.u[0].data() + i0;
+  const T g = k[0] / k[1];
+  const AxisDiscretization<T> q0 = axis_discretization<T>(k[1], T(dt[0]));
+  T p = T(0.0), v = v0;
+  for (std::size_t j = 0; j < n; ++j) {
+    p_out[j] = p;
+    if (j + 1 == n) break;
+    if (d.piece_at[i0 + j] != d.piece_at[i0 + j + 1]) {
+      for (std::uint32_t q = d.piece_at[i0 + j]; q < d.piece_at[i0 + j + 1]; ++q) {
+        const SegmentData::Piece& pc = d.pieces[q];
+        const AxisStep<T> a = axis_step<T, double>(p, v, pc.u[0], g, axis_discretization<T>(k[1], T(pc.dt)));
+        p = a.p;
+        v = a.v;
+      }
+      continue;
+    }
+    const AxisStep<T> a = dt[j] == dt[0] ? axis_step<T, double>(p, v, u0[j], g, q0)
+                                         : axis_step<T, double>(p, v, u0[j], g, axis_discretization<T>(k[1], T(dt[j])));
+    p = a.p;
+    v = a.v;
+  }
+}
+
+// What a window's residuals read: its samples i0 .. i0 + n - 1 of one segment's data.
+struct WindowSamples {
   const SegmentData* d;
   std::size_t i0, n;
   double t0;           // s, the window's first time stamp
   const double* t;     // s, the segment's time stamps
   double unit_weight;  // when > 0: every sample weighs this (reweighting reads raw residuals)
+  double weight(std::size_t j) const { return unit_weight > 0.0 ? unit_weight : d->sw[i0 + j]; }
+};
+
+// Residuals of one window for one group, templated for Ceres' automatic differentiation.
+// `k` holds the group's constants, `x0` the window's free initial state.
+template <Group G>
+struct WindowCost : WindowSamples {
 
   // Flattened: GCC otherwise leaves the Jets' small Eigen loops as calls (measured 2x slower).
   template <class T>
@@ -63,7 +96,6 @@ struct WindowCost {
     const double* y0 = d->y0.data() + i0;
     const double* u0 = d->u[0].data() + i0;
     const double dt0 = dt[0];
-    auto weight = [&](std::size_t j) { return unit_weight > 0.0 ? unit_weight : d->sw[i0 + j]; };
     if constexpr (G == Group::kHorizontal) {
       const double* y1 = d->y1.data() + i0;
       const double* u1 = d->u[1].data() + i0;
@@ -111,34 +143,18 @@ struct WindowCost {
         r[2 * j + 1] += w * by;
       }
     } else {
-      const T g = k[0] / k[1];
-      const AxisDiscretization<T> q0 = axis_discretization<T>(k[1], T(dt0));
-      T p = T(0.0), v = x0[0];  // position from 0: the start value is eliminated below
+      axis_free_run(*d, i0, n, k, x0[0], r);  // r holds the positions until turned into residuals
       // Weighted sums for the eliminated terms: start value a (z, yaw) and drift rate b (yaw).
       double s0 = 0.0, s1 = 0.0, s2 = 0.0;
       T sr = T(0.0), str = T(0.0);
       for (std::size_t j = 0; j < n; ++j) {
         const double w = weight(j), tau = t[i0 + j] - t0;
-        r[j] = (p - y0[j]) * w;
+        r[j] = (r[j] - y0[j]) * w;
         s0 += w * w;
         s1 += w * w * tau;
         s2 += w * w * tau * tau;
         sr += w * r[j];
         str += w * tau * r[j];
-        if (j + 1 == n) break;
-        if (d->piece_at[i0 + j] != d->piece_at[i0 + j + 1]) {
-          for (std::uint32_t q = d->piece_at[i0 + j]; q < d->piece_at[i0 + j + 1]; ++q) {
-            const SegmentData::Piece& pc = d->pieces[q];
-            const AxisStep<T> a = axis_step<T, double>(p, v, pc.u[0], g, axis_discretization<T>(k[1], T(pc.dt)));
-            p = a.p;
-            v = a.v;
-          }
-          continue;
-        }
-        const AxisStep<T> a = dt[j] == dt0 ? axis_step<T, double>(p, v, u0[j], g, q0)
-                                           : axis_step<T, double>(p, v, u0[j], g, axis_discretization<T>(k[1], T(dt[j])));
-        p = a.p;
-        v = a.v;
       }
       if constexpr (G == Group::kYaw) {
         // Reported yaw drifts (a random walk): within a window a ramp a + b tau, by weighted
@@ -150,6 +166,55 @@ struct WindowCost {
         const T a = -sr / s0;
         for (std::size_t j = 0; j < n; ++j) r[j] += weight(j) * a;
       }
+    }
+    return true;
+  }
+};
+
+// Prediction error of z or yaw over one window (IdentOptions::disturbance): the output error of
+// model (2) seen through an ARMA(2, 2) noise model, e = A(q) / C(q) (y - y_model), with
+// A = 1 + a1 q^-1 + a2 q^-2 and C = 1 + c1 q^-1 + c2 q^-2 (per sample) fitted with the constants:
+// a Box-Jenkins structure, whose noise model shares no pole with the plant, so that the wander
+// cannot bend K to its own spectrum. e is white where both hold, and then commands that answer the
+// wander (a closed-loop flight's) do not bias K. At a = c = 0 it is WindowCost's output error;
+// the start value (and yaw's drift) are eliminated through the same filter.
+template <Group G>
+struct NoiseModelCost : WindowSamples {
+
+  template <class T>
+  [[gnu::flatten]] bool operator()(const T* k, const T* x0, const T* arma, T* r) const {
+    constexpr int kCols = G == Group::kYaw ? 2 : 1;  // start value; yaw also its drift
+    const double* y = d->y0.data() + i0;
+    using std::abs;
+    // 1 / C must be stable, both roots of z^2 + c1 z + c2 inside the unit circle (the Schur-Cohn
+    // conditions); a step outside fails, and Ceres rejects it.
+    if (!(abs(arma[3]) < 1.0 && abs(arma[2]) < 1.0 + arma[3])) return false;
+    axis_free_run(*d, i0, n, k, x0[0], r);
+    // Filters the output error and the eliminated terms' columns (1, tau) in one pass.
+    std::array<std::array<T, 2>, kCols + 1> in{}, out{};  // per series: the last two inputs, outputs
+    std::vector<std::array<T, kCols + 1>> f(n);
+    for (std::size_t j = 0; j < n; ++j) {
+      const double tau = t[i0 + j] - t0;
+      const T x[3] = {r[j] - y[j], T(1.0), T(tau)};
+      for (int c = 0; c <= kCols; ++c) {
+        const T e = x[c] + arma[0] * in[c][0] + arma[1] * in[c][1] - arma[2] * out[c][0] - arma[3] * out[c][1];
+        in[c] = {x[c], in[c][0]};
+        out[c] = {e, out[c][0]};
+        f[j][c] = e * weight(j);
+      }
+    }
+    // The eliminated terms by weighted least squares on the filtered columns.
+    Eigen::Matrix<T, kCols, kCols> m = Eigen::Matrix<T, kCols, kCols>::Zero();
+    Eigen::Matrix<T, kCols, 1> b = Eigen::Matrix<T, kCols, 1>::Zero();
+    for (std::size_t j = 0; j < n; ++j)
+      for (int c = 0; c < kCols; ++c) {
+        b(c) -= f[j][c + 1] * f[j][0];
+        for (int e = 0; e < kCols; ++e) m(c, e) += f[j][c + 1] * f[j][e + 1];
+      }
+    const Eigen::Matrix<T, kCols, 1> sol = m.inverse() * b;
+    for (std::size_t j = 0; j < n; ++j) {
+      r[j] = f[j][0];
+      for (int c = 0; c < kCols; ++c) r[j] += sol(c) * f[j][c + 1];
     }
     return true;
   }
@@ -191,7 +256,8 @@ class GroupFitter::Impl {
  public:
   Impl(Group g, const std::vector<Segment>& segs, const IdentOptions& opt, double period, std::size_t n_win,
        std::array<bool, 2> lanes)
-      : g_(g), opt_(opt), segs_(segs), sigma_(noise_level(segs, g)), period_(period) {
+      : g_(g), opt_(opt), segs_(segs), sigma_(noise_level(segs, g)), period_(period),
+        noise_model_(opt.disturbance && g != Group::kHorizontal) {
     // The constants held: the horizontal pair's lane not fitted (K1, K2 for body x; K3, K4 for y).
     if (g_ == Group::kHorizontal)
       for (int lane = 0; lane < 2; ++lane)
@@ -238,9 +304,17 @@ class GroupFitter::Impl {
     std::vector<std::size_t> used;
     for (std::size_t wi = 0; wi < windows_.size(); wi += stride) {
       used.push_back(wi);
-      problem.AddResidualBlock(make_cost(windows_[wi], 0.0), nullptr, f.k.data(), x0_[wi].data());
+      if (noise_model_) problem.AddResidualBlock(make_cost(windows_[wi], 0.0), nullptr, f.k.data(), x0_[wi].data(), arma_.data());
+      else problem.AddResidualBlock(make_cost(windows_[wi], 0.0), nullptr, f.k.data(), x0_[wi].data());
       f.residuals += windows_[wi].n * (g_ == Group::kHorizontal ? 2 : 1);
     }
+    // Loose bounds on the noise model's coefficients (a root of C outside the unit circle makes
+    // the filter diverge, and the step is rejected by its cost).
+    if (noise_model_)
+      for (int i = 0; i < 4; ++i) {
+        problem.SetParameterLowerBound(arma_.data(), i, -2.0);
+        problem.SetParameterUpperBound(arma_.data(), i, 2.0);
+      }
     if (!held_.empty()) problem.SetManifold(f.k.data(), new ceres::SubsetManifold(np, held_));
     for (int i = 0; i < np; ++i) {
       problem.SetParameterLowerBound(f.k.data(), i, kKLower);
@@ -280,7 +354,7 @@ class GroupFitter::Impl {
       const Window& w = windows_[wi];
       r.resize(w.n * (g_ == Group::kHorizontal ? 2 : 1));
       std::unique_ptr<ceres::CostFunction> cf(make_cost(w, 1.0 / sigma_));
-      const double* params[2] = {f.k.data(), x0_[wi].data()};
+      const double* params[3] = {f.k.data(), x0_[wi].data(), arma_.data()};
       cf->Evaluate(params, r.data(), nullptr);
       for (std::size_t j = 0; j < w.n; ++j) {
         const double e = g_ == Group::kHorizontal ? std::hypot(r[2 * j], r[2 * j + 1]) : std::abs(r[j]);
@@ -404,16 +478,23 @@ class GroupFitter::Impl {
     const int nr = static_cast<int>(w.n) * (g_ == Group::kHorizontal ? 2 : 1);
     const Segment& s = segs_[w.seg];
     const SegmentData* d = &data_[w.seg];
+    if (noise_model_) {
+      if (g_ == Group::kZ)
+        return new ceres::AutoDiffCostFunction<NoiseModelCost<Group::kZ>, ceres::DYNAMIC, 2, 1, 4>(
+            new NoiseModelCost<Group::kZ>{{d, w.i0, w.n, s.t[w.i0], s.t.data(), unit_weight}}, nr);
+      return new ceres::AutoDiffCostFunction<NoiseModelCost<Group::kYaw>, ceres::DYNAMIC, 2, 1, 4>(
+          new NoiseModelCost<Group::kYaw>{{d, w.i0, w.n, s.t[w.i0], s.t.data(), unit_weight}}, nr);
+    }
     switch (g_) {
       case Group::kHorizontal:
         return new ceres::AutoDiffCostFunction<WindowCost<Group::kHorizontal>, ceres::DYNAMIC, 4, 2>(
-            new WindowCost<Group::kHorizontal>{d, w.i0, w.n, s.t[w.i0], s.t.data(), unit_weight}, nr);
+            new WindowCost<Group::kHorizontal>{{d, w.i0, w.n, s.t[w.i0], s.t.data(), unit_weight}}, nr);
       case Group::kZ:
         return new ceres::AutoDiffCostFunction<WindowCost<Group::kZ>, ceres::DYNAMIC, 2, 1>(
-            new WindowCost<Group::kZ>{d, w.i0, w.n, s.t[w.i0], s.t.data(), unit_weight}, nr);
+            new WindowCost<Group::kZ>{{d, w.i0, w.n, s.t[w.i0], s.t.data(), unit_weight}}, nr);
       default:
         return new ceres::AutoDiffCostFunction<WindowCost<Group::kYaw>, ceres::DYNAMIC, 2, 1>(
-            new WindowCost<Group::kYaw>{d, w.i0, w.n, s.t[w.i0], s.t.data(), unit_weight}, nr);
+            new WindowCost<Group::kYaw>{{d, w.i0, w.n, s.t[w.i0], s.t.data(), unit_weight}}, nr);
     }
   }
 
@@ -423,34 +504,40 @@ class GroupFitter::Impl {
   // computes for the k block, without its sparse QR of the whole Jacobian (0.7 s on 10 minutes).
   void covariance_of_k(const std::vector<std::size_t>& used, Fit& f) const {
     const int np = kParams[static_cast<int>(g_)];
+    // Per window: the free initial state. Shared: the constants fitted (a held one has no
+    // covariance: zero) and the noise model's coefficients, marginalized below.
     const int nx = kStates[static_cast<int>(g_)];
-    std::vector<int> free;  // the constants fitted; a held one has no covariance (zero)
+    const int ng = noise_model_ ? 4 : 0;
+    std::vector<int> free;
     for (int i = 0; i < np; ++i)
       if (std::find(held_.begin(), held_.end(), i) == held_.end()) free.push_back(i);
     const int nf = static_cast<int>(free.size());
-    Eigen::MatrixXd info = Eigen::MatrixXd::Zero(nf, nf);
-    std::vector<double> r, jk, jx;
+    Eigen::MatrixXd info = Eigen::MatrixXd::Zero(nf + ng, nf + ng);
+    std::vector<double> r, jk, jx, jg;
+    using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
     for (std::size_t wi : used) {
       const Window& w = windows_[wi];
       const int nr = static_cast<int>(w.n) * (g_ == Group::kHorizontal ? 2 : 1);
       r.resize(static_cast<std::size_t>(nr));
       jk.resize(static_cast<std::size_t>(nr * np));
       jx.resize(static_cast<std::size_t>(nr * nx));
+      jg.resize(static_cast<std::size_t>(nr * std::max(ng, 1)));
       std::unique_ptr<ceres::CostFunction> cf(make_cost(w, 0.0));
-      const double* params[2] = {f.k.data(), x0_[wi].data()};
-      double* jac[2] = {jk.data(), jx.data()};
+      const double* params[3] = {f.k.data(), x0_[wi].data(), arma_.data()};
+      double* jac[3] = {jk.data(), jx.data(), jg.data()};
       cf->Evaluate(params, r.data(), jac);
-      using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
       const Eigen::Map<const RowMajor> Jk_all(jk.data(), nr, np), Jx(jx.data(), nr, nx);
-      const RowMajor Jk = Jk_all(Eigen::all, free);
-      const Eigen::MatrixXd Hxx = Jx.transpose() * Jx, Hxk = Jx.transpose() * Jk;
-      info += Jk.transpose() * Jk - Hxk.transpose() * Hxx.ldlt().solve(Hxk);
+      RowMajor Js(nr, nf + ng);
+      Js.leftCols(nf) = Jk_all(Eigen::all, free);
+      if (ng > 0) Js.rightCols(ng) = Eigen::Map<const RowMajor>(jg.data(), nr, ng);
+      const Eigen::MatrixXd Hxx = Jx.transpose() * Jx, Hxs = Jx.transpose() * Js;
+      info += Js.transpose() * Js - Hxs.transpose() * Hxx.ldlt().solve(Hxs);
     }
     Eigen::FullPivLU<Eigen::MatrixXd> lu(info);
     if (!lu.isInvertible()) return;
-    const Eigen::MatrixXd cov = lu.inverse();
+    const Eigen::MatrixXd cov = lu.inverse().topLeftCorner(nf, nf);
     const double per_window = kStates[static_cast<int>(g_)] + kEliminated[static_cast<int>(g_)];
-    const double dof = std::max(1.0, static_cast<double>(f.residuals) - nf - per_window * static_cast<double>(used.size()));
+    const double dof = std::max(1.0, static_cast<double>(f.residuals) - nf - ng - per_window * static_cast<double>(used.size()));
     // Overlapping windows count each sample overlap_ times: the information is that much too large.
     const double s2 = 2.0 * f.cost / dof * static_cast<double>(overlap_);
     for (int i = 0; i < nf; ++i)
@@ -469,6 +556,9 @@ class GroupFitter::Impl {
   std::vector<std::array<double, 2>> x0_;  // per window: free initial state (kStates of it)
   std::vector<int> held_;                  // indices into k held constant
   std::size_t overlap_ = 1;                // windows per sample
+  bool noise_model_;                       // z or yaw by prediction error (NoiseModelCost)
+  // The noise model's a1, a2, c1, c2, shared by the windows; from 0, where it is output error.
+  std::array<double, 4> arma_{};
 };
 
 GroupFitter::GroupFitter(Group g, const std::vector<Segment>& segs, const IdentOptions& opt, double period, std::size_t n_win,

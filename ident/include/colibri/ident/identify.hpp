@@ -38,6 +38,11 @@ struct IdentOptions {
   /// Fit logs whose times look like arrival times (steps under half the period), which are
   /// otherwise refused; the caller also writes what refusal_reasons would refuse.
   bool force = false;
+  /// z and yaw by prediction error: the output error seen through a noise model fitted with the
+  /// constants (docs/ident.md), over their own windows and segments (noise_cut). For the air's
+  /// wander inside the firmware's loops, and for closed-loop flights whose commands answer it.
+  bool disturbance = false;
+  double noise_window_s = 4.0;  ///< s, the z and yaw windows with `disturbance` (horizontal: window_s)
   /// The axes to identify (u_vx, u_vy, u_z, u_yaw): each must be excited. None: every axis the logs
   /// excite, the others skipped with a warning. Skipped axes keep `keep`'s constants and delays (vx
   /// and vy are one fit of eq. (3)'s horizontal pair, one of them then held at `keep`'s).
@@ -67,11 +72,16 @@ struct SegmentCut {
   double max_gap_s = 0.0;        ///< s, a step longer is a gap; 0: gap_factor and min_gap_s decide
   double gap_factor = 1.5;       ///< a step longer than this many median periods is a gap,
   double min_gap_s = 0.0;        ///< s, and on a jittered clock (over 1 % of steps that long) longer than this
+  int lost_max = 0;              ///< packets lost in a row (the link group's sequence) that end no segment
   std::size_t min_samples = 10;  ///< shorter segments are dropped
   bool from_hover = false;       ///< before a log's first row, no command (else its first row's)
 };
 /// The cut the fit uses, and the one its figures and plots use (across gaps up to eval_gap_s).
 SegmentCut fit_cut(const IdentOptions& opt);
+/// The cut of z and yaw with `disturbance`: fit_cut, with one lost sample (a step of up to 2.5
+/// periods, one packet lost) stepped over rather than ending a segment. The noise model's filter
+/// starts afresh in every segment, and at 200 Hz a link loses a packet about once a second.
+SegmentCut noise_cut(const IdentOptions& opt);
 SegmentCut figures_cut(const IdentOptions& opt);
 
 /// Cuts logs into segments at gaps, where packets were lost (the link group's sequence numbers),
