@@ -306,6 +306,17 @@ TEST(CliRuntime, AnIdentificationFlightRefusesBadInputBeforeTakeOff) {
   }
 }
 
+TEST(CliRuntime, AnIdentificationFlightSaysHowToIdentifyIt) {
+  TempDir dir;
+  const auto out = dir / "excite.csv";
+  const auto r = run("simulate excite --pilot runtime --geometric --duration 20 --seed 2 --out " + out.string(), dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  // Held on the estimate: z and yaw by prediction error, on this very log.
+  EXPECT_NE(r.out.find("identify it as a closed-loop flight: colibri ident " + out.string() + " --disturbance --out model.yaml"),
+            std::string::npos)
+      << r.out;
+}
+
 TEST(CliRuntime, VisionLocatePrintsJsonLinesAndAnnotates) {
   TempDir dir;
   ASSERT_EQ(run("simulate render --pose 0.3,-0.2,1.1,0.3,0.05,0.1 --out " + (dir / "a.png").string(), dir).status, 0);

@@ -183,7 +183,7 @@ void FlyCommands::run() {
   std::cout << "flew " << mission->name() << ": " << sum.cycles << " cycles, " << sum.fixes_logged << " visual fixes from "
             << sum.images << " images (" << ls.images << " received, " << sum.windowed << " fixes in the tracking window), " << sum.safety_hovers << " cycles of safety hover, "
             << ls.silence_hovers << " hovers on navdata silence; " << flight::navdata_counts(ls) << "; wrote " << real_out << "\n";
-  if (excite) std::cout << excitation_text(sum) << "\n";
+  if (excite) std::cout << excitation_text(sum, real_out) << "\n";
   const std::string landing = landed ? "landed" : "landing not confirmed (no navdata)";
   std::cout.flush();
   vs.linger();

@@ -103,7 +103,7 @@ void run_runtime_excite(const ExciteArgs& a, bool amplitude_given) {
   w.close();
   std::cout << "flew excite for " << fmt(sum.flown_s, 1) << " s on the runtime's hold: " << sum.cycles << " cycles, "
             << sum.filter.fixes << " visual fixes, " << sum.safety_hovers << " cycles of safety hover; wrote " << a.out << "\n";
-  std::cout << excitation_text(sum) << "\n";
+  std::cout << excitation_text(sum, a.out) << "\n";
   if (fo.safety.box)
     std::cout << "the truth " << (landing.outside_box_m > 0.0 ? "went " + fmt(landing.outside_box_m, 2) + " m outside" : std::string("stayed inside"))
               << " the box\n";

@@ -58,9 +58,9 @@ std::optional<flight::Box> checked_box(const std::vector<double>& v, const missi
 /// The box `fly excite`'s refusal offers for the excite mission's hold at (0, 0, 1.2) m, 2.5 m
 /// from the default mark: what its flights need (docs/ident.md), with margin.
 inline constexpr const char* kExciteBox = "-1.2,1.2,-1.2,1.2,0.3,2.2";
-/// One line on an identification flight: time excited, amplitude, per channel the sign changes
-/// and the levels the guards dropped.
-std::string excitation_text(const flight::FlightSummary& s);
+/// Two lines on an identification flight written to `out`: time excited, amplitude, per channel
+/// the sign changes and the levels the guards dropped; then how to identify it.
+std::string excitation_text(const flight::FlightSummary& s, const std::string& out);
 
 /// Thrown by a command to end with `status`, after printing `message` (one line, on stdout) as
 /// the last thing it says; cli.cpp maps it.

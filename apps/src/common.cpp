@@ -139,12 +139,14 @@ std::optional<flight::Box> checked_box(const std::vector<double>& v, const missi
   return box;
 }
 
-std::string excitation_text(const flight::FlightSummary& s) {
+std::string excitation_text(const flight::FlightSummary& s, const std::string& out) {
   std::ostringstream o;
   o << "excited " << fmt(s.excited_s, 1) << " s at amplitude " << fmt(s.excitation_amplitude, 3) << "; sign changes";
   for (std::size_t a = 0; a < 4; ++a) o << " u_" << kAxisNames[a] << " " << s.sign_changes[a];
   o << "; levels dropped by the guards";
   for (std::size_t a = 0; a < 4; ++a) o << " u_" << kAxisNames[a] << " " << s.excitation_guarded[a];
+  // Held on the estimate, the commands answer the air's wander: output error fits z and yaw low.
+  o << "\nidentify it as a closed-loop flight: colibri ident " << out << " --disturbance --out model.yaml (docs/ident.md)";
   return o.str();
 }
 
