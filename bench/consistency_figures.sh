@@ -7,8 +7,9 @@
 # eight on seeds 2-5, which tuning did not see. Prints the replay's figures after tuning and the
 # held-out flights' NEES (`simulate`'s once-a-second NEES, pooled over the four flights, with the
 # band of that many samples and the range of the flights' own means) and each state's e^2 / P.
-# About 6 min on 2 cores.
-# Usage: bench/consistency_figures.sh [path/to/colibri]
+# About 8 min on 2 cores.
+# Usage: [CASES="heading 0.02;on 0.01"] bench/consistency_figures.sh [path/to/colibri]
+# CASES: the rows to run, each "states weight" (states off, on or heading), ";"-separated.
 set -euo pipefail
 source "$(dirname "$0")/setup.sh"
 model="$here/datasets/ardrone_model.yaml"
@@ -17,7 +18,8 @@ awk '{ print }' "$model" > "$work/off.yaml"
 awk -v m="$all" '{ print } /^    vis_yaw:/ { print "  states: {" m "}" }' "$model" > "$work/on.yaml"
 awk -v m="$all, heading_offset: 0.1" '{ print } /^    vis_yaw:/ { print "  states: {" m "}" }' "$model" > "$work/heading.yaml"
 "$colibri" simulate circle --params "$model" --seed 1 --out "$work/circle1.csv" > /dev/null
-for c in "off 0" "off 0.01" "on 0" "on 0.01" "on 0.03" "heading 0.01" "heading 0.03"; do
+IFS=';' read -r -a cases <<< "${CASES:-off 0;off 0.01;on 0;on 0.01;on 0.03;heading 0.01;heading 0.015;heading 0.02;heading 0.03}"
+for c in "${cases[@]}"; do
   set -- $c
   echo "== extra states $1 (heading: all on, the heading offset too), --state-weight $2"
   "$colibri" tune filter "$work/circle1.csv" --params "$work/$1.yaml" --state-weight "$2" --out "$work/t.yaml" |
