@@ -18,7 +18,9 @@ TEST(Ring, KeepsTheOrderOfAQueueThroughWrapAroundAndGrowth) {
   for (int step = 0; step < 20000; ++step) {
     const bool grow_phase = (step / 2000) % 2 == 0;
     if (ref.empty() || rng() % 100 < (grow_phase ? 60u : 40u)) {
-      ring.push_back(next);
+      // Half the pushes through the slot append() returns, assigned as the filter does.
+      if (next % 2 == 0) ring.push_back(next);
+      else ring.append() = next;
       ref.push_back(next++);
     } else {
       ring.pop_front();

@@ -267,11 +267,15 @@ struct BlockUpdate {
   }
 };
 
-// The same with a dense H: the extra states make the navdata rows sums (velocity plus the rotated
-// bias, height plus the offset). `h_full`: H's rows over every state; the block's columns are used.
+// The same with H's rows sums of a few states: the extra states make the navdata rows sums
+// (velocity plus the rotated bias, height plus the offset). `h_full`: H's rows over every state;
+// the block's columns are used, each row over its non-zeros alone (3 or 4 of the planar block's
+// 11 columns: a dense H P costs three times as much).
 template <int N, const Block<N>& B, int M>
 struct DenseBlockUpdate {
   Eigen::Matrix<double, M, N> h;
+  std::array<std::array<int, N>, M> nz{};  // per row, the block columns where H is not zero
+  std::array<int, M> nnz{};
   Eigen::Matrix<double, M, 1> nu;
   Eigen::Matrix<double, M, M> r;
   BlockMat<N> p;
@@ -283,25 +287,48 @@ struct DenseBlockUpdate {
                    const Eigen::Matrix<double, M, 1>& nu_, const Eigen::Matrix<double, M, M>& r_)
       : nu(nu_), r(r_) {
     for (int j = 0; j < N; ++j) h.col(j) = h_full.col(B.states[j]);
+    for (int i = 0; i < M; ++i)
+      for (int j = 0; j < N; ++j)
+        if (h(i, j) != 0.0) nz[i][nnz[i]++] = j;
     gather<N, B>(p_full, p);
-    hp = h.lazyProduct(p);
-    s = r + hp.lazyProduct(h.transpose());
+    for (int i = 0; i < M; ++i) hp.row(i) = rows_of(p, i);
+    s = r;
+    for (int i = 0; i < M; ++i)
+      for (int j = 0; j < M; ++j)
+        for (int k = 0; k < nnz[j]; ++k) s(i, j) += hp(i, nz[j][k]) * h(j, nz[j][k]);
     s_inv = s.inverse();
+  }
+  // Row i of H m (m symmetric: also column i of m H^T).
+  Eigen::Matrix<double, 1, N> rows_of(const BlockMat<N>& m, int i) const {
+    Eigen::Matrix<double, 1, N> out = h(i, nz[i][0]) * m.row(nz[i][0]);
+    for (int k = 1; k < nnz[i]; ++k) out += h(i, nz[i][k]) * m.row(nz[i][k]);
+    return out;
   }
   double nis() const { return nu.dot(s_inv * nu); }
   void apply(FilterState& out) const {
     apply_gain<N, B, M>(p, hp, s_inv, nu, r, [&](const BlockMat<N>& a) -> Eigen::Matrix<double, N, M> {
-      return a.lazyProduct(h.transpose());
+      Eigen::Matrix<double, N, M> ah;
+      for (int i = 0; i < M; ++i) {
+        ah.col(i) = h(i, nz[i][0]) * a.col(nz[i][0]);
+        for (int k = 1; k < nnz[i]; ++k) ah.col(i) += h(i, nz[i][k]) * a.col(nz[i][k]);
+      }
+      return ah;
     }, out);
   }
 };
 
 // Applies the update's parts (one per block, their S together block-diagonal) to s: NIS and log
 // det S add over the parts. With gate_chi2 > 0 an update whose NIS exceeds it is not applied.
+// In place, with the figures alone: the flight's navdata cycle copies no 15x15 P (each part holds
+// its own block of P, taken before any is applied).
+struct UpdateFigures {
+  double nis = 0.0, vertical_nis = 0.0, log_det_s = 0.0;
+  int dof = 0;
+  bool accepted = true;
+};
 template <typename... Parts>
-UpdateResult update(const FilterState& s, double gate_chi2, bool figures, const Parts&... parts) {
-  UpdateResult out;
-  out.s = s;
+UpdateFigures update_in_place(FilterState& s, double gate_chi2, bool figures, const Parts&... parts) {
+  UpdateFigures out;
   out.dof = (0 + ... + static_cast<int>(parts.nu.size()));
   if (figures || gate_chi2 > 0.0) out.nis = (0.0 + ... + parts.nis());
   if (figures) out.log_det_s = std::log((1.0 * ... * parts.s.determinant()));
@@ -309,9 +336,18 @@ UpdateResult update(const FilterState& s, double gate_chi2, bool figures, const 
     out.accepted = false;
     return out;
   }
-  (parts.apply(out.s), ...);
-  out.s.x(kPsi) = wrap_angle(out.s.x(kPsi));
+  (parts.apply(s), ...);
+  s.x(kPsi) = wrap_angle(s.x(kPsi));
   return out;
+}
+UpdateResult with_state(const FilterState& s, const UpdateFigures& f) {
+  UpdateResult out{s, f.nis, f.vertical_nis, f.log_det_s, f.dof, f.accepted};
+  return out;
+}
+template <typename... Parts>
+UpdateResult update(const FilterState& s, double gate_chi2, bool figures, const Parts&... parts) {
+  FilterState out = s;
+  return with_state(out, update_in_place(out, gate_chi2, figures, parts...));
 }
 
 // The state x predicted dt > 0 ahead (psi wrapped), and in `a` the Jacobian at x (all zero for
@@ -438,30 +474,34 @@ void copy_planar(const FilterState& from, FilterState& to) {
   }
 }
 
+// predict(), in place: each block's propagate reads its block before it writes it, and the
+// blocks do not overlap.
+void predict_in_place(FilterState& s, double t, const FilterParams& f, const PredictionModel& m, const Vec4& u_delayed) {
+  const double dt = t - s.t;
+  if (!(dt > 0.0)) return;
+  Jacobian a;
+  const VecF x = predicted_state(s.x, dt, f, m, u_delayed, a);
+  with_layout(f, [&](auto l) {
+    using L = decltype(l);
+    // Separable, the covariance between the blocks is zero and stays so; the states of neither
+    // block (extra states that are off) keep theirs.
+    if (separable<L>(s.P)) {
+      propagate<L::np, L::planar>(s.P, a, dt, f, s.P);
+      propagate<L::nv, L::vertical>(s.P, a, dt, f, s.P);
+    } else {
+      propagate<L::nw, L::whole>(s.P, a, dt, f, s.P);
+    }
+  });
+  s.x = x;
+  s.t = t;
+}
+
 }  // namespace
 
 FilterState predict(const FilterState& s, double t, const FilterParams& f, const PredictionModel& m,
                     const Vec4& u_delayed) {
-  const double dt = t - s.t;
-  if (!(dt > 0.0)) return s;
-  FilterState out;
-  out.t = t;
-  Jacobian a;
-  out.x = predicted_state(s.x, dt, f, m, u_delayed, a);
-  with_layout(f, [&](auto l) {
-    using L = decltype(l);
-    if (separable<L>(s.P)) {
-      // The states of neither block (extra states that are off) keep their covariance.
-      out.P = s.P;
-      for (int i : L::planar.states)
-        for (int j : L::vertical.states) out.P(i, j) = out.P(j, i) = 0.0;
-      propagate<L::np, L::planar>(s.P, a, dt, f, out.P);
-      propagate<L::nv, L::vertical>(s.P, a, dt, f, out.P);
-    } else {
-      out.P = s.P;
-      propagate<L::nw, L::whole>(s.P, a, dt, f, out.P);
-    }
-  });
+  FilterState out = s;
+  predict_in_place(out, t, f, m, u_delayed);
   return out;
 }
 
@@ -485,7 +525,10 @@ NavMeasurement navdata_measurement(const NavSample& nav, const FilterParams& f) 
   return m;
 }
 
-UpdateResult update_navdata(const FilterState& s, const NavMeasurement& m, bool figures) {
+namespace {
+
+// update_navdata, in place (the parts are made from s.P before any is applied).
+UpdateFigures update_navdata_in_place(FilterState& s, const NavMeasurement& m, bool figures) {
   return with_layout(m, [&](auto l) {
     using L = decltype(l);
     // The rows of eq. (8): z in the vertical block, psi and the velocities in the planar one, when
@@ -495,11 +538,11 @@ UpdateResult update_navdata(const FilterState& s, const NavMeasurement& m, bool 
       const Vec4 nu = navdata_innovation(s.x, m);
       if (r_separable && separable<L>(s.P)) {
         const BlockUpdate<L::nv, L::vertical, 1> v(s.P, {kZ}, nu.head<1>(), m.r.topLeftCorner<1, 1>());
-        UpdateResult out = update(s, 0.0, figures, v, planar_navdata_part<L>(s.P, nu, m, nullptr));
+        UpdateFigures out = update_in_place(s, 0.0, figures, v, planar_navdata_part<L>(s.P, nu, m, nullptr));
         if (figures) out.vertical_nis = v.nis();
         return out;
       }
-      UpdateResult out = update(s, 0.0, figures, BlockUpdate<L::nw, L::whole, 4>(s.P, {kZ, kPsi, kXDot, kYDot}, nu, m.r));
+      UpdateFigures out = update_in_place(s, 0.0, figures, BlockUpdate<L::nw, L::whole, 4>(s.P, {kZ, kPsi, kXDot, kYDot}, nu, m.r));
       out.vertical_nis = std::numeric_limits<double>::quiet_NaN();
       return out;
     } else {
@@ -507,15 +550,22 @@ UpdateResult update_navdata(const FilterState& s, const NavMeasurement& m, bool 
       if (r_separable && separable<L>(s.P)) {
         const DenseBlockUpdate<L::nv, L::vertical, 1> v(s.P, rows.h.topRows<1>(), rows.nu.head<1>(),
                                                         m.r.topLeftCorner<1, 1>());
-        UpdateResult out = update(s, 0.0, figures, v, planar_navdata_part<L>(s.P, rows.nu, m, &rows));
+        UpdateFigures out = update_in_place(s, 0.0, figures, v, planar_navdata_part<L>(s.P, rows.nu, m, &rows));
         if (figures) out.vertical_nis = v.nis();
         return out;
       }
-      UpdateResult out = update(s, 0.0, figures, DenseBlockUpdate<L::nw, L::whole, 4>(s.P, rows.h, rows.nu, m.r));
+      UpdateFigures out = update_in_place(s, 0.0, figures, DenseBlockUpdate<L::nw, L::whole, 4>(s.P, rows.h, rows.nu, m.r));
       out.vertical_nis = std::numeric_limits<double>::quiet_NaN();
       return out;
     }
   });
+}
+
+}  // namespace
+
+UpdateResult update_navdata(const FilterState& s, const NavMeasurement& m, bool figures) {
+  FilterState out = s;
+  return with_state(out, update_navdata_in_place(out, m, figures));
 }
 
 UpdateResult update_navdata(const FilterState& s, const NavSample& nav, const FilterParams& f) {
@@ -617,11 +667,16 @@ void KalmanFilter::reset(double t, const Vec8& x0, const Vec8& p0_std) {
 void KalmanFilter::add_navdata(const NavSample& nav, const Vec4& u_delayed) {
   const NavMeasurement m = navdata_measurement(nav, f_);
   if (opt_.late_fusion) {
-    history_.push_back({s_, nav, m, u_delayed});
+    Entry& e = history_.append();
+    e.before = s_;
+    e.nav = nav;
+    e.m = m;
+    e.u = u_delayed;
     while (!history_.empty() && nav.t - history_.front().nav.t > opt_.history_s) history_.pop_front();
   }
-  const UpdateResult r = update_navdata(predict(s_, nav.t, f_, pm_, u_delayed), m);
-  s_ = r.s;
+  // In place: a cycle copies no 15x15 P but the history's (tune gains flies millions of them).
+  predict_in_place(s_, nav.t, f_, pm_, u_delayed);
+  const UpdateFigures r = update_navdata_in_place(s_, m, true);
   nav_nis_ = r.nis;
   nav_vertical_nis_ = r.vertical_nis;
   nav_logdet_ = r.log_det_s;

@@ -25,10 +25,13 @@ class Ring {
   const T& front() const { return (*this)[0]; }
   T& back() { return (*this)[size_ - 1]; }
   const T& back() const { return (*this)[size_ - 1]; }
-  void push_back(const T& v) {
+  void push_back(const T& v) { append() = v; }
+  /// Adds an element and returns it, left as the slot's last occupant had it: the caller assigns
+  /// every field (one copy of a large T instead of push_back's two).
+  T& append() {
     if (size_ == buf_.size()) grow();
     ++size_;
-    back() = v;
+    return back();
   }
   /// Drops the oldest element; the queue must not be empty.
   void pop_front() {
