@@ -26,7 +26,9 @@ struct IdentCommands {
 
 // What the fit used, for the person to check against what they flew.
 void print_segments(const ident::IdentResult& r) {
-  std::cout << "fitted " << r.samples << " samples in " << r.segments.size() << " segments, " << r.windows << " windows per axis:";
+  std::cout << "fitted " << r.samples << " samples in " << r.segments.size() << " segments, " << r.windows << " windows per axis";
+  if (r.noise_windows > 0) std::cout << " (z and yaw by prediction error: " << r.noise_windows << ")";
+  std::cout << ":";
   for (std::size_t i = 0; i < r.segments.size() && i < 8; ++i) {
     const ident::SegmentUse& u = r.segments[i];
     std::cout << (i ? ", " : " ") << std::filesystem::path(u.source).filename().string() << " " << fmt(u.t0, 2) << "-" << fmt(u.t1, 2) << " s";

@@ -144,7 +144,7 @@ void fit_group(Group g, const std::vector<Segment>& segs, const IdentOptions& op
   GroupFitter fitter(g, segs, opt, grid.period, n_win, lanes);
   if (fitter.windows() < 3)
     throw InputError("ident: the logs hold fewer than 3 windows of " + std::to_string(window_s) + " s without gaps");
-  res.windows = fitter.windows();
+  (noise_model ? res.noise_windows : res.windows) = fitter.windows();
   // A lane held (one of the horizontal pair): its constants and delay are the kept model's.
   const std::function<bool(int)> held_k = [&](int i) { return !lanes[static_cast<std::size_t>(g == Group::kHorizontal ? i / 2 : 0)]; };
   std::array<double, 4> k0{};

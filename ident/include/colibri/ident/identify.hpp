@@ -116,6 +116,7 @@ struct IdentResult {
   std::vector<std::string> warnings;     ///< ill-conditioning and similar, one line each
   std::size_t samples = 0;               ///< samples used
   std::size_t windows = 0;               ///< multiple-shooting windows per axis
+  std::size_t noise_windows = 0;         ///< with `disturbance`: z's and yaw's windows (0 without)
   std::vector<SegmentUse> segments;      ///< what the fit used
   /// Why the fit is not to be trusted, found while fitting: a constant left at its start value
   /// with no covariance, or stopped at the fit's bound (refusal_reasons adds the figures').
