@@ -19,8 +19,14 @@
 
 namespace colibri::testing {
 
-// A port base of this process's own (tests run in parallel processes).
-inline int port_base(int k) { return 20000 + static_cast<int>(::getpid() % 2500) * 15 + 3 * k; }
+// A port base of this process's own (tests run in parallel processes): k in [0, 7), three ports
+// each (navdata, video, AT), 21 a process, so that processes whose pids are neighbours do not
+// share one (at 15 a process, one's k = 5 was its neighbour's k = 0: an emulator thread's bind
+// failed, and the test aborted). Below the 61554 of the tests that set PORT_BASE.
+inline int port_base(int k) {
+  if (k < 0 || k >= 7) throw std::invalid_argument("port_base: k must be in [0, 7)");
+  return 20000 + static_cast<int>(::getpid() % 1970) * 21 + 3 * k;
+}
 
 inline Params drone_params() { return read_params(std::string(COLIBRI_SOURCE_DIR) + "/datasets/ardrone_model.yaml"); }
 
