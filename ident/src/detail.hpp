@@ -31,6 +31,8 @@ void check_commands_and_clock(const std::vector<FlightLog>& logs, const IdentOpt
 std::array<std::string, 4> excitation_problems(const std::vector<Segment>& segs, const IdentOptions& opt);
 
 enum class Group { kHorizontal, kZ, kYaw };
+/// Whether group g is fitted by prediction error with a noise model (z and yaw, with `disturbance`).
+inline bool noise_modelled(Group g, const IdentOptions& opt) { return opt.disturbance && g != Group::kHorizontal; }
 // Windows the delay search fits (the whole logs when they hold fewer): 30 windows of 2 s are a
 // minute of flight, enough to place a delay within a few samples; the choice is then checked
 // on many more.

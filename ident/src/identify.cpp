@@ -138,7 +138,7 @@ void fit_group(Group g, const std::vector<Segment>& segs, const IdentOptions& op
                IdentResult& res, std::array<std::vector<std::string>, 4>& axis_doubts) {
   const int gi = static_cast<int>(g);
   // z and yaw by prediction error take their own windows: the noise model's filter restarts in each.
-  const bool noise_model = opt.disturbance && g != Group::kHorizontal;
+  const bool noise_model = noise_modelled(g, opt);
   const double window_s = noise_model ? opt.noise_window_s : opt.window_s;
   const std::size_t n_win = std::max<std::size_t>(5, static_cast<std::size_t>(std::lround(window_s / grid.period)));
   GroupFitter fitter(g, segs, opt, grid.period, n_win, lanes);
@@ -198,7 +198,7 @@ void fit_group(Group g, const std::vector<Segment>& segs, const IdentOptions& op
       m << "K" << ki + 1 << " = " << k << " stopped at the fit's bound [" << kKLower << ", " << kKUpper << "]: the fit ran away";
     // A flexible noise model can take a short or sparse excitation's response for noise (a 12 s
     // pulse run: K6 one sigma 49 %, a 0.5 s delay; a good flight's is under 5 %): then no finding.
-    else if (opt.disturbance && g != Group::kHorizontal && f.cov_ok && res.sigma_K[static_cast<std::size_t>(ki)] > 0.15 * k)
+    else if (noise_model && f.cov_ok && res.sigma_K[static_cast<std::size_t>(ki)] > 0.15 * k)
       m << "K" << ki + 1 << "'s one sigma is " << std::lround(100.0 * res.sigma_K[static_cast<std::size_t>(ki)] / k)
         << " % of its value by prediction error (--disturbance): its noise model took the commands' response for noise; "
            "fit without --disturbance, or from a longer excitation flight";
@@ -273,7 +273,7 @@ IdentResult identify(const std::vector<FlightLog>& logs, const IdentOptions& opt
     const auto& ga = kGroupAxes[static_cast<std::size_t>(g)];
     const std::array<bool, 2> lanes{fit_axis[static_cast<std::size_t>(ga[0])], fit_axis[static_cast<std::size_t>(ga[1])]};
     if (!(lanes[0] || lanes[1])) continue;
-    if (opt.disturbance && g != Group::kHorizontal) {
+    if (noise_modelled(g, opt)) {
       if (noise_segs.empty()) noise_segs = make_segments(logs, noise_cut(opt));
       fit_group(g, noise_segs, opt, grid, lanes, res, axis_doubts);
     } else {

@@ -192,7 +192,10 @@ struct NoiseModelCost : WindowSamples {
     axis_free_run(*d, i0, n, k, x0[0], r);
     // Filters the output error and the eliminated terms' columns (1, tau) in one pass.
     std::array<std::array<T, 2>, kCols + 1> in{}, out{};  // per series: the last two inputs, outputs
-    std::vector<std::array<T, kCols + 1>> f(n);
+    // Reused across evaluations (one per thread and Jet type): Ceres evaluates each window many
+    // times, and the filtered series are a window's length.
+    thread_local std::vector<std::array<T, kCols + 1>> f;
+    f.resize(n);
     for (std::size_t j = 0; j < n; ++j) {
       const double tau = t[i0 + j] - t0;
       const T x[3] = {r[j] - y[j], T(1.0), T(tau)};
@@ -257,7 +260,7 @@ class GroupFitter::Impl {
   Impl(Group g, const std::vector<Segment>& segs, const IdentOptions& opt, double period, std::size_t n_win,
        std::array<bool, 2> lanes)
       : g_(g), opt_(opt), segs_(segs), sigma_(noise_level(segs, g)), period_(period),
-        noise_model_(opt.disturbance && g != Group::kHorizontal) {
+        noise_model_(noise_modelled(g, opt)) {
     // The constants held: the horizontal pair's lane not fitted (K1, K2 for body x; K3, K4 for y).
     if (g_ == Group::kHorizontal)
       for (int lane = 0; lane < 2; ++lane)

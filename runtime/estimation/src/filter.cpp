@@ -317,15 +317,16 @@ struct DenseBlockUpdate {
   }
 };
 
-// Applies the update's parts (one per block, their S together block-diagonal) to s: NIS and log
-// det S add over the parts. With gate_chi2 > 0 an update whose NIS exceeds it is not applied.
-// In place, with the figures alone: the flight's navdata cycle copies no 15x15 P (each part holds
-// its own block of P, taken before any is applied).
+// An update's figures without its state: the in-place updates return them.
 struct UpdateFigures {
   double nis = 0.0, vertical_nis = 0.0, log_det_s = 0.0;
   int dof = 0;
   bool accepted = true;
 };
+// Applies the update's parts (one per block, their S together block-diagonal) to s, in place: NIS
+// and log det S add over the parts. With gate_chi2 > 0 an update whose NIS exceeds it is not
+// applied. The flight's navdata cycle then copies no 15x15 P (each part holds its own block of P,
+// taken before any is applied).
 template <typename... Parts>
 UpdateFigures update_in_place(FilterState& s, double gate_chi2, bool figures, const Parts&... parts) {
   UpdateFigures out;
@@ -340,14 +341,21 @@ UpdateFigures update_in_place(FilterState& s, double gate_chi2, bool figures, co
   s.x(kPsi) = wrap_angle(s.x(kPsi));
   return out;
 }
-UpdateResult with_state(const FilterState& s, const UpdateFigures& f) {
-  UpdateResult out{s, f.nis, f.vertical_nis, f.log_det_s, f.dof, f.accepted};
+// A copy of s updated by `in_place` (FilterState& -> UpdateFigures), with its figures: one copy of s.
+template <class Fn>
+UpdateResult updated_copy(const FilterState& s, Fn&& in_place) {
+  UpdateResult out{s};
+  const UpdateFigures f = in_place(out.s);
+  out.nis = f.nis;
+  out.vertical_nis = f.vertical_nis;
+  out.log_det_s = f.log_det_s;
+  out.dof = f.dof;
+  out.accepted = f.accepted;
   return out;
 }
 template <typename... Parts>
 UpdateResult update(const FilterState& s, double gate_chi2, bool figures, const Parts&... parts) {
-  FilterState out = s;
-  return with_state(out, update_in_place(out, gate_chi2, figures, parts...));
+  return updated_copy(s, [&](FilterState& x) { return update_in_place(x, gate_chi2, figures, parts...); });
 }
 
 // The state x predicted dt > 0 ahead (psi wrapped), and in `a` the Jacobian at x (all zero for
@@ -564,8 +572,7 @@ UpdateFigures update_navdata_in_place(FilterState& s, const NavMeasurement& m, b
 }  // namespace
 
 UpdateResult update_navdata(const FilterState& s, const NavMeasurement& m, bool figures) {
-  FilterState out = s;
-  return with_state(out, update_navdata_in_place(out, m, figures));
+  return updated_copy(s, [&](FilterState& x) { return update_navdata_in_place(x, m, figures); });
 }
 
 UpdateResult update_navdata(const FilterState& s, const NavSample& nav, const FilterParams& f) {
