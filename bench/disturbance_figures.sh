@@ -5,18 +5,20 @@
 # that lets them learn a push), cancelled or not, predicted over every delay or over z and yaw's
 # alone, and with stiffer yaw gains; each case prints bench/flight_figures.sh's rows. Then
 # `colibri tune robustness` (the circle at every corner of K +-20 % and delays +-50 ms) for
-# disturbance states from slow to fast, predicted over z and yaw's delays or over every one. About
-# 5 min on 2 cores.
+# disturbance states from slow to fast, predicted over z and yaw's delays or over every one, and with
+# z's filter trusting its measurements (and that filter's NEES); last, z at its worst corner.
+# About 6 min on 2 cores.
 # Usage: bench/disturbance_figures.sh [path/to/colibri]
 set -euo pipefail
 source "$(dirname "$0")/setup.sh"
-# with_states OUT DXY DZ QXY QZ [KP_YAW KD_YAW]: the model file with the disturbance states, the
-# white acceleration noise of x, y (QXY) and z (QZ), and the yaw's gains.
+# with_states OUT DXY DZ QXY QZ [KP KD]: the model file with the disturbance states, the white
+# acceleration noise of x, y (QXY) and z (QZ), and the gains (KP, KD: "x,y,z,yaw").
 with_states() {
   awk -v dxy="$2" -v dz="$3" -v qxy="$4" -v qz="$5" -v kp="${6:-}" -v kd="${7:-}" '
+    function gains(v,  g) { split(v, g, ","); return "{x: " g[1] ", y: " g[2] ", z: " g[3] ", yaw: " g[4] "}" }
     /^  process_accel:/ { print "  process_accel: {x: " qxy ", y: " qxy ", z: " qz ", yaw: 0.5}"; next }
-    /^  kp:/ && kp != "" { sub(/yaw: [0-9.]+/, "yaw: " kp) }
-    /^  kd:/ && kd != "" { sub(/yaw: [0-9.]+/, "yaw: " kd) }
+    /^  kp:/ && kp != "" { print "  kp: " gains(kp); next }
+    /^  kd:/ && kd != "" { print "  kd: " gains(kd); next }
     { print }
     /^    vis_yaw:/ { print "  states: {disturbance_xy: " dxy ", disturbance_z: " dz "}" }' \
     "$here/datasets/ardrone_model.yaml" > "$1"
@@ -27,19 +29,41 @@ run() {
     grep -v "max error\|estimate - truth"
 }
 with_states "$work/fast.yaml" 2 10 0.5 0.05
-with_states "$work/fast_yaw.yaml" 2 10 0.5 0.05 49 12
+with_states "$work/fast_yaw.yaml" 2 10 0.5 0.05 4,4,3,49 3.5,3.5,3,12
+with_states "$work/trusting.yaml" 2 40 0.5 8 6,6,3,49 5,5,5,12
 run "defaults (no disturbance state)" "$here/datasets/ardrone_model.yaml"
 run "disturbance states, not cancelled" "$work/fast.yaml" --no-disturbance-cancel
 run "disturbance states, cancelled, z and yaw predicted" "$work/fast.yaml"
 run "disturbance states, cancelled, every delay predicted" "$work/fast.yaml" --delay-compensation all
 run "the same, yaw kp 49, kd 12" "$work/fast_yaw.yaml" --delay-compensation all
+run "z's states trusting its measurements, stiffer gains" "$work/trusting.yaml" --delay-compensation all
+for m in circle eight; do  # what it does to the filter's consistency
+  "$colibri" simulate "$m" --params "$work/trusting.yaml" --delay-compensation all --out "$work/n.csv" |
+    grep -o "NEES mean [0-9.]*" | sed "s/^/$m, seed 1: /"
+done
 
-echo "=== robustness: disturbance_xy, disturbance_z, process_accel x/y, z, yaw kp, kd, delays predicted; circle, seed 1"
-for c in "0.1 1 1 0.5 4 3.5 vertical" "0.3 2 1 0.2 4 3.5 vertical" "1 5 0.5 0.1 4 3.5 vertical" \
-         "2 10 0.5 0.05 4 3.5 vertical" "2 10 0.5 0.05 49 12 all" "2 1 0.5 0.5 49 12 all"; do
+echo "=== robustness: disturbance_xy, disturbance_z, process_accel x/y, z, kp, kd (x,y,z,yaw), delays predicted; circle, seed 1"
+for c in "0.1 1 1 0.5 4,4,3,4 3.5,3.5,3,3.5 vertical" "0.3 2 1 0.2 4,4,3,4 3.5,3.5,3,3.5 vertical" \
+         "1 5 0.5 0.1 4,4,3,4 3.5,3.5,3,3.5 vertical" "2 10 0.5 0.05 4,4,3,4 3.5,3.5,3,3.5 vertical" \
+         "2 10 0.5 0.05 4,4,3,49 3.5,3.5,3,12 all" "2 1 0.5 0.5 4,4,3,49 3.5,3.5,3,12 all" \
+         "2 10 0.5 0.5 4,4,3,49 3.5,3.5,3,12 all" "2 40 0.5 8 4,4,3,49 3.5,3.5,3,12 all" \
+         "2 40 0.5 8 6,6,3,49 5,5,5,12 all" "2 40 0.5 8 6,6,5,49 5,5,7,12 all"; do
   read -r dxy dz qxy qz kp kd comp <<<"$c"
   with_states "$work/r.yaml" "$dxy" "$dz" "$qxy" "$qz" "$kp" "$kd"
   echo "--- $c"
   "$colibri" tune robustness --params "$work/r.yaml" --delay-compensation "$comp" |
     grep -E "^nominal|^worst corner|^largest|^stable" || true
+done
+
+echo "=== z at its worst corner (K5 x1.2, K6 x0.8, delays +50 ms; the other constants nominal), circle, seed 1, geometric fixes"
+for qz in 0.05 8; do
+  with_states "$work/c.yaml" 2 10 0.5 "$qz" 4,4,3,49 3.5,3.5,3,12
+  # The `ardrone` plant's keys that put it there (sim::with_model_error): the vertical-speed
+  # loop's time constant over K6's factor, its full-scale rate times K5's over K6's, the delay.
+  awk '{ print } /^    preset: paper/ { print "    vz_time_constant: 0.3125\n    control_vz_max: 1.38\n    command_delay: 0.11" }' \
+    "$work/c.yaml" > "$work/corner.yaml"
+  echo "--- disturbance_z 10, process_accel z $qz"
+  "$colibri" simulate circle --params "$work/corner.yaml" --geometric --delay-compensation all --out "$work/corner.csv" |
+    grep -o "[0-9]* cycles, .* cycles saturated"
+  "$colibri" report "$work/corner.csv" --out "$work/repcorner" | grep "^RMSE, reference - truth"
 done
