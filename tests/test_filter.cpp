@@ -486,6 +486,7 @@ void expect_the_textbook_filter(const FilterParams& f, std::uint64_t seed) {
       EXPECT_LT((rf.s.P - p).norm(), 1e-12 * p.norm());
       // and the constant-velocity prediction's: F = I + A dt + A^2 dt^2 / 2, where A moves each
       // position by its rate, each rate by its disturbance, and decays the bias and the offset
+      // (and the vertical disturbance, given its time constant)
       const double dt = 0.005;
       MatF a = MatF::Zero();
       for (int i = 0; i < 4; ++i) a(i, i + 4) = 1.0;
@@ -493,6 +494,7 @@ void expect_the_textbook_filter(const FilterParams& f, std::uint64_t seed) {
       if (on[kDistZ]) a(kZDot, kDistZ) = 1.0;
       if (on[kBiasVx]) a(kBiasVx, kBiasVx) = a(kBiasVy, kBiasVy) = -1.0 / f.velocity_bias_time;
       if (on[kAltOffset]) a(kAltOffset, kAltOffset) = -1.0 / f.altitude_offset_time;
+      if (on[kDistZ] && f.disturbance_z_time > 0.0) a(kDistZ, kDistZ) = -1.0 / f.disturbance_z_time;
       const MatF fm = MatF::Identity() + a * dt + a * a * (dt * dt / 2);
       MatF q = white_acceleration_q(f, dt);
       q(kBiasVx, kBiasVx) = q(kBiasVy, kBiasVy) = 2 * f.velocity_bias * f.velocity_bias * dt / f.velocity_bias_time;
@@ -530,6 +532,21 @@ TEST(Filter, WithTheDisturbancesAloneUpdatesAndPredictionsAreTheTextbookOnes) {
   f.disturbance_z = 0.2;
   f.disturbance_xy = 0.0;
   expect_the_textbook_filter(f, 23);
+}
+
+// A vertical disturbance with a time constant decays in the state and the covariance alike, with
+// every state on and with the disturbances alone.
+TEST(Filter, ADecayingVerticalDisturbanceIsTheTextbookGaussMarkovState) {
+  FilterParams f = with_extra_states();
+  f.disturbance_z_time = 0.6;
+  expect_the_textbook_filter(f, 29);
+  f.velocity_bias = f.altitude_offset = f.heading_offset = 0.0;
+  expect_the_textbook_filter(f, 31);
+  // over 1.2 s without a measurement, d_z falls to e^-2 of itself (0.135, where a walk keeps it)
+  FilterState s;
+  s.x(kDistZ) = 1.0;
+  for (int i = 1; i <= 240; ++i) s = predict(s, 0.005 * i, f);
+  EXPECT_NEAR(s.x(kDistZ), std::exp(-2.0), 1e-5);
 }
 
 // A late fix replays the planar block alone (the navdata since, with the model and its commands):

@@ -182,6 +182,24 @@ TEST(Flight, AWindStepIsHeldWithinATenthOfAMetreWhenTheDisturbanceIsCancelled) {
 
 // The disturbance the law cancels is the filter's estimate from the commands sent, saturated as
 // they were, not an integral of the error: a long saturation does not wind it up.
+// A decaying vertical disturbance is cancelled as it will be when the command lands: e^(-h/tau)
+// of itself over z's predicted delay; a walking one, and the horizontal pair, as they are.
+TEST(Flight, ADecayingVerticalDisturbanceIsCancelledAsItWillBeWhenTheCommandLands) {
+  estimation::FilterState s;
+  s.x(estimation::kDistX) = 0.3;
+  s.x(estimation::kDistY) = -0.2;
+  s.x(estimation::kDistZ) = 1.0;
+  FilterParams f = *default_params().filter;
+  f.disturbance_xy = 2.0;
+  f.disturbance_z = 40.0;
+  EXPECT_EQ(cancelled_disturbance(s, f, 0.125), Vec3(0.3, -0.2, 1.0));
+  f.disturbance_z_time = 0.6;
+  const Vec3 d = cancelled_disturbance(s, f, 0.125);
+  EXPECT_EQ(d.head<2>(), Vec2(0.3, -0.2));
+  EXPECT_NEAR(d(2), 0.8119, 1e-4);  // e^(-0.125 / 0.6)
+  EXPECT_EQ(cancelled_disturbance(s, f, 0.0)(2), 1.0);  // z not predicted: d_z now
+}
+
 TEST(Flight, CancellingTheDisturbanceDoesNotWindUpUnderSaturation) {
   // GIVEN steps of 2 m along y with the horizontal commands limited to a quarter, so that each
   // step saturates u_vy for most of a second

@@ -146,12 +146,14 @@ TEST(Params, DefaultsRoundTripExactly) {
   Params with_states = p;
   with_states.filter->velocity_bias = 0.009;
   with_states.filter->altitude_offset_time = 12.5;
+  with_states.filter->disturbance_z_time = 0.6;
   const std::string states_text = emit_params(with_states);
   const Params qst = parse_params(states_text, "mem.yaml");
   EXPECT_EQ(emit_params(qst), states_text);
   EXPECT_EQ(qst.filter->velocity_bias, 0.009);
   EXPECT_EQ(qst.filter->velocity_bias_time, 60.0);
   EXPECT_EQ(qst.filter->altitude_offset_time, 12.5);
+  EXPECT_EQ(qst.filter->disturbance_z_time, 0.6);
   EXPECT_EQ(qst.filter->disturbance_xy, 0.0);
   EXPECT_TRUE(qst.filter->planar_states());
   EXPECT_FALSE(qst.filter->vertical_states());
@@ -360,6 +362,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadParams{"zero_state_time", "vis_yaw: 0.05  # rad, heading from the mark's pose",
                   "vis_yaw: 0.05\n  states: {altitude_offset: 0.01, altitude_offset_time: 0}",
                   "filter.states.altitude_offset_time: must be > 0"},
+        BadParams{"negative_decay_time", "vis_yaw: 0.05  # rad, heading from the mark's pose",
+                  "vis_yaw: 0.05\n  states: {disturbance_z: 10, disturbance_z_time: -0.5}",
+                  "filter.states.disturbance_z_time: must be >= 0, got -0.5"},
         BadParams{"misspelt_state", "vis_yaw: 0.05  # rad, heading from the mark's pose",
                   "vis_yaw: 0.05\n  states: {velocity_biass: 0.01}", "filter.states.velocity_biass: unknown key"},
         BadParams{"negative_gain", "kp: {x: 4,", "kp: {x: -4,", "controller.kp.x: must be > 0"},

@@ -27,16 +27,22 @@ struct Jacobian {
   double yd_psi = 0, yd_xd = 0, yd_yd = 0;  // row ydot
   double zd_zd = 0, psid_psid = 0;
   // The extra states: each disturbance adds to its rate's derivative (1, in every block that holds
-  // it), the bias and the offset decay (-1/tau, 0 when off), the disturbances walk.
-  double bias_bias = 0, offset_offset = 0;
+  // it), the bias and the offset decay (-1/tau, 0 when off), the disturbances walk (or, z's with
+  // a time constant, decay too).
+  double bias_bias = 0, offset_offset = 0, dist_z_dist_z = 0;
 };
 
 // -1/tau of a Gauss-Markov state that is on, else 0.
 double decay(double std, double tau) { return std > 0.0 ? -1.0 / tau : 0.0; }
+// The vertical disturbance's: 0 while it walks.
+double dist_z_decay(const FilterParams& f) {
+  return f.disturbance_z_time > 0.0 ? decay(f.disturbance_z, f.disturbance_z_time) : 0.0;
+}
 
 void add_extra(Jacobian& a, const FilterParams& f) {
   a.bias_bias = decay(f.velocity_bias, f.velocity_bias_time);
   a.offset_offset = decay(f.altitude_offset, f.altitude_offset_time);
+  a.dist_z_dist_z = dist_z_decay(f);
 }
 
 Jacobian sparse_jacobian(const Vec8& x, const Vec4& u, const ModelGains<double>& k) {
@@ -168,7 +174,7 @@ RowBlockMat<N> times_jacobian(const Jacobian& a, const RowBlockMat<N>& m) {
   if constexpr (at[kYawOffset] >= 0) out.row(at[kYawOffset]).setZero();
   if constexpr (at[kDistZ] >= 0) {
     out.row(at[kZDot]) += m.row(at[kDistZ]);
-    out.row(at[kDistZ]).setZero();
+    out.row(at[kDistZ]) = a.dist_z_dist_z * m.row(at[kDistZ]);
   }
   if constexpr (at[kAltOffset] >= 0) out.row(at[kAltOffset]) = a.offset_offset * m.row(at[kAltOffset]);
   return out;
@@ -365,6 +371,8 @@ VecF predicted_state(const VecF& x, double dt, const FilterParams& f, const Pred
   VecF out = x;
   const Vec8 x8 = x.head<8>();
   const bool dist_xy = f.disturbance_xy > 0.0, dist_z = f.disturbance_z > 0.0;
+  // A decaying d_z pushes the rate by its mean over the step (F's second-order term).
+  const double d_z_mean = x(kDistZ) * (1.0 + 0.5 * dt * dist_z_decay(f));
   if (m.model) {
     // Model (3), the same step function the simulator's linear plant flies. A disturbance d enters
     // it as the air that gives it (disturbance_input).
@@ -372,7 +380,7 @@ VecF predicted_state(const VecF& x, double dt, const FilterParams& f, const Pred
     Vec2 wind_w = Vec2::Zero();
     Vec4 u = u_delayed;
     if (dist_xy || dist_z) {
-      const DisturbanceInput d = disturbance_input(x(kPsi), Vec2(x(kDistX), x(kDistY)), x(kDistZ), k);
+      const DisturbanceInput d = disturbance_input(x(kPsi), Vec2(x(kDistX), x(kDistY)), d_z_mean, k);
       if (dist_xy) wind_w = d.wind_w;
       if (dist_z) u(2) += d.u_z;
     }
@@ -388,7 +396,7 @@ VecF predicted_state(const VecF& x, double dt, const FilterParams& f, const Pred
       }
     if (dist_z) {
       out(kZ) += 0.5 * dt * dt * x(kDistZ);
-      out(kZDot) += dt * x(kDistZ);
+      out(kZDot) += dt * d_z_mean;
     }
   }
   add_extra(a, f);
@@ -396,6 +404,7 @@ VecF predicted_state(const VecF& x, double dt, const FilterParams& f, const Pred
   const auto step = [dt](double k) { return 1.0 + k * dt + 0.5 * k * k * dt * dt; };
   if (f.velocity_bias > 0.0) out.segment<2>(kBiasVx) *= step(a.bias_bias);
   if (f.altitude_offset > 0.0) out(kAltOffset) *= step(a.offset_offset);
+  if (dist_z) out(kDistZ) *= step(a.dist_z_dist_z);
   out(kPsi) = wrap_angle(out(kPsi));
   return out;
 }

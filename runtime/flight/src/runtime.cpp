@@ -2,6 +2,7 @@
 #include "colibri/flight/runtime.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <condition_variable>
 #include <mutex>
 #include <thread>
@@ -18,6 +19,11 @@ void add_event(std::string& events, std::string_view e) {
   if (e.empty()) return;
   if (!events.empty()) events += "; ";
   events += e;
+}
+
+Vec3 cancelled_disturbance(const estimation::FilterState& s, const FilterParams& f, double h_z) {
+  const double z_left = f.disturbance_z_time > 0.0 ? std::exp(-h_z / f.disturbance_z_time) : 1.0;
+  return {s.x(estimation::kDistX), s.x(estimation::kDistY), z_left * s.x(estimation::kDistZ)};
 }
 
 DelayCompensation parse_delay_compensation(const std::string& s) {
@@ -125,10 +131,6 @@ class VisionWorker {
 };
 
 // m/s^2, world frame: the disturbance acceleration the filter holds (0 where its state is off).
-Vec3 disturbance(const estimation::FilterState& s) {
-  return {s.x(estimation::kDistX), s.x(estimation::kDistY), s.x(estimation::kDistZ)};
-}
-
 // The state the law acts on: with delay compensation, each axis group's part of the state
 // predicted over that group's delay (horizontal pair, z, yaw), and the reference there.
 struct Target {
@@ -390,7 +392,8 @@ FlightSummary fly(Link& link, const missions::Mission& m, const Params& p, const
     const missions::Mission& flown = brake ? brake->hold() : m;
     const double tf = brake ? brake->since(nav.t) : tm;  // s, on the flown mission's clock
     const control::Reference ref = flown.at(tf);
-    const Vec3 d_w = o.cancel_disturbance ? disturbance(est.state()) : Vec3::Zero();
+    const double h_z = o.delay_compensation.z ? model.delay_s(2) : 0.0;
+    const Vec3 d_w = o.cancel_disturbance ? cancelled_disturbance(est.state(), fp, h_z) : Vec3::Zero();
     Target tgt = control_target(x, nav.t, tf, ref, flown, model, predictor, est.commands(), o.delay_compensation, d_w);
     if (brake) tgt.ref.x.head<2>() = tgt.x.head<2>();
     control::ControlOutput c = control::inverse_dynamics(tgt.x, tgt.ref, cp, model.K, d_w);

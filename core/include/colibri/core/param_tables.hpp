@@ -70,6 +70,7 @@ inline const Scalar<FilterParams> kFilterStateKeys[] = {
     {"velocity_bias_time", &FilterParams::velocity_bias_time, kPositive, "s, its correlation time"},
     {"disturbance_xy", &FilterParams::disturbance_xy, kNonNeg, "m/s^2/sqrt(s), horizontal disturbance random walk; 0: off"},
     {"disturbance_z", &FilterParams::disturbance_z, kNonNeg, "m/s^2/sqrt(s), vertical disturbance random walk; 0: off"},
+    {"disturbance_z_time", &FilterParams::disturbance_z_time, kNonNeg, "s, its decay time constant; 0: it walks"},
     {"altitude_offset", &FilterParams::altitude_offset, kNonNeg, "m, stationary std of the navdata altitude's offset; 0: off"},
     {"altitude_offset_time", &FilterParams::altitude_offset_time, kPositive, "s, its correlation time"},
     {"heading_offset", &FilterParams::heading_offset, kNonNeg, "rad, the navdata yaw's offset as a state: its std before the mark; 0: off"},

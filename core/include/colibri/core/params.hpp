@@ -58,6 +58,9 @@ struct FilterParams {
   double velocity_bias_time = 60.0;   ///< s, its correlation time
   double disturbance_xy = 0.0;        ///< m/s^2/sqrt(s), random walk of the horizontal disturbance (world)
   double disturbance_z = 0.0;         ///< m/s^2/sqrt(s), random walk of the vertical disturbance
+  /// s: the vertical disturbance decays towards 0 with this time constant (Gauss-Markov, driven by
+  /// the same density); 0: it walks.
+  double disturbance_z_time = 0.0;
   double altitude_offset = 0.0;       ///< m, stationary std of the navdata altitude's slow offset (Gauss-Markov)
   double altitude_offset_time = 30.0;  ///< s, its correlation time
   /// rad: the navdata yaw's offset from the true heading as a filter state, its std before the

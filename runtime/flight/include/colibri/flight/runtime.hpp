@@ -98,6 +98,11 @@ struct DelayCompensation {
 /// "none" (the paper's law as printed), "vertical" (z and yaw) or "all"; else InputError.
 DelayCompensation parse_delay_compensation(const std::string& s);
 
+/// The disturbance acceleration the law cancels (world frame, m/s^2; docs/runtime.md): the
+/// filter's d, with a decaying d_z (`disturbance_z_time`) taken as expected h_z s ahead, when the
+/// command lands.
+Vec3 cancelled_disturbance(const estimation::FilterState& s, const FilterParams& f, double h_z);
+
 /// A stretch of mission time, s: [from_s, to_s).
 struct TimeWindow {
   double from_s = 0.0, to_s = 0.0;
