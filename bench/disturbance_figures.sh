@@ -8,7 +8,7 @@
 # disturbance states from slow to fast, predicted over z and yaw's delays or over every one, and with
 # z's filter trusting its measurements, its disturbance walking or decaying (and their NEES);
 # last, z at its worst corner.
-# About 6 min on 2 cores.
+# The last file also flies seeds 6-10 and the corners on seeds 2 and 3. About 7 min on 2 cores.
 # Usage: bench/disturbance_figures.sh [path/to/colibri]
 set -euo pipefail
 source "$(dirname "$0")/setup.sh"
@@ -28,7 +28,7 @@ with_states() {
 }
 run() {
   echo "=== $1"
-  MISSIONS="circle eight" PARAMS=$2 "$here/bench/flight_figures.sh" "$colibri" "${@:3}" |
+  MISSIONS="circle eight" SEEDS="${SEEDS:-1 2 3 4 5}" PARAMS=$2 "$here/bench/flight_figures.sh" "$colibri" "${@:3}" |
     grep -v "max error\|estimate - truth"
 }
 with_states "$work/fast.yaml" 2 10 0.5 0.05
@@ -42,6 +42,7 @@ run "disturbance states, cancelled, every delay predicted" "$work/fast.yaml" --d
 run "the same, yaw kp 49, kd 12" "$work/fast_yaw.yaml" --delay-compensation all
 run "z's states trusting its measurements, stiffer gains" "$work/trusting.yaml" --delay-compensation all
 run "the same, z's disturbance decaying (0.6 s), z kp 5, kd 7" "$work/decaying.yaml" --delay-compensation all
+SEEDS="6 7 8 9 10" run "the same on seeds 6-10" "$work/decaying.yaml" --delay-compensation all
 for f in trusting decaying; do  # what they do to the filter's consistency
   for m in circle eight; do
     "$colibri" simulate "$m" --params "$work/$f.yaml" --delay-compensation all --out "$work/n.csv" |
@@ -61,6 +62,11 @@ for c in "0.1 1 1 0.5 4,4,3,4 3.5,3.5,3,3.5 vertical" "0.3 2 1 0.2 4,4,3,4 3.5,3
   echo "--- $c"
   "$colibri" tune robustness --params "$work/r.yaml" --delay-compensation "$comp" |
     grep -E "^nominal|^worst corner|^largest|^stable" || true
+done
+for seed in 2 3; do  # the last one, on other seeds' noise
+  echo "--- the same, seed $seed"
+  "$colibri" tune robustness --params "$work/r.yaml" --delay-compensation all --seed "$seed" |
+    grep -E "^nominal|^largest|^stable" || true
 done
 
 echo "=== z at its worst corner (K5 x1.2, K6 x0.8, delays +50 ms; the other constants nominal), circle, seed 1, geometric fixes"
