@@ -180,8 +180,6 @@ TEST(Flight, AWindStepIsHeldWithinATenthOfAMetreWhenTheDisturbanceIsCancelled) {
   EXPECT_LT(downwind_sum[1], 0.5 * downwind_sum[0]) << downwind_sum[1] << " m against " << downwind_sum[0] << " m";
 }
 
-// The disturbance the law cancels is the filter's estimate from the commands sent, saturated as
-// they were, not an integral of the error: a long saturation does not wind it up.
 // A decaying vertical disturbance is cancelled as it will be when the command lands: e^(-h/tau)
 // of itself over z's predicted delay; a walking one, and the horizontal pair, as they are.
 TEST(Flight, ADecayingVerticalDisturbanceIsCancelledAsItWillBeWhenTheCommandLands) {
@@ -200,6 +198,8 @@ TEST(Flight, ADecayingVerticalDisturbanceIsCancelledAsItWillBeWhenTheCommandLand
   EXPECT_EQ(cancelled_disturbance(s, f, 0.0)(2), 1.0);  // z not predicted: d_z now
 }
 
+// The disturbance the law cancels is the filter's estimate from the commands sent, saturated as
+// they were, not an integral of the error: a long saturation does not wind it up.
 TEST(Flight, CancellingTheDisturbanceDoesNotWindUpUnderSaturation) {
   // GIVEN steps of 2 m along y with the horizontal commands limited to a quarter, so that each
   // step saturates u_vy for most of a second

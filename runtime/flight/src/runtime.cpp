@@ -130,7 +130,6 @@ class VisionWorker {
   std::thread thread_;
 };
 
-// m/s^2, world frame: the disturbance acceleration the filter holds (0 where its state is off).
 // The state the law acts on: with delay compensation, each axis group's part of the state
 // predicted over that group's delay (horizontal pair, z, yaw), and the reference there.
 struct Target {
